@@ -1,0 +1,199 @@
+"""Parameters of the 7-DOF miter gear model (SPEC 1.1) and their presets.
+
+The parameters are dimensionless, as in seed 000, section 1:
+
+.. math::
+
+    \\lambda = (x_1 - x_2) a_1 - (y_1 - y_2) a_2
+               - (z_1 + r_1 \\theta_1 - z_2 - r_2 \\theta_2) a_3 - e(\\tau)
+
+with mesh stiffness :math:`k(\\tau) = 1 + \\sum_l \\alpha_l \\cos(l \\Omega \\tau + \\phi_l)`.
+``alpha`` is the first harmonic :math:`\\alpha_1`; ``stiffness_harmonics`` holds
+the optional higher ones as ``((order, amplitude, phase), ...)``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+BEARINGS = ("x1", "y1", "z1", "x2", "y2", "z2")
+FORMULATIONS = ("seed", "consistent")
+
+
+def _check_finite(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+
+
+def check_omega(omega, name="omega"):
+    """Validate an excitation frequency: finite and > 0. Returns it as float."""
+    try:
+        value = float(omega)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {omega!r}") from None
+    if not math.isfinite(value) or value <= 0.0:
+        raise ValueError(f"{name} (Omega) must be finite and > 0, got {omega!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class GearParams:
+    """Dimensionless parameters of the 7-DOF miter gear pair (SPEC 1.1).
+
+    Every field is validated on construction; :meth:`replace` returns a
+    validated copy.  Angles are in degrees.
+
+    Attributes
+    ----------
+    xi_x1, xi_y1, xi_z1, xi_x2, xi_y2, xi_z2 : float
+        Bearing damping ratios (>= 0).
+    kap_x1, ..., kap_z2 : float
+        Bearing stiffness ratios (> 0).
+    xi_h1, xi_h2 : float
+        Mesh damping felt by the pinion and the gear bearings (seed formulation).
+    xi_h : float
+        Mesh damping ratio of the mesh row.
+    kh1, kh2 : float
+        Mesh-to-bearing stiffness ratios.
+    f_m : float
+        Mean mesh load (> 0).
+    f_v : float
+        Amplitude of a load variation ``f_v cos(Omega tau)``.
+    f_e : float
+        Transmission-error amplitude: the mesh row is forced by ``f_e Omega^2 cos(Omega tau)``.
+    b : float
+        Half-backlash (> 0).
+    alpha : float
+        First stiffness harmonic, ``k = 1 + alpha cos(Omega tau)``; ``|k|`` stays
+        positive only if the harmonics sum to less than 1.
+    stiffness_harmonics : tuple of (int, float, float)
+        Higher harmonics ``(l, alpha_l, phi_l)`` of ``k(tau)``.
+    pitch_angle : float
+        Pinion pitch-cone angle delta1 in degrees (45 for a miter pair).
+    pressure_angle : float
+        Normal pressure angle alpha_n in degrees.
+    formulation : {"seed", "consistent"}
+        Which form of the equations (SPEC 1.1, "Two formulations").
+    """
+
+    xi_x1: float = 0.01
+    xi_y1: float = 0.01
+    xi_z1: float = 0.01
+    xi_x2: float = 0.01
+    xi_y2: float = 0.01
+    xi_z2: float = 0.01
+    kap_x1: float = 1.0
+    kap_y1: float = 1.0
+    kap_z1: float = 1.0
+    kap_x2: float = 1.0
+    kap_y2: float = 1.0
+    kap_z2: float = 1.0
+    xi_h1: float = 0.0125
+    xi_h2: float = 0.0125
+    xi_h: float = 0.05
+    kh1: float = 0.5
+    kh2: float = 0.5
+    f_m: float = 0.5
+    f_v: float = 0.0
+    f_e: float = 0.2
+    b: float = 1.0
+    alpha: float = 0.2
+    stiffness_harmonics: tuple = field(default=())
+    pitch_angle: float = 45.0
+    pressure_angle: float = 20.0
+    formulation: str = "seed"
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            if f.name in ("stiffness_harmonics", "formulation"):
+                continue
+            _check_finite(f.name, getattr(self, f.name))
+        for name in BEARINGS:
+            if getattr(self, "xi_" + name) < 0:
+                raise ValueError(f"xi_{name} (damping) must be >= 0, got {getattr(self, 'xi_' + name)!r}")
+            if getattr(self, "kap_" + name) <= 0:
+                raise ValueError(f"kap_{name} (bearing stiffness) must be > 0, got {getattr(self, 'kap_' + name)!r}")
+        for name in ("xi_h1", "xi_h2", "xi_h"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} (damping) must be >= 0, got {getattr(self, name)!r}")
+        for name in ("kh1", "kh2"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        if self.b <= 0:
+            raise ValueError(f"b (half-backlash) must be > 0, got {self.b!r}")
+        if self.f_m <= 0:
+            raise ValueError(f"f_m (mean load) must be > 0, got {self.f_m!r}")
+        if not 0 < self.pitch_angle < 90:
+            raise ValueError(f"pitch_angle must be in (0, 90) deg, got {self.pitch_angle!r}")
+        if not 0 < self.pressure_angle < 45:
+            raise ValueError(f"pressure_angle must be in (0, 45) deg, got {self.pressure_angle!r}")
+        if self.formulation not in FORMULATIONS:
+            raise ValueError(f"formulation must be one of {FORMULATIONS}, got {self.formulation!r}")
+        harmonics = tuple(tuple(h) for h in self.stiffness_harmonics)
+        for h in harmonics:
+            if len(h) != 3:
+                raise ValueError(f"stiffness_harmonics entries must be (order, amplitude, phase), got {h!r}")
+            order, amp, phase = h
+            if isinstance(order, bool) or int(order) != order or order < 2:
+                raise ValueError(f"stiffness_harmonics order must be an integer >= 2, got {order!r}")
+            _check_finite("stiffness_harmonics amplitude", amp)
+            _check_finite("stiffness_harmonics phase", phase)
+        object.__setattr__(self, "stiffness_harmonics",
+                           tuple((int(o), float(a), float(p)) for o, a, p in harmonics))
+
+    def replace(self, **overrides):
+        """A validated copy with ``overrides`` applied; unknown names raise ValueError."""
+        names = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(overrides) - names)
+        if unknown:
+            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(names)}")
+        return dataclasses.replace(self, **overrides)
+
+    @property
+    def geometry(self):
+        """The direction coefficients ``(a1, a2, a3, a4, a5)`` of SPEC 1.1."""
+        return geometry_coefficients(self.pitch_angle, self.pressure_angle, self.formulation)
+
+    def stiffness_terms(self):
+        """All harmonics of ``k(tau) - 1`` as ``((order, amplitude, phase), ...)``."""
+        terms = ((1, float(self.alpha), 0.0),) if self.alpha != 0 else ()
+        return terms + tuple(h for h in self.stiffness_harmonics if h[1] != 0)
+
+    def to_dict(self):
+        return dataclasses.asdict(self)
+
+
+def geometry_coefficients(pitch_angle=45.0, pressure_angle=20.0, formulation="seed"):
+    """Direction coefficients a1..a5 from the pitch angle delta1 and the
+    normal pressure angle alpha_n (degrees), SPEC 1.1.
+
+    .. math::
+
+        a_1 = \\cos\\delta_1 \\sin\\alpha_n,\\quad a_2 = \\cos\\delta_1 \\cos\\alpha_n,\\quad
+        a_3 = \\cos\\alpha_n,
+
+        a_4 = \\sin\\alpha_n\\cos\\delta_1 + \\cos\\alpha_n\\sin\\delta_1,\\quad
+        a_5 = \\sin\\alpha_n\\sin\\delta_1 - \\cos\\alpha_n\\cos\\delta_1
+
+    In the ``consistent`` formulation ``a2`` is the axial direction cosine
+    ``sin(alpha_n) sin(delta1)``, so that ``(a1, a2, a3)`` is a unit vector.
+    """
+    d1 = math.radians(pitch_angle)
+    an = math.radians(pressure_angle)
+    a1 = math.cos(d1) * math.sin(an)
+    a2 = math.cos(d1) * math.cos(an) if formulation == "seed" else math.sin(an) * math.sin(d1)
+    a3 = math.cos(an)
+    a4 = math.sin(an) * math.cos(d1) + math.cos(an) * math.sin(d1)
+    a5 = math.sin(an) * math.sin(d1) - math.cos(an) * math.cos(d1)
+    return a1, a2, a3, a4, a5
+
+
+# Seed 000, section 4: the cell-mapping (CPNF) study on (Omega, alpha) in [1.2, 1.7] x [0.05, 0.55].
+CPNF = GearParams()
+# Seed 004: the same numbers, explored over Omega in [0.2, 2.5].
+HB = GearParams()
+
+GEAR_PRESETS = {"cpnf": CPNF, "hb": HB}

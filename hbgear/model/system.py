@@ -1,0 +1,282 @@
+"""The generic second-order system every engine of hbgear works on.
+
+.. math::
+
+    M q'' + C q' + K q + \\sum_e n_e\\, m_e(\\tau)\\, g_e(w_e \\cdot q) = F(\\tau)
+
+Each nonlinear element ``e`` acts along a direction ``w_e`` (it reads the
+scalar ``u = w_e . q``), produces the scalar force ``m_e(tau) g_e(u)`` and
+feeds it back along ``n_e``.  ``m_e`` is a modulation that is periodic in the
+excitation, ``m(tau) = m0 + sum_l c_l cos(l Omega tau + phi_l)``, which carries
+the time-varying mesh stiffness (and the Mathieu parametric term).  ``g_e`` is
+one of
+
+- ``"deadzone"``: the backlash ``f(u)`` of SPEC 1.1 with half-gap ``b``;
+- ``"cubic"``: ``u**3`` (Duffing);
+- ``"linear"``: ``u`` (a parametric linear stiffness such as Mathieu's).
+
+The excitation ``F(tau)`` is a mean plus harmonics of ``Omega``, each with
+an optional power of ``Omega`` in its amplitude (the transmission error enters
+as ``f_e Omega^2 cos(Omega tau)``).
+
+The 7-DOF gear, Duffing, the one-DOF spur gear and the Mathieu equation are
+instances (``hbgear.model.gear`` and ``hbgear.model.testbeds``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+ELEMENT_KINDS = ("deadzone", "cubic", "linear")
+
+
+def _vector(name, value, n=None):
+    arr = np.array(value, dtype=float)
+    if arr.ndim != 1 or (n is not None and arr.shape != (n,)):
+        raise ValueError(f"{name} must have shape ({n},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr}")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class Modulation:
+    """A periodic factor ``m(tau) = mean + sum_l amp_l cos(order_l Omega tau + phase_l)``.
+
+    Parameters
+    ----------
+    mean : float
+    harmonics : tuple of (int, float, float)
+        ``(order, amplitude, phase)`` triples, order >= 1.
+    """
+
+    mean: float = 1.0
+    harmonics: tuple = ()
+
+    def __post_init__(self):
+        terms = tuple((int(o), float(a), float(p)) for o, a, p in self.harmonics)
+        for o, _, _ in terms:
+            if o < 1:
+                raise ValueError(f"modulation harmonic order must be >= 1, got {o}")
+        object.__setattr__(self, "harmonics", terms)
+
+    def __call__(self, tau, omega):
+        tau = np.asarray(tau, dtype=float)
+        out = np.full(tau.shape, self.mean)
+        for order, amp, phase in self.harmonics:
+            out = out + amp * np.cos(order * omega * tau + phase)
+        return out
+
+    @property
+    def is_constant(self):
+        return not self.harmonics
+
+
+@dataclass(frozen=True, eq=False)
+class Element:
+    """One nonlinear element ``n m(tau) g(w . q)``.
+
+    Parameters
+    ----------
+    kind : {"deadzone", "cubic", "linear"}
+    direction : array_like, shape (n,)
+        ``w``: the element reads ``u = w . q``.
+    vector : array_like, shape (n,)
+        ``n``: the force enters the equations along this vector.
+    gap : float
+        Half-gap ``b`` of a dead zone (ignored by the other kinds).
+    modulation : Modulation
+    """
+
+    kind: str
+    direction: np.ndarray
+    vector: np.ndarray
+    gap: float = 0.0
+    modulation: Modulation = field(default_factory=Modulation)
+
+    def __post_init__(self):
+        if self.kind not in ELEMENT_KINDS:
+            raise ValueError(f"element kind must be one of {ELEMENT_KINDS}, got {self.kind!r}")
+        object.__setattr__(self, "direction", _vector("direction", self.direction))
+        object.__setattr__(self, "vector", _vector("vector", self.vector, self.direction.size))
+        if self.kind == "deadzone" and not self.gap > 0:
+            raise ValueError(f"dead-zone gap b must be > 0, got {self.gap!r}")
+
+    def g(self, u):
+        """The static characteristic ``g(u)``, vectorised."""
+        u = np.asarray(u, dtype=float)
+        if self.kind == "deadzone":
+            b = self.gap
+            return np.where(u > b, u - b, np.where(u < -b, u + b, 0.0))
+        if self.kind == "cubic":
+            return u ** 3
+        return u.copy()
+
+    def dg(self, u):
+        """The derivative ``g'(u)`` (one-sided value 0 on the dead-zone boundary)."""
+        u = np.asarray(u, dtype=float)
+        if self.kind == "deadzone":
+            return (np.abs(u) > self.gap).astype(float)
+        if self.kind == "cubic":
+            return 3.0 * u ** 2
+        return np.ones_like(u)
+
+
+@dataclass(frozen=True, eq=False)
+class Harmonic:
+    """One harmonic of the excitation: ``Omega^p (cos_ cos(l Omega tau) + sin_ sin(l Omega tau))``."""
+
+    order: int
+    cos: np.ndarray
+    sin: np.ndarray
+    omega_power: int = 0
+
+    def __post_init__(self):
+        if int(self.order) != self.order or self.order < 1:
+            raise ValueError(f"harmonic order must be an integer >= 1, got {self.order!r}")
+        object.__setattr__(self, "order", int(self.order))
+        object.__setattr__(self, "cos", _vector("cos", self.cos))
+        object.__setattr__(self, "sin", _vector("sin", self.sin, self.cos.size))
+
+
+@dataclass(frozen=True)
+class MeshInfo:
+    """What the metrics of SPEC 2 read from a model: which DOF is ``lam``, the
+    half-backlash, the mean load and the damping in the mesh force
+    ``k(tau) f(lam) + 2 xi_h lam'``."""
+
+    dof: int
+    b: float
+    f_m: float
+    xi_h: float
+    stiffness: Modulation = field(default_factory=Modulation)
+
+
+@dataclass(frozen=True, eq=False)
+class System:
+    """``M q'' + C q' + K q + sum_e n_e m_e(tau) g_e(w_e . q) = F(tau)``.
+
+    Parameters
+    ----------
+    M, C, K : array_like, shape (n, n)
+        ``M`` need not be symmetric (the gear's is unit lower-triangular).
+    elements : tuple of Element
+    mean_force : array_like, shape (n,)
+    harmonics : tuple of Harmonic
+    dof_names : tuple of str
+    name : str
+    mesh : MeshInfo or None
+        Present for gear models; the metrics need it.
+    params : object
+        The parameter dataclass the system was built from.
+    builder : callable or None
+        ``builder(params) -> System``, used by :meth:`replace`.
+    """
+
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    elements: tuple
+    mean_force: np.ndarray
+    harmonics: tuple = ()
+    dof_names: tuple = ()
+    name: str = "system"
+    mesh: MeshInfo | None = None
+    params: object = None
+    builder: object = None
+
+    def __post_init__(self):
+        mats = []
+        for label in ("M", "C", "K"):
+            arr = np.array(getattr(self, label), dtype=float)
+            if arr.ndim != 2 or arr.shape[0] != arr.shape[1]:
+                raise ValueError(f"{label} must be square, got shape {arr.shape}")
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"{label} must be finite")
+            arr.setflags(write=False)
+            mats.append(arr)
+            object.__setattr__(self, label, arr)
+        n = mats[0].shape[0]
+        if any(m.shape != (n, n) for m in mats):
+            raise ValueError("M, C and K must have the same shape")
+        object.__setattr__(self, "mean_force", _vector("mean_force", self.mean_force, n))
+        object.__setattr__(self, "elements", tuple(self.elements))
+        for e in self.elements:
+            if e.direction.size != n:
+                raise ValueError(f"element direction has size {e.direction.size}, system has {n} DOFs")
+        object.__setattr__(self, "harmonics", tuple(self.harmonics))
+        for h in self.harmonics:
+            if h.cos.size != n:
+                raise ValueError(f"excitation harmonic has size {h.cos.size}, system has {n} DOFs")
+        if not self.dof_names:
+            object.__setattr__(self, "dof_names", tuple(f"q{i}" for i in range(n)))
+        if abs(np.linalg.det(mats[0])) < 1e-14:
+            raise ValueError("M is singular")
+
+    @property
+    def ndof(self):
+        return self.M.shape[0]
+
+    def replace(self, **overrides):
+        """The same model with some parameters changed (validated)."""
+        if self.builder is None or self.params is None:
+            raise ValueError(f"system {self.name!r} was not built from parameters")
+        return self.builder(self.params.replace(**overrides))
+
+    def excitation(self, omega):
+        """Excitation coefficients at frequency ``omega``.
+
+        Returns
+        -------
+        mean : ndarray, shape (n,)
+        orders : ndarray of int, shape (L,)
+        cos, sin : ndarray, shape (L, n)
+        """
+        n = self.ndof
+        orders = np.array([h.order for h in self.harmonics], dtype=np.int64)
+        fc = np.zeros((len(self.harmonics), n))
+        fs = np.zeros((len(self.harmonics), n))
+        for i, h in enumerate(self.harmonics):
+            scale = omega ** h.omega_power
+            fc[i] = scale * h.cos
+            fs[i] = scale * h.sin
+        return self.mean_force.copy(), orders, fc, fs
+
+    def force(self, tau, omega):
+        """``F(tau)``, shape ``tau.shape + (n,)``."""
+        tau = np.asarray(tau, dtype=float)
+        mean, orders, fc, fs = self.excitation(omega)
+        out = np.broadcast_to(mean, tau.shape + (self.ndof,)).copy()
+        for l, c, s in zip(orders, fc, fs):
+            ph = l * omega * tau[..., None]
+            out += c * np.cos(ph) + s * np.sin(ph)
+        return out
+
+    def nonlinear_force(self, q, tau, omega):
+        """``sum_e n_e m_e(tau) g_e(w_e . q)`` for states ``q`` of shape (..., n)."""
+        q = np.asarray(q, dtype=float)
+        tau = np.asarray(tau, dtype=float)
+        out = np.zeros(np.broadcast_shapes(q.shape, tau.shape + (self.ndof,)))
+        for e in self.elements:
+            u = q @ e.direction
+            out += (e.modulation(tau, omega) * e.g(u))[..., None] * e.vector
+        return out
+
+    def linear_eigenvalues(self, contact=True):
+        """Eigenvalues of the linearised, unmodulated system.
+
+        ``contact=True`` takes every dead zone as engaged (slope 1),
+        ``contact=False`` as open (slope 0).  Modulations enter with their mean.
+        """
+        K = self.K.copy()
+        for e in self.elements:
+            slope = 0.0 if (e.kind == "deadzone" and not contact) else 1.0
+            if e.kind == "cubic":
+                slope = 0.0
+            K = K + slope * e.modulation.mean * np.outer(e.vector, e.direction)
+        n = self.ndof
+        Minv = np.linalg.inv(self.M)
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ self.C]])
+        return np.linalg.eigvals(A)
