@@ -1,0 +1,414 @@
+"""Metrics of a periodic backlash orbit: impact state, duty coefficients, load.
+
+For a periodic solution :math:`\\lambda(\\tau)` sampled over one whole period
+:math:`P T`, :math:`T = 2\\pi/\\omega`, with half-backlash :math:`b > 0`
+(SPEC section 2):
+
+.. math::
+
+    \\mathrm{nmdc} = \\frac{t(|\\lambda| < b)}{P T}, \\qquad
+    \\mathrm{bmdc} = \\frac{t(\\lambda < -b)}{P T}, \\qquad
+    \\mathrm{dlc} = \\max_\\tau \\frac{|k(\\tau) f(\\lambda) + 2 \\xi_h \\lambda'|}{f_m}.
+
+Between samples the orbit is the piecewise cubic Hermite interpolant of
+``(tau, lam, dlam)``. Crossing instants, durations and the refined extremes
+``lam_min``/``lam_max`` all come from this one interpolant, so the impact
+state and the duty coefficients agree (e.g. state "0" implies nmdc == 0).
+
+A periodic cell is labelled ``"I/P"`` (``"1/1"``, ``"0*/1"``); a non-periodic
+cell is labelled ``"QP"`` or ``"C"`` (decided elsewhere, nothing computed here).
+"""
+from __future__ import annotations
+
+import numbers
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+# Grazing band half-width, relative to b. The cubic Hermite error of lam_min
+# is ~h**4/384 * |lam''''| (1e-6 b or less on usual grids), so 1e-3 b is far
+# above numerical noise, yet narrow enough to flag only orbits that touch a
+# contact boundary rather than blurring the regimes of a bifurcation map.
+GRAZING_TOL = 1e-3
+# Impact states, ordered by lam_min decreasing; "*" marks grazing.
+IMPACT_STATES = ("0", "0*", "1", "1*", "2")
+# Labels of non-periodic cells (quasi-periodic, chaotic); nothing computed here.
+QUASI_PERIODIC_LABEL = "QP"
+CHAOTIC_LABEL = "C"
+# Root refinement stops when the Newton/bisection step in the local interval
+# coordinate s in [0, 1] drops below this (~5 ulp of 1, i.e. ~1e-15 * h in tau).
+ROOT_XTOL = 1e-15
+# Iteration cap: bisection alone reaches ROOT_XTOL in ~50 halvings.
+ROOT_MAXITER = 100
+# Relative tolerance for tau[-1] - tau[0] == period * 2 pi / omega.
+SPAN_RTOL = 1e-9
+# dlc peak refinement: quartic through 5 samples (error O(h**5)), falling back
+# to a parabola through 3 when a contact boundary (kink of f) lies in the stencil.
+PEAK_HALF_WIDTHS = (2, 1)
+# Number of largest discrete local maxima of |load| refined: another peak can
+# only overtake the sample maximum if it is nearly tied with it.
+PEAK_CANDIDATES = 3
+
+
+# ----------------------------------------------------------------- validation
+def _scalar(name, value, rel=">"):
+    """``float(value)``; ValueError unless finite and ``rel`` 0 (">", ">=" or None)."""
+    v = float(value)
+    if not np.isfinite(v) or (rel == ">" and v <= 0) or (rel == ">=" and v < 0):
+        cond = f"{rel} 0 and finite" if rel else "finite"
+        raise ValueError(f"{name} must be {cond}, got {value!r}")
+    return v
+
+
+def _finite_array(name, x, shape=None):
+    """Return ``x`` as a float array; raise ValueError on wrong shape or non-finite."""
+    a = np.asarray(x, dtype=float)
+    if shape is not None and a.shape != shape:
+        raise ValueError(f"{name} must have shape {shape} like tau, got {a.shape}")
+    bad = np.flatnonzero(~np.isfinite(a))
+    if bad.size:
+        raise ValueError(f"{name} must be finite; {name}[{bad[0]}] = {a.flat[bad[0]]}")
+    return a
+
+
+def _samples(tau, lam, dlam):
+    """Validate and return the sample arrays, each of shape (N,), N >= 3."""
+    t = np.asarray(tau, dtype=float)
+    if t.ndim != 1 or t.size < 3:
+        raise ValueError(f"tau must be 1-D with N >= 3 samples, got shape {t.shape}")
+    t = _finite_array("tau", t)
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if bad.size:
+        i = bad[0] + 1
+        raise ValueError(f"tau must be strictly increasing; tau[{i}] = {t[i]} <= "
+                         f"tau[{i - 1}] = {t[i - 1]}")
+    return t, _finite_array("lam", lam, t.shape), _finite_array("dlam", dlam, t.shape)
+
+
+def _grazing_tol(value):
+    g = float(value)
+    if not (0.0 <= g < 1.0):  # >= 1 would make the two grazing bands overlap
+        raise ValueError(f"grazing_tol must be in [0, 1), got {value!r}")
+    return g
+
+
+def _period(value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+        raise ValueError(f"period must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+# ------------------------------------------------------- Hermite interpolant
+def _hermite(tau, lam, dlam, level=0.0):
+    """Steps ``h`` (N-1,) and power-basis coefficients ``c`` (4, N-1) of
+
+    .. math:: g_i(s) = p_i(s) - \\text{level} = c_0 + c_1 s + c_2 s^2 + c_3 s^3,
+       \\quad s = (\\tau - \\tau_i)/h_i \\in [0, 1],
+
+    :math:`p_i` the cubic Hermite interpolant of lam, dlam on interval i.
+    """
+    h = np.diff(tau)
+    y0, y1 = lam[:-1] - level, lam[1:] - level
+    d0, d1 = h * dlam[:-1], h * dlam[1:]
+    c = np.array([y0, d0, 3 * (y1 - y0) - 2 * d0 - d1, 2 * (y0 - y1) + d0 + d1])
+    return h, c
+
+
+def _cubic(c, s):
+    return c[0] + s * (c[1] + s * (c[2] + s * c[3]))
+
+
+def _dcubic(c, s):
+    return c[1] + s * (2 * c[2] + s * 3 * c[3])
+
+
+def _critical_points(c):
+    """Zeros of :math:`g'(s)` inside (0, 1); shape (2, M), NaN where absent."""
+    qa, qb, qc = 3 * c[3], 2 * c[2], c[1]
+    with np.errstate(all="ignore"):
+        disc = qb * qb - 4 * qa * qc
+        q = -0.5 * (qb + np.where(qb >= 0, 1.0, -1.0) * np.sqrt(disc))
+        r = np.array([q / qa, qc / q])  # numerically stable pair of roots
+        r[:, disc < 0] = np.nan
+        r[~((r > 0) & (r < 1))] = np.nan
+    return r
+
+
+def _monotone_pieces(c):
+    """Interval index and ends ``sa, sb`` (shapes (3M,)) of the monotone pieces
+    of each interval; a missing critical point gives a zero-length piece at s=1."""
+    m = c.shape[1]
+    bp = np.column_stack([np.zeros(m), np.nan_to_num(_critical_points(c).T, nan=1.0),
+                          np.ones(m)])
+    bp.sort(axis=1)
+    return np.repeat(np.arange(m), 3), bp[:, :3].ravel(), bp[:, 1:].ravel()
+
+
+def _bracketed_root(c, lo, hi, neg_lo):
+    """Root of monotone cubics ``c`` (4, K) bracketed by ``lo, hi`` (K,), with
+    ``neg_lo`` (K,) the side of ``lo``: Newton, bisecting whenever a Newton step
+    leaves the bracket."""
+    x = 0.5 * (lo + hi)
+    for _ in range(ROOT_MAXITER):
+        g, dg = _cubic(c, x), _dcubic(c, x)
+        below = (g < 0) == neg_lo
+        lo, hi = np.where(below, x, lo), np.where(below, hi, x)
+        with np.errstate(all="ignore"):
+            xn = x - g / dg
+        bad = ~((xn > lo) & (xn < hi))
+        xn[bad] = 0.5 * (lo[bad] + hi[bad])
+        done = (np.abs(xn - x) <= ROOT_XTOL) | (g == 0)
+        x = np.where(g == 0, x, xn)
+        if done.all():
+            break
+    return x
+
+
+def _pieces_at(tau, lam, dlam, level):
+    """Monotone pieces, whether their ends are below ``level``, and crossing roots.
+
+    Interval ends use the samples themselves, so adjacent intervals agree on
+    the side of a shared sample even when it sits exactly on ``level``.
+    """
+    h, c = _hermite(tau, lam, dlam, level)
+    idx, sa, sb = _monotone_pieces(c)
+    ci = c[:, idx]
+    end = lam[1:][idx] - level
+    neg_a = np.where(sa == 0, ci[0], _cubic(ci, sa)) < 0
+    neg_b = np.where(sb == 1, end, _cubic(ci, sb)) < 0
+    cross = neg_a != neg_b
+    root = np.full(sa.shape, np.nan)
+    root[cross] = _bracketed_root(ci[:, cross], sa[cross], sb[cross], neg_a[cross])
+    return h[idx], idx, sa, sb, neg_a, neg_b, root
+
+
+def _time_below(tau, lam, dlam, level):
+    h, _, sa, sb, neg_a, neg_b, root = _pieces_at(tau, lam, dlam, level)
+    length = np.where(neg_a & neg_b, sb - sa, 0.0)
+    length = np.where(neg_a & ~neg_b, root - sa, length)
+    length = np.where(~neg_a & neg_b, sb - root, length)
+    return float(np.sum(h * length))
+
+
+def crossing_times(tau, lam, dlam, level):
+    """All instants where the Hermite interpolant of lam crosses ``level``.
+
+    Parameters
+    ----------
+    tau, lam, dlam : array_like, shape (N,), N >= 3
+        Strictly increasing times; samples of :math:`\\lambda`, :math:`\\lambda'`.
+    level : float
+
+    Returns
+    -------
+    numpy.ndarray, shape (K,)
+        Sorted crossing instants: boundary points of the set
+        :math:`\\{\\lambda < \\text{level}\\}`. Two crossings inside one sample
+        interval (interior extremum beyond the level) are both found. A
+        tangency from below touching ``level`` exactly gives a repeated instant.
+    """
+    tau, lam, dlam = _samples(tau, lam, dlam)
+    h, idx, _, _, _, _, root = _pieces_at(tau, lam, dlam, _scalar("level", level, None))
+    ok = np.isfinite(root)
+    return np.sort(tau[idx[ok]] + h[ok] * root[ok])
+
+
+def time_below(tau, lam, dlam, level):
+    """Total time with :math:`\\lambda < \\text{level}` on ``[tau[0], tau[-1]]``.
+
+    .. math:: \\sum_i h_i \\, |\\{s \\in [0,1] : p_i(s) < \\text{level}\\}|
+
+    from the interpolated crossing instants (not by counting samples);
+    parameters as in :func:`crossing_times`.
+    """
+    tau, lam, dlam = _samples(tau, lam, dlam)
+    return _time_below(tau, lam, dlam, _scalar("level", level, None))
+
+
+def time_inside(tau, lam, dlam, b):
+    """Total time with :math:`|\\lambda| < b` (teeth separated).
+
+    .. math:: t(|\\lambda| < b) = t(\\lambda < b) - t(\\lambda < -b)
+
+    Parameters as in :func:`crossing_times`; ``b`` > 0 is the half-backlash.
+    """
+    tau, lam, dlam = _samples(tau, lam, dlam)
+    b = _scalar("b", b)
+    return max(0.0, _time_below(tau, lam, dlam, b) - _time_below(tau, lam, dlam, -b))
+
+
+def _extremes(tau, lam, dlam):
+    """(min, max) of the Hermite interpolant: samples and interior critical points."""
+    _, c = _hermite(tau, lam, dlam)
+    r = _critical_points(c)
+    vals = _cubic(c[:, None, :], r)[np.isfinite(r)]
+    allv = np.concatenate([lam, vals])
+    return float(allv.min()), float(allv.max())
+
+
+# ---------------------------------------------------------------- dead zone / load
+def dead_zone(lam, b):
+    """Backlash dead-zone function, vectorised.
+
+    .. math::
+
+        f(\\lambda) = \\begin{cases} \\lambda - b & \\lambda > b \\\\
+        0 & |\\lambda| \\le b \\\\ \\lambda + b & \\lambda < -b \\end{cases}
+
+    ``lam``: array_like of any shape; returns an array of the same shape.
+    """
+    b = _scalar("b", b)
+    lam = np.asarray(lam, dtype=float)
+    return lam - np.clip(lam, -b, b)
+
+
+def _peak(tau, y, regime, i):
+    """Refined maximum of samples ``y`` (shape (N,), periodic) near index ``i``.
+
+    A quartic (else a parabola) through the stencil around ``i`` is maximised
+    on ``[t_{i-1}, t_{i+1}]``, provided the stencil lies in one contact regime.
+    """
+    n, span = tau.size - 1, tau[-1] - tau[0]
+    for w in PEAK_HALF_WIDTHS:
+        j = np.arange(i - w, i + w + 1)
+        k = j % n
+        if np.any(regime[k] != regime[k[w]]):
+            continue
+        t = tau[k] + span * (j // n) - tau[i]
+        scale = max(abs(t[0]), abs(t[-1]))
+        coef = np.polyfit(t / scale, y[k], 2 * w)
+        r = np.roots(np.polyder(coef)).real  # any real point is a safe candidate
+        r = r[(r > t[w - 1] / scale) & (r < t[w + 1] / scale)]
+        return float(max(y[i], *np.polyval(coef, r)))
+    return float(y[i])
+
+
+def _dlc(tau, lam, dlam, k, b, xi_h, f_m):
+    """Dynamic load coefficient, maximum refined between samples."""
+    f = dead_zone(lam, b)
+    load = k * f + 2.0 * xi_h * dlam
+    a = np.abs(load[:-1])  # last sample repeats the first
+    n = a.size
+    is_max = (a >= a[np.arange(-1, n - 1)]) & (a >= a[(np.arange(n) + 1) % n])
+    cand = np.flatnonzero(is_max)
+    cand = cand[np.argsort(a[cand])[::-1][:PEAK_CANDIDATES]]
+    regime = np.sign(f)
+    best = max(_peak(tau, np.sign(load[i]) * load, regime, i) if load[i] else 0.0
+               for i in cand)
+    return best / f_m
+
+
+# --------------------------------------------------------------- classification
+def impact_state(lam_min, b, grazing_tol=GRAZING_TOL):
+    """Impact state (one of :data:`IMPACT_STATES`) from the orbit minimum.
+
+    With :math:`\\epsilon = \\text{grazing\\_tol} \\cdot b`, ``grazing_tol`` in [0, 1):
+    "0*" if :math:`|\\lambda_{min} - b| \\le \\epsilon`, "1*" if
+    :math:`|\\lambda_{min} + b| \\le \\epsilon`; otherwise "0" if
+    :math:`\\lambda_{min} > b`, "1" if :math:`-b < \\lambda_{min} \\le b`,
+    "2" if :math:`\\lambda_{min} \\le -b`.
+    """
+    b = _scalar("b", b)
+    eps = _grazing_tol(grazing_tol) * b
+    m = float(lam_min)
+    if not np.isfinite(m):
+        raise ValueError(f"lam_min must be finite, got {lam_min!r}")
+    if abs(m - b) <= eps:
+        return "0*"
+    if abs(m + b) <= eps:
+        return "1*"
+    return "0" if m > b else ("1" if m > -b else "2")
+
+
+def label(impact_state, period):
+    """Label ``"I/P"`` of a periodic cell, e.g. ``"1/1"``, ``"0*/2"``.
+
+    Non-periodic cells are labelled :data:`QUASI_PERIODIC_LABEL` or
+    :data:`CHAOTIC_LABEL` elsewhere.
+    """
+    if impact_state not in IMPACT_STATES:
+        raise ValueError(f"impact_state must be one of {IMPACT_STATES}, got {impact_state!r}")
+    return f"{impact_state}/{_period(period)}"
+
+
+@dataclass(frozen=True)
+class PeriodicMetrics:
+    """Metrics of one periodic orbit (see module docstring).
+
+    Attributes: ``period`` P; ``impact_state`` ("0", "0*", "1", "1*", "2") and
+    its digit ``impact``; ``nmdc``, ``bmdc``, ``dlc``; refined ``lam_min``,
+    ``lam_max``; ``label`` "I/P".
+    """
+
+    period: int
+    impact_state: str
+    impact: int
+    nmdc: float
+    bmdc: float
+    dlc: float
+    lam_min: float
+    lam_max: float
+    label: str
+
+    def to_dict(self):
+        """Plain-python (JSON-friendly) dict of the fields."""
+        return {key: (v.item() if isinstance(v, np.generic) else v)
+                for key, v in asdict(self).items()}
+
+
+def _stiffness(k, shape):
+    if k is None:
+        return 1.0
+    if np.ndim(k) == 0:
+        return _scalar("k", k, None)
+    return _finite_array("k", k, shape)
+
+
+def periodic_metrics(tau, lam, dlam, *, b, f_m, xi_h, k=None, period=1, omega=None,
+                     grazing_tol=GRAZING_TOL):
+    """Impact state, duty coefficients and load of one periodic orbit.
+
+    Parameters
+    ----------
+    tau, lam, dlam : array_like, shape (N,), N >= 3
+        Strictly increasing (not necessarily uniform) times covering exactly
+        one period ``[tau0, tau0 + P T]``; ``lam`` and ``dlam`` =
+        :math:`\\lambda, \\lambda'`. First and last samples are the same orbit point.
+    b : float, > 0
+        Half-backlash.
+    f_m : float, > 0
+        Mean load used to normalise dlc.
+    xi_h : float, >= 0
+        Mesh damping ratio.
+    k : None, float or array_like of shape (N,), optional
+        Mesh stiffness :math:`k(\\tau)`; None means 1.
+    period : int, >= 1
+        Number P of excitation periods in the orbit.
+    omega : float, optional
+        Excitation frequency; if given, ``tau[-1] - tau[0]`` must equal
+        :math:`2 \\pi P/\\omega` to a relative :data:`SPAN_RTOL`.
+    grazing_tol : float in [0, 1), optional
+
+    Returns
+    -------
+    PeriodicMetrics
+    """
+    tau, lam, dlam = _samples(tau, lam, dlam)
+    b, f_m = _scalar("b", b), _scalar("f_m", f_m)
+    xi_h = _scalar("xi_h", xi_h, ">=")
+    period, grazing_tol = _period(period), _grazing_tol(grazing_tol)
+    kk = _stiffness(k, tau.shape)
+    span = tau[-1] - tau[0]
+    if omega is not None:
+        expected = period * 2 * np.pi / _scalar("omega", omega)
+        if abs(span - expected) > SPAN_RTOL * expected:
+            raise ValueError(f"omega={omega!r}: span tau[-1] - tau[0] = {span!r} differs "
+                             f"from period*2*pi/omega = {expected!r}")
+    lam_min, lam_max = _extremes(tau, lam, dlam)
+    t_plus, t_minus = _time_below(tau, lam, dlam, b), _time_below(tau, lam, dlam, -b)
+    state = impact_state(lam_min, b, grazing_tol)
+    return PeriodicMetrics(
+        period=period, impact_state=state, impact=int(state[0]),
+        nmdc=max(0.0, t_plus - t_minus) / float(span), bmdc=t_minus / float(span),
+        dlc=float(_dlc(tau, lam, dlam, kk, b, xi_h, f_m)),
+        lam_min=lam_min, lam_max=lam_max, label=label(state, period))

@@ -1,0 +1,7 @@
+"""Time-domain simulation: the switching DOP853 integrator and the brute-force sweep."""
+from .backend import get_backend, numba_available, set_backend
+from .integrate import (Flow, IntegrationError, IntegratorOptions, Trajectory, simulate,
+                        static_state)
+
+__all__ = ["Flow", "IntegrationError", "IntegratorOptions", "Trajectory", "get_backend",
+           "numba_available", "set_backend", "simulate", "static_state"]

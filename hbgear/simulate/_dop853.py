@@ -1,0 +1,558 @@
+"""DOP853 with exact switching at the dead-zone boundaries: the compiled kernel.
+
+Written in the subset of Python that numba compiles; :mod:`hbgear.simulate.backend`
+jits it.  The method is Dormand and Prince's 8(5,3) pair with its 7th-order
+dense output (Hairer, Norsett and Wanner, *Solving ODEs I*, II.5; coefficients
+from ``scipy.integrate._ivp.dop853_coefficients``), with the step control of
+``scipy.integrate.DOP853``.
+
+Switching.  Every dead zone is integrated with its region *frozen*
+(``r = +1``: ``u - b``; ``r = 0``: ``0``; ``r = -1``: ``u + b``), so the vector field
+inside a step is smooth and the method keeps its order.  After each accepted
+step a cubic Hermite interpolant of ``u = w . q`` (from ``u`` and ``u' = w . q'``
+at both ends) flags a boundary crossing, the dense output locates the crossing
+instant by bracketing root finding, the state there is taken from the dense
+output, the region switches and the integration restarts.  The vector field is
+continuous across ``u = +-b``, so no saltation is needed for the variational
+columns.
+
+State layout: ``y = [q, q', dq_1, dq'_1, ..., dq_ncol, dq'_ncol]``: the state
+followed by ``ncol`` tangent vectors propagated by the Jacobian.
+"""
+import math
+
+import numpy as np
+from scipy.integrate._ivp import dop853_coefficients as _coef
+
+N_STAGES = _coef.N_STAGES                      # 12 stages of the 8th-order step
+RK_A = np.ascontiguousarray(_coef.A[:N_STAGES, :N_STAGES])
+RK_B = np.ascontiguousarray(_coef.B)
+RK_C = np.ascontiguousarray(_coef.C[:N_STAGES])
+RK_E3 = np.ascontiguousarray(_coef.E3)
+RK_E5 = np.ascontiguousarray(_coef.E5)
+RK_D = np.ascontiguousarray(_coef.D)
+RK_A_EXTRA = np.ascontiguousarray(_coef.A[N_STAGES + 1:])
+RK_C_EXTRA = np.ascontiguousarray(_coef.C[N_STAGES + 1:])
+N_EXTENDED = _coef.N_STAGES_EXTENDED           # 16 with the dense-output stages
+INTERP_POWER = _coef.INTERPOLATOR_POWER        # 7
+
+SAFETY = 0.9          # step-size safety factor (as scipy's DOP853)
+MIN_FACTOR = 0.2      # largest decrease of the step in one rejection
+MAX_FACTOR = 10.0     # largest increase after an accepted step
+ERROR_EXPONENT = -1.0 / 8.0   # 1 / (error estimator order + 1)
+ROOT_ITER = 60        # bisection/secant iterations that locate a crossing
+EDGE_TOL = 1e-12      # relative tolerance below which a boundary touch is no crossing
+
+STATUS_OK = 0
+STATUS_MAX_STEPS = 1
+STATUS_STEP_TOO_SMALL = 2
+STATUS_NONFINITE = 3
+
+KIND_DEADZONE = 0
+KIND_CUBIC = 1
+KIND_LINEAR = 2
+
+
+# Layout of the packed system: one float array ``P`` and one int array ``I``
+# (two arguments instead of fifteen: numba reference-counts every array it
+# unpacks from a tuple, which cost more than the arithmetic of a call).
+I_N, I_NE, I_NS, I_L, I_NF, I_LM = 0, 1, 2, 3, 4, 5
+I_OA, I_OB, I_OW, I_OGAP, I_OMMEAN, I_OMC, I_OMS, I_OFMEAN, I_OFC, I_OFS, I_OWORK, I_OMEGA = range(6, 18)
+I_KINDS, I_ESW, I_MORD, I_FORD, I_REG = range(18, 23)
+I_HEADER = 23
+
+
+def rhs(t, y, out, P, I, ncol):
+    """``y' = F(t, y)`` for the first-order form, with the frozen regions in ``I``.
+
+    ``out`` is overwritten (state part and tangent part).
+    """
+    n = I[I_N]
+    ne = I[I_NE]
+    L = I[I_L]
+    nf = I[I_NF]
+    lm = I[I_LM]
+    n2 = 2 * n
+    oA = I[I_OA]
+    oB = I[I_OB]
+    oW = I[I_OW]
+    ow = I[I_OWORK]
+    omega = P[I[I_OMEGA]]
+    # cos(l w t), sin(l w t) for l = 0..L by the angle-addition recurrence
+    c1 = math.cos(omega * t)
+    s1 = math.sin(omega * t)
+    P[ow] = 1.0
+    P[ow + L + 1] = 0.0
+    for l in range(1, L + 1):
+        P[ow + l] = P[ow + l - 1] * c1 - P[ow + L + l] * s1
+        P[ow + L + 1 + l] = P[ow + L + l] * c1 + P[ow + l - 1] * s1
+    ofm = I[I_OFMEAN]
+    for i in range(n):
+        out[i] = y[n + i]
+        acc = P[ofm + i]
+        row = oA + i * n2
+        for j in range(n2):
+            acc += P[row + j] * y[j]
+        out[n + i] = acc
+    ofc = I[I_OFC]
+    ofs = I[I_OFS]
+    oford = I[I_FORD]
+    for l in range(nf):
+        o = I[oford + l]
+        c = P[ow + o]
+        sn = P[ow + L + 1 + o]
+        for i in range(n):
+            out[n + i] += P[ofc + l * n + i] * c + P[ofs + l * n + i] * sn
+    for c in range(ncol):
+        base = n2 * (c + 1)
+        for i in range(n):
+            out[base + i] = y[base + n + i]
+            acc = 0.0
+            row = oA + i * n2
+            for j in range(n2):
+                acc += P[row + j] * y[base + j]
+            out[base + n + i] = acc
+    okind = I[I_KINDS]
+    oesw = I[I_ESW]
+    omord = I[I_MORD]
+    oreg = I[I_REG]
+    ogap = I[I_OGAP]
+    omm = I[I_OMMEAN]
+    omc = I[I_OMC]
+    oms = I[I_OMS]
+    for e in range(ne):
+        u = 0.0
+        for j in range(n):
+            u += P[oW + e * n + j] * y[j]
+        m = P[omm + e]
+        for l in range(lm):
+            o = I[omord + e * lm + l]
+            if o > 0:
+                m += P[omc + e * lm + l] * P[ow + o] + P[oms + e * lm + l] * P[ow + L + 1 + o]
+        kind = I[okind + e]
+        if kind == KIND_DEADZONE:
+            sw = I[oesw + e]
+            r = I[oreg + sw]
+            gap = P[ogap + sw]
+            g = (u - gap) if r == 1 else ((u + gap) if r == -1 else 0.0)
+            dg = 1.0 if r != 0 else 0.0
+        elif kind == KIND_CUBIC:
+            g = u * u * u
+            dg = 3.0 * u * u
+        else:
+            g = u
+            dg = 1.0
+        mg = m * g
+        for i in range(n):
+            out[n + i] -= P[oB + e * n + i] * mg
+        if ncol > 0 and dg != 0.0:
+            mdg = m * dg
+            for c in range(ncol):
+                base = n2 * (c + 1)
+                du = 0.0
+                for j in range(n):
+                    du += P[oW + e * n + j] * y[base + j]
+                for i in range(n):
+                    out[base + n + i] -= P[oB + e * n + i] * mdg * du
+
+
+def full_rhs(t, y, out, P, I, ncol):
+    rhs(t, y, out, P, I, ncol)
+
+
+def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp):
+    """One DOP853 step from ``(t, y)`` with ``f = F(t, y)``; fills ``K`` (its row
+    ``N_STAGES`` is ``F(t + h, ynew)``) and ``ynew``."""
+    m = y.shape[0]
+    for i in range(m):
+        K[0, i] = f[i]
+    for s in range(1, N_STAGES):
+        for i in range(m):
+            acc = 0.0
+            for j in range(s):
+                acc += RK_A[s, j] * K[j, i]
+            tmp[i] = y[i] + h * acc
+        full_rhs(t + RK_C[s] * h, tmp, K[s], P, I, ncol)
+    for i in range(m):
+        acc = 0.0
+        for j in range(N_STAGES):
+            acc += RK_B[j] * K[j, i]
+        ynew[i] = y[i] + h * acc
+    full_rhs(t + h, ynew, K[N_STAGES], P, I, ncol)
+
+
+def error_norm(y, ynew, K, h, rtol, atol):
+    m = y.shape[0]
+    e5 = 0.0
+    e3 = 0.0
+    for i in range(m):
+        sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
+        a5 = 0.0
+        a3 = 0.0
+        for j in range(N_STAGES + 1):
+            a5 += RK_E5[j] * K[j, i]
+            a3 += RK_E3[j] * K[j, i]
+        e5 += (a5 / sc) ** 2
+        e3 += (a3 / sc) ** 2
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * m)
+
+
+def dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp):
+    """The 7 polynomial coefficients of the dense output of the last step."""
+    m = y.shape[0]
+    for s in range(N_STAGES + 1, N_EXTENDED):
+        for i in range(m):
+            acc = 0.0
+            for j in range(s):
+                acc += RK_A_EXTRA[s - N_STAGES - 1, j] * K[j, i]
+            tmp[i] = y[i] + h * acc
+        full_rhs(t + RK_C_EXTRA[s - N_STAGES - 1] * h, tmp, K[s], P, I, ncol)
+    for i in range(m):
+        dy = ynew[i] - y[i]
+        Fd[0, i] = dy
+        Fd[1, i] = h * K[0, i] - dy
+        Fd[2, i] = 2.0 * dy - h * (K[N_STAGES, i] + K[0, i])
+        for r in range(INTERP_POWER - 3):
+            acc = 0.0
+            for j in range(N_EXTENDED):
+                acc += RK_D[r, j] * K[j, i]
+            Fd[3 + r, i] = h * acc
+
+
+def dense_eval(theta, y, Fd, out):
+    """State at ``t + theta h`` from the dense output."""
+    m = y.shape[0]
+    for i in range(m):
+        acc = 0.0
+        for k in range(INTERP_POWER - 1, -1, -1):
+            acc += Fd[k, i]
+            if (INTERP_POWER - 1 - k) % 2 == 0:
+                acc *= theta
+            else:
+                acc *= 1.0 - theta
+        out[i] = acc + y[i]
+
+
+def dense_dot(theta, y, Fd, w, offset):
+    """``w . y[offset:offset+len(w)]`` at ``t + theta h`` from the dense output."""
+    total = 0.0
+    for j in range(w.shape[0]):
+        i = offset + j
+        if w[j] == 0.0:
+            continue
+        acc = 0.0
+        for k in range(INTERP_POWER - 1, -1, -1):
+            acc += Fd[k, i]
+            if (INTERP_POWER - 1 - k) % 2 == 0:
+                acc *= theta
+            else:
+                acc *= 1.0 - theta
+        total += w[j] * (acc + y[i])
+    return total
+
+
+def hermite(theta, p0, p1, d0, d1):
+    """Cubic Hermite on [0, 1] with values p0, p1 and (scaled) slopes d0, d1."""
+    t2 = theta * theta
+    t3 = t2 * theta
+    return ((2 * t3 - 3 * t2 + 1) * p0 + (t3 - 2 * t2 + theta) * d0
+            + (-2 * t3 + 3 * t2) * p1 + (t3 - t2) * d1)
+
+
+def hermite_extremum_thetas(p0, p1, d0, d1, out):
+    """Interior roots in (0, 1) of the Hermite cubic's derivative; returns their count."""
+    # p'(theta) = a theta^2 + b theta + c
+    a = 6 * p0 + 3 * d0 - 6 * p1 + 3 * d1
+    b = -6 * p0 - 4 * d0 + 6 * p1 - 2 * d1
+    c = d0
+    cnt = 0
+    if abs(a) < 1e-300:
+        if abs(b) > 1e-300:
+            r = -c / b
+            if 0.0 < r < 1.0:
+                out[cnt] = r
+                cnt += 1
+        return cnt
+    disc = b * b - 4 * a * c
+    if disc < 0:
+        return 0
+    sq = math.sqrt(disc)
+    for r in ((-b - sq) / (2 * a), (-b + sq) / (2 * a)):
+        if 0.0 < r < 1.0:
+            out[cnt] = r
+            cnt += 1
+    return cnt
+
+
+def _region_bounds(r, gap):
+    """The interval of ``u`` that region ``r`` is valid on."""
+    if r == 1:
+        return gap, np.inf
+    if r == -1:
+        return -np.inf, -gap
+    return -gap, gap
+
+
+def initial_regions(y, sw_w, sw_gap, reg):
+    """Regions from the position (ties at the boundary go by the velocity)."""
+    n = sw_w.shape[1]
+    for s in range(sw_w.shape[0]):
+        u = 0.0
+        du = 0.0
+        for j in range(n):
+            u += sw_w[s, j] * y[j]
+            du += sw_w[s, j] * y[n + j]
+        b = sw_gap[s]
+        if u > b or (u == b and du > 0):
+            reg[s] = 1
+        elif u < -b or (u == -b and du < 0):
+            reg[s] = -1
+        else:
+            reg[s] = 0
+
+
+def _first_exit(p0, p1, d0, d1, lo, hi, tol, work):
+    """Earliest theta in (0, 1] where the Hermite cubic leaves [lo - tol, hi + tol]
+    (checked at the interior extrema and the end); -1 if it stays inside."""
+    cand = 2.0
+    cnt = hermite_extremum_thetas(p0, p1, d0, d1, work)
+    for k in range(cnt):
+        v = hermite(work[k], p0, p1, d0, d1)
+        if (v < lo - tol or v > hi + tol) and work[k] < cand:
+            cand = work[k]
+    if cand > 1.0 and (p1 < lo - tol or p1 > hi + tol):
+        cand = 1.0
+    return cand if cand <= 1.0 else -1.0
+
+
+def _locate(y, Fd, w, n, level, theta_out, sign_in):
+    """Root of ``w . q(theta) - level`` in (0, theta_out] by the Illinois method
+    on the dense output; ``sign_in`` is the sign of ``w . q - level`` inside.
+    Returns the root, or -1 if the dense output does not leave the region."""
+    a = 0.0
+    fa = (dense_dot(0.0, y, Fd, w, 0) - level) * sign_in
+    b = theta_out
+    fb = (dense_dot(b, y, Fd, w, 0) - level) * sign_in
+    if fb > 0.0:
+        b = 1.0
+        fb = (dense_dot(1.0, y, Fd, w, 0) - level) * sign_in
+        if fb > 0.0:
+            return -1.0
+    if fa <= 0.0:
+        return 0.0
+    side = 0
+    for _ in range(ROOT_ITER):
+        c = (a * fb - b * fa) / (fb - fa)
+        fc_ = (dense_dot(c, y, Fd, w, 0) - level) * sign_in
+        if fc_ > 0.0:
+            a, fa = c, fc_
+            if side == -1:
+                fb *= 0.5
+            side = -1
+        else:
+            b, fb = c, fc_
+            if side == 1:
+                fa *= 0.5
+            side = 1
+        if b - a < 1e-15 or fc_ == 0.0:
+            break
+    return b
+
+
+def _extremum(y, Fd, obs, n, out_theta):
+    """Root of the dense ``q'[obs]`` in (0, 1) (it changes sign over the step)."""
+    a = 0.0
+    b = 1.0
+    va = _dense_comp(0.0, y, Fd, n + obs)
+    for _ in range(ROOT_ITER):
+        c = 0.5 * (a + b)
+        vc = _dense_comp(c, y, Fd, n + obs)
+        if (vc > 0) == (va > 0):
+            a, va = c, vc
+        else:
+            b = c
+        if b - a < 1e-13:
+            break
+    out_theta[0] = 0.5 * (a + b)
+    return _dense_comp(out_theta[0], y, Fd, obs)
+
+
+def _dense_comp(theta, y, Fd, i):
+    acc = 0.0
+    for k in range(INTERP_POWER - 1, -1, -1):
+        acc += Fd[k, i]
+        if (INTERP_POWER - 1 - k) % 2 == 0:
+            acc *= theta
+        else:
+            acc *= 1.0 - theta
+    return acc + y[i]
+
+
+def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
+              obs, ext, sw_w, sw_gap, max_steps, counters):
+    """Integrate ``y`` (in place) from ``t0`` to ``t1``, switching regions exactly.
+
+    Parameters
+    ----------
+    y : ndarray, shape (m,)
+        State (and tangent columns), overwritten with the state at ``t1``.
+    P, I : ndarray
+        The packed system (:func:`hbgear.simulate.backend.pack`); the current
+        region of each switching surface lives in ``I`` and is updated in place.
+    h : float
+        Proposed first step.
+    t_out : ndarray, shape (k,)
+        Increasing output instants in ``[t0, t1]``; ``y_out[k]`` receives the state.
+    obs : int
+        Index of the observed coordinate (``lam``); its extremes go to ``ext``.
+        ``obs < 0`` disables the tracking.
+    ext : ndarray, shape (2,)
+        Running ``[min, max]`` of ``q[obs]``, updated in place.
+    counters : ndarray of int64, shape (3,)
+        ``[steps, rejected, events]``, incremented.
+
+    Returns
+    -------
+    status : int
+    h : float
+        The step proposed for the next call.
+    """
+    m = y.shape[0]
+    n = I[I_N]
+    ns = sw_w.shape[0]
+    oreg = I[I_REG]
+    K = np.empty((N_EXTENDED, m))
+    Fd = np.empty((INTERP_POWER, m))
+    ynew = np.empty(m)
+    tmp = np.empty(m)
+    f = np.empty(m)
+    work = np.empty(4)
+    th = np.empty(1)
+    t = t0
+    iout = 0
+    while iout < t_out.shape[0] and t_out[iout] <= t0:
+        for i in range(m):
+            y_out[iout, i] = y[i]
+        iout += 1
+    if obs >= 0:
+        ext[0] = min(ext[0], y[obs])
+        ext[1] = max(ext[1], y[obs])
+    full_rhs(t, y, f, P, I, ncol)
+    steps = 0
+    while t < t1:
+        if steps >= max_steps:
+            return STATUS_MAX_STEPS, h
+        hmin = 10.0 * (np.nextafter(t, np.inf) - t)
+        h = min(h, hmax)
+        h_prop = h
+        rejected = False
+        while True:
+            if h < hmin:
+                return STATUS_STEP_TOO_SMALL, h
+            last = t + h >= t1
+            if last:
+                h = t1 - t
+            rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp)
+            err = error_norm(y, ynew, K, h, rtol, atol)
+            if not math.isfinite(err):
+                return STATUS_NONFINITE, h
+            if err < 1.0:
+                factor = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err ** ERROR_EXPONENT)
+                if rejected:
+                    factor = min(1.0, factor)
+                h_next = h * factor
+                break
+            h *= max(MIN_FACTOR, SAFETY * err ** ERROR_EXPONENT)
+            rejected = True
+            counters[1] += 1
+        steps += 1
+        counters[0] += 1
+        # Earliest exit of a switching variable from its frozen region.
+        theta_e = 2.0
+        s_e = -1
+        new_r = 0
+        dense_ready = False
+        for s in range(ns):
+            u0 = 0.0
+            u1 = 0.0
+            du0 = 0.0
+            du1 = 0.0
+            for j in range(n):
+                u0 += sw_w[s, j] * y[j]
+                u1 += sw_w[s, j] * ynew[j]
+                du0 += sw_w[s, j] * y[n + j]
+                du1 += sw_w[s, j] * ynew[n + j]
+            lo, hi = _region_bounds(I[oreg + s], sw_gap[s])
+            tol = EDGE_TOL * (1.0 + sw_gap[s])
+            cand = _first_exit(u0, u1, h * du0, h * du1, lo, hi, tol, work)
+            if cand < 0.0:
+                continue
+            if not dense_ready:
+                dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp)
+                dense_ready = True
+            # which boundary: the one the cubic violates at cand
+            v = hermite(cand, u0, u1, h * du0, h * du1)
+            if v > hi:
+                level, sign_in = hi, -1.0
+            else:
+                level, sign_in = lo, 1.0
+            root = _locate(y, Fd, sw_w[s], n, level, cand, sign_in)
+            if root >= 0.0 and root < theta_e:
+                theta_e = root
+                s_e = s
+                if I[oreg + s] != 0:
+                    new_r = 0
+                else:
+                    new_r = 1 if sign_in < 0 else -1
+        theta_end = theta_e if s_e >= 0 else 1.0
+        t_end = t + theta_end * h if (s_e >= 0 or not last) else t1
+        # outputs inside the (possibly shortened) step
+        while iout < t_out.shape[0] and t_out[iout] <= t_end:
+            if t_out[iout] == t_end and s_e < 0:
+                for i in range(m):
+                    y_out[iout, i] = ynew[i]
+            else:
+                if not dense_ready:
+                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp)
+                    dense_ready = True
+                dense_eval((t_out[iout] - t) / h, y, Fd, tmp)
+                for i in range(m):
+                    y_out[iout, i] = tmp[i]
+            iout += 1
+        if obs >= 0:
+            v0 = y[n + obs]
+            if s_e >= 0:
+                if not dense_ready:
+                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp)
+                    dense_ready = True
+                v1 = _dense_comp(theta_end, y, Fd, n + obs)
+            else:
+                v1 = ynew[n + obs]
+            if (v0 > 0.0) != (v1 > 0.0) and v0 != 0.0:
+                if not dense_ready:
+                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp)
+                    dense_ready = True
+                lam_x = _extremum(y, Fd, obs, n, th)
+                if th[0] <= theta_end:
+                    ext[0] = min(ext[0], lam_x)
+                    ext[1] = max(ext[1], lam_x)
+        if s_e >= 0:
+            dense_eval(theta_e, y, Fd, tmp)
+            for i in range(m):
+                y[i] = tmp[i]
+            I[oreg + s_e] = new_r
+            counters[2] += 1
+            t = t_end
+            h = max(h_next, hmin * 2)
+        else:
+            for i in range(m):
+                y[i] = ynew[i]
+            t = t_end
+            h = h_next
+        if obs >= 0:
+            ext[0] = min(ext[0], y[obs])
+            ext[1] = max(ext[1], y[obs])
+        full_rhs(t, y, f, P, I, ncol)
+    return STATUS_OK, max(h, h_prop) if steps > 0 else h

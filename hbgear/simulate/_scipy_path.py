@@ -1,0 +1,128 @@
+"""The fallback integration path: ``scipy.integrate.solve_ivp`` (DOP853) with
+terminal events at the dead-zone boundaries.
+
+It reads the same packed arrays as the compiled kernel
+(:func:`hbgear.simulate.backend.pack`) and freezes the regions the same way,
+so the two paths agree to the integration tolerance.  It is an independent
+implementation of the stepping and of the event location, which is what the
+tests compare the kernel against.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ._dop853 import KIND_CUBIC, KIND_DEADZONE, STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK
+
+MAX_RESTARTS = 10 ** 6   # bound on event restarts in one call, against a chattering loop
+
+
+def _make_rhs(d, ncol):
+    A, Bm, W, kinds, esw, gaps = d["A"], d["Bm"], d["W"], d["kinds"], d["esw"], d["gaps"]
+    mmean, mc, ms, mord = d["mmean"], d["mc"], d["ms"], d["mord"]
+    fmean, ford, fc, fs, omega, reg = d["fmean"], d["ford"], d["fc"], d["fs"], d["omega"], d["reg"]
+    n = A.shape[0]
+    n2 = 2 * n
+    dz = kinds == KIND_DEADZONE
+    cubic = kinds == KIND_CUBIC
+    r = reg[esw[dz]].copy()   # regions are frozen for the life of this function
+    shift = np.where(r == 1, -gaps[esw[dz]], np.where(r == -1, gaps[esw[dz]], 0.0))
+    slope_dz = np.abs(r).astype(float)
+
+    def fun(t, y):
+        out = np.empty_like(y)
+        q = y[:n2]
+        out[:n] = q[n:]
+        acc = A @ q + fmean
+        if ford.size:
+            ph = ford * omega * t
+            acc += np.cos(ph) @ fc + np.sin(ph) @ fs
+        ph = mord * omega * t
+        m = mmean + np.sum(np.where(mord > 0, mc * np.cos(ph) + ms * np.sin(ph), 0.0), axis=1)
+        u = W @ q[:n]
+        g = np.where(cubic, u ** 3, u)
+        dg = np.where(cubic, 3 * u ** 2, 1.0)
+        g[dz] = slope_dz * (u[dz] + shift)
+        dg[dz] = slope_dz
+        acc -= (m * g) @ Bm
+        out[n:n2] = acc
+        if ncol:
+            T = y[n2:].reshape(ncol, n2).T
+            dT = np.empty_like(T)
+            dT[:n] = T[n:]
+            dT[n:] = A @ T - Bm.T @ ((m * dg)[:, None] * (W @ T[:n]))
+            out[n2:] = dT.T.ravel()
+        return out
+
+    return fun
+
+
+def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
+              obs, ext, sw_w, sw_gap, max_steps, counters):
+    """Same contract as :func:`hbgear.simulate._dop853.integrate` (``y`` is
+    overwritten with the final state)."""
+    from .backend import unpack
+
+    status, h, y_end = _integrate(unpack(P, I), y.copy(), t0, t1, ncol, rtol, atol, h, hmax, t_out,
+                                  y_out, obs, ext, sw_w, sw_gap, max_steps, counters)
+    y[:] = y_end
+    return status, h
+
+
+def _integrate(d, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
+               obs, ext, sw_w, sw_gap, max_steps, counters):
+    n = d["n"]
+    reg = d["reg"]
+    t = t0
+    k = 0
+    while k < t_out.size and t_out[k] <= t0:
+        y_out[k] = y
+        k += 1
+    if obs >= 0:
+        ext[0] = min(ext[0], y[obs])
+        ext[1] = max(ext[1], y[obs])
+    for _ in range(MAX_RESTARTS):
+        if t >= t1:
+            return STATUS_OK, h, y
+        events, targets = [], []
+        for s in range(sw_w.shape[0]):
+            w, b = sw_w[s], sw_gap[s]
+            bounds = {1: [(b, -1, 0)], -1: [(-b, 1, 0)], 0: [(b, 1, 1), (-b, -1, -1)]}[int(reg[s])]
+            for level, direction, new_r in bounds:
+                ev = (lambda tt, yy, w=w, level=level: w @ yy[:n] - level)
+                ev.terminal = True
+                ev.direction = direction
+                events.append(ev)
+                targets.append((s, new_r))
+        if obs >= 0:
+            ext_ev = (lambda tt, yy: yy[n + obs])
+            ext_ev.terminal = False
+            events.append(ext_ev)
+        sel = t_out[(t_out > t) & (t_out <= t1)]
+        sol = solve_ivp(_make_rhs(d, ncol), (t, t1), y, method="DOP853", rtol=rtol,
+                        atol=atol, max_step=hmax, first_step=min(h, t1 - t), events=events,
+                        dense_output=True)
+        counters[0] += sol.t.size - 1
+        if sol.status == -1:
+            return STATUS_NONFINITE, h, y
+        t_end = sol.t[-1]
+        for tt in sel[sel <= t_end]:
+            y_out[k] = sol.sol(tt) if tt != t_end else sol.y[:, -1]
+            k += 1
+        if obs >= 0:
+            lam = [sol.y[obs, -1]] + [float(v[obs]) for v in sol.y_events[-1]]
+            ext[0] = min(ext[0], min(lam))
+            ext[1] = max(ext[1], max(lam))
+        y = sol.y[:, -1].copy()
+        if sol.status == 1:
+            hit = [i for i in range(len(targets)) if sol.t_events[i].size]
+            s, new_r = targets[hit[0]]
+            reg[s] = new_r
+            counters[2] += 1
+            y = sol.y_events[hit[0]][0].copy()
+        if len(sol.t) > 1:
+            h = max(sol.t[-1] - sol.t[-2], 1e-8)
+        t = t_end
+        if counters[0] > max_steps:
+            return STATUS_MAX_STEPS, h, y
+    return STATUS_MAX_STEPS, h, y

@@ -1,0 +1,159 @@
+"""Choice of the integration path: the numba-compiled DOP853 kernel, or the
+scipy fallback.
+
+The compiled path needs the optional extra ``fast`` (numba).  Setting the
+environment variable ``HBGEAR_NO_NUMBA=1`` (or calling :func:`set_backend`)
+forces the fallback; both give the same answers to the tolerance asked for.
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from . import _dop853
+
+_STATE = {"backend": None, "kernel": None}
+BACKENDS = ("numba", "scipy")
+
+
+def numba_available():
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _compile():
+    import numba
+
+    jit = numba.njit(cache=True, nogil=True)
+    names = ["rhs", "full_rhs", "rk_step", "error_norm",
+             "dense_coefficients", "dense_eval", "dense_dot", "hermite",
+             "hermite_extremum_thetas", "_region_bounds", "initial_regions", "_first_exit",
+             "_locate", "_extremum", "_dense_comp", "integrate"]
+    # numba resolves globals at compile time, so the jitted versions must
+    # replace the Python ones in the module namespace before `integrate` compiles.
+    for name in names:
+        setattr(_dop853, name, jit(getattr(_dop853, name)))
+    return _dop853
+
+
+def get_backend():
+    """The active backend name, ``"numba"`` or ``"scipy"``."""
+    if _STATE["backend"] is None:
+        wanted = "scipy" if os.environ.get("HBGEAR_NO_NUMBA", "") not in ("", "0") else "numba"
+        set_backend(wanted if numba_available() else "scipy")
+    return _STATE["backend"]
+
+
+def set_backend(name):
+    """Select ``"numba"`` (compiled) or ``"scipy"`` (fallback)."""
+    if name not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {name!r}")
+    if name == "numba":
+        if not numba_available():
+            raise ValueError("backend 'numba' needs the optional extra: pip install 'hbgear[fast]'")
+        if _STATE["kernel"] is None:
+            _STATE["kernel"] = _compile()
+    _STATE["backend"] = name
+    return name
+
+
+def kernel():
+    """The compiled kernel module (compiling it on first use)."""
+    if _STATE["kernel"] is None:
+        _STATE["kernel"] = _compile()
+    return _STATE["kernel"]
+
+
+def pack(system, omega):
+    """The flat arrays the kernel reads, for ``system`` at frequency ``omega``.
+
+    The first-order form is ``q'' = A [q; q'] + Minv F(t) - Minv N m(t) g(W q)``.
+
+    Returns
+    -------
+    P : ndarray of float
+        ``A``, ``Minv N``, ``W``, gaps, modulations, forcing, trig scratch, ``omega``.
+    I : ndarray of int64
+        Sizes, offsets into ``P``, element kinds and switch indices, harmonic
+        orders, and the current region of every switching surface.
+    sw_w : ndarray, shape (ns, n)
+        One switching surface per distinct dead-zone direction and gap.
+    sw_gap : ndarray, shape (ns,)
+    """
+    k = _dop853
+    n = system.ndof
+    Minv = np.linalg.inv(system.M)
+    A = np.hstack([-Minv @ system.K, -Minv @ system.C])
+    elements = system.elements
+    ne = len(elements)
+    lm = max([len(e.modulation.harmonics) for e in elements] + [1])
+    W = np.zeros((ne, n))
+    Bm = np.zeros((ne, n))
+    kinds = np.zeros(ne, dtype=np.int64)
+    esw = np.zeros(ne, dtype=np.int64)
+    mmean = np.zeros(ne)
+    mord = np.zeros((ne, lm), dtype=np.int64)
+    mc = np.zeros((ne, lm))
+    ms = np.zeros((ne, lm))
+    switches = []
+    codes = {"deadzone": k.KIND_DEADZONE, "cubic": k.KIND_CUBIC, "linear": k.KIND_LINEAR}
+    for i, e in enumerate(elements):
+        W[i] = e.direction
+        Bm[i] = Minv @ e.vector
+        kinds[i] = codes[e.kind]
+        mmean[i] = e.modulation.mean
+        for l, (order, amp, phase) in enumerate(e.modulation.harmonics):
+            # amp cos(l w t + phase) = mc cos(l w t) + ms sin(l w t)
+            mord[i, l], mc[i, l], ms[i, l] = order, amp * np.cos(phase), -amp * np.sin(phase)
+        if e.kind == "deadzone":
+            key = (tuple(e.direction), e.gap)
+            if key not in switches:
+                switches.append(key)
+            esw[i] = switches.index(key)
+    ns = len(switches)
+    sw_w = np.array([key[0] for key in switches], dtype=float).reshape(ns, n)
+    sw_gap = np.array([key[1] for key in switches], dtype=float)
+    mean, orders, fc, fs = system.excitation(omega)
+    nf = orders.size
+    L = int(max([1] + list(orders) + list(mord.ravel())))
+    blocks = [A.ravel(), Bm.ravel(), W.ravel(), sw_gap, mmean, mc.ravel(), ms.ravel(),
+              Minv @ mean, (fc @ Minv.T).ravel(), (fs @ Minv.T).ravel(),
+              np.zeros(2 * (L + 1)), np.array([float(omega)])]
+    offsets = np.cumsum([0] + [b.size for b in blocks])[:-1]
+    P = np.concatenate(blocks)
+    ints = [kinds, esw, mord.ravel(), orders.astype(np.int64), np.zeros(ns, dtype=np.int64)]
+    header = np.zeros(k.I_HEADER, dtype=np.int64)
+    header[[k.I_N, k.I_NE, k.I_NS, k.I_L, k.I_NF, k.I_LM]] = n, ne, ns, L, nf, lm
+    header[k.I_OA:k.I_OMEGA + 1] = offsets
+    int_offsets = k.I_HEADER + np.cumsum([0] + [b.size for b in ints])[:-1]
+    header[k.I_KINDS:k.I_REG + 1] = int_offsets
+    I = np.concatenate([header] + ints).astype(np.int64)
+    return P, I, np.ascontiguousarray(sw_w), sw_gap
+
+
+def unpack(P, I):
+    """The named arrays of a packed system (for the scipy path and for tests)."""
+    k = _dop853
+    n, ne, ns, L, nf, lm = (int(I[j]) for j in (k.I_N, k.I_NE, k.I_NS, k.I_L, k.I_NF, k.I_LM))
+
+    def block(j, size, shape):
+        o = int(I[j])
+        return P[o:o + size].reshape(shape)
+
+    def iblock(j, size, shape):
+        o = int(I[j])
+        return I[o:o + size].reshape(shape)
+
+    return dict(
+        A=block(k.I_OA, 2 * n * n, (n, 2 * n)), Bm=block(k.I_OB, ne * n, (ne, n)),
+        W=block(k.I_OW, ne * n, (ne, n)), gaps=block(k.I_OGAP, ns, (ns,)),
+        mmean=block(k.I_OMMEAN, ne, (ne,)), mc=block(k.I_OMC, ne * lm, (ne, lm)),
+        ms=block(k.I_OMS, ne * lm, (ne, lm)), fmean=block(k.I_OFMEAN, n, (n,)),
+        fc=block(k.I_OFC, nf * n, (nf, n)), fs=block(k.I_OFS, nf * n, (nf, n)),
+        omega=float(P[int(I[k.I_OMEGA])]), kinds=iblock(k.I_KINDS, ne, (ne,)),
+        esw=iblock(k.I_ESW, ne, (ne,)), mord=iblock(k.I_MORD, ne * lm, (ne, lm)),
+        ford=iblock(k.I_FORD, nf, (nf,)), reg=iblock(k.I_REG, ns, (ns,)), n=n)

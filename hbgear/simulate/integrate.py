@@ -1,0 +1,262 @@
+"""Time-domain simulation of a :class:`~hbgear.model.system.System`.
+
+The first-order form ``x = [q, q']`` is integrated by DOP853 with the
+dead-zone switching instants located exactly (see :mod:`hbgear.simulate._dop853`),
+on the compiled path when numba is installed and through ``solve_ivp``
+otherwise (:mod:`hbgear.simulate.backend`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..model.params import check_omega
+from . import _scipy_path, backend
+from ._dop853 import (STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK, STATUS_STEP_TOO_SMALL,
+                      initial_regions)
+
+DEFAULT_RTOL = 1e-10       # gives ~1e-8 global accuracy over hundreds of periods (BENCHMARKS.md)
+DEFAULT_ATOL = 1e-12
+MAX_STEP_FRACTION = 0.125  # at most T/8 per step, so that the cubic test sees every crossing
+MAX_STEPS_PER_PERIOD = 100_000  # a runaway guard, far above the ~30 steps a period takes
+
+STATUS_MESSAGES = {
+    STATUS_OK: "integration finished",
+    STATUS_MAX_STEPS: "too many steps (the solution may be unbounded)",
+    STATUS_STEP_TOO_SMALL: "step size fell below the floating-point resolution",
+    STATUS_NONFINITE: "the solution became non-finite",
+}
+
+
+class IntegrationError(RuntimeError):
+    """Raised when an integration fails; ``status`` holds the kernel's code."""
+
+    def __init__(self, status, t):
+        super().__init__(f"{STATUS_MESSAGES.get(status, 'failed')} at tau = {t:.6g}")
+        self.status = status
+
+
+@dataclass(frozen=True)
+class IntegratorOptions:
+    """Tolerances and limits of the time integrator.
+
+    Parameters
+    ----------
+    rtol, atol : float
+        Local error tolerances of DOP853.
+    max_step_fraction : float
+        Largest step as a fraction of the excitation period.
+    backend : {"numba", "scipy"} or None
+        ``None`` takes the active backend (:func:`hbgear.simulate.backend.get_backend`).
+    """
+
+    rtol: float = DEFAULT_RTOL
+    atol: float = DEFAULT_ATOL
+    max_step_fraction: float = MAX_STEP_FRACTION
+    backend: str | None = None
+
+    def __post_init__(self):
+        for name in ("rtol", "atol", "max_step_fraction"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be finite and > 0, got {v!r}")
+        if self.rtol < 1e-14:
+            raise ValueError(f"rtol must be >= 1e-14 (below machine resolution), got {self.rtol!r}")
+        if self.backend is not None and self.backend not in backend.BACKENDS:
+            raise ValueError(f"backend must be one of {backend.BACKENDS} or None, got {self.backend!r}")
+
+
+class Flow:
+    """The flow of ``system`` at frequency ``omega``, advanced segment by segment.
+
+    It keeps the dead-zone regions and the step size between calls, so a long
+    run split into periods costs no more than one call.
+
+    Parameters
+    ----------
+    system : System
+    omega : float
+    options : IntegratorOptions
+    ncol : int
+        Number of tangent vectors integrated alongside the state (variational
+        equations); 0 for the state only.
+    """
+
+    def __init__(self, system, omega, options=None, ncol=0):
+        self.system = system
+        self.omega = check_omega(omega)
+        self.options = options or IntegratorOptions()
+        self.period = 2 * math.pi / self.omega
+        self.ncol = int(ncol)
+        self.P, self.I, self.sw_w, self.sw_gap = backend.pack(system, self.omega)
+        self.regions = backend.unpack(self.P, self.I)["reg"]  # a view into I
+        self.backend = self.options.backend or backend.get_backend()
+        if self.backend == "numba":
+            self._integrate = backend.kernel().integrate
+        else:
+            self._integrate = _scipy_path.integrate
+        self.n = system.ndof
+        self.obs = system.mesh.dof if system.mesh is not None else 0
+        self.h = self.period / 50
+        self.counters = np.zeros(3, dtype=np.int64)
+        self._fresh = True
+
+    @property
+    def size(self):
+        return 2 * self.n * (1 + self.ncol)
+
+    def reset(self, y):
+        """Take the regions from state ``y`` (call after setting a new state by hand)."""
+        initial_regions(np.asarray(y, dtype=float), self.sw_w, self.sw_gap, self.regions)
+        self._fresh = False
+
+    def advance(self, y, t0, t1, t_out=None, extremes=None):
+        """Integrate ``y`` from ``t0`` to ``t1``.
+
+        Parameters
+        ----------
+        y : array_like, shape (m,)
+            State (plus tangent columns when ``ncol > 0``).
+        t_out : array_like, shape (k,), optional
+            Output instants in ``[t0, t1]``.
+        extremes : ndarray, shape (2,), optional
+            Running ``[min, max]`` of ``lam``, updated in place.
+
+        Returns
+        -------
+        y1 : ndarray, shape (m,)
+        y_out : ndarray, shape (k, m)
+        """
+        y = np.array(y, dtype=float)
+        if y.shape != (self.size,):
+            raise ValueError(f"state must have shape ({self.size},), got {y.shape}")
+        if not np.all(np.isfinite(y)):
+            raise ValueError("state must be finite")
+        if self._fresh:
+            self.reset(y)
+        t_out = np.zeros(0) if t_out is None else np.ascontiguousarray(t_out, dtype=float)
+        y_out = np.zeros((t_out.size, y.size))
+        track = extremes is not None
+        ext = extremes if track else np.array([np.inf, -np.inf])
+        opts = self.options
+        max_steps = int(MAX_STEPS_PER_PERIOD * max(1.0, (t1 - t0) / self.period))
+        status, h = self._integrate(self.P, self.I, y, float(t0), float(t1), self.ncol,
+                                    opts.rtol, opts.atol, self.h,
+                                    opts.max_step_fraction * self.period, t_out, y_out,
+                                    self.obs if track else -1, ext, self.sw_w, self.sw_gap,
+                                    max_steps, self.counters)
+        if status != STATUS_OK:
+            raise IntegrationError(status, t0)
+        self.h = h
+        return y, y_out
+
+
+def static_state(system):
+    """The static equilibrium with every dead zone engaged on its positive side
+    (``u > b``), or zeros where that does not hold or the stiffness is singular.
+
+    Returns
+    -------
+    ndarray, shape (2n,)
+    """
+    n = system.ndof
+    K = system.K.copy()
+    F = system.mean_force.copy()
+    for e in system.elements:
+        if e.kind == "deadzone":
+            K = K + e.modulation.mean * np.outer(e.vector, e.direction)
+            F = F + e.modulation.mean * e.gap * e.vector
+    try:
+        q = np.linalg.solve(K, F)
+    except np.linalg.LinAlgError:
+        q = np.zeros(n)
+    if not np.all(np.isfinite(q)):
+        q = np.zeros(n)
+    return np.concatenate([q, np.zeros(n)])
+
+
+@dataclass
+class Trajectory:
+    """Samples of a simulation.
+
+    Attributes
+    ----------
+    tau : ndarray, shape (k,)
+    x : ndarray, shape (k, 2n)
+        States ``[q, q']`` at ``tau``.
+    state : ndarray, shape (2n,)
+        Final state.
+    lam_min, lam_max : float
+        Extremes of ``lam`` over the run (located between samples).
+    success : bool
+    status : int
+    message : str
+    nsteps, nevents : int
+    """
+
+    tau: np.ndarray
+    x: np.ndarray
+    state: np.ndarray
+    lam_min: float
+    lam_max: float
+    omega: float
+    success: bool = True
+    status: int = 0
+    message: str = "integration finished"
+    nsteps: int = 0
+    nevents: int = 0
+    dof_names: tuple = field(default=())
+
+    def coordinate(self, name):
+        """The samples of coordinate ``name`` (e.g. ``"lam"`` or ``"x1"``)."""
+        if name not in self.dof_names:
+            raise ValueError(f"coordinate must be one of {self.dof_names}, got {name!r}")
+        return self.x[:, self.dof_names.index(name)]
+
+
+def simulate(system, omega, x0=None, *, periods=50, t0=0.0, samples_per_period=64,
+             options=None):
+    """Integrate ``system`` at ``omega`` for ``periods`` excitation periods.
+
+    Parameters
+    ----------
+    system : System
+    omega : float
+        Excitation frequency ``Omega`` (> 0).
+    x0 : array_like, shape (2n,), optional
+        Initial state ``[q, q']``; default the static equilibrium.
+    periods : int
+        Number of periods ``T = 2 pi / Omega``.
+    samples_per_period : int
+        Uniform output samples per period (the end point is included).
+    options : IntegratorOptions, optional
+
+    Returns
+    -------
+    Trajectory
+    """
+    omega = check_omega(omega)
+    if int(periods) != periods or periods < 1:
+        raise ValueError(f"periods must be an integer >= 1, got {periods!r}")
+    if int(samples_per_period) != samples_per_period or samples_per_period < 1:
+        raise ValueError(f"samples_per_period must be an integer >= 1, got {samples_per_period!r}")
+    n = system.ndof
+    x0 = static_state(system) if x0 is None else np.asarray(x0, dtype=float)
+    if x0.shape != (2 * n,):
+        raise ValueError(f"x0 must have shape ({2 * n},), got {x0.shape}")
+    flow = Flow(system, omega, options)
+    T = flow.period
+    t1 = t0 + periods * T
+    tau = t0 + T * np.arange(periods * samples_per_period + 1) / samples_per_period
+    tau[-1] = t1
+    ext = np.array([np.inf, -np.inf])
+    try:
+        state, x = flow.advance(x0, t0, t1, tau, ext)
+        ok, status, msg = True, STATUS_OK, STATUS_MESSAGES[STATUS_OK]
+    except IntegrationError as err:
+        state, x = np.full(2 * n, np.nan), np.full((tau.size, 2 * n), np.nan)
+        ok, status, msg = False, err.status, str(err)
+    return Trajectory(tau, x, state, float(ext[0]), float(ext[1]), omega, ok, status, msg,
+                      int(flow.counters[0]), int(flow.counters[2]), system.dof_names)

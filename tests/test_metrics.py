@@ -1,0 +1,242 @@
+"""Tests of hbgear.metrics against closed forms and brute-force references."""
+import json
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from hbgear.metrics import (GRAZING_TOL, PeriodicMetrics, crossing_times, dead_zone,
+                            impact_state, label, periodic_metrics, time_below,
+                            time_inside)
+
+B = 1.0
+TWO_PI = 2 * np.pi
+
+
+def cos_orbit(m, a, n=400, phase=0.0):
+    """lam = m + a cos(tau + phase) on [0, 2 pi], n samples, endpoint included."""
+    tau = np.linspace(0.0, TWO_PI, n)
+    return tau, m + a * np.cos(tau + phase), -a * np.sin(tau + phase)
+
+
+def frac_below(m, a, c):
+    """Fraction of one period with m + a cos(tau) < c (closed form).
+
+    cos(tau) < u on (arccos u, 2 pi - arccos u), so the fraction is
+    1 - arccos(u)/pi = arccos(-u)/pi with u = (c - m)/a, clipped to [-1, 1].
+    """
+    return np.arccos(np.clip((m - c) / a, -1.0, 1.0)) / np.pi
+
+
+def brute_time_below(fun, t0, t1, level, n=200_001):
+    """Time with fun < level on [t0, t1]: brentq roots between fine-grid sign changes."""
+    t = np.linspace(t0, t1, n)
+    g = fun(t) - level
+    i = np.flatnonzero(np.sign(g[:-1]) * np.sign(g[1:]) < 0)
+    roots = [brentq(lambda x: fun(x) - level, t[j], t[j + 1], xtol=1e-15, rtol=1e-15)
+             for j in i]
+    edges = np.concatenate([[t0], roots, [t1]])
+    mids = 0.5 * (edges[:-1] + edges[1:])
+    return float(np.sum(np.diff(edges)[fun(mids) < level]))
+
+
+# ------------------------------------------------------------ duty coefficients
+@pytest.mark.parametrize("m, a, state", [(2.0, 0.5, "0"), (1.5, 1.2, "1"),
+                                         (0.3, 2.5, "2"), (0.0, 3.0, "2")])
+def test_cosine_durations_match_arccos(m, a, state):
+    tau, lam, dlam = cos_orbit(m, a)
+    res = periodic_metrics(tau, lam, dlam, b=B, f_m=1.0, xi_h=0.0, omega=1.0)
+    nmdc = frac_below(m, a, B) - frac_below(m, a, -B)
+    bmdc = frac_below(m, a, -B)
+    assert res.nmdc == pytest.approx(nmdc, abs=1e-9)
+    assert res.bmdc == pytest.approx(bmdc, abs=1e-9)
+    assert res.impact_state == state and res.label == f"{state}/1"
+    assert res.impact == int(state)
+
+
+def test_no_impact_durations_are_exactly_zero():
+    res = periodic_metrics(*cos_orbit(2.0, 0.5), b=B, f_m=1.0, xi_h=0.1)
+    assert res.nmdc == 0.0 and res.bmdc == 0.0
+
+
+def test_durations_on_nonuniform_shifted_grid():
+    rng = np.random.default_rng(0)
+    m, a, t0 = 0.3, 2.5, 0.7
+    u = np.linspace(0, 1, 400)
+    u[1:-1] += rng.uniform(-0.3, 0.3, 398) / 399
+    tau = t0 + TWO_PI * u
+    lam, dlam = m + a * np.cos(tau), -a * np.sin(tau)
+    span = tau[-1] - tau[0]
+    assert time_inside(tau, lam, dlam, B) / span == pytest.approx(
+        frac_below(m, a, B) - frac_below(m, a, -B), abs=1e-9)
+    assert time_below(tau, lam, dlam, -B) / span == pytest.approx(
+        frac_below(m, a, -B), abs=1e-9)
+
+
+def test_crossing_times_match_analytic_roots():
+    m, a = 0.3, 2.5
+    tau, lam, dlam = cos_orbit(m, a)
+    for c in (B, -B):
+        r = np.arccos((c - m) / a)
+        np.testing.assert_allclose(crossing_times(tau, lam, dlam, c),
+                                   [r, TWO_PI - r], atol=1e-9, rtol=0)
+
+
+def test_double_crossing_inside_one_interval():
+    # Hermite cubic on [0, 1]: p(s) = 1 - 2 s + 2 s^2, both ends at 1, minimum 0.5
+    tau, lam, dlam = np.array([0.0, 1.0, 2.0]), np.ones(3), np.array([-2.0, 2.0, 2.0])
+    r = 0.5 + np.array([-1, 1]) * np.sqrt(2) / 4  # roots of 2 s^2 - 2 s + 1/4
+    np.testing.assert_allclose(crossing_times(tau, lam, dlam, 0.75), r, atol=1e-14)
+    assert time_below(tau, lam, dlam, 0.75) == pytest.approx(r[1] - r[0], abs=1e-14)
+
+
+@pytest.mark.parametrize("m, a, c, state", [(0.5, 1.5, 1.0, "1"), (0.1, 2.0, 1.0, "2")])
+def test_period_two_durations_vs_brentq(m, a, c, state):
+    fun = lambda t: m + a * np.cos(t / 2) + c * np.cos(t)  # noqa: E731
+    tau = np.linspace(0.0, 2 * TWO_PI, 800)
+    dlam = -a / 2 * np.sin(tau / 2) - c * np.sin(tau)
+    res = periodic_metrics(tau, fun(tau), dlam, b=B, f_m=1.0, xi_h=0.0,
+                           period=2, omega=1.0)
+    span = 2 * TWO_PI
+    below_p = brute_time_below(fun, 0.0, span, B)
+    below_m = brute_time_below(fun, 0.0, span, -B)
+    assert res.nmdc == pytest.approx((below_p - below_m) / span, abs=1e-9)
+    assert res.bmdc == pytest.approx(below_m / span, abs=1e-9)
+    assert res.label == f"{state}/2" and res.period == 2
+
+
+# ---------------------------------------------------------------- extremes
+def test_extremes_refined_on_fine_nonaligned_grid():
+    m, a, n = 0.4, 1.3, 1001
+    tau, lam, dlam = cos_orbit(m, a, n=n, phase=0.5 * TWO_PI / (n - 1))  # extrema mid-interval
+    assert abs(lam.min() - (m - a)) > 1e-6  # sample extremes alone would fail
+    res = periodic_metrics(tau, lam, dlam, b=B, f_m=1.0, xi_h=0.0)
+    assert res.lam_min == pytest.approx(m - a, abs=1e-10)
+    assert res.lam_max == pytest.approx(m + a, abs=1e-10)
+
+
+def test_extremes_refined_on_coarse_grid_within_hermite_bound():
+    # N = 37 cannot reach 1e-10 with a cubic: its error at mid-interval is
+    # h^4/384 * |lam''''| = 2.4e-6 a; the sample extremes are off by ~a h^2/8.
+    m, a, n = 0.4, 1.3, 37
+    tau, lam, dlam = cos_orbit(m, a, n=n, phase=0.5 * TWO_PI / (n - 1))  # worst case
+    h = TWO_PI / (n - 1)
+    bound = 1.01 * a * h**4 / 384
+    res = periodic_metrics(tau, lam, dlam, b=B, f_m=1.0, xi_h=0.0)
+    assert abs(res.lam_min - (m - a)) <= bound
+    assert abs(res.lam_max - (m + a)) <= bound
+    assert abs(lam.min() - (m - a)) > 100 * bound
+
+
+# ---------------------------------------------------------------- dlc
+@pytest.mark.parametrize("m, a, xi_h, f_m", [(1.5, 1.2, 0.05, 0.8), (0.0, 3.0, 0.1, 1.0),
+                                             (-0.2, 1.5, 0.4, 1.3),
+                                             (-0.5, 3.0, 0.05, 1.0)])
+def test_dlc_vs_fine_grid(m, a, xi_h, f_m):
+    alpha, ph = 0.3, 0.4
+    lam_f = lambda t: m + a * np.cos(t + ph) + 0.2 * np.sin(2 * t)  # noqa: E731
+    dlam_f = lambda t: -a * np.sin(t + ph) + 0.4 * np.cos(2 * t)  # noqa: E731
+    load = lambda t: np.abs((1 + alpha * np.cos(t)) * dead_zone(lam_f(t), B)  # noqa: E731
+                            + 2 * xi_h * dlam_f(t)) / f_m
+    fine = np.linspace(0.0, TWO_PI, 1_000_001)
+    ref = load(fine).max()
+    tau = np.linspace(0.0, TWO_PI, 400)
+    res = periodic_metrics(tau, lam_f(tau), dlam_f(tau), b=B, f_m=f_m, xi_h=xi_h,
+                           k=1 + alpha * np.cos(tau), omega=1.0)
+    assert res.dlc == pytest.approx(ref, rel=1e-7)
+    assert abs(load(tau).max() - ref) > 1e-7 * ref  # the sample max alone would fail
+
+
+def test_dlc_scalar_and_default_stiffness():
+    tau, lam, dlam = cos_orbit(0.0, 3.0)
+    r1 = periodic_metrics(tau, lam, dlam, b=B, f_m=1.0, xi_h=0.0)
+    r2 = periodic_metrics(tau, lam, dlam, b=B, f_m=1.0, xi_h=0.0, k=2.0)
+    assert r1.dlc == pytest.approx(2.0, rel=1e-10)  # max |lam - b| = 3 - 1
+    assert r2.dlc == pytest.approx(4.0, rel=1e-10)
+
+
+def test_dead_zone():
+    np.testing.assert_array_equal(dead_zone([-3.0, -1.0, 0.2, 1.0, 2.5], 1.0),
+                                  [-2.0, 0.0, 0.0, 0.0, 1.5])
+
+
+# ---------------------------------------------------------------- states and labels
+@pytest.mark.parametrize("lam_min, tol, state", [
+    (1.0, 0.0, "0*"), (-1.0, 0.0, "1*"), (1.0 + 1e-12, 0.0, "0"), (1.0 - 1e-12, 0.0, "1"),
+    (-1.0 + 1e-12, 0.0, "1"), (-1.0 - 1e-12, 0.0, "2"),
+    (1.0 + 0.9e-3, GRAZING_TOL, "0*"), (1.0 - 0.9e-3, GRAZING_TOL, "0*"),
+    (1.0 + 1.1e-3, GRAZING_TOL, "0"), (1.0 - 1.1e-3, GRAZING_TOL, "1"),
+    (-1.0 + 0.9e-3, GRAZING_TOL, "1*"), (-1.0 - 0.9e-3, GRAZING_TOL, "1*"),
+    (-1.0 + 1.1e-3, GRAZING_TOL, "1"), (-1.0 - 1.1e-3, GRAZING_TOL, "2"),
+    (2.0, GRAZING_TOL, "0"), (0.0, GRAZING_TOL, "1"), (-5.0, GRAZING_TOL, "2")])
+def test_impact_state(lam_min, tol, state):
+    assert impact_state(lam_min, 1.0, grazing_tol=tol) == state
+
+
+def test_grazing_tol_is_relative_to_b():
+    assert impact_state(2.0 * (1 + 0.9e-3), 2.0) == "0*"
+    assert impact_state(2.0 + 1.1e-3 * 2.0, 2.0) == "0"
+    assert impact_state(1.0 + 0.04, 1.0, grazing_tol=0.05) == "0*"
+
+
+def test_labels():
+    assert label("1", 1) == "1/1" and label("0*", 1) == "0*/1" and label("2", 3) == "2/3"
+
+
+def test_grazing_orbit_and_to_dict():
+    tau, lam, dlam = cos_orbit(2.0, 1.0 + 1e-5, phase=0.3)  # lam_min = b - 1e-5
+    res = periodic_metrics(tau, lam, dlam, b=B, f_m=1.0, xi_h=0.01)
+    assert res.label == "0*/1" and res.impact == 0 and res.nmdc > 0
+    d = res.to_dict()
+    assert json.loads(json.dumps(d)) == d
+    assert all(type(v) in (int, float, str) for v in d.values())
+    assert isinstance(res, PeriodicMetrics)
+
+
+# ---------------------------------------------------------------- validation
+def _call(**over):
+    tau, lam, dlam = cos_orbit(0.0, 3.0, n=20)
+    kw = dict(tau=tau, lam=lam, dlam=dlam, b=B, f_m=1.0, xi_h=0.1)
+    kw.update(over)
+    return periodic_metrics(kw.pop("tau"), kw.pop("lam"), kw.pop("dlam"), **kw)
+
+
+@pytest.mark.parametrize("over, name", [
+    (dict(b=-0.2), "b"), (dict(b=0.0), "b"), (dict(b=np.inf), "b"), (dict(b=np.nan), "b"),
+    (dict(f_m=0.0), "f_m"), (dict(xi_h=-0.1), "xi_h"), (dict(xi_h=np.nan), "xi_h"),
+    (dict(period=0), "period"), (dict(period=1.5), "period"), (dict(period=True), "period"),
+    (dict(omega=2.0), "omega"), (dict(omega=-1.0), "omega"),
+    (dict(grazing_tol=-1e-3), "grazing_tol"), (dict(grazing_tol=1.0), "grazing_tol"),
+    (dict(tau=np.linspace(0, 1, 2), lam=[0, 1], dlam=[0, 1]), "tau"),
+    (dict(tau=np.zeros((4, 5))), "tau"),
+    (dict(tau=np.r_[0.0, 0.0, np.linspace(1, 2, 18)]), "tau"),
+    (dict(tau=np.r_[np.nan, np.linspace(1, 2, 19)]), "tau"),
+    (dict(lam=np.zeros(19)), "lam"), (dict(lam=np.r_[np.inf, np.zeros(19)]), "lam"),
+    (dict(dlam=np.zeros(21)), "dlam"), (dict(dlam=np.r_[np.nan, np.zeros(19)]), "dlam"),
+    (dict(k=np.ones(3)), "k"), (dict(k=np.r_[np.nan, np.ones(19)]), "k"),
+    (dict(k=np.inf), "k")])
+def test_periodic_metrics_errors(over, name):
+    with pytest.raises(ValueError, match=rf"\b{name}\b"):
+        _call(**over)
+
+
+def test_function_level_errors():
+    tau, lam, dlam = cos_orbit(0.0, 3.0, n=20)
+    with pytest.raises(ValueError, match="level"):
+        crossing_times(tau, lam, dlam, np.nan)
+    with pytest.raises(ValueError, match="level"):
+        time_below(tau, lam, dlam, np.inf)
+    with pytest.raises(ValueError, match=r"\bb\b"):
+        time_inside(tau, lam, dlam, -1.0)
+    with pytest.raises(ValueError, match=r"\bb\b"):
+        dead_zone(lam, 0.0)
+    with pytest.raises(ValueError, match=r"\bb\b"):
+        impact_state(0.0, -0.2)
+    with pytest.raises(ValueError, match="lam_min"):
+        impact_state(np.nan, 1.0)
+    with pytest.raises(ValueError, match="grazing_tol"):
+        impact_state(0.0, 1.0, grazing_tol=2.0)
+    with pytest.raises(ValueError, match="impact_state"):
+        label("3", 1)
+    with pytest.raises(ValueError, match="period"):
+        label("1", 0)
