@@ -47,6 +47,8 @@ STATUS_OK = 0
 STATUS_MAX_STEPS = 1
 STATUS_STEP_TOO_SMALL = 2
 STATUS_NONFINITE = 3
+STATUS_CHATTER = 4
+MAX_ZERO_EVENTS = 8    # consecutive switches without progress in time: Zeno chattering
 
 KIND_DEADZONE = 0
 KIND_CUBIC = 1
@@ -327,21 +329,42 @@ def _first_exit(p0, p1, d0, d1, lo, hi, tol, work):
     return cand if cand <= 1.0 else -1.0
 
 
-def _locate(y, Fd, w, n, level, theta_out, sign_in):
-    """Root of ``w . q(theta) - level`` in (0, theta_out] by the Illinois method
-    on the dense output; ``sign_in`` is the sign of ``w . q - level`` inside.
-    Returns the root, or -1 if the dense output does not leave the region."""
+LOCATE_SAMPLES = 16   # dense samples that find where a trajectory starting on a boundary goes
+
+
+def _locate(y, Fd, w, n, level, theta_out, sign_in, tol):
+    """First root in (0, 1] of ``g = sign_in (w . q(theta) - level)`` where ``g``
+    goes from inside (``> 0``) to outside, found by the Illinois method on the
+    dense output.  ``theta_out`` is where the Hermite test saw the exit.
+
+    A trajectory that starts on the boundary (``|g| <= tol``, just after a
+    switch) is first followed inward; if it leaves at once the switch happens
+    at ``theta = 0``.  Returns -1 when the dense output does not leave the region.
+    """
     a = 0.0
     fa = (dense_dot(0.0, y, Fd, w, 0) - level) * sign_in
-    b = theta_out
+    if fa < -tol:
+        return 0.0
+    if fa <= tol:
+        found = False
+        for j in range(1, LOCATE_SAMPLES + 1):
+            th = j / LOCATE_SAMPLES
+            g = (dense_dot(th, y, Fd, w, 0) - level) * sign_in
+            if g > tol:
+                a, fa = th, g
+                found = True
+                break
+            if g < -tol:
+                return 0.0
+        if not found:
+            return -1.0
+    b = max(theta_out, a)
     fb = (dense_dot(b, y, Fd, w, 0) - level) * sign_in
     if fb > 0.0:
         b = 1.0
         fb = (dense_dot(1.0, y, Fd, w, 0) - level) * sign_in
         if fb > 0.0:
             return -1.0
-    if fa <= 0.0:
-        return 0.0
     side = 0
     for _ in range(ROOT_ITER):
         c = (a * fb - b * fa) / (fb - fa)
@@ -441,6 +464,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
         ext[1] = max(ext[1], y[obs])
     full_rhs(t, y, f, P, I, ncol)
     steps = 0
+    zero_events = 0
     while t < t1:
         if steps >= max_steps:
             return STATUS_MAX_STEPS, h
@@ -498,7 +522,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
                 level, sign_in = hi, -1.0
             else:
                 level, sign_in = lo, 1.0
-            root = _locate(y, Fd, sw_w[s], n, level, cand, sign_in)
+            root = _locate(y, Fd, sw_w[s], n, level, cand, sign_in, tol)
             if root >= 0.0 and root < theta_e:
                 theta_e = root
                 s_e = s
@@ -543,6 +567,12 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             for i in range(m):
                 y[i] = tmp[i]
             I[oreg + s_e] = new_r
+            if theta_e == 0.0:
+                zero_events += 1
+                if zero_events > MAX_ZERO_EVENTS:
+                    return STATUS_CHATTER, h
+            else:
+                zero_events = 0
             counters[2] += 1
             t = t_end
             h = max(h_next, hmin * 2)

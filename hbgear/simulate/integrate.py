@@ -14,8 +14,8 @@ import numpy as np
 
 from ..model.params import check_omega
 from . import _scipy_path, backend
-from ._dop853 import (STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK, STATUS_STEP_TOO_SMALL,
-                      initial_regions)
+from ._dop853 import (STATUS_CHATTER, STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK,
+                      STATUS_STEP_TOO_SMALL, initial_regions)
 
 DEFAULT_RTOL = 1e-10       # gives ~1e-8 global accuracy over hundreds of periods (BENCHMARKS.md)
 DEFAULT_ATOL = 1e-12
@@ -27,6 +27,7 @@ STATUS_MESSAGES = {
     STATUS_MAX_STEPS: "too many steps (the solution may be unbounded)",
     STATUS_STEP_TOO_SMALL: "step size fell below the floating-point resolution",
     STATUS_NONFINITE: "the solution became non-finite",
+    STATUS_CHATTER: "the dead-zone switching chatters (repeated switches with no progress)",
 }
 
 

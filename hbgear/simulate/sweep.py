@@ -1,0 +1,331 @@
+"""Brute-force bifurcation diagrams and phase portraits (seed 000, section 4.3).
+
+At fixed parameters, ``Omega`` is swept up or down; each point starts from
+the end state of the previous one, discards a transient, then records the
+Poincaré section ``x(tau = n T)`` and the extremes of ``lam``.  The period
+``P`` is the smallest ``1 <= P <= pmax`` for which the recorded section repeats
+after ``P`` points; ``P = 0`` means not periodic up to ``pmax``.  Periodic
+points get the metrics of SPEC 2 from one more, densely sampled, period.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import metrics as _metrics
+from ..model.params import check_omega
+from .integrate import Flow, IntegrationError, IntegratorOptions, static_state
+
+TRANSIENT_FIRST = 600   # periods before the first point: the bearing modes
+                        # (xi = 0.01) decay by e^{-0.01 tau}, ~1e-11 after 600 T at Omega = 1.5
+TRANSIENT_NEXT = 300    # periods after a small change of Omega from a settled state
+PERIOD_RTOL = 1e-6      # relative repetition tolerance of the Poincaré section
+PMAX = 32               # largest period looked for (seed 000 reports up to 32)
+SAMPLES_PER_PERIOD = 256  # dense samples for the metrics of a periodic point
+
+
+@dataclass(frozen=True)
+class SweepOptions:
+    """Options of :func:`sweep`.
+
+    Parameters
+    ----------
+    transient : int
+        Periods discarded at the first frequency.
+    transient_next : int
+        Periods discarded at each later frequency (it starts from a settled state).
+    record : int or None
+        Poincaré points recorded per frequency; default ``2 * pmax``.
+    pmax : int
+        Largest period detected.
+    period_rtol : float
+        Relative tolerance of the repetition test.
+    samples_per_period : int
+        Dense samples per period for the metrics of periodic points.
+    integrator : IntegratorOptions
+    """
+
+    transient: int = TRANSIENT_FIRST
+    transient_next: int = TRANSIENT_NEXT
+    record: int | None = None
+    pmax: int = PMAX
+    period_rtol: float = PERIOD_RTOL
+    samples_per_period: int = SAMPLES_PER_PERIOD
+    integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
+
+    def __post_init__(self):
+        for name in ("transient", "transient_next"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or int(v) != v or v < 0:
+                raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
+        if isinstance(self.pmax, bool) or int(self.pmax) != self.pmax or self.pmax < 1:
+            raise ValueError(f"pmax must be an integer >= 1, got {self.pmax!r}")
+        if self.record is not None and (int(self.record) != self.record or self.record < self.pmax + 1):
+            raise ValueError(f"record must be an integer >= pmax + 1 = {self.pmax + 1}, got {self.record!r}")
+        if not (math.isfinite(self.period_rtol) and self.period_rtol > 0):
+            raise ValueError(f"period_rtol must be finite and > 0, got {self.period_rtol!r}")
+        if int(self.samples_per_period) != self.samples_per_period or self.samples_per_period < 8:
+            raise ValueError(f"samples_per_period must be an integer >= 8, got {self.samples_per_period!r}")
+
+    @property
+    def n_record(self):
+        return int(self.record) if self.record is not None else 2 * int(self.pmax)
+
+
+def detect_period(section, pmax, rtol=PERIOD_RTOL):
+    """Smallest ``P`` such that ``section[k + P] == section[k]`` for all ``k``.
+
+    Parameters
+    ----------
+    section : array_like, shape (R, m)
+        Successive Poincaré points.
+    pmax : int
+    rtol : float
+        Tolerance relative to the spread of the section (plus 1).
+
+    Returns
+    -------
+    int
+        The period, or 0 if none up to ``min(pmax, R - 1)``.
+    """
+    x = np.asarray(section, dtype=float)
+    if x.ndim == 1:
+        x = x[:, None]
+    scale = rtol * (1.0 + np.max(np.abs(x)))
+    for p in range(1, min(pmax, x.shape[0] - 1) + 1):
+        if np.max(np.abs(x[p:] - x[:-p])) <= scale:
+            return p
+    return 0
+
+
+@dataclass
+class SweepPoint:
+    """One frequency of a brute-force sweep."""
+
+    omega: float
+    period: int
+    poincare: np.ndarray          # lam at tau = n T (the P distinct points if periodic)
+    lam_min: float
+    lam_max: float
+    impact_state: int              # 0, 1, 2 from lam_min over the recorded window (-1: no mesh)
+    state: np.ndarray              # end state [q, q'] (phase 0)
+    metrics: _metrics.PeriodicMetrics | None = None
+    success: bool = True
+    message: str = ""
+
+    @property
+    def label(self):
+        """``I/P`` for a periodic point, ``I/-`` when not periodic up to pmax."""
+        if self.metrics is not None:
+            return self.metrics.label
+        if self.impact_state < 0:
+            return "-"
+        return f"{self.impact_state}/-"
+
+    def to_dict(self):
+        d = dict(omega=self.omega, period=self.period, impact_state=self.impact_state,
+                 label=self.label, lam_min=self.lam_min, lam_max=self.lam_max,
+                 poincare=[float(v) for v in self.poincare], success=self.success)
+        if self.metrics is not None:
+            d.update(nmdc=self.metrics.nmdc, bmdc=self.metrics.bmdc, dlc=self.metrics.dlc,
+                     impact_label=self.metrics.impact_state)
+        if self.message:
+            d["message"] = self.message
+        return d
+
+
+@dataclass
+class SweepResult:
+    """A brute-force bifurcation diagram: one :class:`SweepPoint` per frequency, in sweep order."""
+
+    points: list
+    direction: str
+    system_name: str = ""
+
+    @property
+    def omega(self):
+        return np.array([p.omega for p in self.points])
+
+    @property
+    def period(self):
+        return np.array([p.period for p in self.points])
+
+    @property
+    def impact_state(self):
+        return np.array([p.impact_state for p in self.points])
+
+    def to_list(self):
+        return [p.to_dict() for p in self.points]
+
+    def to_json(self, path=None):
+        text = json.dumps({"direction": self.direction, "system": self.system_name,
+                           "points": self.to_list()}, indent=1)
+        if path is not None:
+            with open(path, "w") as fh:
+                fh.write(text)
+        return text
+
+    def plot(self, ax=None, **kwargs):
+        from ..plots import bifurcation_diagram
+        return bifurcation_diagram(self, ax=ax, **kwargs)
+
+
+def _impact(system, lam_min):
+    if system.mesh is None:
+        return -1
+    return int(_metrics.impact_state(lam_min, system.mesh.b)[0])
+
+
+def periodic_samples(flow, x0, period, samples_per_period):
+    """Dense samples of one whole period ``P T`` from state ``x0`` at phase 0.
+
+    Returns
+    -------
+    tau : ndarray, shape (P * samples + 1,)
+    x : ndarray, shape (P * samples + 1, 2n)
+    """
+    T = flow.period
+    tau = T * np.arange(period * samples_per_period + 1) / samples_per_period
+    tau[-1] = period * T
+    _, x = flow.advance(x0, 0.0, period * T, tau)
+    return tau, x
+
+
+def orbit_metrics(system, omega, tau, x, period):
+    """SPEC 2 metrics of a periodic orbit from its samples (needs ``system.mesh``)."""
+    mesh = system.mesh
+    if mesh is None:
+        return None
+    n = system.ndof
+    lam, dlam = x[:, mesh.dof], x[:, n + mesh.dof]
+    k = mesh.stiffness(tau, omega)
+    return _metrics.periodic_metrics(tau, lam, dlam, b=mesh.b, f_m=mesh.f_m, xi_h=mesh.xi_h,
+                                     k=k, period=period, omega=omega)
+
+
+def _point(system, omega, x, transient, opts):
+    flow = Flow(system, omega, opts.integrator)
+    T = flow.period
+    if transient:
+        x, _ = flow.advance(x, 0.0, transient * T)
+    R = opts.n_record
+    ext = np.array([np.inf, -np.inf])
+    times = T * np.arange(R + 1)
+    x, section = flow.advance(x, 0.0, R * T, times, ext)
+    P = detect_period(section[1:], opts.pmax, opts.period_rtol)
+    lam = section[1:, system.mesh.dof if system.mesh is not None else 0]
+    metrics = None
+    if P:
+        tau, samples = periodic_samples(flow, x, P, opts.samples_per_period)
+        metrics = orbit_metrics(system, omega, tau, samples, P)
+        lam_min = metrics.lam_min if metrics is not None else float(ext[0])
+        lam_max = metrics.lam_max if metrics is not None else float(ext[1])
+        poincare = lam[-P:]
+    else:
+        lam_min, lam_max = float(ext[0]), float(ext[1])
+        poincare = lam
+    impact = metrics.impact if metrics is not None else _impact(system, lam_min)
+    return SweepPoint(omega, P, np.array(poincare), lam_min, lam_max, impact, x, metrics)
+
+
+def sweep(system, omega, *, direction="up", x0=None, options=None):
+    """Brute-force bifurcation sweep over ``omega``.
+
+    Parameters
+    ----------
+    system : System
+    omega : array_like, shape (k,)
+        Frequencies (positive); sorted into the sweep direction.
+    direction : {"up", "down"}
+    x0 : array_like, shape (2n,), optional
+        Start state at the first frequency (default: the static equilibrium).
+    options : SweepOptions, optional
+
+    Returns
+    -------
+    SweepResult
+    """
+    if direction not in ("up", "down"):
+        raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
+    grid = np.atleast_1d(np.asarray(omega, dtype=float))
+    if grid.ndim != 1 or grid.size == 0:
+        raise ValueError(f"omega must be a non-empty 1-D array, got shape {grid.shape}")
+    for w in grid:
+        check_omega(w)
+    grid = np.sort(grid) if direction == "up" else np.sort(grid)[::-1]
+    opts = options or SweepOptions()
+    n = system.ndof
+    x = static_state(system) if x0 is None else np.asarray(x0, dtype=float)
+    if x.shape != (2 * n,):
+        raise ValueError(f"x0 must have shape ({2 * n},), got {x.shape}")
+    points = []
+    for i, w in enumerate(grid):
+        transient = opts.transient if i == 0 else opts.transient_next
+        try:
+            pt = _point(system, float(w), x, transient, opts)
+        except IntegrationError as err:
+            nan = float("nan")
+            pt = SweepPoint(float(w), 0, np.zeros(0), nan, nan, -1, x, None, False, str(err))
+            points.append(pt)
+            x = static_state(system)
+            continue
+        points.append(pt)
+        x = pt.state
+    return SweepResult(points, direction, system.name)
+
+
+@dataclass
+class PhasePortrait:
+    """Phase-portrait and Poincaré-map data of one operating point.
+
+    Attributes
+    ----------
+    tau, lam, dlam : ndarray, shape (k,)
+        The trajectory after the transient.
+    poincare_lam, poincare_dlam : ndarray, shape (periods,)
+        The section at ``tau = n T``.
+    """
+
+    omega: float
+    tau: np.ndarray
+    lam: np.ndarray
+    dlam: np.ndarray
+    poincare_lam: np.ndarray
+    poincare_dlam: np.ndarray
+    period: int
+    b: float | None = None
+
+    def plot(self, ax=None, **kwargs):
+        from ..plots import phase_portrait as _plot
+        return _plot(self, ax=ax, **kwargs)
+
+
+def phase_portrait(system, omega, *, x0=None, transient=TRANSIENT_FIRST, periods=64,
+                   samples_per_period=128, coordinate=None, options=None):
+    """Trajectory and Poincaré points of ``coordinate`` (default ``lam``) after a transient."""
+    omega = check_omega(omega)
+    if int(periods) != periods or periods < 1:
+        raise ValueError(f"periods must be an integer >= 1, got {periods!r}")
+    if int(transient) != transient or transient < 0:
+        raise ValueError(f"transient must be an integer >= 0, got {transient!r}")
+    n = system.ndof
+    if coordinate is None:
+        dof = system.mesh.dof if system.mesh is not None else 0
+    elif coordinate in system.dof_names:
+        dof = system.dof_names.index(coordinate)
+    else:
+        raise ValueError(f"coordinate must be one of {system.dof_names}, got {coordinate!r}")
+    flow = Flow(system, omega, options)
+    T = flow.period
+    x = static_state(system) if x0 is None else np.asarray(x0, dtype=float)
+    if transient:
+        x, _ = flow.advance(x, 0.0, transient * T)
+    tau = T * np.arange(periods * samples_per_period + 1) / samples_per_period
+    _, xs = flow.advance(x, 0.0, periods * T, tau)
+    sec = xs[::samples_per_period]
+    P = detect_period(sec[1:], min(PMAX, periods - 1)) if periods > 1 else 0
+    b = system.mesh.b if system.mesh is not None else None
+    return PhasePortrait(omega, tau, xs[:, dof], xs[:, n + dof], sec[:, dof], sec[:, n + dof], P, b)
