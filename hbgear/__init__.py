@@ -1,0 +1,16 @@
+"""hbgear: nonlinear dynamics of gear pairs with backlash and time-varying mesh stiffness.
+
+The pipeline reads as the package does: :mod:`hbgear.model` (parameters, the
+sympy derivation of the 7-DOF miter gear, the generic system type) ->
+:mod:`hbgear.timedomain` (time integration with exact switching, brute-force
+sweeps) -> :mod:`hbgear.metrics` (impact state, duty coefficients, dynamic
+load) -> :mod:`hbgear.plots`.
+"""
+__version__ = "0.1.0"
+
+from .model import (DuffingParams, GearParams, MathieuParams, Spur1DofParams, System,  # noqa: E402
+                    gear_system, preset)
+from .timedomain import phase_portrait, simulate, sweep  # noqa: E402
+
+__all__ = ["DuffingParams", "GearParams", "MathieuParams", "Spur1DofParams", "System",
+           "__version__", "gear_system", "phase_portrait", "preset", "simulate", "sweep"]

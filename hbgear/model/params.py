@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 
 BEARINGS = ("x1", "y1", "z1", "x2", "y2", "z2")
@@ -22,7 +23,7 @@ FORMULATIONS = ("seed", "consistent")
 
 
 def _check_finite(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ValueError(f"{name} must be a real number, got {value!r}")
     if not math.isfinite(value):
         raise ValueError(f"{name} must be finite, got {value!r}")
@@ -30,6 +31,8 @@ def _check_finite(name, value):
 
 def check_omega(omega, name="omega"):
     """Validate an excitation frequency: finite and > 0. Returns it as float."""
+    if isinstance(omega, bool):
+        raise ValueError(f"{name} must be a real number, got {omega!r}")
     try:
         value = float(omega)
     except (TypeError, ValueError):
@@ -132,12 +135,17 @@ class GearParams:
             raise ValueError(f"pressure_angle must be in (0, 45) deg, got {self.pressure_angle!r}")
         if self.formulation not in FORMULATIONS:
             raise ValueError(f"formulation must be one of {FORMULATIONS}, got {self.formulation!r}")
-        harmonics = tuple(tuple(h) for h in self.stiffness_harmonics)
+        try:
+            harmonics = tuple(tuple(h) for h in self.stiffness_harmonics)
+        except TypeError:
+            raise ValueError("stiffness_harmonics must be a sequence of (order, amplitude, phase) "
+                             f"triples, got {self.stiffness_harmonics!r}") from None
         for h in harmonics:
             if len(h) != 3:
                 raise ValueError(f"stiffness_harmonics entries must be (order, amplitude, phase), got {h!r}")
             order, amp, phase = h
-            if isinstance(order, bool) or int(order) != order or order < 2:
+            if (isinstance(order, bool) or not isinstance(order, numbers.Real)
+                    or not math.isfinite(order) or int(order) != order or order < 2):
                 raise ValueError(f"stiffness_harmonics order must be an integer >= 2, got {order!r}")
             _check_finite("stiffness_harmonics amplitude", amp)
             _check_finite("stiffness_harmonics phase", phase)

@@ -1,6 +1,6 @@
 """DOP853 with exact switching at the dead-zone boundaries: the compiled kernel.
 
-Written in the subset of Python that numba compiles; :mod:`hbgear.simulate.backend`
+Written in the subset of Python that numba compiles; :mod:`hbgear.timedomain.backend`
 jits it.  The method is Dormand and Prince's 8(5,3) pair with its 7th-order
 dense output (Hairer, Norsett and Wanner, *Solving ODEs I*, II.5; coefficients
 from ``scipy.integrate._ivp.dop853_coefficients``), with the step control of
@@ -422,7 +422,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
     y : ndarray, shape (m,)
         State (and tangent columns), overwritten with the state at ``t1``.
     P, I : ndarray
-        The packed system (:func:`hbgear.simulate.backend.pack`); the current
+        The packed system (:func:`hbgear.timedomain.backend.pack`); the current
         region of each switching surface lives in ``I`` and is updated in place.
     h : float
         Proposed first step.

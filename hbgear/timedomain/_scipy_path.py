@@ -2,7 +2,7 @@
 terminal events at the dead-zone boundaries.
 
 It reads the same packed arrays as the compiled kernel
-(:func:`hbgear.simulate.backend.pack`) and freezes the regions the same way,
+(:func:`hbgear.timedomain.backend.pack`) and freezes the regions the same way,
 so the two paths agree to the integration tolerance.  It is an independent
 implementation of the stepping and of the event location, which is what the
 tests compare the kernel against.
@@ -59,7 +59,7 @@ def _make_rhs(d, ncol):
 
 def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
               obs, ext, sw_w, sw_gap, max_steps, counters):
-    """Same contract as :func:`hbgear.simulate._dop853.integrate` (``y`` is
+    """Same contract as :func:`hbgear.timedomain._dop853.integrate` (``y`` is
     overwritten with the final state)."""
     from .backend import unpack
 

@@ -1,9 +1,9 @@
 """Time-domain simulation of a :class:`~hbgear.model.system.System`.
 
 The first-order form ``x = [q, q']`` is integrated by DOP853 with the
-dead-zone switching instants located exactly (see :mod:`hbgear.simulate._dop853`),
+dead-zone switching instants located exactly (see :mod:`hbgear.timedomain._dop853`),
 on the compiled path when numba is installed and through ``solve_ivp``
-otherwise (:mod:`hbgear.simulate.backend`).
+otherwise (:mod:`hbgear.timedomain.backend`).
 """
 from __future__ import annotations
 
@@ -50,7 +50,7 @@ class IntegratorOptions:
     max_step_fraction : float
         Largest step as a fraction of the excitation period.
     backend : {"numba", "scipy"} or None
-        ``None`` takes the active backend (:func:`hbgear.simulate.backend.get_backend`).
+        ``None`` takes the active backend (:func:`hbgear.timedomain.backend.get_backend`).
     """
 
     rtol: float = DEFAULT_RTOL

@@ -1,0 +1,288 @@
+"""The ``hbgear`` command line.
+
+Sub-commands::
+
+    hbgear demo                                   # the flagship chart on the cpnf preset
+    hbgear simulate --preset cpnf --set omega=1.5 --periods 100 --json
+    hbgear sweep --preset cpnf --set alpha=0.2 --omega 1.2:1.7:26 --json
+
+Parameters come from ``--preset NAME`` and repeatable ``--set key=value``
+(the field names of the preset's parameter dataclass, plus ``omega``).
+``--json`` prints one machine-readable result on stdout and nothing else;
+``--out FILE`` saves it (JSON, or CSV for a ``.csv`` name).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+import time
+
+import numpy as np
+
+from . import __version__
+from .model import PRESETS, preset_params
+from .model.params import check_omega
+
+
+class CliError(ValueError):
+    """A bad command-line value; reported as ``hbgear: error: ...`` with exit code 2."""
+
+
+def parse_value(text):
+    """``--set`` values: JSON literals (numbers, lists, true/false) or plain strings."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
+def parse_sets(items):
+    """``["alpha=0.2", "b=1"]`` -> ``{"alpha": 0.2, "b": 1.0}``."""
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise CliError(f"--set expects key=value, got {item!r}")
+        key, value = item.split("=", 1)
+        key = key.strip()
+        if not key:
+            raise CliError(f"--set expects key=value, got {item!r}")
+        value = parse_value(value.strip())
+        if isinstance(value, list):
+            value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
+        elif isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        out[key] = value
+    return out
+
+
+def parse_range(text, name="--omega", need_count=True):
+    """``lo:hi:n`` (inclusive, n points) -> array; ``lo:hi`` when ``need_count`` is False."""
+    parts = text.split(":")
+    try:
+        if need_count:
+            if len(parts) != 3:
+                raise ValueError
+            lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+        else:
+            if len(parts) != 2:
+                raise ValueError
+            lo, hi, n = float(parts[0]), float(parts[1]), 2
+    except ValueError:
+        form = "lo:hi:n" if need_count else "lo:hi"
+        raise CliError(f"{name} must be written {form}, got {text!r}") from None
+    if not np.isfinite(lo) or not np.isfinite(hi):
+        raise CliError(f"{name} bounds must be finite, got {text!r}")
+    if n < 1 or (n > 1 and not hi > lo):
+        raise CliError(f"{name} must have lo < hi and n >= 1, got {text!r}")
+    if n == 1 and hi != lo:
+        raise CliError(f"{name} with n = 1 needs lo == hi, got {text!r}")
+    if need_count:
+        return np.linspace(lo, hi, n)
+    return lo, hi
+
+
+def build_model(args):
+    """The System and the frequency ``omega`` (or None) from ``--preset``/``--set``."""
+    sets = parse_sets(args.set)
+    omega = sets.pop("omega", None)
+    if omega is not None:
+        omega = check_omega(omega)
+    builder, _ = PRESETS[args.preset]
+    params = preset_params(args.preset).replace(**sets)
+    return builder(params), omega
+
+
+def _print_json(obj):
+    sys.stdout.write(json.dumps(obj, indent=None if isinstance(obj, list) else 1) + "\n")
+
+
+def _save(obj, path, rows=None):
+    if path.endswith(".csv") and rows:
+        with open(path, "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            writer.writeheader()
+            for row in rows:
+                writer.writerow({k: (json.dumps(v) if isinstance(v, list) else v) for k, v in row.items()})
+    else:
+        with open(path, "w") as fh:
+            json.dump(obj, fh, indent=1)
+
+
+def cmd_simulate(args):
+    from .timedomain import IntegratorOptions, SweepOptions
+    from .timedomain.sweep import _point
+
+    system, omega = build_model(args)
+    if omega is None:
+        raise CliError("simulate needs the frequency: --set omega=VALUE")
+    opts = SweepOptions(transient=args.transient, pmax=args.pmax,
+                        integrator=IntegratorOptions(rtol=args.rtol, atol=args.rtol * 1e-2))
+    n = system.ndof
+    pt = _point(system, omega, _initial(system), args.transient, opts)
+    result = pt.to_dict()
+    result.update(preset=args.preset, state=[float(v) for v in pt.state],
+                  dof_names=list(system.dof_names) + [d + "'" for d in system.dof_names])
+    if args.out:
+        if args.out.endswith(".csv"):
+            from .timedomain import simulate
+            tr = simulate(system, omega, pt.state, periods=args.periods, samples_per_period=64)
+            rows = [dict(tau=float(t), **{name: float(v) for name, v in
+                                          zip(result["dof_names"], x)}) for t, x in zip(tr.tau, tr.x)]
+            _save(None, args.out, rows)
+        else:
+            _save(result, args.out)
+    if args.json:
+        _print_json(result)
+    else:
+        print(f"{system.name} at Omega = {omega:g}: period {pt.period or 'none up to %d' % args.pmax}, "
+              f"label {pt.label}, lam in [{pt.lam_min:.6g}, {pt.lam_max:.6g}]")
+        if pt.metrics is not None:
+            m = pt.metrics
+            print(f"  NMDC {m.nmdc:.4f}  BMDC {m.bmdc:.4f}  DLC {m.dlc:.4f}")
+        del n
+    return 0
+
+
+def _initial(system):
+    from .timedomain import static_state
+    return static_state(system)
+
+
+def _sweep_options(args):
+    from .timedomain import IntegratorOptions, SweepOptions
+    return SweepOptions(transient=args.transient, transient_next=args.transient_next,
+                        pmax=args.pmax,
+                        integrator=IntegratorOptions(rtol=args.rtol, atol=args.rtol * 1e-2))
+
+
+def cmd_sweep(args):
+    from .timedomain import sweep
+
+    system, omega = build_model(args)
+    if omega is not None:
+        raise CliError("sweep takes its frequencies from --omega lo:hi:n, not --set omega")
+    grid = parse_range(args.omega)
+    for w in grid:
+        check_omega(w)
+    results = [sweep(system, grid, direction=d, options=_sweep_options(args))
+               for d in (["up", "down"] if args.direction == "both" else [args.direction])]
+    rows = []
+    for res in results:
+        for p in res.points:
+            row = p.to_dict()
+            row["direction"] = res.direction
+            rows.append(row)
+    if args.out:
+        _save({"preset": args.preset, "set": args.set, "points": rows}, args.out, rows)
+    if args.plot:
+        from . import plots
+        b = system.mesh.b if system.mesh is not None else None
+        plots.save(plots.bifurcation_diagram(results, b=b, title=f"{args.preset}: "
+                                             + " ".join(args.set or [])), args.plot)
+    if args.json:
+        _print_json(rows)
+    else:
+        for row in rows:
+            print(f"{row['direction']:>4} Omega {row['omega']:.4f}  P {row['period']:>2}  "
+                  f"{row['label']:>6}  lam [{row['lam_min']:.4f}, {row['lam_max']:.4f}]")
+    return 0
+
+
+def cmd_demo(args):
+    """The flagship chart: until the map engines land, a brute-force bifurcation
+    diagram of the cpnf preset at alpha = 0.2 over Omega in [1.2, 1.7], up and down."""
+    from . import plots
+    from .model import preset
+    from .timedomain import SweepOptions, sweep
+
+    t0 = time.perf_counter()
+    system = preset("cpnf", alpha=0.2)
+    grid = np.linspace(1.2, 1.7, args.points)
+    opts = SweepOptions()
+    results = [sweep(system, grid, direction=d, options=opts) for d in ("up", "down")]
+    elapsed = time.perf_counter() - t0
+    path = plots.save(plots.bifurcation_diagram(
+        results, b=system.params.b,
+        title="cpnf preset, alpha = 0.2: Poincaré sections, swept up and down"), args.out)
+    summary = {"preset": "cpnf", "alpha": 0.2, "omega": [float(grid[0]), float(grid[-1])],
+               "points": int(args.points), "seconds": round(elapsed, 2), "figure": path,
+               "runs": {r.direction: _runs(r) for r in results}}
+    if args.json:
+        _print_json(summary)
+    else:
+        print(f"hbgear demo: cpnf preset, alpha = 0.2, {args.points} frequencies in "
+              f"[1.2, 1.7], swept up and down in {elapsed:.1f} s")
+        for r in results:
+            print(f"  {r.direction:>4}: " + ", ".join(f"{a:.3f}-{b:.3f} {lab}" for a, b, lab in _runs(r)))
+        print(f"  figure: {path}")
+    return 0
+
+
+def _runs(result):
+    """Consecutive frequencies with the same label, in Omega order: ``[(lo, hi, label), ...]``."""
+    pts = sorted(result.points, key=lambda p: p.omega)
+    runs = []
+    for p in pts:
+        if runs and runs[-1][2] == p.label:
+            runs[-1][1] = p.omega
+        else:
+            runs.append([p.omega, p.omega, p.label])
+    return [tuple(r) for r in runs]
+
+
+def _common(parser):
+    parser.add_argument("--preset", default="cpnf", choices=sorted(PRESETS),
+                        help="parameter preset (default: cpnf)")
+    parser.add_argument("--set", action="append", metavar="KEY=VALUE",
+                        help="override a parameter (repeatable); keys are the preset's field names and omega")
+    parser.add_argument("--json", action="store_true", help="print a JSON result on stdout and nothing else")
+    parser.add_argument("--out", metavar="FILE", help="save the result (JSON, or CSV for .csv)")
+    parser.add_argument("--rtol", type=float, default=1e-10, help="integrator relative tolerance")
+
+
+def make_parser():
+    parser = argparse.ArgumentParser(prog="hbgear", description=__doc__.split("\n")[0])
+    parser.add_argument("--version", action="version", version=f"hbgear {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("demo", help="the flagship chart on the embedded cpnf preset")
+    p.add_argument("--points", type=int, default=101, help="frequencies per sweep (default 101)")
+    p.add_argument("--out", default="hbgear_demo.png", help="figure file (default hbgear_demo.png)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("simulate", help="one operating point: transient, period, metrics")
+    _common(p)
+    p.add_argument("--transient", type=int, default=600, help="periods discarded (default 600)")
+    p.add_argument("--periods", type=int, default=20, help="periods written by --out FILE.csv")
+    p.add_argument("--pmax", type=int, default=32, help="largest period detected (default 32)")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("sweep", help="brute-force bifurcation diagram over Omega")
+    _common(p)
+    p.add_argument("--omega", required=True, metavar="LO:HI:N", help="frequencies, inclusive")
+    p.add_argument("--direction", default="up", choices=["up", "down", "both"])
+    p.add_argument("--transient", type=int, default=600, help="periods discarded at the first point")
+    p.add_argument("--transient-next", type=int, default=300, help="periods discarded at later points")
+    p.add_argument("--pmax", type=int, default=32, help="largest period detected (default 32)")
+    p.add_argument("--plot", metavar="FILE.png", help="draw the bifurcation diagram")
+    p.set_defaults(func=cmd_sweep)
+    return parser
+
+
+def main(argv=None):
+    parser = make_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "points", 2) < 2:
+        parser.error(f"--points must be >= 2, got {args.points}")
+    try:
+        return args.func(args)
+    except ValueError as err:   # CliError and the model's validation errors
+        parser.error(str(err))
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,191 @@
+"""The switching DOP853 integrator: order, accuracy against scipy, both paths, variations."""
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from hbgear.model import Element, Harmonic, System, preset
+from hbgear.timedomain import (Flow, IntegrationError, IntegratorOptions, numba_available, simulate,
+                             static_state)
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BACKENDS = ["numba", "scipy"] if numba_available() else ["scipy"]
+
+
+def gear_reference(system, omega, x0, t1, rtol=1e-12):
+    """An independent solve_ivp of the gear with the dead zone written out (no events)."""
+    M, C, K = system.M, system.C, system.K
+    Minv = np.linalg.inv(M)
+    n = system.ndof
+
+    def f(t, y):
+        q, v = y[:n], y[n:]
+        F = system.force(t, omega) - C @ v - K @ q - system.nonlinear_force(q, t, omega)
+        return np.concatenate([v, Minv @ F])
+
+    sol = solve_ivp(f, (0.0, t1), x0, method="DOP853", rtol=rtol, atol=rtol * 1e-2)
+    return sol.y[:, -1]
+
+
+def fixed_step_error(system, omega, x0, periods, fraction, ref):
+    """Error of the integrator forced to take steps of ``fraction * T``."""
+    opts = IntegratorOptions(rtol=1.0, atol=1.0, max_step_fraction=fraction, backend=BACKENDS[0])
+    flow = Flow(system, omega, opts)
+    flow.h = fraction * flow.period
+    y, _ = flow.advance(x0, 0.0, periods * flow.period)
+    return np.max(np.abs(y - ref))
+
+
+def test_nominal_order_on_a_smooth_problem():
+    # forced linear oscillator: exact steady state q = Re(F e^{i w t} / (1 - w^2 + 2 i z w))
+    zeta, F, w = 0.05, 1.0, 1.3
+    system = preset("duffing", gamma=0.0, zeta=zeta, F=F)
+    amp = F / (1 - w ** 2 + 2j * zeta * w)
+    x0 = np.array([amp.real, (1j * w * amp).real])
+    T = 2 * math.pi / w
+    ref = np.array([(amp * np.exp(1j * w * 2 * T)).real, (1j * w * amp * np.exp(1j * w * 2 * T)).real])
+    fractions = np.array([1 / 4, 1 / 6, 1 / 8, 1 / 12])
+    errs = [fixed_step_error(system, w, x0, 2, f, ref) for f in fractions]
+    slope = np.polyfit(np.log(fractions), np.log(errs), 1)[0]
+    assert 7.3 < slope < 8.8, (slope, errs)
+
+
+def test_order_kept_across_the_kinks():
+    # one-DOF spur gear with double-sided impacts: every period crosses +-b several times
+    system = preset("spur1dof", F_a=0.6, F_m=0.1)
+    w = 0.8
+    x0 = np.array([0.5, 0.0])
+    T = 2 * math.pi / w
+    ref_flow = Flow(system, w, IntegratorOptions(rtol=1e-13, atol=1e-15, backend=BACKENDS[0]))
+    ref, _ = ref_flow.advance(x0, 0.0, 3 * T)
+    assert ref_flow.counters[2] >= 6          # the run does cross the boundaries
+    fractions = np.array([1 / 8, 1 / 12, 1 / 16, 1 / 24])
+    errs = [fixed_step_error(system, w, x0, 3, f, ref) for f in fractions]
+    slope = np.polyfit(np.log(fractions), np.log(errs), 1)[0]
+    # a step across a kink without switching would drop the order to ~2
+    assert slope > 6.5, (slope, errs)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_agrees_with_scipy_dop853_on_the_separating_gear(backend):
+    system = preset("cpnf", alpha=0.2)
+    omega = 1.5
+    x0 = static_state(system)
+    tr = simulate(system, omega, x0, periods=50, options=IntegratorOptions(backend=backend))
+    assert tr.success
+    assert tr.nevents > 50                    # the teeth separate every period
+    assert tr.lam_min < system.params.b       # separating regime
+    ref = gear_reference(system, omega, x0, 50 * 2 * math.pi / omega)
+    assert np.max(np.abs(tr.state - ref)) < 1e-8
+
+
+@pytest.mark.skipif(not numba_available(), reason="the compiled path needs numba (extra 'fast')")
+@pytest.mark.parametrize("name,omega,kw", [
+    ("cpnf", 1.5, dict(alpha=0.2)),
+    ("cpnf", 1.62, dict(alpha=0.4)),
+    ("hb", 0.8, dict(alpha=0.3, formulation="consistent")),
+    ("spur1dof", 0.7, dict(F_a=0.5)),
+    ("duffing", 1.2, {}),
+    ("mathieu", 1.0, dict(delta=0.3, eps=0.2, zeta=0.01)),
+])
+def test_compiled_and_fallback_paths_agree(name, omega, kw):
+    system = preset(name, **kw)
+    x0 = static_state(system) + 0.1
+    a = simulate(system, omega, x0, periods=10, samples_per_period=8,
+                 options=IntegratorOptions(backend="numba"))
+    b = simulate(system, omega, x0, periods=10, samples_per_period=8,
+                 options=IntegratorOptions(backend="scipy"))
+    assert np.max(np.abs(a.x - b.x)) < 1e-8
+    assert abs(a.lam_min - b.lam_min) < 1e-8 and abs(a.lam_max - b.lam_max) < 1e-8
+
+
+def test_fallback_is_forced_by_the_environment():
+    code = ("import hbgear.timedomain as s, numpy as np; from hbgear.model import preset;"
+            "assert s.get_backend() == 'scipy';"
+            "t = s.simulate(preset('spur1dof'), 0.9, [1.2, 0.0], periods=5);"
+            "print(repr(float(t.state[0])))")
+    env = dict(os.environ, HBGEAR_NO_NUMBA="1", PYTHONPATH=ROOT)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True)
+    here = simulate(preset("spur1dof"), 0.9, [1.2, 0.0], periods=5)
+    assert abs(float(out.stdout.strip()) - here.state[0]) < 1e-8
+
+
+def test_extremes_are_located_between_samples():
+    system = preset("cpnf", alpha=0.2)
+    tr = simulate(system, 1.5, periods=30, samples_per_period=4)
+    fine = simulate(system, 1.5, periods=30, samples_per_period=4096)
+    lam = fine.coordinate("lam")
+    assert tr.lam_max == pytest.approx(lam.max(), abs=1e-6)
+    assert tr.lam_min == pytest.approx(lam.min(), abs=1e-6)
+    assert tr.lam_max >= lam.max() - 1e-12
+
+
+def test_static_equilibrium_is_a_fixed_point():
+    system = preset("cpnf", alpha=0.0, f_e=0.0)
+    x0 = static_state(system)
+    assert x0[6] == pytest.approx(system.params.b + system.params.f_m / system.params.geometry[2])
+    tr = simulate(system, 1.0, x0, periods=5)
+    assert np.max(np.abs(tr.state - x0)) < 1e-12
+
+
+def test_variational_columns_equal_finite_differences():
+    system = preset("cpnf", alpha=0.2)
+    omega = 1.5
+    flow0 = Flow(system, omega)
+    x0 = static_state(system)
+    x0, _ = flow0.advance(x0, 0.0, 20 * flow0.period)
+    n2 = 2 * system.ndof
+    flow = Flow(system, omega, IntegratorOptions(rtol=1e-12, atol=1e-14), ncol=n2)
+    y0 = np.concatenate([x0, np.eye(n2).ravel()])
+    y1, _ = flow.advance(y0, 0.0, flow.period)
+    assert flow.counters[2] >= 2              # crossings inside the period
+    Phi = y1[n2:].reshape(n2, n2).T
+    eps = 1e-6
+    fd = np.empty((n2, n2))
+    for j in range(n2):
+        d = np.zeros(n2)
+        d[j] = eps
+        plus = Flow(system, omega, IntegratorOptions(rtol=1e-13, atol=1e-15)).advance(x0 + d, 0, flow.period)[0]
+        minus = Flow(system, omega, IntegratorOptions(rtol=1e-13, atol=1e-15)).advance(x0 - d, 0, flow.period)[0]
+        fd[:, j] = (plus - minus) / (2 * eps)
+    assert np.max(np.abs(Phi - fd)) < 1e-6 * max(1.0, np.max(np.abs(fd)))
+
+
+def test_unbounded_solution_is_reported():
+    # negative stiffness: the solution grows without bound
+    one = np.ones(1)
+    system = System(np.eye(1), [[0.0]], [[-4.0]], (Element("cubic", one, -one),), [0.0],
+                    (Harmonic(1, [1.0], [0.0]),))
+    tr = simulate(system, 1.0, [1.0, 0.0], periods=50)
+    assert not tr.success
+    assert "non-finite" in tr.message or "steps" in tr.message or "step size" in tr.message
+    with pytest.raises(IntegrationError):
+        Flow(system, 1.0).advance([1.0, 0.0], 0.0, 100.0)
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(omega=0.0), "omega"),
+    (dict(omega=-1.0), "omega"),
+    (dict(omega=float("nan")), "omega"),
+    (dict(omega=1.0, periods=0), "periods"),
+    (dict(omega=1.0, periods=2.5), "periods"),
+    (dict(omega=1.0, x0=[1.0, 2.0]), "x0"),
+    (dict(omega=1.0, samples_per_period=0), "samples_per_period"),
+])
+def test_bad_simulate_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        simulate(preset("cpnf"), **kwargs)
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(rtol=0.0), "rtol"), (dict(rtol=1e-16), "rtol"), (dict(atol=-1.0), "atol"),
+    (dict(max_step_fraction=float("inf")), "max_step_fraction"), (dict(backend="cuda"), "backend"),
+])
+def test_bad_integrator_options(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        IntegratorOptions(**kwargs)
