@@ -60,8 +60,8 @@ KIND_LINEAR = 2
 # unpacks from a tuple, which cost more than the arithmetic of a call).
 I_N, I_NE, I_NS, I_L, I_NF, I_LM = 0, 1, 2, 3, 4, 5
 I_OA, I_OB, I_OW, I_OGAP, I_OMMEAN, I_OMC, I_OMS, I_OFMEAN, I_OFC, I_OFS, I_OWORK, I_OMEGA = range(6, 18)
-I_KINDS, I_ESW, I_MORD, I_FORD, I_REG = range(18, 23)
-I_HEADER = 23
+I_KINDS, I_ESW, I_MORD, I_FORD, I_REG, I_UNIT = range(18, 24)
+I_HEADER = 24
 
 
 def rhs(t, y, out, P, I, ncol):
@@ -122,10 +122,15 @@ def rhs(t, y, out, P, I, ncol):
     omm = I[I_OMMEAN]
     omc = I[I_OMC]
     oms = I[I_OMS]
+    ounit = I[I_UNIT]
     for e in range(ne):
-        u = 0.0
-        for j in range(n):
-            u += P[oW + e * n + j] * y[j]
+        k = I[ounit + e]
+        if k >= 0:          # the element reads one coordinate: no dot product
+            u = y[k]
+        else:
+            u = 0.0
+            for j in range(n):
+                u += P[oW + e * n + j] * y[j]
         m = P[omm + e]
         for l in range(lm):
             o = I[omord + e * lm + l]
@@ -151,9 +156,12 @@ def rhs(t, y, out, P, I, ncol):
             mdg = m * dg
             for c in range(ncol):
                 base = n2 * (c + 1)
-                du = 0.0
-                for j in range(n):
-                    du += P[oW + e * n + j] * y[base + j]
+                if k >= 0:
+                    du = y[base + k]
+                else:
+                    du = 0.0
+                    for j in range(n):
+                        du += P[oW + e * n + j] * y[base + j]
                 for i in range(n):
                     out[base + n + i] -= P[oB + e * n + i] * mdg * du
 
@@ -164,38 +172,48 @@ def full_rhs(t, y, out, P, I, ncol):
 
 def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp):
     """One DOP853 step from ``(t, y)`` with ``f = F(t, y)``; fills ``K`` (its row
-    ``N_STAGES`` is ``F(t + h, ynew)``) and ``ynew``."""
+    ``N_STAGES`` is ``F(t + h, ynew)``) and ``ynew``.  Loops run over the stage
+    outside and the component inside (contiguous), skipping zero coefficients."""
     m = y.shape[0]
     for i in range(m):
         K[0, i] = f[i]
     for s in range(1, N_STAGES):
         for i in range(m):
-            acc = 0.0
-            for j in range(s):
-                acc += RK_A[s, j] * K[j, i]
-            tmp[i] = y[i] + h * acc
+            tmp[i] = y[i]
+        for j in range(s):
+            a = RK_A[s, j] * h
+            if a != 0.0:
+                for i in range(m):
+                    tmp[i] += a * K[j, i]
         full_rhs(t + RK_C[s] * h, tmp, K[s], P, I, ncol)
     for i in range(m):
-        acc = 0.0
-        for j in range(N_STAGES):
-            acc += RK_B[j] * K[j, i]
-        ynew[i] = y[i] + h * acc
+        ynew[i] = y[i]
+    for j in range(N_STAGES):
+        bj = RK_B[j] * h
+        if bj != 0.0:
+            for i in range(m):
+                ynew[i] += bj * K[j, i]
     full_rhs(t + h, ynew, K[N_STAGES], P, I, ncol)
 
 
-def error_norm(y, ynew, K, h, rtol, atol):
+def error_norm(y, ynew, K, h, rtol, atol, work):
+    """scipy's DOP853 error norm of the last step; ``work`` is scratch, shape (2, m)."""
     m = y.shape[0]
+    for i in range(m):
+        work[0, i] = 0.0
+        work[1, i] = 0.0
+    for j in range(N_STAGES + 1):
+        c5 = RK_E5[j]
+        c3 = RK_E3[j]
+        for i in range(m):
+            work[0, i] += c5 * K[j, i]
+            work[1, i] += c3 * K[j, i]
     e5 = 0.0
     e3 = 0.0
     for i in range(m):
         sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
-        a5 = 0.0
-        a3 = 0.0
-        for j in range(N_STAGES + 1):
-            a5 += RK_E5[j] * K[j, i]
-            a3 += RK_E3[j] * K[j, i]
-        e5 += (a5 / sc) ** 2
-        e3 += (a3 / sc) ** 2
+        e5 += (work[0, i] / sc) ** 2
+        e3 += (work[1, i] / sc) ** 2
     if e5 == 0.0 and e3 == 0.0:
         return 0.0
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * m)
@@ -452,6 +470,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
     tmp = np.empty(m)
     f = np.empty(m)
     work = np.empty(4)
+    ework = np.empty((2, m))
     th = np.empty(1)
     t = t0
     iout = 0
@@ -465,6 +484,10 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
     full_rhs(t, y, f, P, I, ncol)
     steps = 0
     zero_events = 0
+    # last accepted step in each region of each switch: after a switch the
+    # step restarts from what worked there before (free flight takes steps
+    # about 1.6 times longer than contact, and reusing them is a rejection).
+    h_region = np.zeros(3 * max(ns, 1))
     while t < t1:
         if steps >= max_steps:
             return STATUS_MAX_STEPS, h
@@ -479,7 +502,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             if last:
                 h = t1 - t
             rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp)
-            err = error_norm(y, ynew, K, h, rtol, atol)
+            err = error_norm(y, ynew, K, h, rtol, atol, ework)
             if not math.isfinite(err):
                 return STATUS_NONFINITE, h
             if err < 1.0:
@@ -493,6 +516,8 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             counters[1] += 1
         steps += 1
         counters[0] += 1
+        for s in range(ns):
+            h_region[3 * s + I[oreg + s] + 1] = h
         # Earliest exit of a switching variable from its frozen region.
         theta_e = 2.0
         s_e = -1
@@ -576,6 +601,9 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             counters[2] += 1
             t = t_end
             h = max(h_next, hmin * 2)
+            h_known = h_region[3 * s_e + new_r + 1]
+            if h_known > 0.0:
+                h = max(min(h, h_known), hmin * 2)
         else:
             for i in range(m):
                 y[i] = ynew[i]

@@ -125,12 +125,15 @@ def pack(system, omega):
               np.zeros(2 * (L + 1)), np.array([float(omega)])]
     offsets = np.cumsum([0] + [b.size for b in blocks])[:-1]
     P = np.concatenate(blocks)
-    ints = [kinds, esw, mord.ravel(), orders.astype(np.int64), np.zeros(ns, dtype=np.int64)]
+    # index of the coordinate an element reads when its direction is a unit vector, else -1
+    unit = np.array([int(np.flatnonzero(w)[0]) if (np.count_nonzero(w) == 1 and w[np.flatnonzero(w)[0]] == 1.0)
+                     else -1 for w in W], dtype=np.int64)
+    ints = [kinds, esw, mord.ravel(), orders.astype(np.int64), np.zeros(ns, dtype=np.int64), unit]
     header = np.zeros(k.I_HEADER, dtype=np.int64)
     header[[k.I_N, k.I_NE, k.I_NS, k.I_L, k.I_NF, k.I_LM]] = n, ne, ns, L, nf, lm
     header[k.I_OA:k.I_OMEGA + 1] = offsets
     int_offsets = k.I_HEADER + np.cumsum([0] + [b.size for b in ints])[:-1]
-    header[k.I_KINDS:k.I_REG + 1] = int_offsets
+    header[k.I_KINDS:k.I_UNIT + 1] = int_offsets
     I = np.concatenate([header] + ints).astype(np.int64)
     return P, I, np.ascontiguousarray(sw_w), sw_gap
 
