@@ -33,7 +33,8 @@ def gear_reference(system, omega, x0, t1, rtol=1e-12):
 
 def fixed_step_error(system, omega, x0, periods, fraction, ref):
     """Error of the integrator forced to take steps of ``fraction * T``."""
-    opts = IntegratorOptions(rtol=1.0, atol=1.0, max_step_fraction=fraction, backend=BACKENDS[0])
+    opts = IntegratorOptions(rtol=1.0, atol=1.0, max_step_fraction=fraction, backend=BACKENDS[0],
+                             propagator=False)
     flow = Flow(system, omega, opts)
     flow.h = fraction * flow.period
     y, _ = flow.advance(x0, 0.0, periods * flow.period)
@@ -60,7 +61,8 @@ def test_order_kept_across_the_kinks():
     w = 0.8
     x0 = np.array([0.5, 0.0])
     T = 2 * math.pi / w
-    ref_flow = Flow(system, w, IntegratorOptions(rtol=1e-13, atol=1e-15, backend=BACKENDS[0]))
+    ref_flow = Flow(system, w, IntegratorOptions(rtol=1e-13, atol=1e-15, backend=BACKENDS[0],
+                                                 propagator=False))
     ref, _ = ref_flow.advance(x0, 0.0, 3 * T)
     assert ref_flow.counters[2] >= 6          # the run does cross the boundaries
     fractions = np.array([1 / 8, 1 / 12, 1 / 16, 1 / 24])
@@ -189,3 +191,24 @@ def test_bad_simulate_arguments(kwargs, match):
 def test_bad_integrator_options(kwargs, match):
     with pytest.raises(ValueError, match=match):
         IntegratorOptions(**kwargs)
+
+
+@pytest.mark.skipif(not numba_available(), reason="the grid propagators are on the compiled path")
+@pytest.mark.parametrize("name,omega,kw", [
+    ("cpnf", 1.5, dict(alpha=0.2)),            # single-sided impacts
+    ("cpnf", 1.62, dict(alpha=0.4)),           # double-sided impacts
+    ("spur1dof", 0.7, dict(F_a=0.5)),
+])
+def test_grid_propagators_equal_the_switching_kernel(name, omega, kw):
+    system = preset(name, **kw)
+    x0 = static_state(system)
+    fast = Flow(system, omega, IntegratorOptions(propagator=True))
+    slow = Flow(system, omega, IntegratorOptions(propagator=False, rtol=1e-12, atol=1e-14))
+    T = fast.period
+    times = T * np.arange(41)
+    ext_f, ext_s = np.array([np.inf, -np.inf]), np.array([np.inf, -np.inf])
+    yf, sec_f = fast.advance(x0, 0.0, 40 * T, times, ext_f)
+    ys, sec_s = slow.advance(x0, 0.0, 40 * T, times, ext_s)
+    assert fast.counters[3] > 100             # the propagators did the work
+    assert np.max(np.abs(sec_f - sec_s)) < 1e-8
+    assert np.max(np.abs(ext_f - ext_s)) < 1e-8

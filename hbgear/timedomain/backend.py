@@ -37,7 +37,17 @@ def _compile():
     # replace the Python ones in the module namespace before `integrate` compiles.
     for name in names:
         setattr(_dop853, name, jit(getattr(_dop853, name)))
+    from . import _propagator
+    for name in ("propagate", "build"):
+        setattr(_propagator, name, jit(getattr(_propagator, name)))
     return _dop853
+
+
+def propagator():
+    """The compiled grid-propagator module (:mod:`hbgear.timedomain._propagator`)."""
+    kernel()
+    from . import _propagator
+    return _propagator
 
 
 def get_backend():

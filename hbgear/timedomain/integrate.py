@@ -21,6 +21,9 @@ DEFAULT_RTOL = 1e-10       # gives ~1e-8 global accuracy over hundreds of period
 DEFAULT_ATOL = 1e-12
 MAX_STEP_FRACTION = 0.125  # at most T/8 per step, so that the cubic test sees every crossing
 MAX_STEPS_PER_PERIOD = 100_000  # a runaway guard, far above the ~30 steps a period takes
+GRID_STEPS = 16            # propagator steps per period: T/16 keeps the Hermite exit test reliable
+PROPAGATOR_RTOL = 1e-13    # tolerance the step propagators are computed to
+GRID_TOL = 1e-9            # relative tolerance for an instant to count as a grid point
 
 STATUS_MESSAGES = {
     STATUS_OK: "integration finished",
@@ -51,12 +54,17 @@ class IntegratorOptions:
         Largest step as a fraction of the excitation period.
     backend : {"numba", "scipy"} or None
         ``None`` takes the active backend (:func:`hbgear.timedomain.backend.get_backend`).
+    propagator : bool
+        On the compiled path, advance piecewise-linear systems with one dead
+        zone by precomputed grid propagators (:mod:`hbgear.timedomain._propagator`)
+        whenever the start, the end and the outputs lie on the grid.
     """
 
     rtol: float = DEFAULT_RTOL
     atol: float = DEFAULT_ATOL
     max_step_fraction: float = MAX_STEP_FRACTION
     backend: str | None = None
+    propagator: bool = True
 
     def __post_init__(self):
         for name in ("rtol", "atol", "max_step_fraction"):
@@ -101,8 +109,13 @@ class Flow:
         self.n = system.ndof
         self.obs = system.mesh.dof if system.mesh is not None else 0
         self.h = self.period / 50
-        self.counters = np.zeros(3, dtype=np.int64)
+        self.counters = np.zeros(4, dtype=np.int64)
         self._fresh = True
+        kinds = {e.kind for e in system.elements}
+        self._grid_ok = (self.backend == "numba" and self.options.propagator and self.ncol == 0
+                         and self.sw_w.shape[0] == 1 and "cubic" not in kinds)
+        self._grid = None
+        self.dt = self.period / GRID_STEPS
 
     @property
     def size(self):
@@ -142,6 +155,10 @@ class Flow:
         track = extremes is not None
         ext = extremes if track else np.array([np.inf, -np.inf])
         opts = self.options
+        if self._grid_ok:
+            grid = self._on_grid(t0, t1, t_out)
+            if grid is not None:
+                return self._advance_grid(y, grid, t_out, y_out, ext if track else None)
         max_steps = int(MAX_STEPS_PER_PERIOD * max(1.0, (t1 - t0) / self.period))
         status, h = self._integrate(self.P, self.I, y, float(t0), float(t1), self.ncol,
                                     opts.rtol, opts.atol, self.h,
@@ -151,6 +168,39 @@ class Flow:
         if status != STATUS_OK:
             raise IntegrationError(status, t0)
         self.h = h
+        return y, y_out
+
+    def _on_grid(self, t0, t1, t_out):
+        """Grid indices ``(k0, nsteps, out_index)`` when everything lies on the grid, else None."""
+        k = np.concatenate([[t0, t1], t_out]) / self.dt
+        ki = np.rint(k)
+        if np.any(np.abs(k - ki) > GRID_TOL * np.maximum(1.0, np.abs(k))):
+            return None
+        ki = ki.astype(np.int64)
+        return ki[0], ki[1] - ki[0], ki[2:] - ki[0]
+
+    def _advance_grid(self, y, grid, t_out, y_out, ext):
+        prop = backend.propagator()
+        if self._grid is None:
+            saved = self.regions.copy()
+            Phi, c, status = prop.build(self.P, self.I, GRID_STEPS, self.dt, PROPAGATOR_RTOL,
+                                        PROPAGATOR_RTOL * 1e-2, self.counters)
+            self.regions[:] = saved
+            if status != STATUS_OK:
+                raise IntegrationError(status, 0.0)
+            self._grid = (np.ascontiguousarray(Phi), np.ascontiguousarray(c))
+        k0, nsteps, out_index = grid
+        obs = self.obs if ext is not None else -1
+        ext = ext if ext is not None else np.array([np.inf, -np.inf])
+        hbox = np.array([min(self.h, self.dt)])
+        opts = self.options
+        status = prop.propagate(self._grid[0], self._grid[1], y, int(k0), int(nsteps), self.P,
+                                self.I, self.sw_w, self.sw_gap, opts.rtol, opts.atol, self.dt,
+                                hbox, np.ascontiguousarray(out_index), y_out, obs, ext,
+                                self.counters)
+        if status != STATUS_OK:
+            raise IntegrationError(status, float(k0 * self.dt))
+        self.h = float(hbox[0])
         return y, y_out
 
 

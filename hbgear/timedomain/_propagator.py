@@ -1,0 +1,143 @@
+"""Grid propagators: the fast path for piecewise-linear, periodically forced systems.
+
+Inside one dead-zone region the gear is a *linear* periodic system
+``x' = A_r(t) x + b_r(t)`` (the modulation ``k(t)`` and the forcing are
+``T``-periodic).  On a grid of ``N`` steps per period its flow over step ``j``
+is the affine map
+
+.. math::
+
+    x_{k+1} = \\Phi_r^{(j)} x_k + c_r^{(j)}, \\qquad j = k \\bmod N,
+
+which is computed once per frequency and region (by the DOP853 kernel at a
+tight tolerance, the tangent columns giving ``Phi`` and the zero start giving
+``c``).  A step is then one matrix-vector product.  Steps in which the cubic
+Hermite test sees ``lam`` leave its region, or sees an extremum of ``lam``
+when extremes are tracked, are integrated by the switching kernel instead, so
+the switching instants and the extremes stay exact.
+
+Written for numba (jitted in :mod:`hbgear.timedomain.backend`).
+"""
+import numpy as np
+
+from . import _dop853 as _k
+
+
+def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, out_index,
+              y_out, obs, ext, counters):
+    """Advance ``y`` (in place) by ``nsteps`` grid steps from grid index ``k0``.
+
+    Parameters
+    ----------
+    Phi : ndarray, shape (3, N, m, m)
+        Step propagators for the regions -1, 0, +1 (index ``r + 1``).
+    c : ndarray, shape (3, N, m)
+    y : ndarray, shape (m,)
+    k0 : int
+        Global grid index of the start (``t0 = k0 dt``).
+    out_index : ndarray of int64, shape (q,)
+        Increasing step counts (from the start, 0..nsteps) at which ``y_out`` is written.
+    hbox : ndarray, shape (1,)
+        Step size carried between kernel calls.
+    counters : ndarray of int64, shape (4,)
+        ``[kernel steps, rejected, events, propagator steps]``.
+
+    Returns
+    -------
+    int
+        The kernel status (0 on success).
+    """
+    m = y.shape[0]
+    n = I[_k.I_N]
+    N = Phi.shape[1]
+    oreg = I[_k.I_REG]
+    ynew = np.empty(m)
+    work = np.empty(4)
+    no_t = np.empty(0)
+    no_y = np.empty((0, m))
+    iout = 0
+    while iout < out_index.shape[0] and out_index[iout] == 0:
+        for i in range(m):
+            y_out[iout, i] = y[i]
+        iout += 1
+    tol = _k.EDGE_TOL * (1.0 + sw_gap[0])
+    hmax = dt
+    for step in range(nsteps):
+        k = k0 + step
+        j = k % N
+        r = I[oreg]
+        M = Phi[r + 1, j]
+        cc = c[r + 1, j]
+        for i in range(m):
+            acc = cc[i]
+            for l in range(m):
+                acc += M[i, l] * y[l]
+            ynew[i] = acc
+        u0 = 0.0
+        u1 = 0.0
+        du0 = 0.0
+        du1 = 0.0
+        for l in range(n):
+            u0 += sw_w[0, l] * y[l]
+            u1 += sw_w[0, l] * ynew[l]
+            du0 += sw_w[0, l] * y[n + l]
+            du1 += sw_w[0, l] * ynew[n + l]
+        lo, hi = _k._region_bounds(r, sw_gap[0])
+        exits = _k._first_exit(u0, u1, dt * du0, dt * du1, lo, hi, tol, work) >= 0.0
+        turns = obs >= 0 and ((y[n + obs] > 0.0) != (ynew[n + obs] > 0.0))
+        if exits or turns:
+            status, h = _k.integrate(P, I, y, k * dt, (k + 1) * dt, 0, rtol, atol, hbox[0], hmax,
+                                     no_t, no_y, obs, ext, sw_w, sw_gap, 1000, counters)
+            if status != 0:
+                return status
+            hbox[0] = h
+        else:
+            for i in range(m):
+                y[i] = ynew[i]
+            if obs >= 0:
+                ext[0] = min(ext[0], y[obs])
+                ext[1] = max(ext[1], y[obs])
+            counters[3] += 1
+        while iout < out_index.shape[0] and out_index[iout] == step + 1:
+            for i in range(m):
+                y_out[iout, i] = y[i]
+            iout += 1
+    return 0
+
+
+def build(P, I, N, dt, rtol, atol, counters):
+    """``Phi, c`` of :func:`propagate` for the packed system (one switching surface).
+
+    Each region is integrated frozen (no switching surfaces passed to the
+    kernel) with the ``2n`` tangent columns of the identity.
+    """
+    n = I[_k.I_N]
+    n2 = 2 * n
+    m = n2 * (n2 + 1)
+    oreg = I[_k.I_REG]
+    Phi = np.zeros((3, N, n2, n2))
+    c = np.zeros((3, N, n2))
+    no_w = np.empty((0, n))
+    no_gap = np.empty(0)
+    no_t = np.empty(0)
+    no_y = np.empty((0, m))
+    ext = np.empty(2)
+    saved = I[oreg]
+    for ri in range(3):
+        I[oreg] = ri - 1
+        h = dt
+        for j in range(N):
+            y = np.zeros(m)
+            for col in range(n2):
+                y[n2 * (col + 1) + col] = 1.0
+            status, h = _k.integrate(P, I, y, j * dt, (j + 1) * dt, n2, rtol, atol, h, dt,
+                                     no_t, no_y, -1, ext, no_w, no_gap, 100000, counters)
+            if status != 0:
+                I[oreg] = saved
+                return Phi, c, status
+            for i in range(n2):
+                c[ri, j, i] = y[i]
+                for col in range(n2):
+                    Phi[ri, j, i, col] = y[n2 * (col + 1) + i]
+    I[oreg] = saved
+    return Phi, c, 0
