@@ -1,0 +1,231 @@
+"""Plots of brute-force results: bifurcation diagrams and phase portraits.
+
+The figures of seed 000, section 4.3 (SPEC 3, "Brute-force validation"):
+Poincaré points :math:`\\lambda(\\tau = nT)` against :math:`\\Omega`, swept up and
+down, and phase portraits :math:`(\\lambda, \\lambda')` with their Poincaré points.
+
+This is the only module of hbgear that imports matplotlib (STYLE habit 9); the
+import happens here, not in :mod:`hbgear`, so the core runs without it. When no
+backend was chosen and there is no display, the non-interactive "Agg" backend
+is selected.
+
+Artists carry a ``gid`` naming what they show (``"poincare"``, ``"lam_min"``,
+``"lam_max"``, ``"backlash"``, ``"trajectory"``), so tests and users can find them.
+"""
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import matplotlib
+
+if (sys.platform.startswith("linux") and "matplotlib.pyplot" not in sys.modules
+        and not os.environ.get("MPLBACKEND")
+        and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))):
+    matplotlib.use("Agg")  # headless: no GUI backend could start anyway
+
+import numpy as np
+
+# Colour of each impact state (SPEC 2), fixed so that figures compare at a glance:
+# green = teeth stay in mesh, blue = single-sided impact, red = back flanks touch;
+# grey = no impact state (failed integration, model without backlash).
+IMPACT_COLORS = {0: "#2ca02c", 1: "#1f77b4", 2: "#d62728", -1: "#7f7f7f"}
+IMPACT_LABELS = {0: "0: no impact", 1: "1: single-sided", 2: "2: double-sided",
+                 -1: "no impact state"}
+# Marker of each sweep direction: the arrow the sweep went.
+DIRECTION_MARKERS = {"up": "^", "down": "v"}
+DEFAULT_MARKER = "o"
+EXTREME_STYLES = {"up": "-", "down": ":"}  # line style of lam_min / lam_max per direction
+POINT_SIZE = 5.0          # marker area (pt^2) of a bifurcation-diagram point: 400 x 64 points stay legible
+SECTION_SIZE = 36.0       # marker area of a Poincaré point on a phase portrait ...
+SECTION_SIZE_DENSE = 12.0  # ... and when there are more than SECTION_DENSE of them (a torus, chaos)
+SECTION_DENSE = 32         # the sweep's largest period (hbgear.timedomain.sweep.PMAX)
+FIGSIZE = (7.0, 4.5)      # inches; 150 dpi gives ~1000 x 700 px
+DPI = 150
+BACKLASH_STYLE = dict(color="k", linestyle="--", linewidth=0.8, gid="backlash")
+
+
+def _axes(ax):
+    """``ax``, or the axes of a new figure of size :data:`FIGSIZE`."""
+    if ax is not None:
+        return ax
+    import matplotlib.pyplot as plt
+    _, ax = plt.subplots(figsize=FIGSIZE, constrained_layout=True)
+    return ax
+
+
+def _backlash_b(b, objects):
+    """``b`` if given, else the ``b`` attribute of the first object that has one."""
+    if b is None:
+        b = next((getattr(o, "b") for o in objects if getattr(o, "b", None) is not None), None)
+    if b is None:
+        return None
+    b = float(b)
+    if not (np.isfinite(b) and b > 0):
+        raise ValueError(f"backlash b must be finite and > 0, got {b!r}")
+    return b
+
+
+def _as_results(result):
+    results = list(result) if isinstance(result, (list, tuple)) else [result]
+    if not results:
+        raise ValueError("result must be a SweepResult or a non-empty list of them, got []")
+    for r in results:
+        if not hasattr(r, "points") or not hasattr(r, "direction"):
+            raise ValueError(f"result must be a SweepResult or a list of them, got {type(r).__name__}")
+    return results
+
+
+def bifurcation_diagram(result, ax=None, *, show_extremes=True, b=None, title=None):
+    """Brute-force bifurcation diagram: Poincaré points of ``lam`` against ``Omega``.
+
+    Each sweep point contributes its Poincaré points
+    :math:`\\lambda(\\tau = nT)` (the ``P`` distinct ones of a periodic point,
+    all recorded ones otherwise), coloured by its impact state
+    (:data:`IMPACT_COLORS`: 0 green, 1 blue, 2 red, -1 grey) and marked by the
+    sweep direction (:data:`DIRECTION_MARKERS`: "up" ``^``, "down" ``v``).
+
+    Parameters
+    ----------
+    result : SweepResult or list of SweepResult
+        One sweep, or several (e.g. up and down) drawn on the same axes.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into; default a new figure.
+    show_extremes : bool
+        Draw ``lam_min`` and ``lam_max`` of every point as thin grey lines
+        (solid for "up", dotted for "down").
+    b : float, optional
+        Half-backlash; draws dashed horizontal lines at :math:`\\pm b`. Taken
+        from a ``b`` attribute of the results when not given.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    results = _as_results(result)
+    b = _backlash_b(b, results)
+    ax = _axes(ax)
+    states_seen = set()
+    for res in results:
+        marker = DIRECTION_MARKERS.get(res.direction, DEFAULT_MARKER)
+        points = sorted(res.points, key=lambda p: p.omega)
+        for state in sorted({int(p.impact_state) for p in points}):
+            sel = [p for p in points if int(p.impact_state) == state and np.size(p.poincare)]
+            if not sel:
+                continue
+            x = np.concatenate([np.full(np.size(p.poincare), p.omega) for p in sel])
+            y = np.concatenate([np.ravel(p.poincare) for p in sel])
+            color = IMPACT_COLORS.get(state, IMPACT_COLORS[-1])
+            ax.scatter(x, y, s=POINT_SIZE, marker=marker, color=color, linewidths=0,
+                       zorder=3, gid="poincare", label=f"{res.direction}: {state}")
+            states_seen.add(state)
+        if show_extremes and points:
+            omega = np.array([p.omega for p in points])
+            style = EXTREME_STYLES.get(res.direction, "-")
+            for name in ("lam_min", "lam_max"):
+                ax.plot(omega, [getattr(p, name) for p in points], color="0.55", lw=0.6,
+                        linestyle=style, zorder=2, gid=name)
+    if b is not None:
+        for level in (b, -b):
+            ax.axhline(level, **BACKLASH_STYLE)
+    ax.set_xlabel(r"excitation frequency $\Omega$")
+    ax.set_ylabel(r"Poincaré section $\lambda(\tau = nT)$")
+    directions = [r.direction for r in results]
+    _bifurcation_legend(ax, states_seen, directions, show_extremes)
+    if title is not None:
+        ax.set_title(title)
+    return ax
+
+
+def _bifurcation_legend(ax, states, directions, show_extremes):
+    """Legend of proxy artists (not added to the axes): states, then directions."""
+    from matplotlib.lines import Line2D
+    handles = [Line2D([], [], linestyle="none", marker="o", markersize=6,
+                      color=IMPACT_COLORS[s], label=IMPACT_LABELS[s])
+               for s in (0, 1, 2, -1) if s in states]
+    if len(set(directions)) > 1:
+        handles += [Line2D([], [], linestyle="none", color="k", markersize=6,
+                           marker=DIRECTION_MARKERS.get(d, DEFAULT_MARKER), label=f"sweep {d}")
+                    for d in dict.fromkeys(directions)]
+    if show_extremes:
+        handles.append(Line2D([], [], color="0.55", lw=0.8, label=r"$\lambda_{min}, \lambda_{max}$"))
+    if handles:
+        ax.legend(handles=handles, loc="best", fontsize="small", framealpha=0.85)
+
+
+def phase_portrait(portrait, ax=None, *, title=None):
+    """Phase portrait :math:`(\\lambda, \\lambda')` with its Poincaré points.
+
+    The trajectory is a thin grey line, the Poincaré points
+    :math:`(\\lambda, \\lambda')(\\tau = nT)` are red dots on top (large ones,
+    smaller for a non-periodic orbit with more than :data:`SECTION_DENSE`), and
+    dashed vertical lines mark the contact boundaries :math:`\\lambda = \\pm b`.
+
+    Parameters
+    ----------
+    portrait : PhasePortrait
+        From :func:`hbgear.timedomain.phase_portrait` (``lam``, ``dlam``,
+        ``poincare_lam``, ``poincare_dlam``, ``period``, ``omega``, ``b``).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into; default a new figure.
+    title : str, optional
+        Default: the frequency and the period found (``P = -`` when not periodic).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    lam, dlam = np.asarray(portrait.lam, float), np.asarray(portrait.dlam, float)
+    if lam.shape != dlam.shape:
+        raise ValueError(f"portrait.lam and portrait.dlam must have the same shape, "
+                         f"got {lam.shape} and {dlam.shape}")
+    ax = _axes(ax)
+    ax.plot(lam, dlam, color="0.35", lw=0.5, zorder=2, gid="trajectory")
+    px, py = np.ravel(portrait.poincare_lam), np.ravel(portrait.poincare_dlam)
+    dense = not portrait.period and px.size > SECTION_DENSE  # periodic: P distinct points
+    size = SECTION_SIZE_DENSE if dense else SECTION_SIZE
+    ax.scatter(px, py, s=size, color=IMPACT_COLORS[2], edgecolors="k", linewidths=0.5,
+               zorder=3, gid="poincare", label=r"Poincaré points $\tau = nT$")
+    b = _backlash_b(None, [portrait])
+    if b is not None:
+        for level in (b, -b):
+            ax.axvline(level, **BACKLASH_STYLE)
+    ax.set_xlabel(r"$\lambda$")
+    ax.set_ylabel(r"$\lambda'$")
+    if title is None:
+        period = portrait.period if portrait.period else "-"
+        title = rf"$\Omega$ = {portrait.omega:g}, P = {period}"
+    ax.set_title(title)
+    return ax
+
+
+def save(fig_or_ax, path):
+    """Save a figure (or the figure of an axes) to ``path``, creating its folder.
+
+    Parameters
+    ----------
+    fig_or_ax : matplotlib.figure.Figure or matplotlib.axes.Axes
+    path : str or os.PathLike
+        Target file; PNG unless its suffix names another format matplotlib
+        writes (``.pdf``, ``.svg``); no suffix means ``.png`` is appended.
+
+    Returns
+    -------
+    str
+        The path written (a plain string, so that it goes into JSON as it is).
+    """
+    fig = getattr(fig_or_ax, "figure", None) if not hasattr(fig_or_ax, "savefig") else fig_or_ax
+    if fig is None or not hasattr(fig, "savefig"):
+        raise ValueError(f"fig_or_ax must be a matplotlib Figure or Axes, got {type(fig_or_ax).__name__}")
+    path = Path(path)
+    if not path.suffix:
+        path = path.with_suffix(".png")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI)
+    return str(path)
+
+
+__all__ = ["DIRECTION_MARKERS", "IMPACT_COLORS", "IMPACT_LABELS", "bifurcation_diagram",
+           "phase_portrait", "save"]
