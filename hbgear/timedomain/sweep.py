@@ -21,7 +21,8 @@ from .integrate import Flow, IntegrationError, IntegratorOptions, static_state
 
 TRANSIENT_FIRST = 600   # periods before the first point: the bearing modes
                         # (xi = 0.01) decay by e^{-0.01 tau}, ~1e-11 after 600 T at Omega = 1.5
-TRANSIENT_NEXT = 300    # periods after a small change of Omega from a settled state
+TRANSIENT_NEXT = 300    # periods after a small change of Omega from a settled state: what is
+                        # left of a unit disturbance is e^{-0.01 * 300 T}, ~3e-6 at Omega = 1.5
 PERIOD_RTOL = 1e-6      # relative repetition tolerance of the Poincaré section
 PMAX = 32               # largest period looked for (seed 000 reports up to 32)
 SAMPLES_PER_PERIOD = 256  # dense samples for the metrics of a periodic point
@@ -179,19 +180,41 @@ def _impact(system, lam_min):
     return int(_metrics.impact_state(lam_min, system.mesh.b)[0])
 
 
-def periodic_samples(flow, x0, period, samples_per_period):
-    """Dense samples of one whole period ``P T`` from state ``x0`` at phase 0.
+KINK_HALF_WIDTH = 1e-6   # samples at t_c -+ this * T bracket each switching instant t_c
+
+
+def periodic_samples(flow, x0, period, samples_per_period, refine=True):
+    """Samples of one whole period ``P T`` from state ``x0`` at phase 0.
+
+    With ``refine``, a second pass adds a pair of samples tightly around each
+    crossing of the dead-zone boundaries: the third derivative of ``lam``
+    jumps there, and a cubic Hermite interval straddling the kink would cost
+    the crossing instants (hence NMDC and BMDC) their accuracy.
 
     Returns
     -------
-    tau : ndarray, shape (P * samples + 1,)
-    x : ndarray, shape (P * samples + 1, 2n)
+    tau : ndarray, shape (k,)
+    x : ndarray, shape (k, 2n)
     """
     T = flow.period
     tau = T * np.arange(period * samples_per_period + 1) / samples_per_period
     tau[-1] = period * T
     _, x = flow.advance(x0, 0.0, period * T, tau)
-    return tau, x
+    mesh = flow.system.mesh
+    if not refine or mesh is None:
+        return tau, x
+    n = flow.system.ndof
+    lam, dlam = x[:, mesh.dof], x[:, n + mesh.dof]
+    kinks = np.concatenate([_metrics.crossing_times(tau, lam, dlam, level)
+                            for level in (mesh.b, -mesh.b)])
+    if kinks.size == 0:
+        return tau, x
+    d = KINK_HALF_WIDTH * T
+    extra = np.concatenate([kinks - d, kinks + d])
+    extra = extra[(extra > 0) & (extra < period * T)]
+    tau2 = np.unique(np.concatenate([tau, extra]))
+    _, x2 = flow.advance(x0, 0.0, period * T, tau2)
+    return tau2, x2
 
 
 def orbit_metrics(system, omega, tau, x, period):

@@ -1,0 +1,448 @@
+"""Pseudo-arclength continuation of :math:`R(x, p) = 0`, :math:`x \\in \\mathbb{R}^n`.
+
+Generic: the residual is any smooth map returning its Jacobians (SPEC section 3,
+"Pseudo-arclength continuation"; Allgower & Georg 1990, "Numerical
+Continuation Methods", chapters 2 and 6; Seydel 2010, "Practical Bifurcation
+and Stability Analysis", section 4.6). The unknowns are scaled,
+:math:`x = S x_s` with :math:`S = \\mathrm{diag}(\\text{scale})`, and a branch
+point is :math:`y = (x_s, p) \\in \\mathbb{R}^{n+1}`.
+
+From a point :math:`y_k` with unit tangent :math:`t_k` (the null vector of
+:math:`[R_x S, R_p]`, of shape (n, n+1), oriented by :math:`t_k \\cdot t_{k-1} > 0`),
+one step predicts :math:`\\hat y = y_k + \\Delta s\\, t_k` and corrects by
+Newton's method on the bordered system, orthogonally to the tangent:
+
+.. math::
+
+    \\begin{bmatrix} R(S x_s, p) \\\\ t_k \\cdot (y - \\hat y) \\end{bmatrix} = 0,
+    \\qquad J = \\begin{bmatrix} R_x S & R_p \\\\ t_k^T \\end{bmatrix}.
+
+The next tangent solves :math:`J z = e_{n+1}`, :math:`t_{k+1} = z/\\|z\\|`. The
+step adapts to the corrector's iteration count :math:`N_k` (Seydel 4.6.1):
+
+.. math::
+
+    \\Delta s_{k+1} = \\mathrm{clip}\\Big(\\Delta s_k\\,
+    \\mathrm{clip}\\big(\\sqrt{N^*/\\max(N_k, 1)},\\ \\text{shrink},\\ \\text{grow}\\big),
+    \\ \\Delta s_{\\min},\\ \\Delta s_{\\max}\\Big) \\cdot h(x, p),
+
+with :math:`N^*` = ``target_iter`` and :math:`h` the optional ``step_hook``.
+A failed corrector multiplies the step by ``shrink`` and retries.
+
+A fold is a sign change of :math:`dp/ds = t_{n+1}` between consecutive points.
+It is located by Brent's method on :math:`\\sigma \\mapsto t_{n+1}(\\sigma)`,
+where the point at :math:`\\sigma \\in (0, t_k \\cdot (y_{k+1} - y_k))` is
+corrected from :math:`y_k + \\sigma t_k` as in a step.
+"""
+from __future__ import annotations
+
+import numbers
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .solve import SolverOptions, _int_at_least, _real, solve
+
+# ------------------------------------------------------------- stop reasons
+STOP_END_OF_RANGE = "end of range"
+STOP_LEFT_RANGE = "left the range"
+STOP_STEP_TOO_SMALL = "step too small"
+STOP_MAX_STEPS = "max steps"
+STOP_INITIAL_FAILED = "initial point did not converge"
+STOP_REASONS = (STOP_END_OF_RANGE, STOP_LEFT_RANGE, STOP_STEP_TOO_SMALL, STOP_MAX_STEPS,
+                STOP_INITIAL_FAILED)
+# Status codes: >= 0 is success.
+END_OF_RANGE, LEFT_RANGE, STEP_TOO_SMALL, MAX_STEPS, INITIAL_FAILED = 0, 1, -1, -2, -3
+_STATUS = dict(zip(STOP_REASONS, (END_OF_RANGE, LEFT_RANGE, STEP_TOO_SMALL, MAX_STEPS,
+                                   INITIAL_FAILED)))
+
+# ---------------------------------------------------------------- constants
+# Newton's error after N_k iterations scales like a power of the step, so the
+# step ratio is a root of the iteration ratio; 1/2 is Seydel's (2010, 4.6.1).
+STEP_EXPONENT = 0.5
+# A corrected point farther than this many step lengths from the prediction
+# has most likely jumped to another branch: reject the step (shrink, retry).
+MAX_CORRECTION = 1.0
+# Newton iterations for the first point, where x0 may be a rough guess.
+INITIAL_MAX_ITER = 50
+# Brent iterations when locating a fold (t_p is smooth: ~10 suffice).
+FOLD_MAX_ITER = 60
+
+
+def _finite(name, value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+
+
+@dataclass(frozen=True)
+class ContinuationOptions:
+    """Options of :func:`continuation`. Lengths are in scaled units of ``(x_s, p)``.
+
+    Parameters
+    ----------
+    ds, ds_min, ds_max : float
+        Initial, smallest and largest step, ``0 < ds_min <= ds <= ds_max``.
+    max_steps : int
+        Maximum number of accepted steps.
+    target_iter : int
+        Corrector iteration count :math:`N^*` the step adapts to.
+    grow, shrink : float
+        Step factor limits per step, ``grow >= 1``, ``0 < shrink < 1``;
+        ``shrink`` is also the factor after a failed corrector.
+    tol : float
+        RMS residual tolerance of the corrector (bordered system).
+    max_corrector_iter : int
+        Newton iterations allowed per corrector.
+    scale : "auto", float or array_like of shape (n,)
+        Scales :math:`S` of the unknowns, > 0. "auto": one common scale
+        :math:`\\|x_0\\|_\\infty` of the first point (1 if :math:`x_0 = 0`).
+    direction : {None, +1, -1}
+        Initial direction of p; None: towards ``p_end`` (the only consistent
+        value, checked by :func:`continuation`).
+    locate_folds : bool
+        Locate the folds (sign changes of dp/ds) along the branch.
+    fold_tol : float
+        Arclength tolerance of the fold location (the error in p is of second
+        order in it, since p is extremal at a fold).
+    """
+
+    ds: float = 0.01
+    ds_min: float = 1e-6
+    ds_max: float = 0.2
+    max_steps: int = 2000
+    target_iter: int = 4
+    grow: float = 2.0
+    shrink: float = 0.5
+    tol: float = 1e-10
+    max_corrector_iter: int = 12
+    scale: object = "auto"
+    direction: int | None = None
+    locate_folds: bool = True
+    fold_tol: float = 1e-8
+
+    def __post_init__(self):
+        for name in ("ds", "ds_min", "ds_max", "tol", "fold_tol"):
+            _real(name, getattr(self, name), 0.0, strict=True)
+        if not self.ds_min <= self.ds <= self.ds_max:
+            raise ValueError(f"need ds_min <= ds <= ds_max, got ds_min={self.ds_min!r}, "
+                             f"ds={self.ds!r}, ds_max={self.ds_max!r}")
+        for name in ("max_steps", "target_iter", "max_corrector_iter"):
+            _int_at_least(name, getattr(self, name), 1)
+        _real("grow", self.grow, 1.0, strict=False)
+        _real("shrink", self.shrink, 0.0, strict=True)
+        if self.shrink >= 1:
+            raise ValueError(f"shrink must be in (0, 1), got {self.shrink!r}")
+        if self.direction not in (None, 1, -1) or isinstance(self.direction, bool):
+            raise ValueError(f"direction must be None, +1 or -1, got {self.direction!r}")
+        if not isinstance(self.locate_folds, bool):
+            raise ValueError(f"locate_folds must be a bool, got {self.locate_folds!r}")
+        if not (isinstance(self.scale, str) and self.scale == "auto"):
+            s = np.asarray(self.scale, dtype=float) if not isinstance(self.scale, str) else None
+            if s is None or s.ndim > 1 or s.size == 0 or not np.all(np.isfinite(s)) or np.any(s <= 0):
+                raise ValueError(f"scale must be 'auto' or positive finite numbers, got {self.scale!r}")
+            object.__setattr__(self, "scale", tuple(np.atleast_1d(s).tolist()))
+
+
+@dataclass(frozen=True)
+class SpecialPoint:
+    """A special point of a branch.
+
+    Attributes
+    ----------
+    kind : str
+        "fold" here; other modules add "pd", "ns", "bp", "grazing".
+    p : float
+        Parameter at the point.
+    index : int
+        The point lies on the arc between ``branch[index]`` and ``branch[index + 1]``.
+    x : ndarray, shape (n,)
+        State at the point.
+    bracket : tuple of float
+        Parameters of the two neighbouring branch points. A fold is an
+        extremum of p, so it brackets the fold in arclength, not in p.
+    data : dict
+        Extra data: for a fold the ``tangent``, ``dp_ds``, ``located``.
+    """
+
+    kind: str
+    p: float
+    index: int
+    x: np.ndarray
+    bracket: tuple
+    data: dict = field(default_factory=dict)
+
+
+@dataclass
+class Branch:
+    """A continued branch, unstable parts included.
+
+    Attributes
+    ----------
+    x : ndarray, shape (m, n)
+    p : ndarray, shape (m,)
+    tangent : ndarray, shape (m, n+1)
+        Unit tangents in scaled coordinates ``(x / scale, p)``, along the branch.
+    nit : ndarray of int, shape (m,)
+        Corrector iterations of each point (first point: Newton from x0).
+    ds : ndarray, shape (m,)
+        Step that led to each point (0 for the first).
+    special_points : list of SpecialPoint
+    success, status, message
+        ``status`` is ``END_OF_RANGE`` or ``LEFT_RANGE`` (success),
+        ``STEP_TOO_SMALL``, ``MAX_STEPS`` or ``INITIAL_FAILED``.
+    stop_reason : str
+        One of ``STOP_REASONS``.
+    data : list of dict
+        What ``point_hook`` returned at each point ({} without a hook).
+    scale : ndarray, shape (n,)
+    """
+
+    x: np.ndarray
+    p: np.ndarray
+    tangent: np.ndarray
+    nit: np.ndarray
+    ds: np.ndarray
+    special_points: list
+    success: bool
+    status: int
+    message: str
+    stop_reason: str
+    data: list
+    scale: np.ndarray
+
+    @property
+    def folds(self):
+        """The special points of kind "fold"."""
+        return [sp for sp in self.special_points if sp.kind == "fold"]
+
+
+def _checked(residual, n):
+    """Wrap ``residual`` with shape checks: ``(R (n,), R_x (n, n), R_p (n,))``."""
+    def res(x, p):
+        out = residual(x, p)
+        if not (isinstance(out, tuple) and len(out) == 3):
+            raise ValueError(f"residual(x, p) must return (R, dR/dx, dR/dp), got {type(out).__name__}")
+        arrays = [np.asarray(a, dtype=float) for a in out]
+        for a, name, shape in zip(arrays, ("R", "dR/dx", "dR/dp"), ((n,), (n, n), (n,))):
+            if a.shape != shape:
+                raise ValueError(f"residual(x, p) returned {name} of shape {a.shape}, expected {shape}")
+        return tuple(arrays)
+    return res
+
+
+def fixed_parameter_solve(residual, x0, p, options=None):
+    """Solve :math:`R(x, p) = 0` at fixed p by Newton's method with the given Jacobian.
+
+    Parameters
+    ----------
+    residual : callable
+        ``residual(x, p) -> (R, dR/dx, dR/dp)``, shapes (n,), (n, n), (n,).
+    x0 : array_like, shape (n,)
+    p : float
+    options : SolverOptions, optional
+        Default ``SolverOptions(method="newton")``.
+
+    Returns
+    -------
+    SolveResult
+    """
+    opts = SolverOptions(method="newton") if options is None else options
+    _finite("p", p)
+    res = _checked(residual, np.size(x0))
+    return solve(lambda x: res(x, p)[:2], x0, jac=True, options=opts)
+
+
+def _null_vector(A, t_ref):
+    """Unit null vector of A (n, n+1), oriented with t_ref (bordered solve, SVD fallback)."""
+    e = np.r_[np.zeros(A.shape[0]), 1.0]
+    with np.errstate(all="ignore"):
+        try:
+            z = np.linalg.solve(np.vstack([A, t_ref]), e)
+        except np.linalg.LinAlgError:
+            z = e * np.nan
+    if not np.all(np.isfinite(z)):
+        z = np.linalg.svd(A)[2][-1]
+    z = z / np.linalg.norm(z)
+    return -z if z @ t_ref < 0 else z
+
+
+class _Arc:
+    """Residual in scaled coordinates and the corrector of one step."""
+
+    def __init__(self, res, scale, opts):
+        self.res, self.scale = res, scale
+        self.corrector = SolverOptions(method="newton", tol=opts.tol, max_iter=opts.max_corrector_iter)
+
+    def x(self, y):
+        return self.scale * y[:-1]
+
+    def G(self, y):
+        R, Rx, Rp = self.res(self.x(y), y[-1])
+        return R, np.column_stack([Rx * self.scale, Rp])
+
+    def correct(self, y_pred, t, max_move=None):
+        """Corrected point and tangent ``(y, t_new, nit)``, or None on failure."""
+        def bordered(y):
+            R, Gy = self.G(y)
+            return np.append(R, t @ (y - y_pred)), np.vstack([Gy, t])
+        out = solve(bordered, y_pred, jac=True, options=self.corrector)
+        if not out.success or (max_move is not None and np.linalg.norm(out.x - y_pred) > max_move):
+            return None
+        return out.x, _null_vector(out.jacobian[:-1], t), out.nit
+
+    def tangent(self, y, t_ref):
+        return _null_vector(self.G(y)[1], t_ref)
+
+
+def _locate_fold(arc, i, ya, ta, yb, tol):
+    """Fold between points i (ya, ta) and i + 1 (yb): root of dp/ds along the arc."""
+    cache = {}
+
+    def dp_ds(sigma):
+        out = arc.correct(ya + sigma * ta, ta)
+        if out is None:
+            raise RuntimeError("corrector failed")
+        cache[sigma] = out
+        return out[1][-1]
+
+    located = True
+    try:
+        sigma = brentq(dp_ds, 0.0, float(ta @ (yb - ya)), xtol=tol, maxiter=FOLD_MAX_ITER)
+        y, t, _ = cache[sigma]
+    except (RuntimeError, ValueError):
+        located, (y, t) = False, (ya, ta)
+    return SpecialPoint(kind="fold", p=float(y[-1]), index=i, x=arc.x(y),
+                        bracket=(float(ya[-1]), float(yb[-1])),
+                        data={"tangent": t, "dp_ds": float(t[-1]), "located": located})
+
+
+def _scales(scale, x):
+    """Scales (n,) from the option ("auto": common scale |x|_inf, or 1 if x = 0)."""
+    n = x.size
+    if scale == "auto":
+        amax = float(np.max(np.abs(x)))
+        return np.full(n, amax if amax > 0 else 1.0)
+    if len(scale) not in (1, n):
+        raise ValueError(f"scale must have 1 or {n} entries like x0, got {len(scale)}")
+    return np.broadcast_to(np.asarray(scale), (n,)).copy()
+
+
+def _call_hooks(step_hook, point_hook, x, p):
+    """Validated ``(step factor in (0, 1], point data dict)`` of the hooks at (x, p)."""
+    f = 1.0 if step_hook is None else step_hook(x, p)
+    if isinstance(f, bool) or not isinstance(f, numbers.Real) or not 0 < f <= 1:
+        raise ValueError(f"step_hook must return a factor in (0, 1], got {f!r}")
+    d = {} if point_hook is None else point_hook(x, p)
+    if not isinstance(d, Mapping):
+        raise ValueError(f"point_hook must return a dict, got {type(d).__name__}")
+    return float(f), dict(d)
+
+
+def continuation(residual, x0, p0, p_end, *, options=None, step_hook=None, point_hook=None):
+    """Continue the solutions of :math:`R(x, p) = 0` from ``p0`` towards ``p_end``.
+
+    Parameters
+    ----------
+    residual : callable
+        ``residual(x, p) -> (R, dR/dx, dR/dp)`` with shapes (n,), (n, n), (n,).
+    x0 : array_like, shape (n,)
+        Guess of the solution at ``p0``, refined by :func:`fixed_parameter_solve`.
+    p0, p_end : float
+        Start and end of the parameter range, ``p0 != p_end``.
+    options : ContinuationOptions, optional
+    step_hook : callable, optional
+        ``step_hook(x, p) -> factor in (0, 1]``, called at every point,
+        multiplies the step that leaves it (e.g. to shrink it near grazing);
+        the result is kept >= ``ds_min``.
+    point_hook : callable, optional
+        ``point_hook(x, p) -> dict`` attached to each point (e.g. stability).
+
+    Returns
+    -------
+    Branch
+        Stops at "end of range" when a step passes ``p_end``: that point is
+        replaced by a Newton solve at fixed ``p = p_end`` from the linear
+        interpolation of the last two points, so the last point is exactly at
+        ``p_end``. "left the range" when the branch returns beyond ``p0``
+        (the last point is the first one outside the range). "step too
+        small" when a step below ``ds_min`` fails, "max steps" after
+        ``max_steps`` steps.
+
+    Raises
+    ------
+    ValueError
+        On invalid arguments or residual shapes.
+    """
+    opts = ContinuationOptions() if options is None else options
+    if not isinstance(opts, ContinuationOptions):
+        raise ValueError(f"options must be a ContinuationOptions, got {options!r}")
+    _finite("p0", p0)
+    _finite("p_end", p_end)
+    if p0 == p_end:
+        raise ValueError(f"p_end must differ from p0, got p0 = p_end = {p0!r}")
+    sgn = 1.0 if p_end > p0 else -1.0
+    if opts.direction is not None and opts.direction != sgn:
+        raise ValueError(f"direction {opts.direction!r} points away from p_end={p_end!r} (p0={p0!r})")
+    x0 = np.asarray(x0, dtype=float)
+    if x0.ndim != 1 or x0.size == 0 or not np.all(np.isfinite(x0)):
+        raise ValueError(f"x0 must be a finite non-empty 1-D array, got {x0!r}")
+    n = x0.size
+    res = _checked(residual, n)
+    first = fixed_parameter_solve(res, x0, p0, SolverOptions(
+        method="newton", tol=opts.tol, max_iter=max(INITIAL_MAX_ITER, opts.max_corrector_iter)))
+    scale = _scales(opts.scale, first.x)
+    arc = _Arc(res, scale, opts)
+    ys, ts, nits, dss, data, special = [], [], [], [], [], []
+
+    def finish(reason, detail):
+        m = len(ys)
+        Y = np.array(ys).reshape(m, n + 1)
+        return Branch(x=Y[:, :-1] * scale, p=Y[:, -1].copy(), tangent=np.array(ts).reshape(m, n + 1),
+                      nit=np.array(nits, dtype=int), ds=np.array(dss), special_points=special,
+                      success=_STATUS[reason] >= 0, status=_STATUS[reason],
+                      message=f"{reason}: {detail}", stop_reason=reason, data=data, scale=scale)
+
+    def accept(y, t, nit, ds):
+        """Append a point (locating a fold before it); return the step_hook factor."""
+        if ys and opts.locate_folds and ts[-1][-1] * t[-1] < 0:
+            special.append(_locate_fold(arc, len(ys) - 1, ys[-1], ts[-1], y, opts.fold_tol))
+        ys.append(y), ts.append(t), nits.append(nit), dss.append(ds)
+        factor, d = _call_hooks(step_hook, point_hook, arc.x(y), float(y[-1]))
+        data.append(d)
+        return factor
+
+    if not first.success:
+        return finish(STOP_INITIAL_FAILED, f"at p0={p0!r}: {first.message}")
+    y0 = np.append(first.x / scale, p0)
+    hook = accept(y0, arc.tangent(y0, np.r_[np.zeros(n), sgn]), first.nit, 0.0)
+    ds, steps = max(opts.ds * hook, opts.ds_min), 0
+    while True:
+        if steps >= opts.max_steps:
+            return finish(STOP_MAX_STEPS, f"{steps} steps, last p={ys[-1][-1]:.6g}")
+        y, t = ys[-1], ts[-1]
+        out = arc.correct(y + ds * t, t, max_move=MAX_CORRECTION * ds)
+        if out is not None and (out[0][-1] - p_end) * sgn >= 0:  # passed p_end
+            ya, yb = y, out[0]
+            w = (p_end - ya[-1]) / (yb[-1] - ya[-1])
+            guess = arc.x(ya + w * (yb - ya))
+            end = fixed_parameter_solve(res, guess, p_end, arc.corrector)
+            if end.success:
+                y_end = np.append(end.x / scale, p_end)
+                accept(y_end, arc.tangent(y_end, t), end.nit, float(np.linalg.norm(y_end - y)))
+                return finish(STOP_END_OF_RANGE, f"reached p_end={p_end!r} in {steps + 1} steps")
+            out = None
+        if out is None:
+            ds *= opts.shrink
+            if ds < opts.ds_min:
+                return finish(STOP_STEP_TOO_SMALL, f"corrector failed with ds < ds_min={opts.ds_min!r} "
+                                                   f"at p={y[-1]:.6g}")
+            continue
+        y_new, t_new, nit = out
+        hook = accept(y_new, t_new, nit, ds)
+        steps += 1
+        if (y_new[-1] - p0) * sgn < 0:
+            return finish(STOP_LEFT_RANGE, f"the branch returned beyond p0={p0!r} to p={y_new[-1]:.6g}")
+        factor = min(max((opts.target_iter / max(nit, 1)) ** STEP_EXPONENT, opts.shrink), opts.grow)
+        ds = max(min(max(ds * factor, opts.ds_min), opts.ds_max) * hook, opts.ds_min)

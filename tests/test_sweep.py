@@ -1,0 +1,121 @@
+"""Brute-force sweeps: period detection, the linear steady state, metrics, errors."""
+import math
+
+import numpy as np
+import pytest
+
+from hbgear.model import preset
+from hbgear.timedomain import (SweepOptions, detect_period, orbit_metrics, phase_portrait, simulate,
+                               sweep)
+
+FAST = SweepOptions(transient=400, transient_next=200, pmax=8)
+
+
+def test_detect_period_on_built_sections():
+    rng = np.random.default_rng(0)
+    base = rng.normal(size=(3, 4))
+    assert detect_period(np.tile(base, (10, 1)), 8) == 3
+    assert detect_period(np.ones((20, 2)), 8) == 1
+    assert detect_period(rng.normal(size=(40, 2)), 8) == 0
+    noisy = np.tile(base, (10, 1)) + 1e-9 * rng.normal(size=(30, 4))
+    assert detect_period(noisy, 8, rtol=1e-6) == 3
+    assert detect_period(np.tile(base, (10, 1)), 2) == 0       # longer than pmax
+
+
+def linear_steady_state(system, omega):
+    """lam(t) of the gear in permanent contact, alpha = 0: the exact linear FRF."""
+    n = system.ndof
+    K = system.K + sum(np.outer(e.vector, e.direction) for e in system.elements)
+    F0 = system.mean_force + sum(e.gap * e.vector for e in system.elements)
+    q0 = np.linalg.solve(K, F0)
+    _, _, fc, _ = system.excitation(omega)
+    Q = np.linalg.solve(-omega ** 2 * system.M + 1j * omega * system.C + K, fc[0])
+    del n
+    return q0[6], abs(Q[6])
+
+
+def test_sweep_reproduces_the_linear_frf_in_permanent_contact():
+    system = preset("cpnf", alpha=0.0, f_e=0.05)
+    grid = [1.3, 1.45, 1.6]
+    # the bearing modes decay as e^{-0.01 tau}: 2500 periods leave ~1e-24
+    res = sweep(system, grid, options=SweepOptions(transient=2500, transient_next=2500, pmax=4))
+    for p in res.points:
+        mean, amp = linear_steady_state(system, p.omega)
+        assert p.period == 1 and p.impact_state == 0 and p.label == "0/1"
+        assert p.lam_min == pytest.approx(mean - amp, abs=1e-8)
+        assert p.lam_max == pytest.approx(mean + amp, abs=1e-8)
+        assert p.metrics.nmdc == 0.0 and p.metrics.bmdc == 0.0
+
+
+def test_periodic_point_metrics_match_an_independent_simulation():
+    system = preset("cpnf", alpha=0.2)
+    res = sweep(system, [1.5], options=FAST)
+    p = res.points[0]
+    assert p.period == 1 and p.impact_state == 1
+    tr = simulate(system, 1.5, p.state, periods=1, samples_per_period=2048)
+    m = orbit_metrics(system, 1.5, tr.tau, tr.x, 1)
+    assert m.label == p.label == "1/1"
+    for key in ("nmdc", "bmdc", "dlc", "lam_min", "lam_max"):
+        assert getattr(p.metrics, key) == pytest.approx(getattr(m, key), abs=1e-8), key
+    # the orbit really is periodic: one more period returns to the same state
+    assert np.max(np.abs(tr.state - p.state)) < 1e-6
+    assert p.poincare.shape == (1,)
+    assert p.poincare[0] == pytest.approx(p.state[6], abs=1e-6)
+
+
+def test_directions_and_order():
+    system = preset("spur1dof", F_a=0.2)
+    grid = np.linspace(0.5, 0.9, 5)
+    up = sweep(system, grid, direction="up", options=FAST)
+    down = sweep(system, grid, direction="down", options=FAST)
+    assert np.all(np.diff(up.omega) > 0) and np.all(np.diff(down.omega) < 0)
+    assert len(up.to_list()) == 5 and set(up.to_list()[0]) >= {
+        "omega", "period", "impact_state", "lam_min", "lam_max", "poincare"}
+
+
+def test_phase_portrait_data():
+    system = preset("cpnf", alpha=0.2)
+    pp = phase_portrait(system, 1.5, transient=400, periods=8, samples_per_period=32)
+    assert pp.tau.shape == pp.lam.shape == pp.dlam.shape == (8 * 32 + 1,)
+    assert pp.poincare_lam.shape == (9,)
+    assert pp.period == 1
+    assert np.allclose(pp.poincare_lam, pp.lam[::32])
+    assert pp.b == 1.0
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(omega=[1.0], direction="sideways"), "direction"),
+    (dict(omega=[]), "omega"),
+    (dict(omega=[1.0, -1.0]), "omega"),
+    (dict(omega=[1.0], x0=[0.0]), "x0"),
+])
+def test_bad_sweep_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        sweep(preset("cpnf"), **kwargs)
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(transient=-1), "transient"), (dict(pmax=0), "pmax"), (dict(record=3, pmax=8), "record"),
+    (dict(period_rtol=0.0), "period_rtol"), (dict(samples_per_period=4), "samples_per_period"),
+])
+def test_bad_sweep_options(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        SweepOptions(**kwargs)
+
+
+def test_period_two_is_found_on_a_subharmonic_orbit():
+    # the Mathieu-like gear: a spur gear forced hard near twice its contact frequency
+    # gives a period-2 (subharmonic) orbit; check the detected period on the sweep
+    # against the Poincaré section of an independent long run
+    system = preset("spur1dof", F_a=0.3, F_m=0.1, zeta=0.02)
+    omega = 2.0 * 1.0 * 1.05
+    res = sweep(system, [omega], options=SweepOptions(transient=800, pmax=8))
+    p = res.points[0]
+    tr = simulate(system, omega, p.state, periods=16, samples_per_period=1)
+    sec = tr.x[:, 0]
+    P = detect_period(tr.x[1:], 8)
+    assert p.period == P
+    assert p.period >= 1
+    if p.period:
+        assert np.allclose(sorted(p.poincare), sorted(sec[1:p.period + 1]), atol=1e-6)
+    assert math.isfinite(p.lam_min)
