@@ -26,6 +26,9 @@ from .model import PRESETS, preset_params
 from .model.params import check_omega
 
 
+FALLBACK_DEMO_POINTS = 6    # demo frequencies on the (slow) scipy fallback
+
+
 class CliError(ValueError):
     """A bad command-line value; reported as ``hbgear: error: ...`` with exit code 2."""
 
@@ -197,11 +200,22 @@ def cmd_demo(args):
     from .model import preset
     from .timedomain import SweepOptions, sweep
 
+    from .timedomain import get_backend
+
     t0 = time.perf_counter()
     system = preset("cpnf", alpha=0.2)
-    grid = np.linspace(1.2, 1.7, args.points)
     opts = SweepOptions()
-    results = [sweep(system, grid, direction=d, options=opts) for d in ("up", "down")]
+    directions = ("up", "down")
+    if get_backend() == "scipy":
+        # without numba every period costs ~1000x more: a coarse diagram, said so up front
+        args.points = min(args.points, FALLBACK_DEMO_POINTS)
+        opts = SweepOptions(transient=400, transient_next=200, pmax=8, period_rtol=1e-5)
+        directions = ("up",)
+        print("note: numba is not installed, so the demo runs a coarse diagram "
+              f"({args.points} frequencies, swept up) on the scipy fallback, about a minute; "
+              "pip install -e '.[fast]' for the full one", file=sys.stderr)
+    grid = np.linspace(1.2, 1.7, args.points)
+    results = [sweep(system, grid, direction=d, options=opts) for d in directions]
     elapsed = time.perf_counter() - t0
     path = plots.save(plots.bifurcation_diagram(
         results, b=system.params.b,
@@ -213,7 +227,7 @@ def cmd_demo(args):
         _print_json(summary)
     else:
         print(f"hbgear demo: cpnf preset, alpha = 0.2, {args.points} frequencies in "
-              f"[1.2, 1.7], swept up and down in {elapsed:.1f} s")
+              f"[1.2, 1.7], swept {' and '.join(directions)} in {elapsed:.1f} s")
         for r in results:
             print(f"  {r.direction:>4}: " + ", ".join(f"{a:.3f}-{b:.3f} {lab}" for a, b, lab in _runs(r)))
         print(f"  figure: {path}")
