@@ -1,0 +1,307 @@
+"""Describing-function harmonic balance (mean + first harmonic), SPEC 3.
+
+Every DOF is ``q = q0 + qc cos(Omega tau) + qs sin(Omega tau)``; the unknown is
+``X = [q0 (n), qc (n), qs (n)]``, the layout of :mod:`hbgear.hb.fourier` with
+``H = 1``.  The residual is
+
+.. math::
+
+    R(X, \\Omega) = A(\\Omega) X + \\sum_e P_{01}\\big[m_e \\, \\hat f_e\\big] \\otimes n_e - F(\\Omega),
+
+where :math:`\\hat f_e` holds the closed-form harmonics of :math:`g_e(u_e)` for
+:math:`u_e = m + c\\cos\\theta + s\\sin\\theta` (dead zone: mean, first and second;
+cubic: exact up to the third; linear: exact), and :math:`P_{01}` keeps the mean
+and first harmonic of the product with the modulation.  Every product of the
+modulation harmonics with those of :math:`g_e` is kept: with
+:math:`m = \\alpha\\cos\\theta` this is the :math:`\\alpha f_c/2` term of the mean
+equation and the feed-through :math:`\\alpha f_{c2}/2` of the second harmonic into
+the first.  Harmonics of the dead zone above the second are neglected.
+
+**Dead zone** (seed 004, checked in ``derivations/02_describing_function.ipynb``).
+With :math:`u = m + a\\cos\\varphi` and :math:`\\mu_\\pm = (\\pm b - m)/a`,
+
+.. math::
+
+    F_0 = m + \\tfrac{a}{2}[G(\\mu_+) - G(\\mu_-)],\\quad
+    F_1 = a\\big(1 - \\tfrac12[\\mathcal H(\\mu_+) - \\mathcal H(\\mu_-)]\\big),\\quad
+    F_2 = \\tfrac{a}{2}[J(\\mu_+) - J(\\mu_-)],
+
+    G = \\tfrac{2}{\\pi}(\\mu\\arcsin\\mu + \\sqrt{1-\\mu^2}),\\
+    \\mathcal H = \\tfrac{2}{\\pi}(\\arcsin\\mu + \\mu\\sqrt{1-\\mu^2}),\\
+    J = \\tfrac{4}{3\\pi}(1-\\mu^2)^{3/2}
+
+for :math:`|\\mu| \\le 1`, and :math:`G = |\\mu|`, :math:`\\mathcal H = \\operatorname{sign}\\mu`,
+:math:`J = 0` outside.  SPEC 3's forms are correct (derivation and quadrature agree).
+The first harmonic lies along :math:`(c, s)`, the second along the doubled phase:
+in complex form :math:`F_1 z/a` and :math:`F_2 z^2/a^2` with :math:`z = c - i s`.
+
+**Small amplitude.**  The element uses :math:`a = \\sqrt{c^2 + s^2 + \\epsilon^2}` with
+:math:`\\epsilon =` :data:`AMPLITUDE_GUARD` :math:`\\cdot b`, a smooth guard that keeps the
+residual and its Jacobian finite and differentiable at :math:`c = s = 0` while changing the
+harmonics by :math:`O(\\epsilon^2/a)` (below 1e-20 for the amplitudes of interest).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .fourier import Fourier
+from .linear import dynamic_stiffness, excitation_vector
+
+AMPLITUDE_GUARD = 1e-12   # epsilon / b of the smooth amplitude guard (see module docstring)
+_TWO_PI, _FOUR_PI, _FOUR_3PI = 2.0 / np.pi, 4.0 / np.pi, 4.0 / (3.0 * np.pi)
+
+
+def _inside(mu):
+    mu_c = np.clip(mu, -1.0, 1.0)
+    return mu_c, np.sqrt(1.0 - mu_c * mu_c)
+
+
+def G(mu):
+    """:math:`G(\\mu)` of the dead-zone mean; :math:`G' = (2/\\pi)\\arcsin(\\mathrm{clip}\\,\\mu)`."""
+    mu = np.asarray(mu, dtype=float)
+    mc, r = _inside(mu)
+    return np.where(np.abs(mu) <= 1, _TWO_PI * (mc * np.arcsin(mc) + r), np.abs(mu))
+
+
+def H(mu):
+    """:math:`\\mathcal H(\\mu)` of the first harmonic;
+    :math:`\\mathcal H' = (4/\\pi)\\sqrt{1-\\mu^2}` inside, 0 outside."""
+    mc, r = _inside(np.asarray(mu, dtype=float))
+    return _TWO_PI * (np.arcsin(mc) + mc * r)
+
+
+def J(mu):
+    """:math:`J(\\mu) = (4/3\\pi)(1-\\mu^2)^{3/2}` inside, 0 outside;
+    :math:`J' = -(4/\\pi)\\mu\\sqrt{1-\\mu^2}`."""
+    _, r = _inside(np.asarray(mu, dtype=float))
+    return _FOUR_3PI * r ** 3
+
+
+def _mus(m, a, b):
+    """``mu+-`` and a safe divisor; ``mu = +-inf`` where ``a == 0``."""
+    a_safe = np.where(a > 0, a, 1.0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        mus = [np.where(a > 0, (sgn * b - m) / a_safe, np.copysign(np.inf, sgn * b - m))
+               for sgn in (1.0, -1.0)]
+    return mus, a_safe
+
+
+def deadzone_df(m, a, b, derivatives=False):
+    """Mean, first and second harmonic of the dead zone for ``u = m + a cos(phi)``.
+
+    Parameters
+    ----------
+    m, a : array_like
+        Mean and amplitude (``a >= 0``); broadcast together.
+    b : float
+        Half-gap (> 0).
+    derivatives : bool
+        Also return the partial derivatives.
+
+    Returns
+    -------
+    F0, F1, F2 : ndarray
+        ``f(u) = F0 + F1 cos(phi) + F2 cos(2 phi) + ...``.
+    dF : ndarray, shape (3, 2) + broadcast shape, only if ``derivatives``
+        ``dF[i, 0] = dFi/dm``, ``dF[i, 1] = dFi/da``.
+    """
+    if not b > 0:
+        raise ValueError(f"b (half-gap) must be > 0, got {b!r}")
+    m, a = np.broadcast_arrays(np.asarray(m, dtype=float), np.asarray(a, dtype=float))
+    if np.any(a < 0):
+        raise ValueError(f"a (amplitude) must be >= 0, got min {a.min()!r}")
+    (mp, mm), _ = _mus(m, a, b)
+    (cp, rp), (cm, rm) = _inside(mp), _inside(mm)
+    # a G(mu), written as |+-b - m| outside |mu| < 1 so that a -> 0 (mu -> inf) stays finite
+    aG = [np.where(np.abs(mu) < 1, a * G(np.clip(mu, -1, 1)), np.abs(sgn * b - m))
+          for mu, sgn in ((mp, 1), (mm, -1))]
+    F0 = m + 0.5 * (aG[0] - aG[1])
+    F1 = a * (1.0 - 0.5 * (H(mp) - H(mm)))
+    F2 = 0.5 * a * (J(mp) - J(mm))
+    if not derivatives:
+        return F0, F1, F2
+    dF = np.empty((3, 2) + m.shape)
+    dF[0, 0] = 1.0 - 0.5 * _TWO_PI * (np.arcsin(cp) - np.arcsin(cm))
+    dF[0, 1] = (rp - rm) / np.pi
+    dF[1, 0] = _TWO_PI * (rp - rm)
+    dF[1, 1] = 1.0 - 0.5 * _TWO_PI * ((np.arcsin(cp) - cp * rp) - (np.arcsin(cm) - cm * rm))
+    dF[2, 0] = _TWO_PI * (cp * rp - cm * rm)
+    dF[2, 1] = 0.5 * _FOUR_3PI * (rp * (1 + 2 * cp * cp) - rm * (1 + 2 * cm * cm))
+    return F0, F1, F2, dF
+
+
+def _deadzone_ratios(m, a, b):
+    """``F0``, ``phi1 = F1/a``, ``psi2 = F2/a^2`` and their (m, a)-derivatives, for ``a > 0``."""
+    (mp, mm), _ = _mus(m, a, b)
+    (cp, rp), (cm, rm) = _inside(mp), _inside(mm)
+    F0, _, _, dF = deadzone_df(m, a, b, derivatives=True)
+    phi1 = 1.0 - 0.5 * (H(mp) - H(mm))
+    dphi1 = np.array([_FOUR_PI * (rp - rm) / (2 * a),
+                      _FOUR_PI * (cp * rp - cm * rm) / (2 * a)])
+    jd = J(mp) - J(mm)
+    psi2 = jd / (2 * a)
+    jpd = -_FOUR_PI * (cp * cp * rp - cm * cm * rm)          # mu+ J'(mu+) - mu- J'(mu-)
+    dpsi2 = np.array([_FOUR_PI * (cp * rp - cm * rm) / (2 * a * a),
+                      -(jd + jpd) / (2 * a * a)])
+    return F0, dF[0], phi1, dphi1, psi2, dpsi2
+
+
+def element_harmonics(kind, m, c, s, b=0.0):
+    """Two-sided complex harmonics of ``g(u)``, ``u = m + c cos(theta) + s sin(theta)``.
+
+    Returns
+    -------
+    f : ndarray of complex, shape (2K+1,)
+        Coefficients of ``exp(i k theta)``, ``k = -K..K`` (``K`` = 2 for the dead zone,
+        3 for the cubic, 1 for the linear element).
+    df : ndarray of complex, shape (2K+1, 3)
+        Derivatives with respect to ``(m, c, s)``.
+    """
+    z = c - 1j * s
+    du = np.array([[0, 0.5, 0.5j], [1, 0, 0], [0, 0.5, -0.5j]], dtype=complex)  # (k, var)
+    u = np.array([np.conj(z) / 2, m, z / 2])
+    if kind == "linear":
+        return u, du
+    if kind == "cubic":
+        u2 = np.convolve(u, u)
+        du3 = np.column_stack([3.0 * np.convolve(u2, du[:, v]) for v in range(3)])
+        return np.convolve(u2, u), du3
+    if kind != "deadzone":
+        raise ValueError(f"kind must be 'deadzone', 'cubic' or 'linear', got {kind!r}")
+    a = np.sqrt(c * c + s * s + (AMPLITUDE_GUARD * b) ** 2)
+    F0, dF0, phi1, dphi1, psi2, dpsi2 = _deadzone_ratios(m, a, b)
+    da = np.array([0.0, c / a, s / a])                                   # d a / d(m, c, s)
+    dz = np.array([0.0, 1.0, -1.0j])
+    f1, f2 = phi1 * z / 2, psi2 * z * z / 2
+    d0 = np.array([dF0[0], dF0[1] * da[1], dF0[1] * da[2]], dtype=complex)
+    d1 = (z * (dphi1[0] * np.array([1, 0, 0]) + dphi1[1] * da) + phi1 * dz) / 2
+    d2 = (z * z * (dpsi2[0] * np.array([1, 0, 0]) + dpsi2[1] * da) + 2 * psi2 * z * dz) / 2
+    f = np.array([np.conj(f2), np.conj(f1), F0, f1, f2])
+    df = np.array([np.conj(d2), np.conj(d1), d0, d1, d2])
+    return f, df
+
+
+def modulation_coefficients(modulation):
+    """Two-sided complex coefficients ``m_l``, ``l = -L..L``, of ``m(theta)``."""
+    L = max((o for o, _, _ in modulation.harmonics), default=0)
+    out = np.zeros(2 * L + 1, dtype=complex)
+    out[L] = modulation.mean
+    if modulation.harmonics:
+        o, amp, ph = (np.array(v) for v in zip(*modulation.harmonics))
+        np.add.at(out, L + o.astype(int), amp * np.exp(1j * ph) / 2)
+        np.add.at(out, L - o.astype(int), amp * np.exp(-1j * ph) / 2)
+    return out
+
+
+def project_product(mod, f, df):
+    """Mean and first harmonic ``[P0, Pc, Ps]`` of ``m(theta) g(u)`` and their derivatives.
+
+    .. math:: p_k = \\sum_j m_{k-j} f_j ,\\qquad P_0 = p_0,\\ P_c - i P_s = 2 p_1 .
+
+    Returns
+    -------
+    P : ndarray, shape (3,)
+    dP : ndarray, shape (3, 3)
+    """
+    L, K = (mod.size - 1) // 2, (f.size - 1) // 2
+    lag = np.arange(2)[:, None] - np.arange(-K, K + 1)[None, :]          # k - j
+    T = np.where(np.abs(lag) <= L, mod[np.clip(lag + L, 0, 2 * L)], 0.0)
+    p, dp = T @ f, T @ df
+    P = np.array([p[0].real, 2 * p[1].real, -2 * p[1].imag])
+    dP = np.vstack([dp[0].real, 2 * dp[1].real, -2 * dp[1].imag])
+    return P, dP
+
+
+class DFProblem:
+    """The describing-function HB residual (size ``3n``) of a System.
+
+    Parameters
+    ----------
+    system : System
+        Its excitation may hold the mean and harmonics of order 1 only.
+
+    Attributes
+    ----------
+    size : int
+        ``3 n``.
+    fourier : Fourier
+        The ``H = 1`` basis behind the layout, the linear operator and the reconstruction.
+    """
+
+    def __init__(self, system):
+        self.system = system
+        self.n = system.ndof
+        self.fourier = Fourier(1)
+        self.size = 3 * self.n
+        self.dofs = np.arange(self.n)
+        self.full = self
+        self._mods = [modulation_coefficients(e.modulation) for e in system.elements]
+        excitation_vector(system, self.fourier, 1.0)  # fail early on harmonics of order > 1
+
+    def __repr__(self):
+        return f"DFProblem({self.system.name!r})"
+
+    def residual(self, X, omega):
+        """Residual and its analytic derivatives.
+
+        Parameters
+        ----------
+        X : ndarray, shape (3n,)
+            ``[q0, qc, qs]``, each of shape (n,).
+        omega : float
+
+        Returns
+        -------
+        R : ndarray, shape (3n,)
+        dR_dX : ndarray, shape (3n, 3n)
+        dR_domega : ndarray, shape (3n,)
+        """
+        X = np.asarray(X, dtype=float)
+        if X.shape != (self.size,):
+            raise ValueError(f"X must have shape ({self.size},), got {X.shape}")
+        sysm = self.system
+        A, dA = dynamic_stiffness(sysm.M, sysm.C, sysm.K, self.fourier, omega)
+        F, dF = excitation_vector(sysm, self.fourier, omega)
+        R, Jx = A @ X - F, A.copy()
+        Q = X.reshape(3, self.n)
+        for e, mod in zip(sysm.elements, self._mods):
+            m, c, s = Q @ e.direction
+            P, dP = project_product(mod, *element_harmonics(e.kind, m, c, s, e.gap))
+            R += np.outer(P, e.vector).ravel()
+            Jx += np.kron(dP, np.outer(e.vector, e.direction))
+        return R, Jx, dA @ X - dF
+
+    def expand(self, X, omega):
+        """The full harmonic vector: ``X`` itself (the DF does not condense)."""
+        return np.asarray(X, dtype=float).copy()
+
+    def restrict(self, X_full):
+        """The components of a full harmonic vector this problem holds: all of them."""
+        return np.asarray(X_full, dtype=float).copy()
+
+    def linear_solution(self, omega):
+        """Contact-linearised solution (see :meth:`hbgear.hb.aft.HBProblem.linear_solution`)."""
+        from .aft import HBProblem
+        return HBProblem(self.system, 1).linear_solution(omega)
+
+    def reconstruct(self, X, tau, omega):
+        """``q(tau)`` and ``q'(tau)``, each of shape ``(len(tau), n)``."""
+        q, dq = self.fourier.synthesize(np.asarray(X, dtype=float).reshape(3, self.n),
+                                        omega * np.asarray(tau, dtype=float).ravel())
+        return q, omega * dq
+
+    def extrema(self, X, dof=None):
+        """``(min, max)`` of DOF ``dof`` (default: the mesh DOF, else 0) over a period."""
+        if dof is None:
+            dof = self.system.mesh.dof if self.system.mesh is not None else 0
+        if not 0 <= dof < self.n:
+            raise ValueError(f"dof must be in [0, {self.n}), got {dof!r}")
+        return self.fourier.extrema(np.asarray(X, dtype=float).reshape(3, self.n)[:, dof])
+
+    def lam_min(self, X, dof=None):
+        """Minimum of ``lam`` (or ``dof``) over a period."""
+        return self.extrema(X, dof)[0]
+
+    def lam_max(self, X, dof=None):
+        """Maximum of ``lam`` (or ``dof``) over a period."""
+        return self.extrema(X, dof)[1]

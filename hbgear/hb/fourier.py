@@ -1,0 +1,171 @@
+"""Real Fourier bases, the DFT matrices of the AFT and the harmonic derivative operator.
+
+A periodic signal of the phase :math:`\\theta = (\\Omega/\\nu)\\tau` is truncated to
+
+.. math::
+
+    q(\\theta) = q_0 + \\sum_{k=1}^{H} q_{c,k} \\cos k\\theta + q_{s,k} \\sin k\\theta ,
+
+so that ``nu`` > 1 admits sub-harmonic solutions of period :math:`\\nu T`,
+:math:`T = 2\\pi/\\Omega` (SPEC 3, multi-harmonic HB).
+
+**Unknown layout (harmonic-major).**  The coefficients of one scalar signal are
+ordered ``[q0, qc1, qs1, ..., qcH, qsH]`` (``2H+1`` entries).  For ``n`` DOFs the
+harmonic-balance vector is ``X = Q.ravel()`` with ``Q`` of shape ``(2H+1, n)``:
+``X[j*n + i]`` is coefficient ``j`` of DOF ``i``.  A linear operator acting on
+every harmonic with the matrix ``B`` is then ``kron(A, B)``, ``A`` acting on the
+coefficient index.  The same layout is used by the describing function (``H = 1``)
+and by Hill's method.
+
+The time samples are :math:`\\theta_j = 2\\pi j/N`, ``j = 0..N-1``; ``N >= 4H+1``
+makes the AFT of a cubic exact (no aliasing into harmonics ``<= H``).
+
+This is the small object of pyHarm's design (STYLE.md): the DFT matrices and the
+derivative operator in one place, tested by a round trip (``cos`` gives
+``[0, 1, 0, ...]``).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+AFT_OVERSAMPLING = 4   # N >= 4H + 1: exact for cubic terms (H + 3H < N), SPEC 3
+FINE_SAMPLES = 1024    # samples of the fine reconstruction behind extrema()
+REFINE_ITER = 8        # Newton steps on q'(theta) = 0 to polish a sampled extremum
+
+
+def _check_int(name, value, low, what):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ValueError(f"{name} ({what}) must be an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+def min_samples(H):
+    """The smallest admissible number of time samples, ``4H + 1``."""
+    return AFT_OVERSAMPLING * H + 1
+
+
+def default_samples(H):
+    """Default ``N``: the power of 2 at or above ``4H + 1`` (at least 16)."""
+    return max(16, 2 ** math.ceil(math.log2(min_samples(H))))
+
+
+class Fourier:
+    """Truncated real Fourier basis with ``H`` harmonics of ``Omega / nu``.
+
+    Parameters
+    ----------
+    H : int
+        Number of harmonics (>= 1).
+    N : int, optional
+        Number of time samples per base period, ``N >= 4H + 1``; default
+        :func:`default_samples`.
+    nu : int
+        Sub-harmonic index (>= 1): the base frequency is ``Omega / nu``.
+
+    Attributes
+    ----------
+    theta : ndarray, shape (N,)
+        Sample phases ``2 pi j / N``.
+    E : ndarray, shape (N, 2H+1)
+        Synthesis (inverse DFT): samples ``u = E @ U`` of a signal with coefficients ``U``.
+    E_inv : ndarray, shape (2H+1, N)
+        Analysis (DFT): ``U = E_inv @ u``; ``E_inv @ E = I`` for ``N >= 2H + 1``.
+    D : ndarray, shape (2H+1, 2H+1)
+        Derivative with respect to ``theta`` on the coefficients,
+        ``d/dtheta (c cos k theta + s sin k theta) = k s cos k theta - k c sin k theta``;
+        with respect to ``tau`` it is ``(Omega / nu) D``.
+    orders : ndarray of int, shape (2H+1,)
+        Harmonic number of each coefficient, ``[0, 1, 1, 2, 2, ..., H, H]``.
+    """
+
+    def __init__(self, H, N=None, nu=1):
+        self.H = _check_int("H", H, 1, "number of harmonics")
+        self.nu = _check_int("nu", nu, 1, "sub-harmonic index")
+        self.N = default_samples(self.H) if N is None else _check_int("N", N, 1, "time samples")
+        if self.N < min_samples(self.H):
+            raise ValueError(f"N (time samples) must be >= 4H+1 = {min_samples(self.H)} "
+                             f"for H = {self.H}, got {self.N}")
+        self.size = 2 * self.H + 1
+        self.orders = np.concatenate([[0], np.repeat(np.arange(1, self.H + 1), 2)])
+        self.theta = 2.0 * np.pi * np.arange(self.N) / self.N
+        self.E, _ = self.basis(self.theta)
+        weights = np.full(self.size, 2.0 / self.N)
+        weights[0] = 1.0 / self.N
+        self.E_inv = weights[:, None] * self.E.T
+        k = np.arange(1, self.H + 1, dtype=float)
+        D = np.zeros((self.size, self.size))
+        D[2 * k.astype(int) - 1, 2 * k.astype(int)] = k      # cos row <- k * sin coefficient
+        D[2 * k.astype(int), 2 * k.astype(int) - 1] = -k     # sin row <- -k * cos coefficient
+        self.D = D
+
+    def __repr__(self):
+        return f"Fourier(H={self.H}, N={self.N}, nu={self.nu})"
+
+    def basis(self, theta):
+        """Basis functions and their ``theta``-derivatives at ``theta``.
+
+        Parameters
+        ----------
+        theta : array_like, shape (m,)
+
+        Returns
+        -------
+        B, dB : ndarray, shape (m, 2H+1)
+            ``[1, cos th, sin th, ..., cos H th, sin H th]`` and its derivative.
+        """
+        theta = np.atleast_1d(np.asarray(theta, dtype=float))
+        kt = theta[:, None] * np.arange(1, self.H + 1)
+        k = np.arange(1, self.H + 1)
+        B = np.empty((theta.size, self.size))
+        dB = np.zeros((theta.size, self.size))
+        B[:, 0] = 1.0
+        B[:, 1::2], B[:, 2::2] = np.cos(kt), np.sin(kt)
+        dB[:, 1::2], dB[:, 2::2] = -k * np.sin(kt), k * np.cos(kt)
+        return B, dB
+
+    def index(self, k, part):
+        """Position of harmonic ``k`` in the coefficient vector; ``part`` is ``"cos"`` or ``"sin"``
+        (ignored for ``k = 0``)."""
+        if k == 0:
+            return 0
+        if part not in ("cos", "sin"):
+            raise ValueError(f"part must be 'cos' or 'sin', got {part!r}")
+        return 2 * k - 1 if part == "cos" else 2 * k
+
+    def coefficients(self, samples):
+        """Coefficients of sampled signals (``E_inv @ samples``), shape ``(2H+1,) + samples.shape[1:]``.
+        """
+        return self.E_inv @ np.asarray(samples, dtype=float)
+
+    def synthesize(self, Q, theta):
+        """Signals with coefficients ``Q`` (shape (2H+1, ...)) at ``theta``, and their
+        ``theta``-derivatives."""
+        B, dB = self.basis(theta)
+        Q = np.asarray(Q, dtype=float)
+        return B @ Q, dB @ Q
+
+    def extrema(self, U):
+        """Minimum and maximum over one base period of the scalar signal with coefficients ``U``.
+
+        Sampled on :data:`FINE_SAMPLES` phases, then polished by Newton steps on
+        :math:`u'(\\theta) = 0` (kept only where they improve on the sample).
+
+        Returns
+        -------
+        umin, umax : float
+        """
+        U = np.asarray(U, dtype=float)
+        theta = 2.0 * np.pi * np.arange(FINE_SAMPLES) / FINE_SAMPLES
+        u = self.basis(theta)[0] @ U
+        th = theta[[np.argmin(u), np.argmax(u)]]
+        k2 = self.orders.astype(float) ** 2
+        for _ in range(REFINE_ITER):
+            B, dB = self.basis(th)
+            d2 = -(B * k2) @ U                     # second derivative: -k^2 times the basis
+            d1 = dB @ U
+            step = np.where(d2 != 0, d1 / np.where(d2 != 0, d2, 1.0), 0.0)
+            th = th - np.clip(step, -np.pi / FINE_SAMPLES, np.pi / FINE_SAMPLES)
+        refined = self.basis(th)[0] @ U
+        return min(float(u.min()), float(refined[0])), max(float(u.max()), float(refined[1]))

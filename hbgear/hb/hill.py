@@ -1,0 +1,203 @@
+"""Floquet stability of harmonic-balance solutions by Hill's method (SPEC 3).
+
+A perturbation :math:`p = e^{\\lambda\\tau}\\phi(\\tau)` of a periodic solution, with
+:math:`\\phi` periodic in the base period :math:`\\nu T` and expanded in the same
+harmonic-major basis as ``X`` (:mod:`hbgear.hb.fourier`), satisfies
+:math:`p' = e^{\\lambda\\tau}(\\lambda\\phi + \\phi')`,
+:math:`p'' = e^{\\lambda\\tau}(\\lambda^2\\phi + 2\\lambda\\phi' + \\phi'')`, and the
+Galerkin projection of the linearised equation is the quadratic eigenvalue problem
+
+.. math::
+
+    \\big(\\lambda^2 \\Delta_2 + \\lambda \\Delta_1 + \\Delta_0\\big)\\Phi = 0,\\qquad
+    \\Delta_2 = I \\otimes M,\\quad
+    \\Delta_1 = I \\otimes C + 2 w\\, D \\otimes M,\\quad
+    \\Delta_0 = \\frac{\\partial R}{\\partial X},
+
+with :math:`w = \\Omega/\\nu` and the derivative operator :math:`D`; :math:`\\Delta_0`
+is the HB Jacobian, the Galerkin matrix of the linearised forces
+:math:`\\sum_e n_e m_e g_e'(u_e) w_e^T`.  For dead zones it is built from the located
+contact arcs (:mod:`hbgear.hb.contact`) rather than from the ``N`` AFT samples of the
+step :math:`g_e'`, whose ``O(1/N)`` error would show in the multipliers (``3e-3`` for the
+gear at ``N = 256``).  It is linearised to the eigenproblem of size :math:`2n(2H+1)`
+
+.. math::
+
+    \\begin{bmatrix} 0 & I \\\\ -\\Delta_2^{-1}\\Delta_0 & -\\Delta_2^{-1}\\Delta_1 \\end{bmatrix}
+    \\begin{bmatrix} \\Phi \\\\ \\lambda\\Phi \\end{bmatrix}
+    = \\lambda \\begin{bmatrix} \\Phi \\\\ \\lambda\\Phi \\end{bmatrix} .
+
+**Sorting.**  Each exponent appears as the copies :math:`\\lambda + i m w`, whose
+eigenvectors are the Fourier shifts :math:`e^{-imw\\tau}\\phi`.  For every eigenvector
+the centroid :math:`\\kappa = \\sum_k k |\\hat\\phi_k|^2 / \\sum_k |\\hat\\phi_k|^2` of its
+complex harmonics :math:`k = -H..H` is computed (:math:`\\kappa \\to \\kappa - m` along
+the copies), and the :math:`2n` eigenvalues with the smallest
+:math:`|\\kappa - \\kappa_0|` are kept, :math:`\\kappa_0 =` :data:`CENTROID_SHIFT`.  This
+is the symmetric-eigenvector criterion of Lazarus & Thomas (2010, C. R. Mécanique 338);
+the small shift breaks the exact tie :math:`\\kappa = \\pm 1/2` of period-doubling
+exponents (:math:`\\operatorname{Im}\\lambda = w/2`) the same way for every exponent,
+so that one copy of each is kept.  Ties (centroids within :data:`CENTROID_TIE`) go to
+the smaller :math:`|\\operatorname{Im}\\lambda|`; they occur when the truncation is too short
+for the criterion, e.g. ``H = 1`` for the Duffing, where the mean decouples from the
+first harmonic and both blocks have :math:`\\kappa = 0`.  For a time-invariant system the
+eigenvectors are constant (:math:`\\kappa = 0`) and the kept exponents are its eigenvalues.
+
+The Floquet multipliers are :math:`\\mu = \\exp(\\lambda\\, \\nu T)`, :math:`T = 2\\pi/\\Omega`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .aft import HBProblem
+from .contact import deadzone_galerkin
+from .linear import dynamic_stiffness, modulation_samples
+
+CENTROID_SHIFT = 1e-3   # kappa_0: breaks the kappa = +-1/2 tie of period-doubling exponents
+CENTROID_TIE = 1e-6     # centroids closer than this count as tied; |Im lambda| decides
+STABILITY_TOL = 1e-6    # default margin: stable if max |mu| < 1 + tol
+
+
+@dataclass(frozen=True)
+class HillResult:
+    """Floquet exponents and multipliers of a periodic HB solution.
+
+    Attributes
+    ----------
+    multipliers : ndarray of complex, shape (2n,)
+        ``exp(lambda nu T)``, sorted by decreasing modulus.
+    exponents : ndarray of complex, shape (2n,)
+        The kept eigenvalues ``lambda`` (the copies with central eigenvectors).
+    stable : bool
+        ``max |mu| < 1 + tol``.
+    kappa : ndarray, shape (2n,)
+        Harmonic centroids of the kept eigenvectors (all within about 1/2 of 0).
+    period : float
+        ``nu T``.
+    tol : float
+    """
+
+    multipliers: np.ndarray
+    exponents: np.ndarray
+    stable: bool
+    kappa: np.ndarray
+    period: float
+    tol: float
+
+    @property
+    def max_abs(self):
+        """The spectral radius ``max |mu|``."""
+        return float(np.max(np.abs(self.multipliers)))
+
+
+def hill_matrices(problem, X, omega, *, exact_contact=True):
+    """``Delta_2``, ``Delta_1`` and ``Delta_0`` of the full (uncondensed) problem.
+
+    Parameters
+    ----------
+    problem : HBProblem or DFProblem
+        A condensed problem is expanded first.  For a DFProblem ``Delta_0`` is its Jacobian.
+    X : ndarray, shape (problem.size,)
+    omega : float
+    exact_contact : bool
+        For an HBProblem, build the dead-zone blocks of ``Delta_0`` from the located contact
+        arcs (:func:`hbgear.hb.contact.deadzone_galerkin`) instead of the ``N``-sample AFT,
+        whose step function ``g'`` gives an ``O(1/N)`` error in the multipliers.
+
+    Returns
+    -------
+    D2, D1, D0 : ndarray, shape ((2H+1) n, (2H+1) n)
+    """
+    full = problem.full
+    Xf = problem.expand(X, omega) if full is not problem else np.asarray(X, dtype=float)
+    fo, sysm = full.fourier, full.system
+    w = omega / fo.nu
+    I = np.eye(fo.size)
+    D2 = np.kron(I, sysm.M)
+    D1 = np.kron(I, sysm.C) + 2.0 * w * np.kron(fo.D, sysm.M)
+    if not (exact_contact and isinstance(full, HBProblem)):
+        return D2, D1, full.residual(Xf, omega)[1]
+    D0 = dynamic_stiffness(sysm.M, sysm.C, sysm.K, fo, omega)[0]
+    Q = Xf.reshape(fo.size, full.n)
+    for e in sysm.elements:
+        U = Q @ e.direction
+        if e.kind == "deadzone":
+            Ae = deadzone_galerkin(U, e.modulation, fo, e.gap)
+        else:
+            Ae = fo.E_inv @ ((modulation_samples(e, fo) * e.dg(fo.E @ U))[:, None] * fo.E)
+        D0 = D0 + np.kron(Ae, np.outer(e.vector, e.direction))
+    return D2, D1, D0
+
+
+def harmonic_centroid(vectors, H, n):
+    """Centroid ``kappa`` of the complex harmonics of real-basis coefficient vectors.
+
+    With :math:`\\phi = \\Phi_0 + \\sum_k \\Phi_{c,k}\\cos k\\theta + \\Phi_{s,k}\\sin k\\theta`
+    (complex coefficients), :math:`\\hat\\phi_{\\pm k} = (\\Phi_{c,k} \\mp i\\Phi_{s,k})/2`.
+
+    Parameters
+    ----------
+    vectors : ndarray, shape ((2H+1) n, m)
+
+    Returns
+    -------
+    ndarray, shape (m,)
+    """
+    V = vectors.reshape(2 * H + 1, n, -1)
+    c, s = V[1::2], V[2::2]
+    energy_pos = np.sum(np.abs(c - 1j * s) ** 2, axis=1) / 4      # (H, m), k = +1..H
+    energy_neg = np.sum(np.abs(c + 1j * s) ** 2, axis=1) / 4
+    energy0 = np.sum(np.abs(V[0]) ** 2, axis=0)
+    k = np.arange(1, H + 1)[:, None]
+    total = energy0 + energy_pos.sum(0) + energy_neg.sum(0)
+    return (k * (energy_pos - energy_neg)).sum(0) / total
+
+
+def hill(problem, X, omega, *, tol=STABILITY_TOL, exact_contact=True, harmonics=None):
+    """Floquet multipliers of the HB solution ``X`` by Hill's method.
+
+    Parameters
+    ----------
+    problem : HBProblem or DFProblem
+        A condensed problem is expanded to the full one first.
+    X : ndarray, shape (problem.size,)
+    omega : float
+    tol : float
+        Stability margin on ``|mu|``.
+    exact_contact : bool
+        See :func:`hill_matrices`.
+    harmonics : int, optional
+        Truncate Hill's matrix to its first ``harmonics`` harmonics (a Galerkin
+        projection of the variational equation on fewer harmonics than the
+        solution uses).  The eigenproblem costs ``O((2H+1)^3 n^3)``; the central
+        exponents converge much faster in ``H`` than the solution does.
+
+    Returns
+    -------
+    HillResult
+    """
+    if not tol >= 0:
+        raise ValueError(f"tol must be >= 0, got {tol!r}")
+    D2, D1, D0 = hill_matrices(problem, X, omega, exact_contact=exact_contact)
+    full = problem.full
+    H, n, nu = full.fourier.H, full.n, full.fourier.nu
+    if harmonics is not None:
+        if isinstance(harmonics, bool) or int(harmonics) != harmonics or harmonics < 1:
+            raise ValueError(f"harmonics must be an integer >= 1, got {harmonics!r}")
+        H = min(H, int(harmonics))
+        k = (2 * H + 1) * n
+        D1, D0 = D1[:k, :k], D0[:k, :k]
+    size = D0.shape[0]
+    Minv = np.kron(np.eye(2 * H + 1), np.linalg.inv(full.system.M))
+    companion = np.block([[np.zeros((size, size)), np.eye(size)], [-Minv @ D0, -Minv @ D1]])
+    lam, vec = np.linalg.eig(companion)
+    kappa = harmonic_centroid(vec[:size], H, n)
+    distance = np.round(np.abs(kappa - CENTROID_SHIFT) / CENTROID_TIE)
+    keep = np.lexsort((np.abs(lam.imag), distance))[:2 * n]
+    period = nu * 2.0 * np.pi / omega
+    mu = np.exp(lam[keep] * period)
+    order = np.argsort(-np.abs(mu), kind="stable")
+    mu, exps, kap = mu[order], lam[keep][order], kappa[keep][order]
+    return HillResult(multipliers=mu, exponents=exps, stable=bool(np.max(np.abs(mu)) < 1 + tol),
+                      kappa=kap, period=period, tol=float(tol))
