@@ -193,6 +193,31 @@ def cmd_sweep(args):
     return 0
 
 
+def cmd_frc(args):
+    from .frc import frequency_response
+
+    system, omega = build_model(args)
+    if omega is not None:
+        raise CliError("frc takes its range from --omega lo:hi, not --set omega")
+    lo, hi = parse_range(args.omega, need_count=False)
+    res = frequency_response(system, (lo, hi), method=args.method, harmonics=args.harmonics,
+                             subharmonic=args.subharmonic, samples=args.samples, throw=False)
+    if args.out:
+        res.to_csv(args.out) if args.out.endswith(".csv") else res.save(args.out)
+    if args.plot:
+        from . import plots
+        plots.save(plots.frc(res, quantity="both", title=f"{args.preset} " + " ".join(args.set or [])
+                             + f" ({args.method.upper()}, H = {res.harmonics})"), args.plot)
+    if args.json:
+        _print_json(res.to_json_summary())
+    else:
+        print(f"{system.name}: {res.omega.size} points over Omega in [{lo:g}, {hi:g}] "
+              f"({args.method}, H = {res.harmonics}); {res.message}")
+        for sp in res.special_points:
+            print(f"  {sp.kind:>8} at Omega = {sp.p:.6f}")
+    return 0 if res.success else 1
+
+
 def cmd_demo(args):
     """The flagship chart: until the map engines land, a brute-force bifurcation
     diagram of the cpnf preset at alpha = 0.2 over Omega in [1.2, 1.7], up and down."""
@@ -273,6 +298,16 @@ def make_parser():
     p.add_argument("--periods", type=int, default=20, help="periods written by --out FILE.csv")
     p.add_argument("--pmax", type=int, default=32, help="largest period detected (default 32)")
     p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("frc", help="frequency-response curve by harmonic balance and continuation")
+    _common(p)
+    p.add_argument("--omega", required=True, metavar="LO:HI", help="the frequency range")
+    p.add_argument("--method", default="aft", choices=["df", "aft"])
+    p.add_argument("--harmonics", type=int, default=15, help="harmonics H for aft (default 15)")
+    p.add_argument("--subharmonic", type=int, default=1, help="nu: harmonics of Omega/nu (default 1)")
+    p.add_argument("--samples", type=int, default=None, help="AFT time samples N >= 4H+1")
+    p.add_argument("--plot", metavar="FILE.png", help="draw the curve")
+    p.set_defaults(func=cmd_frc)
 
     p = sub.add_parser("sweep", help="brute-force bifurcation diagram over Omega")
     _common(p)

@@ -268,8 +268,8 @@ class HBProblem:
         F = F.reshape(fo.size, self.n)
         Wfull = np.array([e.direction for e in sysm.elements]).reshape(-1, self.n)
         for i, e in enumerate(sysm.elements):
-            if e.kind == "cubic":
-                continue
+            if e.kind in ("cubic", "unilateral"):
+                continue            # dropped: cubic terms, and one-sided contacts start open
             A = A + np.kron(fo.E_inv @ (self._mod[:, i, None] * fo.E), np.outer(self._V[i], Wfull[i]))
             if e.kind == "deadzone":
                 F = F + e.gap * np.outer(fo.E_inv @ self._mod[:, i], self._V[i])

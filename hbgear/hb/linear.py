@@ -41,11 +41,25 @@ def dynamic_stiffness(M, C, K, fourier, omega):
     A, dA_domega : ndarray, shape ((2H+1) n, (2H+1) n)
     """
     w = omega / fourier.nu
-    I = np.eye(fourier.size)
-    D, D2 = fourier.D, fourier.D @ fourier.D
-    A = np.kron(I, K) + w * np.kron(D, C) + w * w * np.kron(D2, M)
-    dA = (np.kron(D, C) + 2.0 * w * np.kron(D2, M)) / fourier.nu
+    K0, C1, M2 = _blocks(M, C, K, fourier)
+    A = K0 + w * C1 + (w * w) * M2
+    dA = (C1 + (2.0 * w) * M2) / fourier.nu
     return A, dA
+
+
+def _blocks(M, C, K, fourier):
+    """``I (x) K``, ``D (x) C`` and ``D^2 (x) M``, cached on ``fourier`` per matrix triple
+    (a continuation evaluates them thousands of times; the model's arrays are read-only)."""
+    cache = fourier.__dict__.setdefault("_linear_blocks", [])
+    for key, value in cache:
+        if key[0] is M and key[1] is C and key[2] is K:
+            return value
+    I = np.eye(fourier.size)
+    D = fourier.D
+    value = (np.kron(I, K), np.kron(D, C), np.kron(D @ D, M))
+    cache.append(((M, C, K), value))
+    del cache[:-4]
+    return value
 
 
 def excitation_vector(system, fourier, omega):

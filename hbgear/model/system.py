@@ -13,7 +13,9 @@ one of
 
 - ``"deadzone"``: the backlash ``f(u)`` of SPEC 1.1 with half-gap ``b``;
 - ``"cubic"``: ``u**3`` (Duffing);
-- ``"linear"``: ``u`` (a parametric linear stiffness such as Mathieu's).
+- ``"linear"``: ``u`` (a parametric linear stiffness such as Mathieu's);
+- ``"unilateral"``: ``max(u - b, 0)``, a one-sided contact with gap ``b``
+  (NLvib's example 03; harmonic balance only for now).
 
 The excitation ``F(tau)`` is a mean plus harmonics of ``Omega``, each with
 an optional power of ``Omega`` in its amplitude (the transmission error enters
@@ -28,7 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-ELEMENT_KINDS = ("deadzone", "cubic", "linear")
+ELEMENT_KINDS = ("deadzone", "cubic", "linear", "unilateral")
 
 
 def _vector(name, value, n=None):
@@ -101,7 +103,7 @@ class Element:
             raise ValueError(f"element kind must be one of {ELEMENT_KINDS}, got {self.kind!r}")
         object.__setattr__(self, "direction", _vector("direction", self.direction))
         object.__setattr__(self, "vector", _vector("vector", self.vector, self.direction.size))
-        if self.kind == "deadzone" and not self.gap > 0:
+        if self.kind in ("deadzone", "unilateral") and not self.gap > 0:
             raise ValueError(f"dead-zone gap b must be > 0, got {self.gap!r}")
 
     def g(self, u):
@@ -112,6 +114,8 @@ class Element:
             return np.where(u > b, u - b, np.where(u < -b, u + b, 0.0))
         if self.kind == "cubic":
             return u ** 3
+        if self.kind == "unilateral":
+            return np.maximum(u - self.gap, 0.0)
         return u.copy()
 
     def dg(self, u):
@@ -121,6 +125,8 @@ class Element:
             return (np.abs(u) > self.gap).astype(float)
         if self.kind == "cubic":
             return 3.0 * u ** 2
+        if self.kind == "unilateral":
+            return (u > self.gap).astype(float)
         return np.ones_like(u)
 
 
@@ -272,7 +278,7 @@ class System:
         """
         K = self.K.copy()
         for e in self.elements:
-            slope = 0.0 if (e.kind == "deadzone" and not contact) else 1.0
+            slope = 0.0 if (e.kind in ("deadzone", "unilateral") and not contact) else 1.0
             if e.kind == "cubic":
                 slope = 0.0
             K = K + slope * e.modulation.mean * np.outer(e.vector, e.direction)

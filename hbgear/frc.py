@@ -1,0 +1,328 @@
+"""Frequency-response curves by harmonic balance and pseudo-arclength continuation.
+
+``frequency_response(model, omega=(lo, hi), method="df"|"aft", ...)`` builds the
+HB residual (:mod:`hbgear.hb`), solves the first point with the Broyden solver
+(:mod:`hbgear.solve`), continues the branch through its folds
+(:mod:`hbgear.continuation`) from *both* ends of the range, merges the two, and
+evaluates at every point the extremes of ``lam`` (from the reconstructed
+signal), the impact state and the Hill multipliers (:func:`hbgear.hb.hill`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import metrics as _metrics
+from .continuation import ContinuationOptions, SpecialPoint, continuation
+from .frc_result import FRCResult
+from .hb import DFProblem, HBProblem, hill
+from .model.params import check_omega
+from .solve import SolverOptions, solve
+
+GRAZING_BAND = 0.02     # relative distance of lam_min/lam_max to +-b within which steps shrink
+GRAZING_FACTOR = 0.35   # step factor inside the band (the DF is only C1 there, SPEC 3)
+DUPLICATE_TOL = 1e-3    # relative distance to the other branch below which a point is already on it
+METHODS = ("df", "aft")
+HILL_HARMONICS = 7      # truncation of Hill's matrix (see FRCOptions.hill_harmonics)
+
+
+class FRCError(RuntimeError):
+    """A frequency-response computation that failed (raised unless ``throw=False``)."""
+
+
+@dataclass(frozen=True)
+class FRCOptions:
+    """Options of :func:`frequency_response`.
+
+    Parameters
+    ----------
+    continuation : ContinuationOptions
+        Step control of the pseudo-arclength continuation.
+    solver : SolverOptions
+        The Broyden solver of the first point.
+    stability : bool
+        Compute Hill multipliers at every point.
+    both_ends : bool
+        Continue from both ends of the range and merge.
+    grazing_band : float
+        Steps shrink when ``lam_min`` or ``lam_max`` is within this fraction of
+        ``b`` from a boundary.
+    hill_harmonics : int or None
+        Harmonics of Hill's matrix (None: all of the solution's).  The central
+        exponents converge fast: at H = 5 the 7-DOF gear's multipliers agree
+        with the time-domain monodromy to 1e-5.
+    """
+
+    continuation: ContinuationOptions = field(default_factory=lambda: ContinuationOptions(
+        ds=0.02, ds_min=1e-7, ds_max=0.08, max_steps=4000, tol=1e-9))
+    solver: SolverOptions = field(default_factory=lambda: SolverOptions(tol=1e-10, max_iter=60))
+    stability: bool = True
+    both_ends: bool = True
+    grazing_band: float = GRAZING_BAND
+    hill_harmonics: int | None = HILL_HARMONICS
+
+    def __post_init__(self):
+        if self.hill_harmonics is not None and (isinstance(self.hill_harmonics, bool)
+                                                or int(self.hill_harmonics) != self.hill_harmonics
+                                                or self.hill_harmonics < 1):
+            raise ValueError(f"hill_harmonics must be an integer >= 1 or None, got {self.hill_harmonics!r}")
+        if not isinstance(self.continuation, ContinuationOptions):
+            raise ValueError(f"continuation must be a ContinuationOptions, got {self.continuation!r}")
+        if not isinstance(self.solver, SolverOptions):
+            raise ValueError(f"solver must be a SolverOptions, got {self.solver!r}")
+        if not (math.isfinite(self.grazing_band) and self.grazing_band >= 0):
+            raise ValueError(f"grazing_band must be finite and >= 0, got {self.grazing_band!r}")
+
+
+def _check_range(omega):
+    try:
+        lo, hi = (float(v) for v in omega)
+    except (TypeError, ValueError):
+        raise ValueError(f"omega must be a pair (lo, hi), got {omega!r}") from None
+    check_omega(lo, "omega lo")
+    check_omega(hi, "omega hi")
+    if not hi > lo:
+        raise ValueError(f"omega range must have lo < hi, got ({lo}, {hi})")
+    return lo, hi
+
+
+def make_problem(model, method="aft", harmonics=15, subharmonic=1, samples=None, condense=None):
+    """The HB problem for ``model``: DF (mean + first harmonic) or AFT."""
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if method == "df":
+        if subharmonic != 1:
+            raise ValueError(f"subharmonic must be 1 for method 'df', got {subharmonic!r}")
+        return DFProblem(model)
+    if isinstance(harmonics, bool) or int(harmonics) != harmonics or harmonics < 1:
+        raise ValueError(f"harmonics must be an integer >= 1, got {harmonics!r}")
+    if condense is None:
+        condense = model.mesh is not None and model.ndof > 1
+    return HBProblem(model, int(harmonics), nu=subharmonic, N=samples, condense=condense)
+
+
+def _embed(start, problem, omega):
+    """A starting vector for ``problem`` from an FRC result (DF -> AFT seeding)."""
+    X = np.asarray(start, dtype=float)
+    fo = problem.fourier
+    n = problem.system.ndof
+    rows = X.size // n
+    Xf = np.zeros((fo.size, n))
+    Q = X.reshape(rows, n)
+    k = min(rows, fo.size)
+    Xf[:k] = Q[:k]
+    Xf = Xf.ravel()
+    options = getattr(problem, "options", None)
+    return problem.restrict(Xf) if getattr(options, "condense", False) else Xf
+
+
+def _full(problem, X, omega):
+    return problem.expand(X, omega) if hasattr(problem, "expand") else np.asarray(X, float)
+
+
+def _lam_extremes(problem, X):
+    lo, hi = problem.extrema(X)
+    return float(lo), float(hi)
+
+
+def _first_point(problem, omega, guess, options):
+    X0 = problem.linear_solution(omega) if guess is None else guess
+    res = solve(lambda X: problem.residual(X, omega)[:2], X0, jac=True, options=options.solver)
+    return res
+
+
+def _continue(problem, X0, p0, p_end, options, b):
+    def residual(x, p):
+        return problem.residual(x, p)
+
+    inside = [False]
+
+    def step_hook(x, p):
+        """Shrink the step once on entering the grazing band (the DF is only C1 there)."""
+        if b is None or options.grazing_band == 0:
+            return 1.0
+        lo, hi = _lam_extremes(problem, x)
+        d = min(abs(lo - b), abs(lo + b), abs(hi - b), abs(hi + b)) / b
+        entering = d < options.grazing_band and not inside[0]
+        inside[0] = d < options.grazing_band
+        return GRAZING_FACTOR if entering else 1.0
+
+    return continuation(residual, X0, p0, p_end, options=options.continuation, step_hook=step_hook)
+
+
+def _merge(up, down, scale):
+    """Mask of the points of ``down`` that are not on ``up`` (None if there are none).
+
+    A point is on ``up`` when it lies within ``DUPLICATE_TOL * scale`` of the
+    chord between two consecutive ``up`` points (so the two continuations'
+    different step sequences along one curve do not count as new points).
+    """
+    if down is None or down.x.shape[0] == 0:
+        return None
+    U = np.column_stack([up.x, up.p])
+    D = np.column_stack([down.x, down.p])
+    if U.shape[0] == 1:
+        dist = np.max(np.abs(D - U[0]), axis=1)
+    else:
+        a, d = U[:-1], U[1:] - U[:-1]                      # chords
+        dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
+        t = np.clip(np.einsum("kij,ij->ki", D[:, None, :] - a[None], d) / dd, 0.0, 1.0)
+        near = a[None] + t[..., None] * d[None]
+        dist = np.min(np.linalg.norm(D[:, None, :] - near, axis=2), axis=1)
+    keep = dist > DUPLICATE_TOL * scale * max(1.0, float(np.sqrt(U.shape[1])))
+    return keep if keep.any() else None
+
+
+def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=15, subharmonic=1,
+                       samples=None, condense=None, start=None, options=None, throw=True):
+    """Frequency-response curve of ``model`` over ``omega = (lo, hi)``.
+
+    Parameters
+    ----------
+    model : System
+    omega : (float, float)
+        The range, ``0 < lo < hi``.
+    method : {"df", "aft"}
+        Describing function (mean + first harmonic) or multi-harmonic AFT.
+    harmonics : int
+        ``H`` for AFT.
+    subharmonic : int
+        ``nu``: harmonics of ``Omega / nu`` (solutions of period ``nu T``).
+    samples : int, optional
+        AFT time samples per period, ``N >= 4H + 1``.
+    condense : bool, optional
+        Condense the linear DOFs onto ``lam``'s harmonics (default for gears).
+    start : FRCResult, optional
+        A previous result (e.g. a DF curve) whose first point seeds this one.
+    options : FRCOptions, optional
+    throw : bool
+        Raise :class:`FRCError` when the first point does not converge.
+
+    Returns
+    -------
+    FRCResult
+    """
+    lo, hi = _check_range(omega)
+    opts = options or FRCOptions()
+    problem = make_problem(model, method, harmonics, subharmonic, samples, condense)
+    b = model.mesh.b if model.mesh is not None else None
+    branches = []
+    for p0, p1 in ([(lo, hi), (hi, lo)] if opts.both_ends else [(lo, hi)]):
+        guess = None
+        if start is not None:
+            j = int(np.argmin(np.abs(np.asarray(start.omega) - p0)))
+            guess = _embed(start.X[j], problem, p0)
+        first = _first_point(problem, p0, guess, opts)
+        if not first.success:
+            branches.append(None)
+            continue
+        branches.append(_continue(problem, first.x, p0, p1, opts, b))
+    if all(br is None for br in branches):
+        msg = f"the first point did not converge at Omega = {lo:g} (nor at {hi:g})"
+        if throw:
+            raise FRCError(msg)
+        return FRCResult.empty(model, method, problem, msg)
+    up = branches[0]
+    down = branches[1] if len(branches) > 1 else None
+    if up is None:
+        up, down = down, None
+    scale = 1.0 + max(np.max(np.abs(up.x)), 1.0)
+    segments = [(up, np.ones(up.x.shape[0], dtype=bool))]
+    if down is not None:
+        keep = _merge(up, down, scale)
+        if keep is not None:
+            segments.append((down, keep))
+    return _assemble(model, problem, method, segments, opts, b)
+
+
+def _assemble(model, problem, method, segments, opts, b):
+    omegas, Xs, Xfull, branch, specials = [], [], [], [], []
+    offset = 0
+    for k, (br, keep) in enumerate(segments):
+        idx = np.flatnonzero(keep)
+        for i in idx:
+            omegas.append(float(br.p[i]))
+            Xs.append(br.x[i])
+            Xfull.append(_full(problem, br.x[i], br.p[i]))
+            branch.append(k)
+        remap = {int(i): offset + j for j, i in enumerate(idx)}
+        for sp in br.special_points:
+            if sp.index in remap:
+                specials.append(SpecialPoint(kind=sp.kind, p=sp.p, index=remap[sp.index],
+                                             x=sp.x, bracket=sp.bracket, data=sp.data))
+        offset += idx.size
+    omegas = np.array(omegas)
+    m = omegas.size
+    lam_min = np.empty(m)
+    lam_max = np.empty(m)
+    for i in range(m):
+        lam_min[i], lam_max[i] = _lam_extremes(problem, Xs[i])
+    n2 = 2 * model.ndof
+    mult = np.full((m, n2), np.nan + 0j)
+    stable = np.zeros(m, dtype=bool)
+    if opts.stability:
+        for i in range(m):
+            hr = hill(problem, Xs[i], omegas[i], harmonics=opts.hill_harmonics)
+            mult[i] = hr.multipliers
+            stable[i] = hr.stable
+    impact = np.array([int(_metrics.impact_state(v, b)[0]) if b is not None else -1 for v in lam_min])
+    branch = np.array(branch)
+    fold_idx = {sp.index for sp in specials if sp.kind == "fold"}
+    specials += [sp for sp in _stability_changes(omegas, branch, stable, mult, opts.stability)
+                 if not (sp.kind == "sn" and fold_idx & {sp.index - 1, sp.index, sp.index + 1})]
+    specials += _grazing_points(omegas, branch, lam_min, lam_max, b)
+    specials.sort(key=lambda s: (s.index, s.p))
+    success = all(br.success for br, _ in segments)
+    messages = "; ".join(f"branch {k}: {br.stop_reason}" for k, (br, _) in enumerate(segments))
+    return FRCResult(omega=omegas, X=np.array(Xfull), lam_min=lam_min, lam_max=lam_max,
+                     stable=stable, multipliers=mult, impact_state=impact, branch=branch,
+                     special_points=specials, method=method,
+                     harmonics=getattr(getattr(problem, "fourier", None), "H", 1),
+                     subharmonic=getattr(getattr(problem, "fourier", None), "nu", 1),
+                     dof_names=tuple(model.dof_names), b=b, success=success, message=messages,
+                     system_name=model.name)
+
+
+def _stability_changes(omega, branch, stable, mult, computed):
+    """Stability changes between consecutive points, classified by the multiplier
+    that crosses the unit circle: real > 0 (SN / fold), real < 0 (PD), complex (NS)."""
+    if not computed:
+        return []
+    out = []
+    for i in range(omega.size - 1):
+        if branch[i] != branch[i + 1] or stable[i] == stable[i + 1]:
+            continue
+        j = i + 1 if stable[i] else i       # the unstable side holds the crossing multiplier
+        mu = mult[j][np.argmax(np.abs(mult[j]))]
+        if abs(mu.imag) > 1e-6 * max(1.0, abs(mu)):
+            kind = "ns"
+        elif mu.real < 0:
+            kind = "pd"
+        else:
+            kind = "sn"
+        out.append(SpecialPoint(kind=kind, p=0.5 * (omega[i] + omega[i + 1]), index=i, x=None,
+                                bracket=(float(omega[i]), float(omega[i + 1])),
+                                data={"multiplier": [float(mu.real), float(mu.imag)]}))
+    return out
+
+
+def _grazing_points(omega, branch, lam_min, lam_max, b):
+    """``lam_min`` or ``lam_max`` crossing ``+-b`` between consecutive points (linear interpolation)."""
+    if b is None:
+        return []
+    out = []
+    for i in range(omega.size - 1):
+        if branch[i] != branch[i + 1]:
+            continue
+        for name, v in (("lam_min", lam_min), ("lam_max", lam_max)):
+            for level in (b, -b):
+                a, c = v[i] - level, v[i + 1] - level
+                if a == 0 or a * c < 0:
+                    t = a / (a - c) if a != c else 0.0
+                    w = omega[i] + t * (omega[i + 1] - omega[i])
+                    out.append(SpecialPoint(kind="grazing", p=float(w), index=i, x=None,
+                                            bracket=(float(omega[i]), float(omega[i + 1])),
+                                            data={"extreme": name, "level": float(level)}))
+    return out

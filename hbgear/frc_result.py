@@ -1,0 +1,216 @@
+"""The result of :func:`hbgear.frequency_response`, its file format and ``n/I`` states.
+
+File format (``FRCResult.save(path)``, JSON, UTF-8)::
+
+    {"format": "hbgear-frc", "version": 1,
+     "system": str, "method": "df" | "aft", "harmonics": int, "subharmonic": int,
+     "dof_names": [str, ...], "b": float | null, "success": bool, "message": str,
+     "omega": [m floats], "branch": [m ints], "lam_min": [...], "lam_max": [...],
+     "stable": [m bools], "impact_state": [m ints],
+     "multipliers": [m lists of [re, im] pairs],
+     "X": [m lists of (2H+1) n floats],   # harmonic-major: X.reshape(2H+1, n)[j]
+     "special_points": [{"kind": str, "omega": float, "index": int,
+                         "bracket": [lo, hi] | null, "data": {...}}]}
+
+``to_csv`` writes one row per point: ``omega, branch, lam_min, lam_max, stable,
+impact_state, max_abs_multiplier`` and the fundamental amplitude of every DOF.
+"""
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .continuation import SpecialPoint
+
+FORMAT = "hbgear-frc"
+VERSION = 1
+
+
+@dataclass
+class FRCResult:
+    """A frequency-response curve: every branch point, unstable ones included.
+
+    Attributes
+    ----------
+    omega : ndarray, shape (m,)
+        ``Omega`` at each point, in branch order.
+    X : ndarray, shape (m, (2H+1) n)
+        Full harmonic vectors (harmonic-major, ``[q0, qc1, qs1, ...]``).
+    lam_min, lam_max : ndarray, shape (m,)
+        Extremes of ``lam`` over the period, from the reconstructed signal.
+    stable : ndarray of bool, shape (m,)
+    multipliers : ndarray of complex, shape (m, 2n)
+        Hill's Floquet multipliers (NaN when stability was not computed).
+    impact_state : ndarray of int, shape (m,)
+        0, 1 or 2 (SPEC 2); -1 for models without a mesh.
+    branch : ndarray of int, shape (m,)
+        0 for the curve continued up from ``lo``; 1 for the points only the
+        continuation down from ``hi`` found.
+    special_points : list of SpecialPoint
+        Folds, stability changes (``sn``, ``pd``, ``ns``) and grazing.
+    """
+
+    omega: np.ndarray
+    X: np.ndarray
+    lam_min: np.ndarray
+    lam_max: np.ndarray
+    stable: np.ndarray
+    multipliers: np.ndarray
+    impact_state: np.ndarray
+    branch: np.ndarray
+    special_points: list = field(default_factory=list)
+    method: str = "aft"
+    harmonics: int = 1
+    subharmonic: int = 1
+    dof_names: tuple = ()
+    b: float | None = None
+    success: bool = True
+    message: str = ""
+    system_name: str = ""
+
+    @classmethod
+    def empty(cls, model, method, problem, message):
+        n = model.ndof
+        z = np.zeros(0)
+        return cls(z, np.zeros((0, n)), z, z, z.astype(bool), np.zeros((0, 2 * n), complex),
+                   z.astype(int), z.astype(int), [], method, dof_names=tuple(model.dof_names),
+                   b=model.mesh.b if model.mesh is not None else None, success=False,
+                   message=message, system_name=model.name)
+
+    # ------------------------------------------------------------ derived data
+    @property
+    def n(self):
+        return len(self.dof_names)
+
+    def harmonic_amplitudes(self):
+        """Amplitudes ``sqrt(c_k^2 + s_k^2)`` of harmonics ``k = 1..H`` of ``Omega/nu``.
+
+        Returns
+        -------
+        ndarray, shape (m, H, n)
+        """
+        m, n = self.omega.size, self.n
+        Q = self.X.reshape(m, -1, n)
+        c, s = Q[:, 1::2], Q[:, 2::2]
+        return np.sqrt(c ** 2 + s ** 2)
+
+    @property
+    def amplitude(self):
+        """Amplitude of the response at the excitation frequency ``Omega``, per DOF, shape (m, n)."""
+        return self.harmonic_amplitudes()[:, self.subharmonic - 1]
+
+    @property
+    def folds(self):
+        return [s for s in self.special_points if s.kind == "fold"]
+
+    def state_at(self, omega, tol=0.0):
+        """``n/I`` at one ``Omega`` (SPEC 2): the stable solutions there and their impact states.
+
+        Every branch segment whose two end points bracket ``omega`` and are both
+        stable contributes one solution; its impact state comes from ``lam_min``
+        interpolated linearly.
+
+        Returns
+        -------
+        label : str
+            e.g. ``"1/0"``, ``"2/1-0"`` (states in decreasing order), ``"0/-"`` if none.
+        states : list of int
+        """
+        from .metrics import impact_state
+        states = []
+        w = self.omega
+        for i in range(w.size - 1):
+            if self.branch[i] != self.branch[i + 1]:
+                continue
+            a, c = w[i], w[i + 1]
+            if not (min(a, c) - tol <= omega <= max(a, c) + tol) or a == c:
+                continue
+            if omega == c and i + 2 < w.size and self.branch[i + 2] == self.branch[i]:
+                continue    # a node shared with the next interval counts once, there
+            if not (self.stable[i] and self.stable[i + 1]):
+                continue
+            t = (omega - a) / (c - a)
+            lm = self.lam_min[i] + t * (self.lam_min[i + 1] - self.lam_min[i])
+            states.append(int(impact_state(lm, self.b)[0]) if self.b is not None else -1)
+        if not states:
+            return "0/-", []
+        states.sort(reverse=True)
+        return f"{len(states)}/" + "-".join(str(s) for s in states), states
+
+    # ------------------------------------------------------------ files
+    def to_dict(self):
+        return {
+            "format": FORMAT, "version": VERSION, "system": self.system_name,
+            "method": self.method, "harmonics": int(self.harmonics),
+            "subharmonic": int(self.subharmonic), "dof_names": list(self.dof_names),
+            "b": self.b, "success": bool(self.success), "message": self.message,
+            "omega": self.omega.tolist(), "branch": self.branch.tolist(),
+            "lam_min": self.lam_min.tolist(), "lam_max": self.lam_max.tolist(),
+            "stable": [bool(v) for v in self.stable],
+            "impact_state": [int(v) for v in self.impact_state],
+            "multipliers": [[[float(z.real), float(z.imag)] for z in row] for row in self.multipliers],
+            "X": self.X.tolist(),
+            "special_points": [_sp_dict(s) for s in self.special_points],
+        }
+
+    def save(self, path):
+        """Write the JSON file format of this module's docstring."""
+        with open(path, "w") as fh:
+            json.dump(self.to_dict(), fh)
+        return path
+
+    @classmethod
+    def load(cls, path):
+        with open(path) as fh:
+            d = json.load(fh)
+        if d.get("format") != FORMAT:
+            raise ValueError(f"{path} is not an hbgear FRC file (format {d.get('format')!r})")
+        mult = np.array([[complex(re, im) for re, im in row] for row in d["multipliers"]])
+        sps = [SpecialPoint(kind=s["kind"], p=s["omega"], index=s["index"], x=None,
+                            bracket=tuple(s["bracket"]) if s["bracket"] else None,
+                            data=s.get("data") or {}) for s in d["special_points"]]
+        return cls(np.array(d["omega"]), np.array(d["X"]), np.array(d["lam_min"]),
+                   np.array(d["lam_max"]), np.array(d["stable"], dtype=bool), mult,
+                   np.array(d["impact_state"], dtype=int), np.array(d["branch"], dtype=int),
+                   sps, d["method"], d["harmonics"], d["subharmonic"], tuple(d["dof_names"]),
+                   d["b"], d["success"], d["message"], d["system"])
+
+    def to_csv(self, path):
+        amp = self.amplitude
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["omega", "branch", "lam_min", "lam_max", "stable", "impact_state",
+                        "max_abs_multiplier"] + [f"amp_{d}" for d in self.dof_names])
+            for i in range(self.omega.size):
+                mu = np.abs(self.multipliers[i])
+                w.writerow([repr(float(self.omega[i])), int(self.branch[i]),
+                            repr(float(self.lam_min[i])), repr(float(self.lam_max[i])),
+                            int(self.stable[i]), int(self.impact_state[i]),
+                            repr(float(np.max(mu))) if np.all(np.isfinite(mu)) else "nan"]
+                           + [repr(float(a)) for a in amp[i]])
+        return path
+
+    def to_json_summary(self):
+        """The CLI's JSON object: lists per point plus the special points."""
+        return {"success": bool(self.success), "message": self.message, "method": self.method,
+                "omega": self.omega.tolist(), "lam_min": self.lam_min.tolist(),
+                "lam_max": self.lam_max.tolist(), "stable": [bool(v) for v in self.stable],
+                "impact_state": [int(v) for v in self.impact_state],
+                "branch": self.branch.tolist(),
+                "special_points": [{"kind": s.kind, "omega": float(s.p)} for s in self.special_points]}
+
+    def plot(self, ax=None, **kwargs):
+        from .plots import frc as _frc
+        return _frc(self, ax=ax, **kwargs)
+
+
+def _sp_dict(s):
+    data = {}
+    for k, v in (s.data or {}).items():
+        data[k] = v.tolist() if isinstance(v, np.ndarray) else v
+    return {"kind": s.kind, "omega": float(s.p), "index": int(s.index),
+            "bracket": [float(v) for v in s.bracket] if s.bracket is not None else None,
+            "data": data}
