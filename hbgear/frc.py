@@ -25,7 +25,8 @@ GRAZING_BAND = 0.02     # relative distance of lam_min/lam_max to +-b within whi
 GRAZING_FACTOR = 0.35   # step factor inside the band (the DF is only C1 there, SPEC 3)
 DUPLICATE_TOL = 1e-3    # relative distance to the other branch below which a point is already on it
 METHODS = ("df", "aft")
-HILL_HARMONICS = 7      # truncation of Hill's matrix (see FRCOptions.hill_harmonics)
+HILL_HARMONICS = 4      # truncation of Hill's matrix (see FRCOptions.hill_harmonics): on the
+                        # 7-DOF gear its multipliers differ from H = 15's by ~1e-5, at 1/20 the cost
 
 
 class FRCError(RuntimeError):
@@ -218,6 +219,10 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=15, s
         if not first.success:
             branches.append(None)
             continue
+        up = branches[0] if branches else None
+        if (up is not None and up.stop_reason == "end of range"
+                and np.max(np.abs(first.x - up.x[-1])) <= DUPLICATE_TOL * (1.0 + np.max(np.abs(up.x)))):
+            break   # the start at hi is where the first branch ended: continuing would retrace it
         branches.append(_continue(problem, first.x, p0, p1, opts, b))
     if all(br is None for br in branches):
         msg = f"the first point did not converge at Omega = {lo:g} (nor at {hi:g})"

@@ -157,8 +157,11 @@ class Fourier:
         umin, umax : float
         """
         U = np.asarray(U, dtype=float)
-        theta = 2.0 * np.pi * np.arange(FINE_SAMPLES) / FINE_SAMPLES
-        u = self.basis(theta)[0] @ U
+        if getattr(self, "_fine", None) is None:     # the fine grid's basis, built once
+            theta = 2.0 * np.pi * np.arange(FINE_SAMPLES) / FINE_SAMPLES
+            self._fine = (theta, self.basis(theta)[0])
+        theta, B_fine = self._fine
+        u = B_fine @ U
         th = theta[[np.argmin(u), np.argmax(u)]]
         k2 = self.orders.astype(float) ** 2
         for _ in range(REFINE_ITER):
