@@ -124,8 +124,16 @@ def _full(problem, X, omega):
 
 
 def _lam_extremes(problem, X):
-    lo, hi = problem.extrema(X)
-    return float(lo), float(hi)
+    """``(lam_min, lam_max)`` of a solution, memoised on the problem: the grazing
+    step hook and the assembly of the result both need them at every point."""
+    memo = problem.__dict__.setdefault("_extremes_memo", {})
+    key = np.asarray(X, dtype=float).tobytes()
+    if key not in memo:
+        if len(memo) > 20000:
+            memo.clear()
+        lo, hi = problem.extrema(X)
+        memo[key] = (float(lo), float(hi))
+    return memo[key]
 
 
 def _first_point(problem, omega, guess, options):

@@ -23,7 +23,7 @@ import numpy as np
 
 CROSSING_SAMPLES_PER_HARMONIC = 32   # fine grid for the sign changes of u -+ b
 MIN_CROSSING_SAMPLES = 2048
-BISECTION_ITER = 60                  # halves the bracket to below 2 pi 2^-60
+NEWTON_ITER = 8       # Newton steps on a crossing (quadratic convergence from the secant start)
 
 
 def _real_to_complex(H):
@@ -62,9 +62,13 @@ def contact_arcs(U, fourier, b):
     -------
     alpha, beta : ndarray, shape (K,)
     """
-    M = max(MIN_CROSSING_SAMPLES, CROSSING_SAMPLES_PER_HARMONIC * fourier.H)
-    grid = 2.0 * np.pi * np.arange(M + 1) / M
-    u = fourier.basis(grid)[0] @ U
+    cached = fourier.__dict__.get("_crossing_grid")
+    if cached is None:                    # the fine grid's basis, built once per Fourier
+        M = max(MIN_CROSSING_SAMPLES, CROSSING_SAMPLES_PER_HARMONIC * fourier.H)
+        grid = 2.0 * np.pi * np.arange(M + 1) / M
+        cached = fourier.__dict__["_crossing_grid"] = (grid, fourier.basis(grid)[0])
+    grid, B_grid = cached
+    u = B_grid @ U
     roots = []
     for level in (b, -b):
         v = u - level
@@ -72,12 +76,18 @@ def contact_arcs(U, fourier, b):
         i = np.flatnonzero(v[:-1] * v[1:] < 0.0)
         if i.size == 0:
             continue
-        lo, hi, sign_lo = grid[i], grid[i + 1], np.sign(v[i])
-        for _ in range(BISECTION_ITER):
-            mid = 0.5 * (lo + hi)
-            same = np.sign(fourier.basis(mid)[0] @ U - level) == sign_lo
-            lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
-        roots.append(0.5 * (lo + hi))
+        lo, hi = grid[i], grid[i + 1]
+        # secant start, then Newton kept inside the bracket (u is smooth: a few steps
+        # reach machine precision, where bisection needed ~50 basis evaluations)
+        th = lo + (hi - lo) * v[i] / (v[i] - v[i + 1])
+        for _ in range(NEWTON_ITER):
+            B, dB = fourier.basis(th)
+            f, df = B @ U - level, dB @ U
+            step = np.where(df != 0.0, f / np.where(df != 0.0, df, 1.0), 0.0)
+            th = np.clip(th - step, lo, hi)
+            if np.max(np.abs(step)) < 1e-15:
+                break
+        roots.append(th)
     edges = np.unique(np.concatenate([[0.0, 2.0 * np.pi], *roots]))
     alpha, beta = edges[:-1], edges[1:]
     u_mid = fourier.basis(0.5 * (alpha + beta))[0] @ U
