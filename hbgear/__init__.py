@@ -4,6 +4,8 @@ The pipeline reads as the package does: :mod:`hbgear.model` (parameters, the
 sympy derivation of the 7-DOF miter gear, the generic system type) ->
 :mod:`hbgear.hb` (describing function, AFT harmonic balance, Hill) ->
 :mod:`hbgear.solve` and :mod:`hbgear.continuation` -> :func:`hbgear.frequency_response` ->
+:mod:`hbgear.shooting` (periodic orbits, Floquet multipliers, CPNF continuation,
+bifurcations, Lyapunov exponents) ->
 :mod:`hbgear.timedomain` (time integration with exact switching, brute-force
 sweeps) -> :mod:`hbgear.metrics` (impact state, duty coefficients, dynamic
 load) -> :mod:`hbgear.plots`.
@@ -15,7 +17,9 @@ from .model import (DuffingParams, GearParams, MathieuParams, Spur1DofParams, Sy
 from .timedomain import phase_portrait, simulate, sweep  # noqa: E402
 from .frc import FRCOptions, frequency_response  # noqa: E402
 from .frc_result import FRCResult  # noqa: E402
+from .shooting import continue_orbit, lyapunov_exponent, periodic_orbit  # noqa: E402
 
 __all__ = ["DuffingParams", "FRCOptions", "FRCResult", "GearParams", "MathieuParams",
            "Spur1DofParams", "System", "__version__", "frequency_response", "gear_system",
-           "phase_portrait", "preset", "simulate", "sweep"]
+           "continue_orbit", "lyapunov_exponent", "periodic_orbit", "phase_portrait", "preset",
+           "simulate", "sweep"]

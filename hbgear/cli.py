@@ -5,6 +5,9 @@ Sub-commands::
     hbgear demo                                   # the flagship chart on the cpnf preset
     hbgear simulate --preset cpnf --set omega=1.5 --periods 100 --json
     hbgear sweep --preset cpnf --set alpha=0.2 --omega 1.2:1.7:26 --json
+    hbgear frc --preset cpnf --set alpha=0.1 --omega 1.2:1.7 --method aft --harmonics 15 --json
+    hbgear orbit --preset cpnf --set omega=1.5 --set alpha=0.2 --period 1 --json
+    hbgear continue --preset cpnf --set alpha=0.2 --omega 1.2:1.7 --period 1 --json
 
 Parameters come from ``--preset NAME`` and repeatable ``--set key=value``
 (the field names of the preset's parameter dataclass, plus ``omega``).
@@ -308,6 +311,10 @@ def make_parser():
     p.add_argument("--samples", type=int, default=None, help="AFT time samples N >= 4H+1")
     p.add_argument("--plot", metavar="FILE.png", help="draw the curve")
     p.set_defaults(func=cmd_frc)
+
+    from .shooting.cli import add_continue_parser, add_orbit_parser
+    add_orbit_parser(sub)
+    add_continue_parser(sub)
 
     p = sub.add_parser("sweep", help="brute-force bifurcation diagram over Omega")
     _common(p)

@@ -17,7 +17,9 @@ continuous across ``u = +-b``, so no saltation is needed for the variational
 columns.
 
 State layout: ``y = [q, q', dq_1, dq'_1, ..., dq_ncol, dq'_ncol]``: the state
-followed by ``ncol`` tangent vectors propagated by the Jacobian.
+followed by ``ncol`` tangent vectors propagated by the Jacobian.  Optionally
+one of them (``I[I_SENS] - 1``) is a parameter sensitivity: it also receives
+``dF/dp`` (:func:`sensitivity_rhs`).
 """
 import math
 
@@ -61,7 +63,13 @@ KIND_LINEAR = 2
 I_N, I_NE, I_NS, I_L, I_NF, I_LM = 0, 1, 2, 3, 4, 5
 I_OA, I_OB, I_OW, I_OGAP, I_OMMEAN, I_OMC, I_OMS, I_OFMEAN, I_OFC, I_OFS, I_OWORK, I_OMEGA = range(6, 18)
 I_KINDS, I_ESW, I_MORD, I_FORD, I_REG, I_UNIT = range(18, 24)
-I_HEADER = 24
+# Parameter sensitivity (optional, see :func:`sensitivity_rhs`): ``I[I_SENS]`` is
+# one plus the tangent column that carries ``s = dx/dp`` (0: none), ``I[I_ODP]``
+# the offset in ``P`` of the derivatives ``dP/dp`` of the data blocks (``A`` to
+# ``fs``, laid out as in ``P``), ``I[I_DOMEGA]`` is 1 when ``p = Omega`` (the
+# phases ``l Omega t`` then contribute ``l t`` times the quadrature terms).
+I_SENS, I_ODP, I_DOMEGA = 24, 25, 26
+I_HEADER = 27
 
 
 def rhs(t, y, out, P, I, ncol):
@@ -166,11 +174,116 @@ def rhs(t, y, out, P, I, ncol):
                     out[base + n + i] -= P[oB + e * n + i] * mdg * du
 
 
-def full_rhs(t, y, out, P, I, ncol):
+def sensitivity_rhs(t, y, out, P, I, base):
+    """Add ``dF/dp (t, y)`` to the velocity rows of the tangent column at ``base``.
+
+    With the first-order form ``x' = F(t, x; p)``, the column then obeys the
+    sensitivity equation ``s' = F_x s + F_p`` (``s(0) = 0`` gives ``dx/dp``).
+    ``F_p`` is assembled from the derivatives ``dP`` of the packed blocks
+    (at ``P[I[I_ODP] + offset]``):
+
+    .. math::
+
+        F_p = dA\\,x + df_0 + \\sum_l (df_{c,l} c_l + df_{s,l} s_l)
+              - \\sum_e [dB_e m_e g_e + B_e (dm_e g_e + m_e g'_e\\, dw_e \\cdot q
+              + m_e \\partial_b g_e\\, db_e)]
+
+    plus, when ``I[I_DOMEGA]``, the phase terms ``l t (-f_{c,l} s_l + f_{s,l} c_l)``
+    in the forcing and in ``dm_e``.  The regions are the frozen ones of ``rhs``,
+    so ``F_p`` is exact inside each region; ``F`` is continuous across the
+    boundaries, so ``s`` needs no jump there.  Reads the trig scratch that
+    ``rhs`` has just filled.
+    """
+    n = I[I_N]
+    ne = I[I_NE]
+    L = I[I_L]
+    nf = I[I_NF]
+    lm = I[I_LM]
+    n2 = 2 * n
+    d = I[I_ODP]
+    dom = I[I_DOMEGA] != 0
+    oA = I[I_OA]
+    oB = I[I_OB]
+    oW = I[I_OW]
+    ow = I[I_OWORK]
+    ofm = I[I_OFMEAN]
+    for i in range(n):
+        acc = P[d + ofm + i]
+        row = oA + i * n2
+        for j in range(n2):
+            acc += P[d + row + j] * y[j]
+        out[base + n + i] += acc
+    ofc = I[I_OFC]
+    ofs = I[I_OFS]
+    oford = I[I_FORD]
+    for l in range(nf):
+        o = I[oford + l]
+        c = P[ow + o]
+        sn = P[ow + L + 1 + o]
+        for i in range(n):
+            v = P[d + ofc + l * n + i] * c + P[d + ofs + l * n + i] * sn
+            if dom:
+                v += o * t * (P[ofs + l * n + i] * c - P[ofc + l * n + i] * sn)
+            out[base + n + i] += v
+    okind = I[I_KINDS]
+    oesw = I[I_ESW]
+    omord = I[I_MORD]
+    oreg = I[I_REG]
+    ogap = I[I_OGAP]
+    omm = I[I_OMMEAN]
+    omc = I[I_OMC]
+    oms = I[I_OMS]
+    for e in range(ne):
+        u = 0.0
+        duw = 0.0
+        for j in range(n):
+            u += P[oW + e * n + j] * y[j]
+            duw += P[d + oW + e * n + j] * y[j]
+        m = P[omm + e]
+        dm = P[d + omm + e]
+        for l in range(lm):
+            o = I[omord + e * lm + l]
+            if o > 0:
+                c = P[ow + o]
+                sn = P[ow + L + 1 + o]
+                mc = P[omc + e * lm + l]
+                ms = P[oms + e * lm + l]
+                m += mc * c + ms * sn
+                dm += P[d + omc + e * lm + l] * c + P[d + oms + e * lm + l] * sn
+                if dom:
+                    dm += o * t * (ms * c - mc * sn)
+        kind = I[okind + e]
+        dgap = 0.0
+        if kind == KIND_DEADZONE:
+            sw = I[oesw + e]
+            r = I[oreg + sw]
+            gap = P[ogap + sw]
+            g = (u - gap) if r == 1 else ((u + gap) if r == -1 else 0.0)
+            dg = 1.0 if r != 0 else 0.0
+            dgap = -P[d + ogap + sw] if r == 1 else (P[d + ogap + sw] if r == -1 else 0.0)
+        elif kind == KIND_CUBIC:
+            g = u * u * u
+            dg = 3.0 * u * u
+        else:
+            g = u
+            dg = 1.0
+        a = dm * g + m * (dg * duw + dgap)
+        for i in range(n):
+            out[base + n + i] -= P[d + oB + e * n + i] * m * g + P[oB + e * n + i] * a
+
+
+def full_rhs(t, y, out, P, I, ncol, sens=False):
+    """``rhs``, plus the sensitivity column when ``sens``.  ``sens`` is a trailing
+    argument with a default so that numba compiles the callers that omit it
+    with a literal ``False``: the plain path carries no trace of the sensitivity."""
     rhs(t, y, out, P, I, ncol)
+    if sens:
+        sc = I[I_SENS] - 1
+        if sc >= 0 and sc < ncol:
+            sensitivity_rhs(t, y, out, P, I, 2 * I[I_N] * (sc + 1))
 
 
-def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp):
+def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens=False):
     """One DOP853 step from ``(t, y)`` with ``f = F(t, y)``; fills ``K`` (its row
     ``N_STAGES`` is ``F(t + h, ynew)``) and ``ynew``.  Loops run over the stage
     outside and the component inside (contiguous), skipping zero coefficients."""
@@ -185,7 +298,7 @@ def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp):
             if a != 0.0:
                 for i in range(m):
                     tmp[i] += a * K[j, i]
-        full_rhs(t + RK_C[s] * h, tmp, K[s], P, I, ncol)
+        full_rhs(t + RK_C[s] * h, tmp, K[s], P, I, ncol, sens)
     for i in range(m):
         ynew[i] = y[i]
     for j in range(N_STAGES):
@@ -193,7 +306,7 @@ def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp):
         if bj != 0.0:
             for i in range(m):
                 ynew[i] += bj * K[j, i]
-    full_rhs(t + h, ynew, K[N_STAGES], P, I, ncol)
+    full_rhs(t + h, ynew, K[N_STAGES], P, I, ncol, sens)
 
 
 def error_norm(y, ynew, K, h, rtol, atol, work):
@@ -219,7 +332,7 @@ def error_norm(y, ynew, K, h, rtol, atol, work):
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * m)
 
 
-def dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp):
+def dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens=False):
     """The 7 polynomial coefficients of the dense output of the last step."""
     m = y.shape[0]
     for s in range(N_STAGES + 1, N_EXTENDED):
@@ -228,7 +341,7 @@ def dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp):
             for j in range(s):
                 acc += RK_A_EXTRA[s - N_STAGES - 1, j] * K[j, i]
             tmp[i] = y[i] + h * acc
-        full_rhs(t + RK_C_EXTRA[s - N_STAGES - 1] * h, tmp, K[s], P, I, ncol)
+        full_rhs(t + RK_C_EXTRA[s - N_STAGES - 1] * h, tmp, K[s], P, I, ncol, sens)
     for i in range(m):
         dy = ynew[i] - y[i]
         Fd[0, i] = dy
@@ -348,6 +461,7 @@ def _first_exit(p0, p1, d0, d1, lo, hi, tol, work):
 
 
 LOCATE_SAMPLES = 16   # dense samples that find where a trajectory starting on a boundary goes
+LOCATE_GEOMETRIC = 26  # ... preceded by samples at theta = 2^-30 .. 2^-5 (see _locate)
 
 
 def _locate(y, Fd, w, n, level, theta_out, sign_in, tol):
@@ -365,8 +479,10 @@ def _locate(y, Fd, w, n, level, theta_out, sign_in, tol):
         return 0.0
     if fa <= tol:
         found = False
-        for j in range(1, LOCATE_SAMPLES + 1):
-            th = j / LOCATE_SAMPLES
+        for j in range(1 - LOCATE_GEOMETRIC, LOCATE_SAMPLES + 1):
+            # geometric samples 2^-30 .. 2^-5 first, then uniform ones: a brief dip
+            # inside (an orbit close to grazing) is seen however short it is
+            th = j / LOCATE_SAMPLES if j > 0 else 2.0 ** (j - 5)
             g = (dense_dot(th, y, Fd, w, 0) - level) * sign_in
             if g > tol:
                 a, fa = th, g
@@ -432,7 +548,7 @@ def _dense_comp(theta, y, Fd, i):
 
 
 def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
-              obs, ext, sw_w, sw_gap, max_steps, counters):
+              obs, ext, sw_w, sw_gap, max_steps, counters, sens=False):
     """Integrate ``y`` (in place) from ``t0`` to ``t1``, switching regions exactly.
 
     Parameters
@@ -453,6 +569,8 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
         Running ``[min, max]`` of ``q[obs]``, updated in place.
     counters : ndarray of int64, shape (3,)
         ``[steps, rejected, events]``, incremented.
+    sens : bool
+        Integrate the sensitivity column of ``I[I_SENS]`` (see :func:`full_rhs`).
 
     Returns
     -------
@@ -481,7 +599,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
     if obs >= 0:
         ext[0] = min(ext[0], y[obs])
         ext[1] = max(ext[1], y[obs])
-    full_rhs(t, y, f, P, I, ncol)
+    full_rhs(t, y, f, P, I, ncol, sens)
     steps = 0
     zero_events = 0
     # last accepted step in each region of each switch: after a switch the
@@ -501,7 +619,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             last = t + h >= t1
             if last:
                 h = t1 - t
-            rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp)
+            rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens)
             err = error_norm(y, ynew, K, h, rtol, atol, ework)
             if not math.isfinite(err):
                 return STATUS_NONFINITE, h
@@ -539,7 +657,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             if cand < 0.0:
                 continue
             if not dense_ready:
-                dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp)
+                dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens)
                 dense_ready = True
             # which boundary: the one the cubic violates at cand
             v = hermite(cand, u0, u1, h * du0, h * du1)
@@ -564,7 +682,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
                     y_out[iout, i] = ynew[i]
             else:
                 if not dense_ready:
-                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp)
+                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens)
                     dense_ready = True
                 dense_eval((t_out[iout] - t) / h, y, Fd, tmp)
                 for i in range(m):
@@ -574,14 +692,14 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             v0 = y[n + obs]
             if s_e >= 0:
                 if not dense_ready:
-                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp)
+                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens)
                     dense_ready = True
                 v1 = _dense_comp(theta_end, y, Fd, n + obs)
             else:
                 v1 = ynew[n + obs]
             if (v0 > 0.0) != (v1 > 0.0) and v0 != 0.0:
                 if not dense_ready:
-                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp)
+                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens)
                     dense_ready = True
                 lam_x = _extremum(y, Fd, obs, n, th)
                 if th[0] <= theta_end:
@@ -612,5 +730,5 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
         if obs >= 0:
             ext[0] = min(ext[0], y[obs])
             ext[1] = max(ext[1], y[obs])
-        full_rhs(t, y, f, P, I, ncol)
+        full_rhs(t, y, f, P, I, ncol, sens)
     return STATUS_OK, max(h, h_prop) if steps > 0 else h

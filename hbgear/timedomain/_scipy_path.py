@@ -51,19 +51,60 @@ def _make_rhs(d, ncol):
             dT = np.empty_like(T)
             dT[:n] = T[n:]
             dT[n:] = A @ T - Bm.T @ ((m * dg)[:, None] * (W @ T[:n]))
+            if 0 <= sens_col < ncol:
+                dT[n:, sens_col] += sens(t, q, m, g, dg)
             out[n2:] = dT.T.ravel()
         return out
 
+    sens_col = d.get("sens_col", -1)
+    sens = _make_sensitivity(d, r, slope_dz) if 0 <= sens_col < ncol else None
     return fun
 
 
+def _make_sensitivity(d, r, slope_dz):
+    """``dF/dp`` for the velocity rows (same formula as the kernel's ``sensitivity_rhs``)."""
+    from .backend import unpack_derivative
+
+    dd = unpack_derivative(d)
+    kinds, esw = d["kinds"], d["esw"]
+    mc, ms, mord, fc, fs, ford, omega = d["mc"], d["ms"], d["mord"], d["fc"], d["fs"], d["ford"], d["omega"]
+    dz = kinds == KIND_DEADZONE
+    n = d["A"].shape[0]
+    dgap_dz = np.where(r == 1, -dd["gaps"][esw[dz]], np.where(r == -1, dd["gaps"][esw[dz]], 0.0))
+    del slope_dz
+
+    def sens(t, q, m, g, dg):
+        acc = dd["A"] @ q + dd["fmean"]
+        if ford.size:
+            ph = ford * omega * t
+            c, s = np.cos(ph), np.sin(ph)
+            acc += c @ dd["fc"] + s @ dd["fs"]
+            if d["domega"]:
+                acc += (ford * t * c) @ fs - (ford * t * s) @ fc
+        ph = mord * omega * t
+        c, s = np.cos(ph), np.sin(ph)
+        on = mord > 0
+        dm = dd["mmean"] + np.sum(np.where(on, dd["mc"] * c + dd["ms"] * s, 0.0), axis=1)
+        if d["domega"]:
+            dm += np.sum(np.where(on, mord * t * (ms * c - mc * s), 0.0), axis=1)
+        dgap = np.zeros_like(g)
+        dgap[dz] = dgap_dz
+        a = dm * g + m * (dg * (dd["W"] @ q[:n]) + dgap)
+        return acc - (m * g) @ dd["Bm"] - a @ d["Bm"]
+
+    return sens
+
+
 def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
-              obs, ext, sw_w, sw_gap, max_steps, counters):
+              obs, ext, sw_w, sw_gap, max_steps, counters, sens=False):
     """Same contract as :func:`hbgear.timedomain._dop853.integrate` (``y`` is
     overwritten with the final state)."""
     from .backend import unpack
 
-    status, h, y_end = _integrate(unpack(P, I), y.copy(), t0, t1, ncol, rtol, atol, h, hmax, t_out,
+    d = unpack(P, I)
+    if not sens:
+        d["sens_col"] = -1
+    status, h, y_end = _integrate(d, y.copy(), t0, t1, ncol, rtol, atol, h, hmax, t_out,
                                   y_out, obs, ext, sw_w, sw_gap, max_steps, counters)
     y[:] = y_end
     return status, h

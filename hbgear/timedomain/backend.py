@@ -29,7 +29,7 @@ def _compile():
     import numba
 
     jit = numba.njit(cache=True, nogil=True)
-    names = ["rhs", "full_rhs", "rk_step", "error_norm",
+    names = ["sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
              "dense_coefficients", "dense_eval", "dense_dot", "hermite",
              "hermite_extremum_thetas", "_region_bounds", "initial_regions", "_first_exit",
              "_locate", "_extremum", "_dense_comp", "integrate"]
@@ -111,6 +111,10 @@ def pack(system, omega):
     ms = np.zeros((ne, lm))
     switches = []
     codes = {"deadzone": k.KIND_DEADZONE, "cubic": k.KIND_CUBIC, "linear": k.KIND_LINEAR}
+    for e in system.elements:
+        if e.kind not in codes:
+            raise ValueError(f"the time integrator does not support {e.kind!r} elements yet "
+                             f"(supported: {sorted(codes)})")
     for i, e in enumerate(elements):
         W[i] = e.direction
         Bm[i] = Minv @ e.vector
@@ -148,6 +152,136 @@ def pack(system, omega):
     return P, I, np.ascontiguousarray(sw_w), sw_gap
 
 
+SENS_FD_STEP = 1e-4   # relative step of the central difference of the packed arrays in a
+                      # parameter: exact (to rounding, ~1e-12) for the parameters that enter
+                      # the arrays linearly, O(h^2) ~ 1e-8 relative otherwise
+
+
+def _data_size(I):
+    """Length of the data blocks ``A .. fs`` at the start of ``P`` (they precede the scratch)."""
+    return int(I[_dop853.I_OWORK])
+
+
+def omega_derivative(system, omega, P, I):
+    """``dP/dOmega`` of the data blocks: only the forcing amplitudes ``Omega^k`` depend
+    on ``Omega`` (the phases are handled by the kernel's ``I_DOMEGA`` terms).
+
+    Returns
+    -------
+    ndarray, shape (I[I_OWORK],)
+    """
+    k = _dop853
+    n = system.ndof
+    Minv = np.linalg.inv(system.M)
+    dP = np.zeros(_data_size(I))
+    ofc, ofs = int(I[k.I_OFC]), int(I[k.I_OFS])
+    for i, h in enumerate(system.harmonics):
+        p = h.omega_power
+        scale = p * omega ** (p - 1) if p else 0.0
+        dP[ofc + i * n:ofc + (i + 1) * n] = scale * (Minv @ h.cos)
+        dP[ofs + i * n:ofs + (i + 1) * n] = scale * (Minv @ h.sin)
+    return dP
+
+
+def parameter_derivative(system, omega, name, P, I, rel_step=SENS_FD_STEP):
+    """``dP/dp`` of the data blocks for the parameter ``name`` of ``system.params``.
+
+    The system is rebuilt at ``p -+ h`` (``system.replace``) and packed; the
+    derivative is the central difference of the packed arrays, or a one-sided
+    difference when one side is not a valid parameter set.  The arrays are
+    linear in most parameters (damping, stiffness ratios, loads, ``alpha``,
+    ``b``, ``delta``, ``eps``), for which the difference is exact up to
+    rounding; the kernel then forms ``dF/dp`` analytically from them
+    (:func:`hbgear.timedomain._dop853.sensitivity_rhs`).
+
+    Raises
+    ------
+    ValueError
+        When ``name`` is not a real parameter, or the model's structure (number
+        of elements, harmonics or switching surfaces) changes with it.
+    """
+    params = system.params
+    if params is None or not hasattr(params, name):
+        raise ValueError(f"parameter {name!r} is not a field of the model's parameters")
+    p = getattr(params, name)
+    if isinstance(p, bool) or not isinstance(p, (int, float)):
+        raise ValueError(f"parameter {name!r} must be a real number, got {p!r}")
+    h = rel_step * max(1.0, abs(float(p)))
+    size = _data_size(I)
+    side = {}
+    for sign in (1.0, -1.0):
+        try:
+            other = system.replace(**{name: float(p) + sign * h})
+        except ValueError:
+            continue
+        P2, I2, _, _ = pack(other, omega)
+        if P2.shape != P.shape or I2.shape != I.shape or not np.array_equal(
+                np.delete(I2, _region_slots(I2)), np.delete(I, _region_slots(I))):
+            raise ValueError(f"the model's structure changes with {name} near {p!r} "
+                             f"(an element or a harmonic appears or vanishes): no sensitivity")
+        side[sign] = P2[:size]
+    if 1.0 in side and -1.0 in side:
+        return (side[1.0] - side[-1.0]) / (2 * h)
+    base = P[:size]
+    if 1.0 in side:
+        return (side[1.0] - base) / h
+    if -1.0 in side:
+        return (base - side[-1.0]) / h
+    raise ValueError(f"no valid parameter set near {name} = {p!r} for the sensitivity")
+
+
+def _region_slots(I):
+    """Indices of the region slots in ``I`` (they change while integrating)."""
+    k = _dop853
+    o = int(I[k.I_REG])
+    return np.arange(o, o + int(I[k.I_NS]))
+
+
+def with_sensitivity(P, I, dP, column, omega_phase):
+    """Packed arrays whose tangent ``column`` carries the sensitivity to a parameter.
+
+    Parameters
+    ----------
+    P, I : ndarray
+        From :func:`pack`.
+    dP : ndarray, shape (I[I_OWORK],)
+        Derivatives of the data blocks (:func:`omega_derivative`,
+        :func:`parameter_derivative`).
+    column : int
+        Tangent column (0-based) that receives ``dF/dp``.
+    omega_phase : bool
+        True for ``p = Omega``: add the derivative of the phases ``l Omega t``.
+
+    Returns
+    -------
+    P2, I2 : ndarray
+    """
+    k = _dop853
+    dP = np.asarray(dP, dtype=float)
+    if dP.shape != (_data_size(I),):
+        raise ValueError(f"dP must have shape ({_data_size(I)},), got {dP.shape}")
+    if int(column) != column or column < 0:
+        raise ValueError(f"column must be an integer >= 0, got {column!r}")
+    P2 = np.concatenate([P, dP])
+    I2 = I.copy()
+    I2[k.I_SENS] = int(column) + 1
+    I2[k.I_ODP] = P.size
+    I2[k.I_DOMEGA] = 1 if omega_phase else 0
+    return P2, I2
+
+
+def unpack_derivative(d):
+    """The derivative blocks ``dA, dBm, dW, dgaps, dmmean, dmc, dms, dfmean, dfc, dfs``
+    of an unpacked system with a sensitivity (views into ``d["dP"]``), same shapes."""
+    dP = d["dP"]
+    out, o = {}, 0
+    for name in ("A", "Bm", "W", "gaps", "mmean", "mc", "ms", "fmean", "fc", "fs"):
+        a = d[name]
+        out[name] = dP[o:o + a.size].reshape(a.shape)
+        o += a.size
+    return out
+
+
 def unpack(P, I):
     """The named arrays of a packed system (for the scipy path and for tests)."""
     k = _dop853
@@ -169,4 +303,6 @@ def unpack(P, I):
         fc=block(k.I_OFC, nf * n, (nf, n)), fs=block(k.I_OFS, nf * n, (nf, n)),
         omega=float(P[int(I[k.I_OMEGA])]), kinds=iblock(k.I_KINDS, ne, (ne,)),
         esw=iblock(k.I_ESW, ne, (ne,)), mord=iblock(k.I_MORD, ne * lm, (ne, lm)),
-        ford=iblock(k.I_FORD, nf, (nf,)), reg=iblock(k.I_REG, ns, (ns,)), n=n)
+        ford=iblock(k.I_FORD, nf, (nf,)), reg=iblock(k.I_REG, ns, (ns,)), n=n,
+        sens_col=int(I[k.I_SENS]) - 1, domega=bool(I[k.I_DOMEGA]),
+        dP=P[int(I[k.I_ODP]):int(I[k.I_ODP]) + int(I[k.I_OWORK])] if int(I[k.I_SENS]) else None)

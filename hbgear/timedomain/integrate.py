@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model.params import check_omega
-from . import _scipy_path, backend
+from . import _dop853, _scipy_path, backend
 from ._dop853 import (STATUS_CHATTER, STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK,
                       STATUS_STEP_TOO_SMALL, initial_regions)
 
@@ -91,15 +91,35 @@ class Flow:
     ncol : int
         Number of tangent vectors integrated alongside the state (variational
         equations); 0 for the state only.
+    sensitivity : None, "omega" or str
+        Make the last tangent column (index ``ncol - 1``) the sensitivity
+        ``s = dx/dp`` to ``Omega`` or to the parameter of that name in
+        ``system.params``: it obeys ``s' = F_x s + F_p`` (start it at zero).
+        For ``Omega``, ``F_p`` is analytic (forcing amplitudes ``Omega^k`` and
+        the phases ``l Omega t``, at fixed ``t``). For another parameter the
+        derivatives of the packed model arrays are central differences of the
+        model rebuilt at ``p -+ h`` (exact for parameters that enter linearly;
+        :func:`hbgear.timedomain.backend.parameter_derivative`) and ``F_p`` is
+        formed from them analytically, region by region.
     """
 
-    def __init__(self, system, omega, options=None, ncol=0):
+    def __init__(self, system, omega, options=None, ncol=0, sensitivity=None):
         self.system = system
         self.omega = check_omega(omega)
         self.options = options or IntegratorOptions()
         self.period = 2 * math.pi / self.omega
         self.ncol = int(ncol)
         self.P, self.I, self.sw_w, self.sw_gap = backend.pack(system, self.omega)
+        self.sensitivity = sensitivity
+        if sensitivity is not None:
+            if self.ncol < 1:
+                raise ValueError(f"a sensitivity needs ncol >= 1 (it is the last column), got {ncol!r}")
+            if sensitivity == "omega":
+                dP = backend.omega_derivative(system, self.omega, self.P, self.I)
+            else:
+                dP = backend.parameter_derivative(system, self.omega, sensitivity, self.P, self.I)
+            self.P, self.I = backend.with_sensitivity(self.P, self.I, dP, self.ncol - 1,
+                                                      sensitivity == "omega")
         self.regions = backend.unpack(self.P, self.I)["reg"]  # a view into I
         self.backend = self.options.backend or backend.get_backend()
         if self.backend == "numba":
@@ -120,6 +140,76 @@ class Flow:
     @property
     def size(self):
         return 2 * self.n * (1 + self.ncol)
+
+    def with_columns(self, ncol):
+        """A flow on the same packed model with ``ncol`` tangent columns.
+
+        It shares the packed arrays (and so the regions: call :meth:`reset`
+        before advancing a new state). A sensitivity column is integrated only
+        while ``ncol`` reaches it, so ``with_columns(2n)`` of a flow built with
+        ``ncol=2n+1, sensitivity=...`` gives the plain monodromy, and
+        ``with_columns(0)`` the state alone.
+        """
+        other = object.__new__(Flow)
+        other.__dict__.update(self.__dict__)
+        other.ncol = int(ncol)
+        if other.ncol < 0:
+            raise ValueError(f"ncol must be >= 0, got {ncol!r}")
+        other.counters = np.zeros(4, dtype=np.int64)
+        other._fresh = True
+        other._grid_ok = self._grid_ok and other.ncol == 0
+        other._grid = self._grid if other._grid_ok else None
+        return other
+
+    def at_omega(self, omega):
+        """The same flow (options, columns, sensitivity) at another frequency.
+
+        Only the ``Omega``-dependent blocks of the packed arrays are patched
+        (forcing amplitudes ``Omega^k``, their derivatives for an ``"omega"``
+        sensitivity, and ``Omega`` itself), which is much cheaper than packing
+        the model again; the result equals ``Flow(system, omega, ...)``.
+        """
+        omega = check_omega(omega)
+        k = _dop853
+        other = object.__new__(Flow)
+        other.__dict__.update(self.__dict__)
+        other.omega, other.period = omega, 2 * math.pi / omega
+        other.dt = other.period / GRID_STEPS
+        other.h = other.period / 50
+        other.P, other.I = self.P.copy(), self.I.copy()
+        other.regions = backend.unpack(other.P, other.I)["reg"]
+        other.counters = np.zeros(4, dtype=np.int64)
+        other._fresh, other._grid = True, None
+        n = self.n
+        if "_fbase" not in self.__dict__:
+            Minv = np.linalg.inv(self.system.M)
+            self._fbase = [(h.omega_power, Minv @ h.cos, Minv @ h.sin) for h in self.system.harmonics]
+            other._fbase = self._fbase
+        ofc, ofs = int(self.I[k.I_OFC]), int(self.I[k.I_OFS])
+        odp = int(self.I[k.I_ODP]) if self.sensitivity == "omega" else -1
+        for i, (pw, c, sn) in enumerate(self._fbase):
+            other.P[ofc + i * n:ofc + (i + 1) * n] = omega ** pw * c
+            other.P[ofs + i * n:ofs + (i + 1) * n] = omega ** pw * sn
+            if odp >= 0:
+                d = pw * omega ** (pw - 1) if pw else 0.0
+                other.P[odp + ofc + i * n:odp + ofc + (i + 1) * n] = d * c
+                other.P[odp + ofs + i * n:odp + ofs + (i + 1) * n] = d * sn
+        other.P[int(self.I[k.I_OMEGA])] = omega
+        return other
+
+    def field(self, t, x):
+        """The vector field ``F(t, x)`` of the state ``x``, shape (2n,), with the
+        regions taken from ``x`` (the stored regions are left as they were)."""
+        x = np.ascontiguousarray(x, dtype=float)
+        if x.shape != (2 * self.n,):
+            raise ValueError(f"x must have shape ({2 * self.n},), got {x.shape}")
+        saved = self.regions.copy()
+        initial_regions(x, self.sw_w, self.sw_gap, self.regions)
+        out = np.empty(2 * self.n)
+        kernel = backend.kernel() if self.backend == "numba" else _dop853
+        kernel.rhs(float(t), x, out, self.P, self.I, 0)
+        self.regions[:] = saved
+        return out
 
     def reset(self, y):
         """Take the regions from state ``y`` (call after setting a new state by hand)."""
@@ -160,11 +250,13 @@ class Flow:
             if grid is not None:
                 return self._advance_grid(y, grid, t_out, y_out, ext if track else None)
         max_steps = int(MAX_STEPS_PER_PERIOD * max(1.0, (t1 - t0) / self.period))
-        status, h = self._integrate(self.P, self.I, y, float(t0), float(t1), self.ncol,
-                                    opts.rtol, opts.atol, self.h,
-                                    opts.max_step_fraction * self.period, t_out, y_out,
-                                    self.obs if track else -1, ext, self.sw_w, self.sw_gap,
-                                    max_steps, self.counters)
+        args = (self.P, self.I, y, float(t0), float(t1), self.ncol, opts.rtol, opts.atol, self.h,
+                opts.max_step_fraction * self.period, t_out, y_out, self.obs if track else -1,
+                ext, self.sw_w, self.sw_gap, max_steps, self.counters)
+        if self.sensitivity is not None and self.ncol >= int(self.I[_dop853.I_SENS]):
+            status, h = self._integrate(*args, True)
+        else:
+            status, h = self._integrate(*args)
         if status != STATUS_OK:
             raise IntegrationError(status, t0)
         self.h = h

@@ -1,0 +1,19 @@
+"""Shooting: periodic orbits, Floquet stability, CPNF continuation, bifurcations (seed 000).
+
+- :func:`periodic_orbit` -- Newton on ``G(X0) = X0 - Phi_PT(X0)`` with the monodromy
+  from the variational equations; multipliers, stability and the SPEC 2 metrics.
+- :func:`continue_orbit` -- CPNF continuation along ``Omega`` or any model parameter
+  (tangent predictor from the sensitivity equation; natural or pseudo-arclength).
+- :mod:`hbgear.shooting.bifurcations` -- SN, PD, NS and grazing points, PD branch switching.
+- :func:`lyapunov_exponent` -- the largest Lyapunov exponent, ``QP`` or ``C``.
+"""
+from .bifurcations import psi_pd, psi_sn, switch_at_pd, unstable_count
+from .cpnf import CPNFOptions, OrbitBranch, continue_orbit
+from .lyapunov import LyapunovResult, lyapunov_exponent
+from .orbit import OrbitResult, ShootingError, ShootingOptions, floquet, periodic_orbit
+from .periodmap import ParameterFamily, PeriodMap
+
+__all__ = ["CPNFOptions", "LyapunovResult", "OrbitBranch", "OrbitResult", "ParameterFamily",
+           "PeriodMap", "ShootingError", "ShootingOptions", "continue_orbit", "floquet",
+           "lyapunov_exponent", "periodic_orbit", "psi_pd", "psi_sn", "switch_at_pd",
+           "unstable_count"]

@@ -1,0 +1,314 @@
+"""CPNF continuation of periodic orbits along a parameter (seed 000, 3.2; SPEC 3).
+
+Along :math:`p` (``Omega`` by default, or any field of ``system.params``) the
+orbits solve :math:`G(X_0, p) = X_0 - \\Phi_{PT}(X_0; p) = 0`, with
+:math:`G_X = I - M` from the variational equations and
+:math:`G_p = -d\\Phi/dp` from the sensitivity equation
+(:mod:`hbgear.shooting.periodmap`). Two methods:
+
+``"natural"``
+    The CPNF tangent predictor in the parameter,
+
+    .. math:: X_{k+1}^{(0)} = X_k - G_X^{-1} G_p\\, \\Delta p
+
+    (plus, from the second step on, the second-order term from the change of
+    the tangent over the last step), then a quasi-Newton corrector at fixed
+    :math:`p_{k+1}`: the inverse of :math:`G_X` at the last point with good
+    Broyden updates, state-only integrations (full Newton if it stalls). The
+    monodromy and the sensitivity are integrated once per point, at the
+    converged orbit. The step adapts to the corrector's iterations; the
+    method stops at a fold, where :math:`G_X` is singular.
+``"arclength"`` (default)
+    Pseudo-arclength continuation of :math:`G = 0` by
+    :func:`hbgear.continuation.continuation` with the residual
+    ``(G, G_X, G_p)``: the same tangent, a bordered corrector, and it
+    passes folds.
+
+The Floquet multipliers, the extremes of ``lam`` and (for gears) the SPEC 2
+metrics are recorded at every point; :mod:`hbgear.shooting.bifurcations`
+then locates the SN, PD, NS and grazing points and switches branch at PD.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import continuation as _cont
+from ..timedomain import IntegrationError
+from .branch import Evaluator, OrbitBranch, assemble, empty_branch, point_data
+from .orbit import CONVERGED, ShootingError, ShootingOptions, newton, periodic_orbit
+from .periodmap import OMEGA, ParameterFamily
+
+METHODS = ("natural", "arclength")
+MAX_QN_ITER = 8       # quasi-Newton corrector iterations before falling back to Newton
+QN_STALL = 0.5        # an iteration that shrinks |G| by less than this has stalled
+MAX_CORRECTOR_ITER = 10  # Newton iterations of the natural corrector
+STEP_EXPONENT = 0.5      # step ratio = (target / iterations)^(1/2) (Seydel 2010, 4.6.1)
+GROW, SHRINK = 2.0, 0.5  # step factor limits
+END_TOL = 1e-9           # a step ending this close (relative) to p_end ends there: no sliver step
+KINDS = ("sn", "pd", "ns", "grazing")
+DEFAULT_DS = 0.01        # first step
+STATUS = {_cont.STOP_END_OF_RANGE: _cont.END_OF_RANGE, _cont.STOP_STEP_TOO_SMALL: _cont.STEP_TOO_SMALL,
+          _cont.STOP_MAX_STEPS: _cont.MAX_STEPS}   # the stops of the natural method
+
+
+@dataclass(frozen=True)
+class CPNFOptions:
+    """Options of :func:`continue_orbit`.
+
+    Parameters
+    ----------
+    method : {"arclength", "natural"}
+    ds, ds_min, ds_max : float
+        First, smallest and largest step: in the parameter for ``"natural"``,
+        in the scaled arclength (:mod:`hbgear.continuation`) for ``"arclength"``.
+        ``ds`` defaults to ``min(0.01, ds_max)``.
+    max_steps : int
+    target_iter : int
+        Corrector iterations the step adapts to.
+    shooting : ShootingOptions
+        Newton tolerance, integrator, stability tolerance, metrics.
+    detect : tuple of str
+        Special points to look for, among ``"sn", "pd", "ns", "grazing"``.
+    locate_tol : float
+        Special points are located to this accuracy in the parameter.
+    switch : bool
+        At each PD point start and continue the period-doubled branch
+        (recursively, while the period stays <= ``pmax``).
+    pmax : int
+        Largest period followed by branch switching (seed 000: 32).
+    """
+
+    method: str = "arclength"
+    ds: float | None = None
+    ds_min: float = 1e-5
+    ds_max: float = 0.05
+    max_steps: int = 2000
+    target_iter: int = 3
+    shooting: ShootingOptions = field(default_factory=ShootingOptions)
+    detect: tuple = KINDS
+    locate_tol: float = 1e-7
+    switch: bool = False
+    pmax: int = 32
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
+        if self.ds is None:
+            object.__setattr__(self, "ds", min(DEFAULT_DS, self.ds_max))
+        for name in ("ds", "ds_min", "ds_max", "locate_tol"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise ValueError(f"{name} must be finite and > 0, got {v!r}")
+        if not self.ds_min <= self.ds <= self.ds_max:
+            raise ValueError(f"need ds_min <= ds <= ds_max, got {self.ds_min!r}, {self.ds!r}, "
+                             f"{self.ds_max!r}")
+        for name in ("max_steps", "target_iter", "pmax"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
+        object.__setattr__(self, "detect", tuple(self.detect))
+        bad = [k for k in self.detect if k not in KINDS]
+        if bad:
+            raise ValueError(f"detect must be a subset of {KINDS}, got {self.detect!r}")
+        if not isinstance(self.shooting, ShootingOptions):
+            raise ValueError(f"shooting must be a ShootingOptions, got {self.shooting!r}")
+
+
+def _norm(v):
+    return float(np.max(np.abs(v)))
+
+
+def _quasi_newton(pm, x, H, tol):
+    """Quasi-Newton corrector from the inverse Jacobian ``H`` of the last point.
+
+    ``x <- x - H G(x)`` with good-Broyden rank-one updates of ``H`` (Kelley
+    1995, 7.3), state-only integrations. The iterations must contract by at
+    least ``QN_STALL`` each (else they are abandoned), so once a correction
+    is below ``tol (1 + |x|)`` the corrected point is accepted without
+    another integration (the caller evaluates the map there anyway).
+    Returns ``(x, iterations)`` or None when they stall."""
+    g_old = np.inf
+    H = H.copy()
+    G_old = d = None
+    for it in range(1, MAX_QN_ITER + 1):
+        try:
+            G = x - pm(x, 0).x1
+        except IntegrationError:
+            return None
+        g = _norm(G)
+        if not math.isfinite(g) or g > QN_STALL * g_old:
+            return None
+        if g <= tol * (1.0 + _norm(x)):
+            return x, it
+        if G_old is not None:   # H y = s with s = -d, y = G - G_old
+            y = G - G_old
+            Hy = H @ y
+            den = -d @ Hy
+            if abs(den) > 1e-14 * np.linalg.norm(d) * np.linalg.norm(Hy):
+                H += np.outer(-d - Hy, -d @ H) / den
+        d = H @ G
+        x = x - d
+        if _norm(d) <= tol * (1.0 + _norm(x)):
+            return x, it
+        g_old, G_old = g, G
+    return None
+
+
+def _natural(ev, x0, p0, p_end, opts):
+    """Natural-parameter CPNF: tangent predictor, quasi-Newton corrector, adaptive step.
+    Returns ``(xs, ps, nits, stop_reason, message)``."""
+    sh = opts.shooting
+    sgn = 1.0 if p_end > p0 else -1.0
+    xs, ps, nits = [np.asarray(x0, float)], [float(p0)], [0]
+    tangents, inverses = [], []
+    dp = opts.ds
+    n2 = xs[0].size
+    steps = 0
+    while True:
+        if steps >= opts.max_steps:
+            return xs, ps, nits, _cont.STOP_MAX_STEPS, f"{steps} steps, last p={ps[-1]:.6g}"
+        x, p = xs[-1], ps[-1]
+        if len(tangents) < len(xs):
+            v = ev.value(x, p, 2)
+            try:
+                H = np.linalg.inv(np.eye(n2) - v.monodromy)
+            except np.linalg.LinAlgError:
+                return xs, ps, nits, _cont.STOP_STEP_TOO_SMALL, f"I - M singular at p={p:.6g}"
+            tangents.append(H @ v.dphi_dp)   # dX/dp = -G_X^{-1} G_p
+            inverses.append(H)
+        tangent, H = tangents[-1], inverses[-1]
+        last = (p + sgn * dp - p_end) * sgn >= -END_TOL * (1.0 + abs(p_end))
+        p_new = p_end if last else p + sgn * dp
+        step = p_new - p
+        x_pred = x + tangent * step
+        if len(xs) > 1:   # second order: the change of the tangent over the last step
+            x_pred += 0.5 * (tangent - tangents[-2]) / (p - ps[-2]) * step ** 2
+        out = _quasi_newton(ev.family.at(p_new), x_pred, H, sh.tol)
+        nit = None
+        if out is not None:
+            x_new, nit = out
+        else:
+            res = newton(ev.family.at(p_new), x + tangent * step, sh.tol, MAX_CORRECTOR_ITER)
+            if res.status == CONVERGED and _norm(res.x - x_pred) <= 10 * (1 + _norm(x_pred)) * dp:
+                x_new, nit = res.x, MAX_QN_ITER + res.nit
+        if nit is None:
+            dp *= SHRINK
+            if dp < opts.ds_min:
+                return (xs, ps, nits, _cont.STOP_STEP_TOO_SMALL,
+                        f"corrector failed with dp < ds_min={opts.ds_min!r} at p={p:.6g} "
+                        "(a fold? use method='arclength')")
+            continue
+        xs.append(x_new), ps.append(p_new), nits.append(nit)
+        steps += 1
+        if last:
+            return xs, ps, nits, _cont.STOP_END_OF_RANGE, f"reached p_end={p_end!r} in {steps} steps"
+        factor = min(max((opts.target_iter / max(nit, 1)) ** STEP_EXPONENT, SHRINK), GROW)
+        dp = min(max(dp * factor, opts.ds_min), opts.ds_max)
+
+
+def _arclength(ev, x0, p0, p_end, opts):
+    """Pseudo-arclength continuation (:func:`hbgear.continuation.continuation`)."""
+    sh = opts.shooting
+    copts = _cont.ContinuationOptions(ds=opts.ds, ds_min=opts.ds_min, ds_max=opts.ds_max,
+                                      max_steps=opts.max_steps, target_iter=opts.target_iter,
+                                      tol=sh.tol, max_corrector_iter=MAX_CORRECTOR_ITER,
+                                      scale=max(1.0, _norm(x0)), locate_folds="sn" in opts.detect,
+                                      fold_tol=min(opts.locate_tol, 1e-6))
+    return _cont.continuation(ev.residual, x0, p0, p_end, options=copts)
+
+
+def continue_orbit(system, start, end, *, param=OMEGA, omega=None, period=1, guess=None,
+                   options=None, throw=False):
+    """Continue a periodic orbit of ``system`` from ``p = start`` to ``p = end``.
+
+    Parameters
+    ----------
+    system : System
+        The model (for ``param != "omega"`` its other parameters stay fixed;
+        each point rebuilds it with ``system.replace(param=p)``).
+    start, end : float
+        Parameter range, ``start != end`` (either order).
+    param : str
+        ``"omega"`` (default) or a field of ``system.params``.
+    omega : float, optional
+        Fixed excitation frequency, required when ``param`` is not ``"omega"``.
+    period : int or None
+        ``P`` of the orbit; None detects it after a transient at ``start``.
+    guess : array_like, shape (2n,), optional
+        Initial state at ``start``; default the static equilibrium (or the
+        end of the transient).
+    options : CPNFOptions, optional
+    throw : bool
+        Raise :class:`~hbgear.shooting.orbit.ShootingError` if the first
+        orbit cannot be found (default: return an empty, failed branch).
+
+    Returns
+    -------
+    OrbitBranch
+    """
+    from .bifurcations import detect_special_points, switch_branches
+
+    opts = CPNFOptions() if options is None else options
+    if not isinstance(opts, CPNFOptions):
+        raise ValueError(f"options must be a CPNFOptions, got {options!r}")
+    for name, v in (("start", start), ("end", end)):
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) or not math.isfinite(v):
+            raise ValueError(f"{name} must be a finite number, got {v!r}")
+    if start == end:
+        raise ValueError(f"end must differ from start, got start = end = {start!r}")
+    if param == OMEGA and (start <= 0 or end <= 0):
+        raise ValueError(f"omega range must be > 0, got {start!r} to {end!r}")
+    family = ParameterFamily(system, param, omega if param != OMEGA else start,
+                             period or 1, opts.shooting.integrator)
+    first = periodic_orbit(family.system_at(start), family.omega_at(start), period, guess,
+                           options=opts.shooting, throw=False)
+    if not first.success:
+        msg = f"initial orbit at {param}={start!r} not found: {first.message}"
+        if throw:
+            raise ShootingError(msg, first)
+        return empty_branch(param, first.period, msg, opts.method)
+    if first.period != family.period:
+        family = family.with_period(first.period)
+    return trace(family, first.x0, float(start), float(end), opts,
+                 detect=detect_special_points, switch=switch_branches)
+
+
+def trace(family, x0, p0, p_end, opts, detect=None, switch=None):
+    """Continue the solution ``x0`` at ``p0`` (already periodic) of ``family`` to ``p_end``."""
+    ev = Evaluator(family)
+    fold_points = []
+    if opts.method == "natural":
+        xs, ps, nits, reason, msg = _natural(ev, x0, p0, p_end, opts)
+        xs, ps = np.array(xs), np.array(ps)
+        status = STATUS[reason]
+        nits = np.array(nits, dtype=int)
+        scale = np.full(xs.shape[1], max(1.0, _norm(x0)))
+    else:
+        br = _arclength(ev, x0, p0, p_end, opts)
+        xs, ps, nits, reason, msg, status = br.x, br.p, br.nit, br.stop_reason, br.message, br.status
+        fold_points = br.folds
+        scale = br.scale
+    data = []
+    keep = len(ps)
+    for i in range(len(ps)):
+        try:
+            data.append(point_data(ev, xs[i], ps[i], opts.shooting))
+        except IntegrationError:
+            keep = i
+            reason, status = _cont.STOP_STEP_TOO_SMALL, _cont.STEP_TOO_SMALL
+            msg = f"integration failed at p={ps[i]:.6g}"
+            break
+    xs, ps, nits = xs[:keep], ps[:keep], nits[:keep]
+    fold_points = [sp for sp in fold_points if sp.index < keep - 1]
+    branch = assemble(family, xs, ps, nits, data, reason, msg, status, opts.method, scale)
+    if detect is not None and len(ps) > 1:
+        branch.special_points = detect(ev, branch, fold_points, opts)
+    if switch is not None and opts.switch:
+        branch.children = switch(ev, branch, p_end, opts)
+    return branch
+
+
+__all__ = ["CPNFOptions", "Evaluator", "OrbitBranch", "continue_orbit", "trace"]

@@ -1,0 +1,142 @@
+"""The largest Lyapunov exponent: quasi-periodic (``QP``) or chaotic (``C``).
+
+One tangent vector :math:`v` of the variational equations :math:`v' = F_x v`
+is integrated with the state and renormalised every excitation period
+(Benettin, Galgani, Giorgilli & Strelcyn 1980):
+
+.. math::
+
+    \\lambda_1 = \\frac{1}{K T} \\sum_{k=1}^{K} \\ln \\|v(kT)\\|, \\qquad \\|v((k-1)T)\\| = 1.
+
+The uncertainty is the standard error of the means of ``blocks`` consecutive
+blocks of periods. SPEC 2 labels a cell with no stable periodic orbit ``QP``
+when :math:`\\lambda_1` is 0 within tolerance and ``C`` when it is positive; a
+clearly negative exponent means the motion settles on a periodic attractor
+(``"P"``, e.g. of a period above ``pmax``).  The exponent is per unit of the
+dimensionless time :math:`\\tau`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..metrics import CHAOTIC_LABEL, QUASI_PERIODIC_LABEL
+from ..model.params import check_omega
+from ..timedomain import Flow, IntegratorOptions, static_state
+
+TRANSIENT = 600        # periods discarded before the estimate (as the brute-force sweep)
+PERIODS = 2000         # periods averaged: the estimate of a zero exponent decays like 1/(K T)
+BLOCKS = 20            # blocks for the standard error
+ZERO_TOL = 2e-3        # |lambda| below this (per unit tau) counts as zero: a bounded, non-
+                       # decaying tangent gives ~ln(growth)/(K T) ~ 1e-4 after 2000 periods
+SIGMAS = 3.0           # ... or below this many standard errors
+PERIODIC_LABEL = "P"
+
+
+@dataclass
+class LyapunovResult:
+    """Largest Lyapunov exponent of the motion from a given state.
+
+    Attributes
+    ----------
+    exponent : float
+        :math:`\\lambda_1` per unit time.
+    stderr : float
+        Standard error over the blocks.
+    label : {"QP", "C", "P"}
+    periods, blocks : int
+    blocks_exponent : ndarray, shape (blocks,)
+    state : ndarray, shape (2n,)
+        The state at the end (phase 0).
+    """
+
+    exponent: float
+    stderr: float
+    label: str
+    periods: int
+    blocks: int
+    blocks_exponent: np.ndarray
+    state: np.ndarray
+
+    def to_dict(self):
+        return dict(exponent=float(self.exponent), stderr=float(self.stderr), label=self.label,
+                    periods=int(self.periods), blocks=int(self.blocks))
+
+
+def classify(exponent, stderr, zero_tol=ZERO_TOL, sigmas=SIGMAS):
+    """``"C"``, ``"QP"`` or ``"P"`` from the exponent and its uncertainty."""
+    band = max(zero_tol, sigmas * stderr)
+    if exponent > band:
+        return CHAOTIC_LABEL
+    if exponent >= -band:
+        return QUASI_PERIODIC_LABEL
+    return PERIODIC_LABEL
+
+
+def _count(name, value, low):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+def lyapunov_exponent(system, omega, x0=None, *, transient=TRANSIENT, periods=PERIODS,
+                      blocks=BLOCKS, options=None, zero_tol=ZERO_TOL, seed=0):
+    """The largest Lyapunov exponent of the motion of ``system`` at ``omega``.
+
+    Parameters
+    ----------
+    system : System
+    omega : float
+    x0 : array_like, shape (2n,), optional
+        Start state (default the static equilibrium).
+    transient : int
+        Periods integrated (state only) before the estimate.
+    periods : int
+        Periods of the estimate, a multiple of ``blocks``.
+    blocks : int
+        Blocks for the standard error (>= 2).
+    options : IntegratorOptions, optional
+    zero_tol : float
+        Exponents within ``max(zero_tol, 3 stderr)`` of 0 are ``QP``.
+    seed : int
+        Seed of the random initial tangent vector.
+
+    Returns
+    -------
+    LyapunovResult
+    """
+    omega = check_omega(omega)
+    transient = _count("transient", transient, 0)
+    blocks = _count("blocks", blocks, 2)
+    periods = _count("periods", periods, blocks)
+    if periods % blocks:
+        raise ValueError(f"periods ({periods}) must be a multiple of blocks ({blocks})")
+    if not (math.isfinite(zero_tol) and zero_tol >= 0):
+        raise ValueError(f"zero_tol must be finite and >= 0, got {zero_tol!r}")
+    opts = options or IntegratorOptions()
+    n2 = 2 * system.ndof
+    x = static_state(system) if x0 is None else np.array(x0, dtype=float)
+    if x.shape != (n2,) or not np.all(np.isfinite(x)):
+        raise ValueError(f"x0 must be a finite array of shape ({n2},), got {np.shape(x0)}")
+    flow0 = Flow(system, omega, opts)
+    T = flow0.period
+    if transient:
+        x, _ = flow0.advance(x, 0.0, transient * T)
+    flow = Flow(system, omega, IntegratorOptions(rtol=opts.rtol, atol=opts.atol,
+                                                 max_step_fraction=opts.max_step_fraction,
+                                                 backend=opts.backend, propagator=False), ncol=1)
+    v = np.random.default_rng(seed).standard_normal(n2)
+    y = np.concatenate([x, v / np.linalg.norm(v)])
+    logs = np.empty(periods)
+    for k in range(periods):
+        y, _ = flow.advance(y, 0.0, T)
+        nv = float(np.linalg.norm(y[n2:]))
+        logs[k] = math.log(nv)
+        y[n2:] /= nv
+    per_block = logs.reshape(blocks, -1).sum(axis=1) / (periods // blocks * T)
+    exponent = float(logs.sum() / (periods * T))
+    stderr = float(np.std(per_block, ddof=1) / math.sqrt(blocks))
+    return LyapunovResult(exponent, stderr, classify(exponent, stderr, zero_tol), periods, blocks,
+                          per_block, y[:n2].copy())

@@ -1,0 +1,199 @@
+"""The ``P``-period map of a periodically forced system and its derivatives.
+
+For ``x' = F(t, x; p)`` with excitation period :math:`T = 2\\pi/\\Omega`, the
+map is :math:`\\Phi(X_0) = x(P T; X_0)` from :math:`x(0) = X_0`
+(seed 000, section 3.2; SPEC section 3, "Shooting").  Alongside the state the
+flow integrates
+
+- the variational equations :math:`Y' = F_x Y`, :math:`Y(0) = I`, so that
+  :math:`Y(PT) = \\partial \\Phi / \\partial X_0` is the monodromy matrix;
+- optionally the sensitivity equation :math:`s' = F_x s + F_p`, :math:`s(0) = 0`
+  (:class:`hbgear.timedomain.Flow` with ``sensitivity=``), which gives
+
+  .. math::
+
+      \\frac{d\\Phi}{dp} = s(PT) \\quad (p \\ne \\Omega), \\qquad
+      \\frac{d\\Phi}{d\\Omega} = s(PT) - F(PT, \\Phi)\\, \\frac{PT}{\\Omega},
+
+  the second term because the end time :math:`PT = 2\\pi P/\\Omega` moves with
+  :math:`\\Omega`.
+
+The dead-zone crossings are located exactly by the integrator and the vector
+field is continuous across them, so no saltation matrix is needed.
+"""
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.params import check_omega
+from ..timedomain import Flow
+
+OMEGA = "omega"
+FLOW_CACHE = 6   # period maps kept per parameter value (a continuation step touches 2 or 3)
+
+
+@dataclass
+class MapValue:
+    """The period map at one state.
+
+    Attributes
+    ----------
+    x1 : ndarray, shape (2n,)
+        :math:`\\Phi(X_0)`.
+    monodromy : ndarray, shape (2n, 2n) or None
+    dphi_dp : ndarray, shape (2n,) or None
+        :math:`d\\Phi/dp` at fixed :math:`X_0`.
+    lam_min, lam_max : float
+        Extremes of the observed coordinate (``lam`` for a gear) over ``[0, PT]``.
+    """
+
+    x1: np.ndarray
+    monodromy: np.ndarray | None
+    dphi_dp: np.ndarray | None
+    lam_min: float
+    lam_max: float
+
+
+class PeriodMap:
+    """:math:`X_0 \\mapsto \\Phi_{PT}(X_0)` of ``system`` at ``omega``, with derivatives.
+
+    Parameters
+    ----------
+    system : System
+    omega : float
+    period : int
+        ``P``, the number of excitation periods.
+    integrator : IntegratorOptions
+    param : str or None
+        The parameter of the sensitivity column (``"omega"`` or a field of
+        ``system.params``); None for no sensitivity.
+    template : PeriodMap, optional
+        A map of the same model, period and options at another frequency:
+        its flows are re-targeted (:meth:`hbgear.timedomain.Flow.at_omega`).
+    """
+
+    def __init__(self, system, omega, period, integrator, param=None, template=None):
+        self.system = system
+        self.omega = check_omega(omega)
+        self.period = int(period)
+        self.n2 = 2 * system.ndof
+        ncol = self.n2 + (1 if param is not None else 0)
+        self.param = param
+        if template is not None:   # same model and options at another Omega: patch, do not pack
+            base = template.flow(ncol).at_omega(self.omega)
+        else:
+            base = Flow(system, self.omega, integrator, ncol=ncol, sensitivity=param)
+        self._flows = {0: base.with_columns(0), self.n2: base.with_columns(self.n2), ncol: base}
+        self.span = self.period * 2 * math.pi / self.omega
+        self.nfev = 0   # map evaluations (each one integration over P T)
+
+    def flow(self, ncol=0):
+        """The flow with ``ncol`` tangent columns (0, 2n, or 2n + 1 with a sensitivity)."""
+        return self._flows[ncol]
+
+    def __call__(self, x0, order=1):
+        """Evaluate the map at ``x0``.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (2n,)
+        order : {0, 1, 2}
+            0: the state only; 1: with the monodromy; 2: also ``dPhi/dp``.
+
+        Raises
+        ------
+        hbgear.timedomain.IntegrationError
+        """
+        x0 = np.asarray(x0, dtype=float)
+        n2 = self.n2
+        if order == 2 and self.param is None:
+            raise ValueError("this period map was built without a parameter sensitivity")
+        ncol = {0: 0, 1: n2, 2: n2 + 1}[order]
+        flow = self._flows[ncol]
+        y = np.zeros(n2 * (1 + ncol))
+        y[:n2] = x0
+        if ncol:
+            y[n2:n2 * (n2 + 1)] = np.eye(n2).ravel()
+        flow.reset(y)
+        ext = np.array([np.inf, -np.inf])
+        y1, _ = flow.advance(y, 0.0, self.span, extremes=ext)
+        self.nfev += 1
+        x1 = y1[:n2].copy()
+        M = y1[n2:n2 * (n2 + 1)].reshape(n2, n2).T.copy() if ncol else None
+        dp = None
+        if order == 2:
+            dp = y1[n2 * (n2 + 1):].copy()
+            if self.param == OMEGA:
+                dp -= flow.field(self.span, x1) * (self.span / self.omega)
+        return MapValue(x1, M, dp, float(ext[0]), float(ext[1]))
+
+
+class ParameterFamily:
+    """Period maps of one model along a parameter ``p`` (Omega or a model parameter).
+
+    Parameters
+    ----------
+    system : System
+        The model at the starting parameter value.
+    param : str
+        ``"omega"`` or the name of a field of ``system.params``.
+    omega : float or None
+        The fixed excitation frequency when ``param`` is not ``"omega"``.
+    period : int
+    integrator : IntegratorOptions
+    """
+
+    def __init__(self, system, param, omega, period, integrator):
+        if param != OMEGA:
+            if system.params is None or not hasattr(system.params, param):
+                known = sorted(vars(system.params)) if system.params is not None else []
+                raise ValueError(f"param must be 'omega' or a parameter of the model {known}, "
+                                 f"got {param!r}")
+            if omega is None:
+                raise ValueError(f"continuation in {param!r} needs a fixed omega")
+            omega = check_omega(omega)
+        self.system, self.param, self.omega = system, param, omega
+        self.period = int(period)
+        self.integrator = integrator
+        self._maps = OrderedDict()
+
+    def system_at(self, p):
+        if self.param == OMEGA:
+            return self.system
+        return self.system.replace(**{self.param: float(p)})
+
+    def omega_at(self, p):
+        return float(p) if self.param == OMEGA else self.omega
+
+    def value(self):
+        """The parameter value of the starting model."""
+        if self.param == OMEGA:
+            return self.omega
+        return float(getattr(self.system.params, self.param))
+
+    def at(self, p, period=None):
+        """The :class:`PeriodMap` at parameter ``p`` (cached)."""
+        period = self.period if period is None else int(period)
+        key = (float(p), period)
+        pm = self._maps.get(key)
+        if pm is None:
+            template = None
+            if self.param == OMEGA:
+                template = next((m for (_, per), m in reversed(self._maps.items()) if per == period),
+                                None)
+            pm = PeriodMap(self.system_at(p), self.omega_at(p), period, self.integrator, self.param,
+                           template)
+            self._maps[key] = pm
+            while len(self._maps) > FLOW_CACHE:
+                self._maps.popitem(last=False)
+        else:
+            self._maps.move_to_end(key)
+        return pm
+
+    def with_period(self, period):
+        """The same family for another period ``P`` (shares nothing)."""
+        return ParameterFamily(self.system, self.param, self.omega, period, self.integrator)
