@@ -25,8 +25,11 @@ GRAZING_BAND = 0.02     # relative distance of lam_min/lam_max to +-b within whi
 GRAZING_FACTOR = 0.35   # step factor inside the band (the DF is only C1 there, SPEC 3)
 DUPLICATE_TOL = 1e-3    # relative distance to the other branch below which a point is already on it
 METHODS = ("df", "aft")
-HILL_HARMONICS = 4      # truncation of Hill's matrix (see FRCOptions.hill_harmonics): on the
-                        # 7-DOF gear its multipliers differ from H = 15's by ~1e-5, at 1/20 the cost
+CORRECTOR_TOL = 1e-12   # RMS residual of the corrector: near a resonance (|A^-1| ~ 1/(2 zeta))
+                        # 1e-9 left points 2e-8 off the exact linear FRF
+HILL_HARMONICS = 7      # truncation of Hill's matrix (see FRCOptions.hill_harmonics): on the
+                        # 7-DOF gear its multipliers differ from the full H = 15 by < 3e-4
+                        # (4 harmonics: 1.7e-3 on the middle branch), at a fifth of the cost
 
 
 class FRCError(RuntimeError):
@@ -52,12 +55,12 @@ class FRCOptions:
         ``b`` from a boundary.
     hill_harmonics : int or None
         Harmonics of Hill's matrix (None: all of the solution's).  The central
-        exponents converge fast: at H = 5 the 7-DOF gear's multipliers agree
-        with the time-domain monodromy to 1e-5.
+        exponents converge fast: at 7 harmonics the 7-DOF gear's multipliers
+        agree with the time-domain monodromy to 3e-4.
     """
 
     continuation: ContinuationOptions = field(default_factory=lambda: ContinuationOptions(
-        ds=0.02, ds_min=1e-7, ds_max=0.08, max_steps=4000, tol=1e-9))
+        ds=0.02, ds_min=1e-7, ds_max=0.08, max_steps=4000, tol=CORRECTOR_TOL))
     solver: SolverOptions = field(default_factory=lambda: SolverOptions(tol=1e-10, max_iter=60))
     stability: bool = True
     both_ends: bool = True
@@ -119,6 +122,21 @@ def _embed(start, problem, omega):
     return problem.restrict(Xf) if getattr(options, "condense", False) else Xf
 
 
+def _seed_from(start, p0, from_low):
+    """The harmonic vector of ``start`` at ``p0``: on the first branch segment (in
+    branch order) that brackets ``p0`` for the start at the low end, on the last
+    one for the start at the high end -- as if ``start`` had been continued from
+    the same end -- interpolated linearly; the nearest point when none brackets it."""
+    w = np.asarray(start.omega)
+    br = np.asarray(start.branch)
+    order = range(w.size - 1) if from_low else range(w.size - 2, -1, -1)
+    for i in order:
+        if br[i] == br[i + 1] and min(w[i], w[i + 1]) <= p0 <= max(w[i], w[i + 1]) and w[i] != w[i + 1]:
+            t = (p0 - w[i]) / (w[i + 1] - w[i])
+            return (1 - t) * start.X[i] + t * start.X[i + 1]
+    return start.X[int(np.argmin(np.abs(w - p0)))]
+
+
 def _full(problem, X, omega):
     return problem.expand(X, omega) if hasattr(problem, "expand") else np.asarray(X, float)
 
@@ -137,9 +155,47 @@ def _lam_extremes(problem, X):
 
 
 def _first_point(problem, omega, guess, options):
+    """Solve the first point; from the linear solution, then (for AFT) from the DF solution."""
+    fun = lambda X: problem.residual(X, omega)[:2]     # noqa: E731
     X0 = problem.linear_solution(omega) if guess is None else guess
-    res = solve(lambda X: problem.residual(X, omega)[:2], X0, jac=True, options=options.solver)
+    res = solve(fun, X0, jac=True, options=options.solver)
+    if res.success or guess is not None or not isinstance(problem, HBProblem):
+        return res
+    df = DFProblem(problem.system)
+    seed = solve(lambda X: df.residual(X, omega)[:2], df.linear_solution(omega), jac=True,
+                 options=options.solver)
+    if seed.success:
+        retry = solve(fun, _embed(seed.x, problem, omega), jac=True, options=options.solver)
+        if retry.success:
+            return retry
+    guess = _time_domain_guess(problem, omega)
+    if guess is not None:
+        retry = solve(fun, guess, jac=True, options=options.solver)
+        if retry.success:
+            return retry
     return res
+
+
+TRANSIENT_GUESS_PERIODS = 400   # transient behind the last-resort starting guess
+
+
+def _time_domain_guess(problem, omega):
+    """Harmonics of the attractor reached by a transient from the static state: the
+    last-resort guess for a start that the linear and DF guesses miss."""
+    from .timedomain import Flow, IntegrationError, static_state
+    try:
+        flow = Flow(problem.system, omega)
+    except ValueError:          # an element the time integrator does not support
+        return None
+    fo = problem.fourier
+    T = flow.period * fo.nu
+    try:
+        x, _ = flow.advance(static_state(problem.system), 0.0, TRANSIENT_GUESS_PERIODS * flow.period)
+        _, samples = flow.advance(x, 0.0, T, T * np.arange(fo.N) / fo.N)
+    except IntegrationError:
+        return None
+    Q = fo.coefficients(samples[:, :problem.system.ndof])
+    return _embed(Q.ravel(), problem, omega)
 
 
 def _continue(problem, X0, p0, p_end, options, b):
@@ -217,15 +273,15 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=15, s
     opts = options or FRCOptions()
     problem = make_problem(model, method, harmonics, subharmonic, samples, condense)
     b = model.mesh.b if model.mesh is not None else None
-    branches = []
+    branches, failed = [], []
     for p0, p1 in ([(lo, hi), (hi, lo)] if opts.both_ends else [(lo, hi)]):
         guess = None
         if start is not None:
-            j = int(np.argmin(np.abs(np.asarray(start.omega) - p0)))
-            guess = _embed(start.X[j], problem, p0)
+            guess = _embed(_seed_from(start, p0, from_low=p0 < p1), problem, p0)
         first = _first_point(problem, p0, guess, opts)
         if not first.success:
             branches.append(None)
+            failed.append(f"the start at Omega = {p0:g} did not converge ({first.message})")
             continue
         up = branches[0] if branches else None
         if (up is not None and up.stop_reason == "end of range"
@@ -247,7 +303,11 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=15, s
         keep = _merge(up, down, scale)
         if keep is not None:
             segments.append((down, keep))
-    return _assemble(model, problem, method, segments, opts, b)
+    result = _assemble(model, problem, method, segments, opts, b)
+    if failed:      # part of the curve may be missing: say so
+        result.success = False
+        result.message = "; ".join([result.message] + failed)
+    return result
 
 
 def _assemble(model, problem, method, segments, opts, b):

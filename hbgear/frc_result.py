@@ -109,9 +109,11 @@ class FRCResult:
     def state_at(self, omega, tol=0.0):
         """``n/I`` at one ``Omega`` (SPEC 2): the stable solutions there and their impact states.
 
-        Every branch segment whose two end points bracket ``omega`` and are both
-        stable contributes one solution; its impact state comes from ``lam_min``
-        interpolated linearly.
+        Every branch segment whose end points bracket ``omega`` contributes one
+        solution if it is stable there: both ends stable, or, across a change of
+        stability, ``omega`` on the stable side of the crossing of ``max |mu| = 1``
+        interpolated linearly between the ends.  Its impact state comes from
+        ``lam_min`` interpolated linearly.
 
         Returns
         -------
@@ -130,14 +132,16 @@ class FRCResult:
                 continue
             if omega == c and i + 2 < w.size and self.branch[i + 2] == self.branch[i]:
                 continue    # a node shared with the next interval counts once, there
-            if not (self.stable[i] and self.stable[i + 1]):
-                continue
             t = (omega - a) / (c - a)
+            if not _stable_at(self.stable, self.multipliers, i, t):
+                continue
             lm = self.lam_min[i] + t * (self.lam_min[i + 1] - self.lam_min[i])
             states.append(int(impact_state(lm, self.b)[0]) if self.b is not None else -1)
         if not states:
             return "0/-", []
         states.sort(reverse=True)
+        if self.b is None:          # no backlash, no impact state
+            return f"{len(states)}/-", states
         return f"{len(states)}/" + "-".join(str(s) for s in states), states
 
     # ------------------------------------------------------------ files
@@ -214,3 +218,17 @@ def _sp_dict(s):
     return {"kind": s.kind, "omega": float(s.p), "index": int(s.index),
             "bracket": [float(v) for v in s.bracket] if s.bracket is not None else None,
             "data": data}
+
+
+def _stable_at(stable, multipliers, i, t):
+    """Stability at fraction ``t`` of segment ``i`` (see :meth:`FRCResult.state_at`)."""
+    if stable[i] and stable[i + 1]:
+        return True
+    if not stable[i] and not stable[i + 1]:
+        return False
+    r0 = float(np.max(np.abs(multipliers[i]))) - 1.0
+    r1 = float(np.max(np.abs(multipliers[i + 1]))) - 1.0
+    if not (np.isfinite(r0) and np.isfinite(r1)) or r0 == r1:
+        return False
+    t_cross = r0 / (r0 - r1)                 # where max |mu| = 1 on the segment
+    return t <= t_cross if stable[i] else t >= t_cross

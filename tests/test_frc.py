@@ -278,10 +278,6 @@ def test_linear_system_equals_exact_frf(name, make, rng, kw):
     assert linear_frf_error(model, r) < 1e-10
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "engine: the continuation corrector accepts a prediction whose RMS residual is below "
-    "ContinuationOptions.tol (FRCOptions default 1e-9) without a Newton step, so near the "
-    "resonance (|A^-1| ~ 1/(2 zeta)) points are ~2e-8 off the exact FRF with the default options"))
 def test_linear_frf_to_1e_10_with_default_options():
     model = preset("duffing", gamma=0.0)
     r = frequency_response(model, (0.5, 1.6), method="aft", harmonics=3)
@@ -319,13 +315,12 @@ def test_ex03_continuation_reaches_both_ends(ex03_frc):
 
 
 EX03_HILL_REASON = (
-    "engine: Hill's multipliers are wrong for the stiff unilateral contact (k = 100). "
-    "Shooting (finite-difference monodromy) gives max|mu| = 0.859 (stable) at Omega = 0.700 on "
-    "the upper branch and a period doubling mu = -1.19 at 0.751-0.752; Hill with the FRC's "
-    "default truncation (hill_harmonics = 4) gives a spurious real mu = +3.65 at 0.700 and "
-    "+3.98 at 0.751 (hill_harmonics = 7: +3.53, +3.59; 21: -0.975, -1.76). The unilateral "
-    "blocks of Delta_0 come from the N-sample AFT of the step g' (contact arcs are located "
-    "for dead zones only), and a few harmonics cannot hold the contact dynamics.")
+    "engine: Hill's multipliers are not converged in the harmonics for the stiff unilateral "
+    "contact (k = 100). Shooting (finite-difference monodromy) gives max|mu| = 0.859 (stable) "
+    "at Omega = 0.700 on the upper branch and a period doubling mu = -1.19 at 0.751-0.752. "
+    "Hill with exact one-sided contact arcs gives a spurious real mu of 4.2 / 3.3 / 2.2 at "
+    "0.700 with 7 / 14 / 21 harmonics: the contact dynamics (local frequency ~ sqrt(101) ~ 14 "
+    "harmonics of Omega) need far more harmonics than the solution does.")
 
 
 @pytest.mark.parametrize("target", [
@@ -525,14 +520,10 @@ def _check_multipliers(r, ref, mu_hill, tol_abs):
     return err
 
 
-HILL_TRUNCATION_REASON = (
-    "engine: frc.HILL_HARMONICS = 4 (was 7) truncates Hill's matrix too far: on the unstable "
-    "middle branch at alpha = 0.1, Omega = 1.376, Hill's max|mu| = 1.2119 against the "
-    "monodromy's 1.2136 (1.7e-3; hill_harmonics = 7: 2.7e-4; None: 5e-5)")
 
 
 @pytest.mark.parametrize("alpha", [
-    pytest.param(0.1, marks=pytest.mark.xfail(strict=True, reason=HILL_TRUNCATION_REASON)), 0.2])
+    0.1, 0.2])
 def test_gear_hill_multipliers_match_monodromy(gear_frcs, gear_refs, alpha):
     # the FRC's own multipliers (default FRCOptions), stable and unstable points alike
     _, r, _ = gear_frcs[alpha]
@@ -603,10 +594,6 @@ def test_both_ends_merge_keeps_both_branches():
     assert r.state_at(1.05)[1] == [-1]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "engine: over [0.89, 0.95] the start at 0.95 does not converge from the linear guess "
-    "(frc._first_point: 'line search failed'), the failure is dropped silently "
-    "(success=True), and the resonant branch is missing: state_at(0.9) gives 1/0"))
 def test_both_ends_spur_gear_inside_the_band():
     r = frequency_response(spur_te(), (0.89, 0.95), method="aft", harmonics=15)
     assert r.state_at(0.9) == ("2/1-0", [1, 0])

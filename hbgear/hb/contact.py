@@ -48,8 +48,9 @@ def _complex_to_real(H):
     return P
 
 
-def contact_arcs(U, fourier, b):
-    """Arcs ``[alpha, beta]`` of one base period where ``|u(theta)| > b``.
+def contact_arcs(U, fourier, b, one_sided=False):
+    """Arcs ``[alpha, beta]`` of one base period where ``|u(theta)| > b``
+    (``u(theta) > b`` when ``one_sided``: a unilateral contact).
 
     Parameters
     ----------
@@ -70,7 +71,7 @@ def contact_arcs(U, fourier, b):
     grid, B_grid = cached
     u = B_grid @ U
     roots = []
-    for level in (b, -b):
+    for level in ((b,) if one_sided else (b, -b)):
         v = u - level
         roots.append(grid[v == 0.0])                          # crossings on the grid itself
         i = np.flatnonzero(v[:-1] * v[1:] < 0.0)
@@ -91,11 +92,11 @@ def contact_arcs(U, fourier, b):
     edges = np.unique(np.concatenate([[0.0, 2.0 * np.pi], *roots]))
     alpha, beta = edges[:-1], edges[1:]
     u_mid = fourier.basis(0.5 * (alpha + beta))[0] @ U
-    on = np.abs(u_mid) > b
+    on = (u_mid > b) if one_sided else (np.abs(u_mid) > b)
     return alpha[on], beta[on]
 
 
-def deadzone_galerkin(U, modulation, fourier, b):
+def deadzone_galerkin(U, modulation, fourier, b, H_out=None, one_sided=False):
     """Exact Galerkin matrix of multiplication by ``m(theta) chi(theta)``.
 
     Parameters
@@ -108,13 +109,19 @@ def deadzone_galerkin(U, modulation, fourier, b):
     b : float
         Half-gap.
 
+    H_out : int, optional
+        Harmonics of the returned matrix (the arcs still come from all of ``U``).
+    one_sided : bool
+        A unilateral contact (``u > b`` only).
+
     Returns
     -------
     ndarray, shape (2H+1, 2H+1)
-        Replaces ``E_inv @ diag(m g'(u)) @ E`` of the AFT.
+        Replaces ``E_inv @ diag(m g'(u)) @ E`` of the AFT (``H = H_out`` when given).
     """
-    H, nu = fourier.H, fourier.nu
-    alpha, beta = contact_arcs(U, fourier, b)
+    nu = fourier.nu
+    H = fourier.H if H_out is None else min(int(H_out), fourier.H)   # rows/columns kept
+    alpha, beta = contact_arcs(U, fourier, b, one_sided)
     orders = [o * nu for o, _, _ in modulation.harmonics]
     L = max(orders, default=0)
     Q = 2 * H + L

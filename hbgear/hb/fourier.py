@@ -46,9 +46,13 @@ def min_samples(H):
     return AFT_OVERSAMPLING * H + 1
 
 
+SAMPLES_PER_HARMONIC = 8   # default N ~ 8H: the dead zone's kink costs O(1/N^2) in the AFT;
+                           # at H = 15 the gear's lam_min is off by 2.5e-3 at N = 64, 4e-5 at 128
+
+
 def default_samples(H):
-    """Default ``N``: the power of 2 at or above ``4H + 1`` (at least 16)."""
-    return max(16, 2 ** math.ceil(math.log2(min_samples(H))))
+    """Default ``N``: the power of 2 at or above ``8H`` (at least 16, and >= 4H + 1)."""
+    return max(16, 2 ** math.ceil(math.log2(max(min_samples(H), SAMPLES_PER_HARMONIC * H))))
 
 
 class Fourier:

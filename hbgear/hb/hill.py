@@ -91,7 +91,7 @@ class HillResult:
         return float(np.max(np.abs(self.multipliers)))
 
 
-def hill_matrices(problem, X, omega, *, exact_contact=True):
+def hill_matrices(problem, X, omega, *, exact_contact=True, harmonics=None):
     """``Delta_2``, ``Delta_1`` and ``Delta_0`` of the full (uncondensed) problem.
 
     Parameters
@@ -104,6 +104,8 @@ def hill_matrices(problem, X, omega, *, exact_contact=True):
         For an HBProblem, build the dead-zone blocks of ``Delta_0`` from the located contact
         arcs (:func:`hbgear.hb.contact.deadzone_galerkin`) instead of the ``N``-sample AFT,
         whose step function ``g'`` gives an ``O(1/N)`` error in the multipliers.
+    harmonics : int, optional
+        Build only the blocks of the first ``harmonics`` harmonics (see :func:`hill`).
 
     Returns
     -------
@@ -112,20 +114,25 @@ def hill_matrices(problem, X, omega, *, exact_contact=True):
     full = problem.full
     Xf = problem.expand(X, omega) if full is not problem else np.asarray(X, dtype=float)
     fo, sysm = full.fourier, full.system
+    Hk = fo.H if harmonics is None else min(fo.H, int(harmonics))
+    k = (2 * Hk + 1) * full.n
     w = omega / fo.nu
-    I = np.eye(fo.size)
+    I = np.eye(2 * Hk + 1)
+    Dk = fo.D[:2 * Hk + 1, :2 * Hk + 1]
     D2 = np.kron(I, sysm.M)
-    D1 = np.kron(I, sysm.C) + 2.0 * w * np.kron(fo.D, sysm.M)
+    D1 = np.kron(I, sysm.C) + 2.0 * w * np.kron(Dk, sysm.M)
     if not (exact_contact and isinstance(full, HBProblem)):
-        return D2, D1, full.residual(Xf, omega)[1]
-    D0 = dynamic_stiffness(sysm.M, sysm.C, sysm.K, fo, omega)[0]
+        return D2, D1, full.residual(Xf, omega)[1][:k, :k]
+    D0 = dynamic_stiffness(sysm.M, sysm.C, sysm.K, fo, omega)[0][:k, :k]
     Q = Xf.reshape(fo.size, full.n)
     for e in sysm.elements:
         U = Q @ e.direction
-        if e.kind == "deadzone":
-            Ae = deadzone_galerkin(U, e.modulation, fo, e.gap)
+        if e.kind in ("deadzone", "unilateral"):
+            Ae = deadzone_galerkin(U, e.modulation, fo, e.gap, H_out=Hk,
+                                   one_sided=e.kind == "unilateral")
         else:
-            Ae = fo.E_inv @ ((modulation_samples(e, fo) * e.dg(fo.E @ U))[:, None] * fo.E)
+            Ae = (fo.E_inv @ ((modulation_samples(e, fo) * e.dg(fo.E @ U))[:, None] * fo.E))
+            Ae = Ae[:2 * Hk + 1, :2 * Hk + 1]
         D0 = D0 + np.kron(Ae, np.outer(e.vector, e.direction))
     return D2, D1, D0
 
@@ -179,15 +186,13 @@ def hill(problem, X, omega, *, tol=STABILITY_TOL, exact_contact=True, harmonics=
     """
     if not tol >= 0:
         raise ValueError(f"tol must be >= 0, got {tol!r}")
-    D2, D1, D0 = hill_matrices(problem, X, omega, exact_contact=exact_contact)
+    if harmonics is not None and (isinstance(harmonics, bool) or int(harmonics) != harmonics
+                                  or harmonics < 1):
+        raise ValueError(f"harmonics must be an integer >= 1, got {harmonics!r}")
+    D2, D1, D0 = hill_matrices(problem, X, omega, exact_contact=exact_contact, harmonics=harmonics)
     full = problem.full
-    H, n, nu = full.fourier.H, full.n, full.fourier.nu
-    if harmonics is not None:
-        if isinstance(harmonics, bool) or int(harmonics) != harmonics or harmonics < 1:
-            raise ValueError(f"harmonics must be an integer >= 1, got {harmonics!r}")
-        H = min(H, int(harmonics))
-        k = (2 * H + 1) * n
-        D1, D0 = D1[:k, :k], D0[:k, :k]
+    n, nu = full.n, full.fourier.nu
+    H = full.fourier.H if harmonics is None else min(full.fourier.H, int(harmonics))
     size = D0.shape[0]
     Minv = np.kron(np.eye(2 * H + 1), np.linalg.inv(full.system.M))
     companion = np.block([[np.zeros((size, size)), np.eye(size)], [-Minv @ D0, -Minv @ D1]])
