@@ -241,7 +241,8 @@ def _merge(up, down, scale):
 
 
 def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=15, subharmonic=1,
-                       samples=None, condense=None, start=None, options=None, throw=True):
+                       samples=None, condense=None, start=None, options=None, throw=True,
+                       verify=None, verify_every=1):
     """Frequency-response curve of ``model`` over ``omega = (lo, hi)``.
 
     Parameters
@@ -264,11 +265,20 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=15, s
     options : FRCOptions, optional
     throw : bool
         Raise :class:`FRCError` when the first point does not converge.
+    verify : {None, "shooting"}
+        Solve every ``verify_every``-th point again by shooting
+        (:func:`hbgear.periodic_orbit`, period ``nu``), starting from the HB
+        state, and report the disagreement (``FRCResult.verification``).
+    verify_every : int
 
     Returns
     -------
     FRCResult
     """
+    if verify not in (None, "shooting"):
+        raise ValueError(f"verify must be None or 'shooting', got {verify!r}")
+    if isinstance(verify_every, bool) or int(verify_every) != verify_every or verify_every < 1:
+        raise ValueError(f"verify_every must be an integer >= 1, got {verify_every!r}")
     lo, hi = _check_range(omega)
     opts = options or FRCOptions()
     problem = make_problem(model, method, harmonics, subharmonic, samples, condense)
@@ -307,7 +317,52 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=15, s
     if failed:      # part of the curve may be missing: say so
         result.success = False
         result.message = "; ".join([result.message] + failed)
+    if verify == "shooting":
+        result.verification = verify_by_shooting(model, result, every=int(verify_every))
     return result
+
+
+def verify_by_shooting(model, result, every=1):
+    """Re-solve points of an FRC by shooting from the HB state; the disagreement.
+
+    Returns
+    -------
+    dict
+        ``index``, ``omega``, ``converged``, ``stable_hb``, ``stable_shooting``,
+        ``d_lam_min``, ``d_lam_max`` (HB minus shooting), ``max_abs_mu_hb``,
+        ``max_abs_mu_shooting`` (lists, one entry per checked point), plus the
+        summary ``stability_mismatches`` and ``max_d_lam``.
+    """
+    from .shooting import periodic_orbit
+    n = model.ndof
+    nu = result.subharmonic
+    out = {k: [] for k in ("index", "omega", "converged", "stable_hb", "stable_shooting",
+                           "d_lam_min", "d_lam_max", "max_abs_mu_hb", "max_abs_mu_shooting")}
+    for i in range(0, result.omega.size, every):
+        w = float(result.omega[i])
+        Q = result.X[i].reshape(-1, n)             # [q0, qc1, qs1, ...] at theta = 0:
+        k = np.arange(1, (Q.shape[0] - 1) // 2 + 1)[:, None]
+        q = Q[0] + Q[1::2].sum(0)                  # q(0) = q0 + sum_k qc_k
+        dq = (w / nu) * (k * Q[2::2]).sum(0)       # q'(0) = (Omega/nu) sum_k k qs_k
+        orb = periodic_orbit(model, w, period=nu, guess=np.concatenate([q, dq]), throw=False)
+        out["index"].append(i)
+        out["omega"].append(w)
+        out["converged"].append(bool(orb.success))
+        out["stable_hb"].append(bool(result.stable[i]))
+        out["stable_shooting"].append(bool(orb.stable) if orb.success else None)
+        ok = orb.success and orb.lam_min is not None
+        out["d_lam_min"].append(float(result.lam_min[i] - orb.lam_min) if ok else float("nan"))
+        out["d_lam_max"].append(float(result.lam_max[i] - orb.lam_max) if ok else float("nan"))
+        out["max_abs_mu_hb"].append(float(np.max(np.abs(result.multipliers[i]))))
+        out["max_abs_mu_shooting"].append(float(np.max(np.abs(orb.multipliers))) if orb.success
+                                          else float("nan"))
+    checked = [j for j, c in enumerate(out["converged"]) if c]
+    out["stability_mismatches"] = int(sum(out["stable_hb"][j] != out["stable_shooting"][j]
+                                          for j in checked))
+    d = [max(abs(out["d_lam_min"][j]), abs(out["d_lam_max"][j])) for j in checked]
+    out["max_d_lam"] = float(max(d)) if d else float("nan")
+    out["not_converged"] = len(out["converged"]) - len(checked)
+    return out
 
 
 def _assemble(model, problem, method, segments, opts, b):

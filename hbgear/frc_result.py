@@ -70,6 +70,7 @@ class FRCResult:
     success: bool = True
     message: str = ""
     system_name: str = ""
+    verification: dict | None = None   # frequency_response(..., verify="shooting")
 
     @classmethod
     def empty(cls, model, method, problem, message):

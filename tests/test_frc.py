@@ -660,3 +660,17 @@ def test_bad_input_is_rejected(kwargs, match):
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
         frequency_response(preset("cpnf"), **args)
+
+
+def test_verify_by_shooting_reports_agreement():
+    # HB (AFT, H = 15) re-solved by shooting from its own states: the same stability and
+    # extremes of lam within the HB truncation error
+    g = preset("cpnf", alpha=0.1)
+    r = frequency_response(g, (1.3, 1.5), method="aft", harmonics=15, verify="shooting",
+                           verify_every=4)
+    v = r.verification
+    assert v["not_converged"] == 0 and len(v["omega"]) == len(range(0, r.omega.size, 4))
+    assert v["stability_mismatches"] == 0
+    assert v["max_d_lam"] < 2e-3
+    with pytest.raises(ValueError, match="verify"):
+        frequency_response(g, (1.3, 1.5), verify="hill")
