@@ -73,7 +73,9 @@ def test_fourier_round_trip():
 
 
 def test_fourier_validation_and_defaults():
-    assert default_samples(7) == 32 and default_samples(1) == 16 and default_samples(8) == 64
+    # the power of two at or above 8H (kinks need ~8 samples per harmonic), at least 16
+    assert default_samples(7) == 64 and default_samples(1) == 16 and default_samples(8) == 64
+    assert default_samples(15) == 128 and default_samples(21) == 256
     assert Fourier(7, 29).N == 29   # 4H + 1 is allowed
     with pytest.raises(ValueError, match=r"N \(time samples\) must be >= 4H\+1 = 29.*got 28"):
         Fourier(7, 28)
