@@ -18,6 +18,7 @@ from . import metrics as _metrics
 from .continuation import ContinuationOptions, SpecialPoint, continuation
 from .frc_result import FRCResult
 from .hb import DFProblem, HBProblem, hill
+from .hb.hill import STABILITY_TOL
 from .model.params import check_omega
 from .solve import SolverOptions, solve
 
@@ -25,6 +26,7 @@ GRAZING_BAND = 0.02     # relative distance of lam_min/lam_max to +-b within whi
 GRAZING_FACTOR = 0.35   # step factor inside the band (the DF is only C1 there, SPEC 3)
 DUPLICATE_TOL = 1e-3    # relative distance to the other branch below which a point is already on it
 METHODS = ("df", "aft")
+STABILITY_METHODS = ("hill", "monodromy", True, False, None)
 CORRECTOR_TOL = 1e-12   # RMS residual of the corrector: near a resonance (|A^-1| ~ 1/(2 zeta))
                         # 1e-9 left points 2e-8 off the exact linear FRF
 HILL_HARMONICS = 7      # truncation of Hill's matrix (see FRCOptions.hill_harmonics): on the
@@ -46,8 +48,11 @@ class FRCOptions:
         Step control of the pseudo-arclength continuation.
     solver : SolverOptions
         The Broyden solver of the first point.
-    stability : bool
-        Compute Hill multipliers at every point.
+    stability : {"hill", "monodromy", False}
+        Multipliers at every point: Hill's method on the HB Jacobian (``True``
+        means ``"hill"``), or the monodromy matrix of one period integrated
+        from the HB state by the time integrator (about 30x cheaper on the
+        7-DOF gear; for models the integrator cannot run, Hill is used), or none.
     both_ends : bool
         Continue from both ends of the range and merge.
     grazing_band : float
@@ -62,12 +67,14 @@ class FRCOptions:
     continuation: ContinuationOptions = field(default_factory=lambda: ContinuationOptions(
         ds=0.02, ds_min=1e-7, ds_max=0.08, max_steps=4000, tol=CORRECTOR_TOL))
     solver: SolverOptions = field(default_factory=lambda: SolverOptions(tol=1e-10, max_iter=60))
-    stability: bool = True
+    stability: object = "hill"
     both_ends: bool = True
     grazing_band: float = GRAZING_BAND
     hill_harmonics: int | None = HILL_HARMONICS
 
     def __post_init__(self):
+        if self.stability not in STABILITY_METHODS:
+            raise ValueError(f"stability must be one of {STABILITY_METHODS}, got {self.stability!r}")
         if self.hill_harmonics is not None and (isinstance(self.hill_harmonics, bool)
                                                 or int(self.hill_harmonics) != self.hill_harmonics
                                                 or self.hill_harmonics < 1):
@@ -334,17 +341,13 @@ def verify_by_shooting(model, result, every=1):
         summary ``stability_mismatches`` and ``max_d_lam``.
     """
     from .shooting import periodic_orbit
-    n = model.ndof
     nu = result.subharmonic
     out = {k: [] for k in ("index", "omega", "converged", "stable_hb", "stable_shooting",
                            "d_lam_min", "d_lam_max", "max_abs_mu_hb", "max_abs_mu_shooting")}
     for i in range(0, result.omega.size, every):
         w = float(result.omega[i])
-        Q = result.X[i].reshape(-1, n)             # [q0, qc1, qs1, ...] at theta = 0:
-        k = np.arange(1, (Q.shape[0] - 1) // 2 + 1)[:, None]
-        q = Q[0] + Q[1::2].sum(0)                  # q(0) = q0 + sum_k qc_k
-        dq = (w / nu) * (k * Q[2::2]).sum(0)       # q'(0) = (Omega/nu) sum_k k qs_k
-        orb = periodic_orbit(model, w, period=nu, guess=np.concatenate([q, dq]), throw=False)
+        orb = periodic_orbit(model, w, period=nu, guess=_state_at_zero(model, result.X[i], w, nu),
+                             throw=False)
         out["index"].append(i)
         out["omega"].append(w)
         out["converged"].append(bool(orb.success))
@@ -391,10 +394,7 @@ def _assemble(model, problem, method, segments, opts, b):
     mult = np.full((m, n2), np.nan + 0j)
     stable = np.zeros(m, dtype=bool)
     if opts.stability:
-        for i in range(m):
-            hr = hill(problem, Xs[i], omegas[i], harmonics=opts.hill_harmonics)
-            mult[i] = hr.multipliers
-            stable[i] = hr.stable
+        mult, stable = _multipliers(model, problem, Xs, Xfull, omegas, opts)
     impact = np.array([int(_metrics.impact_state(v, b)[0]) if b is not None else -1 for v in lam_min])
     branch = np.array(branch)
     fold_idx = {sp.index for sp in specials if sp.kind == "fold"}
@@ -411,6 +411,49 @@ def _assemble(model, problem, method, segments, opts, b):
                      subharmonic=getattr(getattr(problem, "fourier", None), "nu", 1),
                      dof_names=tuple(model.dof_names), b=b, success=success, message=messages,
                      system_name=model.name)
+
+
+def _multipliers(model, problem, Xs, Xfull, omegas, opts):
+    """Floquet multipliers and stability flags of every point (see FRCOptions.stability)."""
+    m, n2 = omegas.size, 2 * model.ndof
+    mult = np.full((m, n2), np.nan + 0j)
+    stable = np.zeros(m, dtype=bool)
+    use_monodromy = opts.stability == "monodromy"
+    if use_monodromy:
+        from .timedomain import Flow
+        try:
+            Flow(model, float(omegas[0]))
+        except ValueError:          # an element the time integrator does not support
+            use_monodromy = False
+    nu = getattr(getattr(problem, "fourier", None), "nu", 1)
+    for i in range(m):
+        if use_monodromy:
+            mu = _monodromy_multipliers(model, Xfull[i], float(omegas[i]), nu)
+            mult[i] = mu
+            stable[i] = bool(np.max(np.abs(mu)) < 1 + STABILITY_TOL)
+        else:
+            hr = hill(problem, Xs[i], omegas[i], harmonics=opts.hill_harmonics)
+            mult[i] = hr.multipliers
+            stable[i] = hr.stable
+    return mult, stable
+
+
+def _state_at_zero(model, X, omega, nu):
+    """``[q(0), q'(0)]`` of a harmonic-major solution vector."""
+    Q = np.asarray(X).reshape(-1, model.ndof)      # [q0, qc1, qs1, ...] at theta = 0:
+    k = np.arange(1, (Q.shape[0] - 1) // 2 + 1)[:, None]
+    return np.concatenate([Q[0] + Q[1::2].sum(0), (omega / nu) * (k * Q[2::2]).sum(0)])
+
+
+def _monodromy_multipliers(model, X, omega, nu):
+    """Eigenvalues of the monodromy of the period ``nu T`` from the HB state, sorted by modulus."""
+    from .timedomain import Flow
+    n2 = 2 * model.ndof
+    flow = Flow(model, omega, ncol=n2)
+    y0 = np.concatenate([_state_at_zero(model, X, omega, nu), np.eye(n2).ravel()])
+    y1, _ = flow.advance(y0, 0.0, nu * flow.period)
+    mu = np.linalg.eigvals(y1[n2:].reshape(n2, n2).T)
+    return mu[np.argsort(-np.abs(mu), kind="stable")]
 
 
 def _stability_changes(omega, branch, stable, mult, computed):

@@ -674,3 +674,16 @@ def test_verify_by_shooting_reports_agreement():
     assert v["max_d_lam"] < 2e-3
     with pytest.raises(ValueError, match="verify"):
         frequency_response(g, (1.3, 1.5), verify="hill")
+
+
+def test_monodromy_stability_agrees_with_hill_on_the_gear():
+    g = preset("cpnf", alpha=0.2)
+    a = frequency_response(g, (1.2, 1.5), method="aft", harmonics=15)
+    b = frequency_response(g, (1.2, 1.5), method="aft", harmonics=15,
+                           options=FRCOptions(stability="monodromy"))
+    assert np.array_equal(a.omega, b.omega)
+    assert np.array_equal(a.stable, b.stable)
+    assert np.max(np.abs(np.abs(a.multipliers[:, 0]) - np.abs(b.multipliers[:, 0]))) < 2e-3
+    assert [s.kind for s in a.special_points] == [s.kind for s in b.special_points]
+    with pytest.raises(ValueError, match="stability"):
+        FRCOptions(stability="floquet")
