@@ -128,10 +128,14 @@ def main():
     aft_run = lambda: frequency_response(system, OMEGA_RANGE, method="aft", harmonics=HARMONICS)  # noqa: E731
     aft_nostab = lambda: frequency_response(system, OMEGA_RANGE, method="aft",              # noqa: E731
                                             harmonics=HARMONICS, options=FRCOptions(stability=False))
-    df_run(), aft_run()                                                   # warm-up
+    aft_mono = lambda: frequency_response(system, OMEGA_RANGE, method="aft",                # noqa: E731
+                                          harmonics=HARMONICS,
+                                          options=FRCOptions(stability="monodromy"))
+    df_run(), aft_run(), aft_mono()                                       # warm-up
     t_df, med_df, df = best_of(df_run, args.repeat)
     t_aft, med_aft, aft = best_of(aft_run, args.repeat)
     t_ns, med_ns, _ = best_of(aft_nostab, args.repeat)
+    t_mo, med_mo, _ = best_of(aft_mono, args.repeat)
 
     grid = np.unique(aft.omega)
     sub = grid if not args.sweep_points or args.sweep_points >= grid.size else \
@@ -152,7 +156,8 @@ def main():
     print("| run | points | time s | target s | points/s | sweep time / FRC time |")
     print("|---|---:|---:|---:|---:|---:|")
     rows = [("DF FRC (stability included)", df, t_df, med_df, TARGET_DF),
-            (f"AFT FRC, H = {HARMONICS}, stability included", aft, t_aft, med_aft, TARGET_AFT),
+            (f"AFT FRC, H = {HARMONICS}, Hill stability (default)", aft, t_aft, med_aft, TARGET_AFT),
+            (f"AFT FRC, H = {HARMONICS}, monodromy stability", aft, t_mo, med_mo, TARGET_AFT),
             (f"AFT FRC, H = {HARMONICS}, no stability", aft, t_ns, med_ns, None)]
     for name, r, t, med, target in rows:
         ok = "" if target is None else (" (met)" if t < target else " (MISSED)")
