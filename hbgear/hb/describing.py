@@ -236,6 +236,7 @@ class DFProblem:
         self.dofs = np.arange(self.n)
         self.full = self
         self._mods = [modulation_coefficients(e.modulation) for e in system.elements]
+        self._keys = [(e.kind, e.gap, e.direction.tobytes()) for e in system.elements]
         excitation_vector(system, self.fourier, 1.0)  # fail early on harmonics of order > 1
 
     def __repr__(self):
@@ -264,9 +265,12 @@ class DFProblem:
         F, dF = excitation_vector(sysm, self.fourier, omega)
         R, Jx = A @ X - F, A.copy()
         Q = X.reshape(3, self.n)
-        for e, mod in zip(sysm.elements, self._mods):
-            m, c, s = Q @ e.direction
-            P, dP = project_product(mod, *element_harmonics(e.kind, m, c, s, e.gap))
+        harmonics = {}      # elements reading the same input through the same g share its harmonics
+        for e, mod, key in zip(sysm.elements, self._mods, self._keys):
+            if key not in harmonics:
+                m, c, s = Q @ e.direction
+                harmonics[key] = element_harmonics(e.kind, m, c, s, e.gap)
+            P, dP = project_product(mod, *harmonics[key])
             R += np.outer(P, e.vector).ravel()
             Jx += np.kron(dP, np.outer(e.vector, e.direction))
         return R, Jx, dA @ X - dF
