@@ -5,7 +5,8 @@ sympy derivation of the 7-DOF miter gear, the generic system type) ->
 :mod:`hbgear.hb` (describing function, AFT harmonic balance, Hill) ->
 :mod:`hbgear.solve` and :mod:`hbgear.continuation` -> :func:`hbgear.frequency_response` ->
 :mod:`hbgear.shooting` (periodic orbits, Floquet multipliers, CPNF continuation,
-bifurcations, Lyapunov exponents) ->
+bifurcations, Lyapunov exponents) -> :mod:`hbgear.maps` (I/P and n/I cell maps,
+row by row, resumable) ->
 :mod:`hbgear.timedomain` (time integration with exact switching, brute-force
 sweeps) -> :mod:`hbgear.metrics` (impact state, duty coefficients, dynamic
 load) -> :mod:`hbgear.plots`.
@@ -18,8 +19,9 @@ from .timedomain import phase_portrait, simulate, sweep  # noqa: E402
 from .frc import FRCOptions, frequency_response  # noqa: E402
 from .frc_result import FRCResult  # noqa: E402
 from .shooting import continue_orbit, lyapunov_exponent, periodic_orbit  # noqa: E402
+from .maps import MapOptions, StateMap, load_map, state_map  # noqa: E402
 
 __all__ = ["DuffingParams", "FRCOptions", "FRCResult", "GearParams", "MathieuParams",
            "Spur1DofParams", "System", "__version__", "frequency_response", "gear_system",
-           "continue_orbit", "lyapunov_exponent", "periodic_orbit", "phase_portrait", "preset",
-           "simulate", "sweep"]
+           "MapOptions", "StateMap", "continue_orbit", "load_map", "lyapunov_exponent",
+           "periodic_orbit", "phase_portrait", "preset", "simulate", "state_map", "sweep"]

@@ -217,7 +217,19 @@ def _arclength(ev, x0, p0, p_end, opts):
                                       tol=sh.tol, max_corrector_iter=MAX_CORRECTOR_ITER,
                                       scale=max(1.0, _norm(x0)), locate_folds="sn" in opts.detect,
                                       fold_tol=min(opts.locate_tol, 1e-6))
-    return _cont.continuation(ev.residual, x0, p0, p_end, options=copts)
+    n = np.size(x0)
+
+    def residual(x, p):
+        # a predictor past a fold may leave the parameter's valid range (e.g. Omega <= 0):
+        # a non-finite residual makes the corrector fail and the step shrink, instead of
+        # an exception that would lose the branch
+        try:
+            return ev.residual(x, p)
+        except ValueError:
+            nan = np.full(n, np.nan)
+            return nan, np.full((n, n), np.nan), nan
+
+    return _cont.continuation(residual, x0, p0, p_end, options=copts)
 
 
 def continue_orbit(system, start, end, *, param=OMEGA, omega=None, period=1, guess=None,

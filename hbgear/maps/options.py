@@ -1,0 +1,141 @@
+"""Options of :func:`hbgear.maps.state_map` and the validation of its planes.
+
+A map is a plane ``(x, y)`` of two parameters: ``x`` is ``"omega"`` (the
+excitation frequency) or a field of the model's parameters, ``y`` another
+one.  Each grid is a strictly increasing, finite 1-D array.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..frc import FRCOptions
+from ..shooting import CPNFOptions
+
+OMEGA = "omega"
+METHODS = ("cpnf", "hb")
+DIRECTIONS = ("up", "down")
+MAX_CELLS = 10_000_000    # larger maps need force=True (issue 5: "more than 10^7 cells")
+HB_HARMONICS = 9          # AFT harmonics of the hb rows: the n/I labels of the gear presets
+                          # agree with H = 15 on the seed-004 ranges, at half the cost
+LYAPUNOV_PERIODS = 2000   # periods of the QP/C classification (hbgear.shooting.lyapunov)
+
+
+def _default_cpnf():
+    # switch at PD so the period-doubled successors are followed (seed 000, 3.4)
+    return CPNFOptions(switch=True)
+
+
+def _default_frc():
+    # the monodromy stability is ~30x cheaper than Hill's on the 7-DOF gear (hbgear.frc)
+    return FRCOptions(stability="monodromy")
+
+
+@dataclass(frozen=True)
+class MapOptions:
+    """Options of :func:`~hbgear.maps.state_map`.
+
+    Parameters
+    ----------
+    cpnf : CPNFOptions
+        Continuation of the ``cpnf`` rows (branch switching at PD on by
+        default); its ``shooting`` options serve the cell solves and the
+        transient seeds (``transient``, ``pmax``).
+    lyapunov_periods : int
+        Periods of the Lyapunov exponent that labels a cell ``QP`` or ``C``.
+    harmonics : int
+        AFT harmonics of the ``hb`` rows.
+    frc : FRCOptions
+        Options of the ``hb`` rows' frequency responses.
+    omega : float or None
+        The fixed excitation frequency when neither axis is ``"omega"``.
+    """
+
+    cpnf: CPNFOptions = field(default_factory=_default_cpnf)
+    lyapunov_periods: int = LYAPUNOV_PERIODS
+    harmonics: int = HB_HARMONICS
+    frc: FRCOptions = field(default_factory=_default_frc)
+    omega: float | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.cpnf, CPNFOptions):
+            raise ValueError(f"cpnf must be a CPNFOptions, got {self.cpnf!r}")
+        if not isinstance(self.frc, FRCOptions):
+            raise ValueError(f"frc must be an FRCOptions, got {self.frc!r}")
+        for name, low in (("lyapunov_periods", 20), ("harmonics", 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {v!r}")
+        if self.lyapunov_periods % 20:
+            raise ValueError(f"lyapunov_periods must be a multiple of 20, got {self.lyapunov_periods!r}")
+        if self.omega is not None and not (isinstance(self.omega, (int, float)) and
+                                           math.isfinite(self.omega) and self.omega > 0):
+            raise ValueError(f"omega must be None or finite and > 0, got {self.omega!r}")
+
+
+def parameter_names(model):
+    """The names a plane axis may take: ``"omega"`` and the fields of ``model.params``."""
+    params = getattr(model, "params", None)
+    if params is None or not dataclasses.is_dataclass(params):
+        return (OMEGA,)
+    return (OMEGA,) + tuple(f.name for f in dataclasses.fields(params))
+
+
+def check_axis(arg, value, model):
+    """Validate an axis ``(name, grid)``; returns ``(name, ndarray)``."""
+    if not (isinstance(value, (tuple, list)) and len(value) == 2 and isinstance(value[0], str)):
+        raise ValueError(f"{arg} must be a pair (name, grid), got {value!r}")
+    name, grid = value
+    names = parameter_names(model)
+    if name not in names:
+        raise ValueError(f"{arg}: unknown parameter name {name!r}; known: {list(names)}")
+    try:
+        g = np.array(grid, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{arg} grid must be an array of numbers, got {grid!r}") from None
+    if g.ndim != 1:
+        raise ValueError(f"{arg} grid must be 1-D, got shape {g.shape}")
+    if g.size == 0:
+        raise ValueError(f"{arg} grid of {name!r} is empty, got {grid!r}")
+    if not np.all(np.isfinite(g)):
+        raise ValueError(f"{arg} grid of {name!r} must be finite, got {g.tolist()}")
+    d = np.diff(g)
+    if np.any(d <= 0):
+        i = int(np.argmax(d <= 0))
+        raise ValueError(f"{arg} grid of {name!r} must be strictly increasing, got "
+                         f"{g[i]!r} then {g[i + 1]!r} at index {i}")
+    if name == OMEGA and g[0] <= 0:
+        raise ValueError(f"{arg} grid of 'omega' must be > 0, got {g[0]!r}")
+    g.setflags(write=False)
+    return name, g
+
+
+def check_plane(model, x, y, method, direction, options, force):
+    """Validate all the arguments of a map; returns ``(xname, xgrid, yname, ygrid, options)``."""
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if direction not in DIRECTIONS:
+        raise ValueError(f"direction must be one of {DIRECTIONS}, got {direction!r}")
+    if getattr(model, "params", None) is None or getattr(model, "builder", None) is None:
+        raise ValueError(f"model must be a System built from parameters (hbgear.preset), "
+                         f"got {model!r}")
+    opts = MapOptions() if options is None else options
+    if not isinstance(opts, MapOptions):
+        raise ValueError(f"options must be a MapOptions, got {options!r}")
+    xname, xg = check_axis("x", x, model)
+    yname, yg = check_axis("y", y, model)
+    if xname == yname:
+        raise ValueError(f"x and y must be different parameters, got {xname!r} twice")
+    if method == "hb" and xname != OMEGA:
+        raise ValueError(f"method 'hb' needs x = 'omega' (the FRC runs along omega), got {xname!r}")
+    if method == "hb" and xg.size < 2:
+        raise ValueError(f"method 'hb' needs at least 2 omega values, got {xg.tolist()}")
+    if OMEGA not in (xname, yname) and opts.omega is None:
+        raise ValueError("neither axis is 'omega': set MapOptions(omega=...)")
+    cells = xg.size * yg.size
+    if cells > MAX_CELLS and not force:
+        raise ValueError(f"the map has {cells} cells > {MAX_CELLS}: pass force=True to run it")
+    return xname, xg, yname, yg, opts

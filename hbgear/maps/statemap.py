@@ -1,0 +1,263 @@
+"""State maps on a parameter plane: ``I/P`` cell maps (CPNF) and ``n/I`` planes (HB).
+
+:func:`state_map` splits the plane into rows (one value of the second
+parameter ``y`` each), runs every row as an independent task
+(:func:`hbgear.maps.rows.compute_row`) through any
+:class:`concurrent.futures.Executor`, writes each finished row to the store
+at once, and assembles a :class:`StateMap` of shape ``(ny, nx)``.
+The cell methods are described in :mod:`hbgear.maps.rows`.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .options import check_plane
+from .rows import RowTask, compute_row
+from .store import RowStore, manifest
+
+CELL_FIELDS = ("label", "period", "impact", "n", "nmdc", "bmdc", "dlc", "lam_min", "lam_max",
+               "state")
+
+
+@dataclass
+class StateMap:
+    """A map of states on the plane ``(x, y)``.
+
+    Attributes
+    ----------
+    x_name, y_name : str
+    x : ndarray, shape (nx,)
+    y : ndarray, shape (ny,)
+    method : {"cpnf", "hb"}
+    direction : {"up", "down"}
+    label : ndarray of str, shape (ny, nx)
+        ``I/P`` (e.g. ``"1/1"``, ``"0*/2"`` at grazing), ``QP``, ``C``, ``P``
+        (periodic above ``pmax``) for ``cpnf``; ``n/I`` (e.g. ``"2/1-0"``)
+        for ``hb``.
+    period : ndarray of int, shape (ny, nx)
+        ``P`` (0 for QP, C and cells with no stable solution).
+    impact : ndarray of int, shape (ny, nx)
+        Impact state ``I`` (-1 when none; for ``hb`` the largest of the cell's).
+    n : ndarray of int, shape (ny, nx)
+        Stable solutions found at the cell (``cpnf``: 1 or 0).
+    nmdc, bmdc, dlc, lam_min, lam_max : ndarray, shape (ny, nx)
+        SPEC 2 metrics of the cell's orbit (NaN for QP/C and for ``hb``).
+    state : ndarray, shape (ny, nx, 2n)
+        The orbit's state ``[q, q']`` at phase 0 (NaN when none).
+    special_points : list of list of dict
+        Per row, the bifurcation points in the row's range:
+        ``{"kind", x_name: position, "period"}``.
+    counts : dict of ndarray, shape (ny,)
+        Per row work counters (``cpnf``: continuations, transients, lyapunov).
+    seconds : ndarray, shape (ny,)
+        Wall time of each row (where it was computed).
+    """
+
+    x_name: str
+    x: np.ndarray
+    y_name: str
+    y: np.ndarray
+    method: str
+    direction: str
+    label: np.ndarray
+    period: np.ndarray
+    impact: np.ndarray
+    n: np.ndarray
+    nmdc: np.ndarray
+    bmdc: np.ndarray
+    dlc: np.ndarray
+    lam_min: np.ndarray
+    lam_max: np.ndarray
+    state: np.ndarray
+    special_points: list = field(default_factory=list)
+    counts: dict = field(default_factory=dict)
+    seconds: np.ndarray | None = None
+
+    @property
+    def shape(self):
+        return self.label.shape
+
+    def labels(self):
+        """The distinct labels present, sorted."""
+        return sorted(set(self.label.ravel().tolist()))
+
+    def to_json_cells(self):
+        """The cells as JSON-ready dicts (``hbgear map --json``): ``omega`` (the x
+        axis), the second parameter, ``label``, ``period``, ``impact_state``,
+        ``nmdc``, ``bmdc``, ``dlc`` (None for NaN); ``hb`` cells add ``n``."""
+        def num(v):
+            v = float(v)
+            return v if math.isfinite(v) else None
+        cells = []
+        for i, yv in enumerate(self.y):
+            for j, xv in enumerate(self.x):
+                d = {self.x_name: float(xv), self.y_name: float(yv),
+                     "label": str(self.label[i, j]), "period": int(self.period[i, j]),
+                     "impact_state": int(self.impact[i, j]), "nmdc": num(self.nmdc[i, j]),
+                     "bmdc": num(self.bmdc[i, j]), "dlc": num(self.dlc[i, j])}
+                if self.method == "hb":
+                    d["n"] = int(self.n[i, j])
+                cells.append(d)
+        return cells
+
+
+def _assemble(xname, xg, yname, yg, method, direction, rows):
+    ny, nx = yg.size, xg.size
+    out = {}
+    for key in CELL_FIELDS:
+        out[key] = np.stack([rows[i][key] for i in range(ny)])
+    out["label"] = out["label"].astype(object)
+    special = []
+    for i in range(ny):
+        r = rows[i]
+        special.append([{"kind": str(k), xname: float(p), "period": int(q)}
+                        for k, p, q in zip(r["sp_kind"], r["sp_p"], r["sp_period"])])
+    counts = {}
+    for key in rows[0]:
+        if key.startswith("n_"):
+            counts[key[2:]] = np.array([int(rows[i][key]) for i in range(ny)])
+    seconds = np.array([float(rows[i]["seconds"]) for i in range(ny)])
+    return StateMap(xname, np.array(xg), yname, np.array(yg), method, direction,
+                    special_points=special, counts=counts, seconds=seconds, **out)
+
+
+class _Serial:
+    """In-process execution with the Executor interface (``workers=1``)."""
+
+    def submit(self, fn, *args):
+        f = cf.Future()
+        try:
+            f.set_result(fn(*args))
+        except BaseException as err:   # noqa: BLE001 -- re-raised by result()
+            f.set_exception(err)
+        return f
+
+
+def _as_executor(executor, workers):
+    """``(executor, owned)``: a concurrent.futures-like executor and whether we shut it down."""
+    if executor is not None:
+        if not isinstance(executor, cf.Executor) and hasattr(executor, "get_executor"):
+            return executor.get_executor(), False   # a dask.distributed Client
+        if not hasattr(executor, "submit"):
+            raise ValueError(f"executor must have a submit method (an Executor), got {executor!r}")
+        return executor, False
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    if workers == 1:
+        return _Serial(), False
+    return cf.ProcessPoolExecutor(int(workers)), True
+
+
+def _finished(futures):
+    """Yield the futures as they finish (concurrent.futures ones), else in order."""
+    if all(isinstance(f, cf.Future) for f in futures):
+        yield from cf.as_completed(futures)
+    else:
+        yield from futures
+
+
+def state_map(model, x=("omega", None), y=("alpha", None), *, method="cpnf", direction="up",
+              executor=None, workers=1, store=None, resume=False, overwrite=False,
+              options=None, force=False, progress=None):
+    """The state of every cell of the plane ``x`` by ``y``.
+
+    Parameters
+    ----------
+    model : System
+        A model built from parameters (:func:`hbgear.preset`); each row is
+        rebuilt from ``model.builder`` and ``model.params`` with ``y`` set.
+    x, y : (str, array_like)
+        ``(name, grid)``: ``name`` is ``"omega"`` or a field of ``model.params``,
+        ``grid`` strictly increasing. ``method="hb"`` needs ``x`` = omega.
+    method : {"cpnf", "hb"}
+        Shooting cell mapping or harmonic balance (:mod:`hbgear.maps.rows`).
+    direction : {"up", "down"}
+        Sweep direction of the ``cpnf`` rows (which attractor a cell reports
+        where several coexist).
+    executor : Executor, optional
+        Anything with ``submit(fn, *args) -> future``; a
+        ``dask.distributed.Client`` is used through ``client.get_executor()``.
+    workers : int
+        Without ``executor``: a process pool of this size (1: in-process).
+    store : str or os.PathLike, optional
+        Directory receiving every finished row at once (:mod:`hbgear.maps.store`).
+    resume : bool
+        Compute only the rows missing from ``store`` (same plane, model and options).
+    overwrite : bool
+        Discard the rows of an existing ``store``.
+    options : MapOptions, optional
+    force : bool
+        Allow more than ``MAX_CELLS`` cells.
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each row.
+
+    Returns
+    -------
+    StateMap
+
+    Raises
+    ------
+    ValueError
+        Bad grids or names, too many cells, an existing store without
+        ``resume``/``overwrite``, or a store made for another map.
+    """
+    xname, xg, yname, yg, opts = check_plane(model, x, y, method, direction, options, force)
+    if (resume or overwrite) and store is None:
+        raise ValueError("resume and overwrite need a store, got store=None")
+    tasks = [RowTask(model.builder, model.params, xname, tuple(float(v) for v in xg), yname,
+                     float(yv), method, direction, opts, i) for i, yv in enumerate(yg)]
+    st = None
+    if store is not None:
+        st = RowStore(store, manifest(tasks[0], xg, yg), resume=resume, overwrite=overwrite)
+    rows = {}
+    todo = []
+    for t in tasks:
+        if st is not None and resume and st.has(t.index):
+            rows[t.index] = st.read(t.index)
+        else:
+            todo.append(t)
+    done = len(rows)
+    if progress is not None:
+        progress(done, len(tasks))
+    if todo:
+        ex, owned = _as_executor(executor, workers)
+        try:
+            futures = {}
+            for t in todo:
+                futures[ex.submit(compute_row, t)] = t.index
+            for f in _finished(list(futures)):
+                i = futures[f]
+                row = f.result()
+                if st is not None:
+                    st.write(i, row)
+                    row = st.read(i)     # what a resume reads back: identical maps
+                rows[i] = row
+                done += 1
+                if progress is not None:
+                    progress(done, len(tasks))
+        finally:
+            if owned:
+                ex.shutdown(cancel_futures=True)
+    return _assemble(xname, xg, yname, yg, method, direction, rows)
+
+
+def load_map(store):
+    """The :class:`StateMap` of a complete store (ValueError if rows are missing)."""
+    from .store import read_manifest
+    m = read_manifest(store)
+    (xname, xv), (yname, yv) = m["x"], m["y"]
+    ny = len(yv)
+    st = RowStore.__new__(RowStore)
+    st.path = str(store)
+    missing = [i for i in range(ny) if not st.has(i)]
+    if missing:
+        raise ValueError(f"store {store!r} misses rows {missing}: resume it")
+    rows = {i: st.read(i) for i in range(ny)}
+    return _assemble(xname, np.array(xv), yname, np.array(yv), m["method"], m["direction"], rows)
+
+
+__all__ = ["StateMap", "load_map", "state_map"]

@@ -1,0 +1,206 @@
+"""State maps (issue 5): cpnf cells against independent shooting and transients, hb cells
+against a finer FRC, process pool and dask equal in-process, store and resume, bad input."""
+import json
+import os
+
+import numpy as np
+import pytest
+
+from hbgear import FRCOptions, frequency_response, periodic_orbit, preset
+from hbgear.continuation import ContinuationOptions
+from hbgear.maps import MapOptions, StateMap, load_map, state_map
+from hbgear.timedomain import Flow, IntegratorOptions
+
+OMEGA = ("omega", np.linspace(1.40, 1.60, 5))
+ALPHA = ("alpha", np.linspace(0.1, 0.3, 3))
+TIGHT = IntegratorOptions(rtol=1e-12, atol=1e-14, propagator=False)
+FIELDS = ("label", "period", "impact", "n", "nmdc", "bmdc", "dlc", "lam_min", "lam_max", "state")
+
+
+@pytest.fixture(scope="module")
+def cpnf_map():
+    return state_map(preset("cpnf"), OMEGA, ALPHA, method="cpnf")
+
+
+def assert_maps_equal(a, b):
+    for key in FIELDS:
+        np.testing.assert_array_equal(getattr(a, key), getattr(b, key), err_msg=key)
+    assert a.special_points == b.special_points
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.y, b.y)
+
+
+def test_cpnf_map_shape_and_labels(cpnf_map):
+    sm = cpnf_map
+    assert isinstance(sm, StateMap) and sm.shape == (3, 5)
+    periodic = sm.period > 0
+    assert periodic.sum() >= 12                      # this corner is mostly P = 1
+    assert np.all(np.isnan(sm.nmdc[~periodic])) and np.all(sm.impact[~periodic] == -1)
+    assert set(sm.label[~periodic].tolist()) <= {"QP", "C", "P"}
+    # the low-frequency cells sit on the non-impacting branch, the others impact once
+    assert sm.label[0, 0] == "0/1" and sm.label[0, -1] == "1/1"
+    kinds = {sp["kind"] for row in sm.special_points for sp in row}
+    assert "sn" in kinds                             # the jump-up fold of every row
+    for row in sm.special_points:
+        assert all(1.40 <= sp["omega"] <= 1.60 for sp in row)
+    cells = sm.to_json_cells()
+    assert len(cells) == 15
+    json.dumps(cells)
+    assert set(cells[0]) == {"omega", "alpha", "label", "period", "impact_state", "nmdc",
+                             "bmdc", "dlc"}
+
+
+def test_cpnf_cells_equal_independent_shooting(cpnf_map):
+    sm = cpnf_map
+    checked = 0
+    for i, a in enumerate(sm.y):
+        model = preset("cpnf", alpha=float(a))
+        for j, w in enumerate(sm.x):
+            if sm.period[i, j] == 0:
+                continue
+            # independent: a 600-period transient from the recorded state, period detection
+            ref = periodic_orbit(model, float(w), None, sm.state[i, j])
+            assert ref.period == sm.period[i, j]
+            assert ref.label == sm.label[i, j] and ref.impact_state == sm.impact[i, j]
+            assert ref.stable
+            for key in ("nmdc", "bmdc", "dlc", "lam_min", "lam_max"):
+                assert getattr(ref, key) == pytest.approx(getattr(sm, key)[i, j], abs=1e-6), key
+            np.testing.assert_allclose(ref.x0, sm.state[i, j], atol=1e-6)
+            checked += 1
+    assert checked >= 12
+
+
+def test_cpnf_p1_cells_confirmed_by_500_period_transient(cpnf_map):
+    sm = cpnf_map
+    for i, a in enumerate(sm.y):
+        model = preset("cpnf", alpha=float(a))
+        for j, w in enumerate(sm.x):
+            if sm.period[i, j] != 1:
+                continue
+            x0 = sm.state[i, j]
+            flow = Flow(model, float(w), TIGHT)
+            x1, _ = flow.advance(x0, 0.0, 500 * flow.period)
+            assert np.max(np.abs(x1 - x0)) <= 1e-6 * (1 + np.max(np.abs(x0))), (a, w)
+
+
+def test_hb_map_counts_equal_finer_frc():
+    model = preset("hb")
+    grid = np.linspace(1.30, 1.50, 5)
+    sm = state_map(model, ("omega", grid), ("alpha", [0.1, 0.2]), method="hb")
+    assert sm.shape == (2, 5)
+    assert np.all(sm.n >= 0) and np.all(sm.nmdc != sm.nmdc)      # hb cells carry no metrics
+    assert np.any(sm.n == 2) or np.any(sm.n == 1)
+    fine = FRCOptions(stability="monodromy", continuation=ContinuationOptions(
+        ds=0.002, ds_min=1e-8, ds_max=0.01, max_steps=8000, tol=1e-10))
+    for i, j in ((0, 2), (1, 1), (1, 4)):
+        w = float(grid[j])
+        ref = frequency_response(preset("hb", alpha=float(sm.y[i])), (w - 0.04, w + 0.04),
+                                 method="aft", harmonics=9, options=fine)
+        label, states = ref.state_at(w)
+        assert len(states) == sm.n[i, j], (i, j, label, sm.label[i, j])
+        assert label == sm.label[i, j]
+
+
+def test_process_pool_equals_in_process(cpnf_map):
+    pooled = state_map(preset("cpnf"), OMEGA, ALPHA, method="cpnf", workers=2)
+    assert_maps_equal(pooled, cpnf_map)
+
+
+def test_store_and_resume_recompute_only_missing_rows(tmp_path, cpnf_map):
+    store = tmp_path / "map"
+    seen = []
+    full = state_map(preset("cpnf"), OMEGA, ALPHA, store=store,
+                     progress=lambda d, t: seen.append((d, t)))
+    assert seen[-1] == (3, 3)
+    assert_maps_equal(full, cpnf_map)
+    rows = sorted(p.name for p in store.iterdir() if p.name.startswith("row_"))
+    assert rows == ["row_000000.npz", "row_000001.npz", "row_000002.npz"]
+    assert not [p for p in store.iterdir() if p.name.startswith(".tmp_")]
+    before = {name: os.stat(store / name).st_mtime_ns for name in rows}
+    os.remove(store / "row_000001.npz")                  # the interrupted run lost row 1
+    with pytest.raises(ValueError, match="exists"):
+        state_map(preset("cpnf"), OMEGA, ALPHA, store=store)
+    with pytest.raises(ValueError, match="differs"):
+        state_map(preset("cpnf"), ("omega", np.linspace(1.4, 1.6, 6)), ALPHA, store=store,
+                  resume=True)
+    with pytest.raises(ValueError, match="misses rows"):
+        load_map(store)
+    seen.clear()
+    resumed = state_map(preset("cpnf"), OMEGA, ALPHA, store=store, resume=True,
+                        progress=lambda d, t: seen.append((d, t)))
+    assert seen == [(2, 3), (3, 3)]                      # one row computed
+    after = {name: os.stat(store / name).st_mtime_ns for name in rows}
+    assert after["row_000000.npz"] == before["row_000000.npz"]
+    assert after["row_000002.npz"] == before["row_000002.npz"]
+    assert_maps_equal(resumed, full)
+    assert_maps_equal(load_map(store), full)
+    again = state_map(preset("cpnf"), OMEGA, ALPHA, store=store, overwrite=True,
+                      progress=lambda d, t: seen.append((d, t)))
+    assert_maps_equal(again, full)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(x=("omega", [])), "x grid of 'omega' is empty"),
+    (dict(y=("alpha", [0.3, 0.2])), "strictly increasing"),
+    (dict(x=("omega", [1.5, 1.5])), "strictly increasing"),
+    (dict(y=("alfa", [0.1, 0.2])), "unknown parameter name 'alfa'"),
+    (dict(x=("omega", [-1.0, 1.0])), "must be > 0"),
+    (dict(x=("omega", np.linspace(1, 2, 4000)), y=("alpha", np.linspace(0.1, 0.5, 3000))),
+     "12000000 cells"),
+    (dict(method="fem"), "method must be one of"),
+    (dict(direction="sideways"), "direction must be one of"),
+    (dict(x=("alpha", [0.1, 0.2]), y=("alpha", [0.1, 0.2])), "different parameters"),
+    (dict(x=("b", [0.5, 1.0]), y=("alpha", [0.1, 0.2])), "MapOptions\\(omega"),
+    (dict(method="hb", x=("b", [0.5, 1.0]), y=("omega", [1.4, 1.5])), "needs x = 'omega'"),
+    (dict(workers=0), "workers must be"),
+    (dict(resume=True), "need a store"),
+    (dict(options={"harmonics": 3}), "options must be a MapOptions"),
+])
+def test_bad_input(kwargs, match):
+    args = dict(x=("omega", [1.4, 1.5]), y=("alpha", [0.1, 0.2]))
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        state_map(preset("cpnf"), **args)
+
+
+def test_options_validation():
+    with pytest.raises(ValueError, match="lyapunov_periods"):
+        MapOptions(lyapunov_periods=30)
+    with pytest.raises(ValueError, match="harmonics"):
+        MapOptions(harmonics=0)
+
+
+def test_parameter_axis_other_than_omega():
+    """x = b (half-backlash) at a fixed omega: continuation along b."""
+    sm = state_map(preset("cpnf"), ("b", [0.9, 1.0, 1.1]), ("alpha", [0.2]),
+                   options=MapOptions(omega=1.55))
+    ref = periodic_orbit(preset("cpnf", alpha=0.2, b=1.0), 1.55, None, sm.state[0, 1])
+    assert sm.period[0, 1] == ref.period
+    assert sm.nmdc[0, 1] == pytest.approx(ref.nmdc, abs=1e-6)
+
+
+def test_dask_local_cluster_equals_process_pool(cpnf_map):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster, \
+            distributed.Client(cluster) as client:
+        sm = state_map(preset("cpnf"), OMEGA, ALPHA, executor=client)
+    assert_maps_equal(sm, cpnf_map)
+
+
+@pytest.mark.slow
+def test_cpnf_21_by_21_cells_equal_independent_shooting():
+    """The issue's acceptance map: 21 x 21 over the seed-000 plane."""
+    grid_w, grid_a = np.linspace(1.2, 1.7, 21), np.linspace(0.05, 0.55, 21)
+    sm = state_map(preset("cpnf"), ("omega", grid_w), ("alpha", grid_a), workers=2)
+    for i, a in enumerate(grid_a):
+        model = preset("cpnf", alpha=float(a))
+        for j, w in enumerate(grid_w):
+            if sm.period[i, j] == 0:
+                continue
+            ref = periodic_orbit(model, float(w), int(sm.period[i, j]), sm.state[i, j])
+            assert ref.success and ref.stable and ref.label == sm.label[i, j]
+            assert ref.nmdc == pytest.approx(sm.nmdc[i, j], abs=1e-6)
+            if sm.period[i, j] == 1:
+                flow = Flow(model, float(w), TIGHT)
+                x1, _ = flow.advance(sm.state[i, j], 0.0, 500 * flow.period)
+                assert np.max(np.abs(x1 - sm.state[i, j])) <= 1e-6 * (1 + np.max(np.abs(x1)))
