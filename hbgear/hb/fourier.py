@@ -32,7 +32,8 @@ import numpy as np
 
 AFT_OVERSAMPLING = 4   # N >= 4H + 1: exact for cubic terms (H + 3H < N), SPEC 3
 FINE_SAMPLES = 1024    # samples of the fine reconstruction behind extrema()
-REFINE_ITER = 8        # Newton steps on q'(theta) = 0 to polish a sampled extremum
+REFINE_ITER = 3        # Newton steps on q'(theta) = 0 to polish a sampled extremum: from a
+                       # sample within pi/1024 of it, 3 quadratic steps reach round-off
 
 
 def _check_int(name, value, low, what):
