@@ -8,6 +8,8 @@ Sub-commands::
     hbgear frc --preset cpnf --set alpha=0.1 --omega 1.2:1.7 --method aft --harmonics 15 --json
     hbgear orbit --preset cpnf --set omega=1.5 --set alpha=0.2 --period 1 --json
     hbgear continue --preset cpnf --set alpha=0.2 --omega 1.2:1.7 --period 1 --json
+    hbgear map --preset cpnf --plane omega:alpha --grid 1.2:1.7:21,0.05:0.55:21 --workers 2 --out STORE
+    hbgear plot STORE --field label --out map.png
 
 Parameters come from ``--preset NAME`` and repeatable ``--set key=value``
 (the field names of the preset's parameter dataclass, plus ``omega``).
@@ -312,9 +314,12 @@ def make_parser():
     p.add_argument("--plot", metavar="FILE.png", help="draw the curve")
     p.set_defaults(func=cmd_frc)
 
+    from .maps.cli import add_map_parser, add_plot_parser
     from .shooting.cli import add_continue_parser, add_orbit_parser
     add_orbit_parser(sub)
     add_continue_parser(sub)
+    add_map_parser(sub)
+    add_plot_parser(sub)
 
     p = sub.add_parser("sweep", help="brute-force bifurcation diagram over Omega")
     _common(p)
