@@ -1,5 +1,6 @@
 """The ``map`` and ``plot`` sub-commands (hbgear.maps.cli) and the map plots of hbgear.plots."""
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -99,15 +100,26 @@ def test_plot_bad_store_exits_2(tmp_path, capsys):
     assert exc.value.code == 2 and "STORE" in capsys.readouterr().err
 
 
-def test_scheduler_without_distributed_is_a_clear_error(capsys):
-    try:
-        import distributed  # noqa: F401
-        pytest.skip("dask.distributed is installed")
-    except ImportError:
-        pass
+def test_scheduler_without_distributed_is_a_clear_error(capsys, monkeypatch):
+    # hide dask.distributed whether or not it is installed: its import then fails
+    monkeypatch.setitem(sys.modules, "distributed", None)
     with pytest.raises(SystemExit) as exc:
         main(["map", "--grid", GRID, "--scheduler", "tcp://127.0.0.1:8786"])
     assert exc.value.code == 2 and "dask.distributed" in capsys.readouterr().err
+
+
+def test_scheduler_runs_the_map_on_a_dask_cluster(tmp_path, capsys):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        code = main(["map", "--grid", GRID, "--scheduler", cluster.scheduler_address,
+                     "--out", str(tmp_path / "dask_store"), "--json", "--quiet"])
+    assert code in (0, None)
+    cells = json.loads(capsys.readouterr().out)
+    code = main(["map", "--grid", GRID, "--out", str(tmp_path / "local_store"), "--json",
+                 "--quiet"])
+    local = json.loads(capsys.readouterr().out)
+    assert cells == local and len(cells) == 6
 
 
 def tiny_map():
