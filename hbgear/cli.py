@@ -127,7 +127,6 @@ def cmd_simulate(args):
         raise CliError("simulate needs the frequency: --set omega=VALUE")
     opts = SweepOptions(transient=args.transient, pmax=args.pmax,
                         integrator=IntegratorOptions(rtol=args.rtol, atol=args.rtol * 1e-2))
-    n = system.ndof
     pt = _point(system, omega, _initial(system), args.transient, opts)
     result = pt.to_dict()
     result.update(preset=args.preset, state=[float(v) for v in pt.state],
@@ -149,7 +148,6 @@ def cmd_simulate(args):
         if pt.metrics is not None:
             m = pt.metrics
             print(f"  NMDC {m.nmdc:.4f}  BMDC {m.bmdc:.4f}  DLC {m.dlc:.4f}")
-        del n
     return 0
 
 

@@ -106,7 +106,7 @@ class StateMap:
 
 
 def _assemble(xname, xg, yname, yg, method, direction, rows):
-    ny, nx = yg.size, xg.size
+    ny = yg.size
     out = {}
     for key in CELL_FIELDS:
         out[key] = np.stack([rows[i][key] for i in range(ny)])
