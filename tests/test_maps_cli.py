@@ -175,3 +175,40 @@ def test_metric_map_and_slice():
 def test_make_parser_help_lists_commands():
     text = make_parser().format_help()
     assert "map" in text and "plot" in text
+
+
+def test_kill_9_then_resume_loses_nothing(tmp_path):
+    """A map killed with SIGKILL mid-run keeps its finished rows; --resume computes only
+    the missing ones, and the result equals an uninterrupted run."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = dict(os.environ, PYTHONPATH=root)
+    grid = "1.3:1.6:4,0.1:0.4:4"
+    store = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "hbgear", "map", "--grid", grid, "--out", str(store), "--quiet"]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 240
+    while time.time() < deadline and proc.poll() is None:
+        if len(list(store.glob("row_*.npz"))) >= 1:
+            break
+        time.sleep(0.05)
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    kept = sorted(p.name for p in store.glob("row_*.npz"))
+    assert 1 <= len(kept) < 4          # killed mid-run: some rows are missing
+    stamps = {p.name: p.stat().st_mtime_ns for p in store.glob("row_*.npz")}
+    out = subprocess.run(cmd + ["--resume", "--json"], env=env, capture_output=True, text=True,
+                         check=True)
+    resumed = json.loads(out.stdout)
+    for p in store.glob("row_*.npz"):            # the finished rows were not recomputed
+        if p.name in stamps:
+            assert p.stat().st_mtime_ns == stamps[p.name]
+    fresh = subprocess.run([sys.executable, "-m", "hbgear", "map", "--grid", grid, "--out",
+                            str(tmp_path / "fresh"), "--quiet", "--json"], env=env,
+                           capture_output=True, text=True, check=True)
+    assert resumed == json.loads(fresh.stdout) and len(resumed) == 16
