@@ -177,6 +177,7 @@ def test_make_parser_help_lists_commands():
     assert "map" in text and "plot" in text
 
 
+@pytest.mark.slow
 def test_kill_9_then_resume_loses_nothing(tmp_path):
     """A map killed with SIGKILL mid-run keeps its finished rows; --resume computes only
     the missing ones, and the result equals an uninterrupted run."""
@@ -187,7 +188,7 @@ def test_kill_9_then_resume_loses_nothing(tmp_path):
 
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     env = dict(os.environ, PYTHONPATH=root)
-    grid = "1.3:1.6:4,0.1:0.4:4"
+    grid = "1.3:1.6:6,0.1:0.4:8"        # 8 rows of 6 cells
     store = tmp_path / "killed"
     cmd = [sys.executable, "-m", "hbgear", "map", "--grid", grid, "--out", str(store), "--quiet"]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -195,12 +196,12 @@ def test_kill_9_then_resume_loses_nothing(tmp_path):
     while time.time() < deadline and proc.poll() is None:
         if len(list(store.glob("row_*.npz"))) >= 1:
             break
-        time.sleep(0.05)
+        time.sleep(0.01)
     if proc.poll() is None:
         proc.send_signal(signal.SIGKILL)
     proc.wait()
     kept = sorted(p.name for p in store.glob("row_*.npz"))
-    assert 1 <= len(kept) < 4          # killed mid-run: some rows are missing
+    assert 1 <= len(kept) < 8          # killed mid-run: some rows are missing
     stamps = {p.name: p.stat().st_mtime_ns for p in store.glob("row_*.npz")}
     out = subprocess.run(cmd + ["--resume", "--json"], env=env, capture_output=True, text=True,
                          check=True)
@@ -211,4 +212,4 @@ def test_kill_9_then_resume_loses_nothing(tmp_path):
     fresh = subprocess.run([sys.executable, "-m", "hbgear", "map", "--grid", grid, "--out",
                             str(tmp_path / "fresh"), "--quiet", "--json"], env=env,
                            capture_output=True, text=True, check=True)
-    assert resumed == json.loads(fresh.stdout) and len(resumed) == 16
+    assert resumed == json.loads(fresh.stdout) and len(resumed) == 48
