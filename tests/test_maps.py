@@ -204,3 +204,28 @@ def test_cpnf_21_by_21_cells_equal_independent_shooting():
                 flow = Flow(model, float(w), TIGHT)
                 x1, _ = flow.advance(sm.state[i, j], 0.0, 500 * flow.period)
                 assert np.max(np.abs(x1 - sm.state[i, j])) <= 1e-6 * (1 + np.max(np.abs(x1)))
+
+
+@pytest.mark.slow
+def test_hb_map_at_20_random_cells_matches_independent_fine_frcs():
+    """Issue 5 acceptance: on an hb map, at 20 random cells, n equals the number of stable
+    solutions of an independent fine FRC at that parameter value (a local continuation
+    around the cell's Omega with steps five times finer than the map's)."""
+    model = preset("hb")
+    xg = np.linspace(0.8, 1.7, 19)
+    yg = np.linspace(0.0, 0.4, 5)
+    sm = state_map(model, ("omega", xg), ("alpha", yg), method="hb")
+    rng = np.random.default_rng(2026)
+    cells = rng.choice(sm.n.size, size=20, replace=False)
+    fine = FRCOptions(stability="monodromy", continuation=ContinuationOptions(
+        ds=0.002, ds_min=1e-8, ds_max=0.01, max_steps=8000, tol=1e-10))
+    mismatches = []
+    for c in cells:
+        i, j = divmod(int(c), xg.size)
+        w = float(xg[j])
+        ref = frequency_response(preset("hb", alpha=float(yg[i])), (w - 0.05, w + 0.05),
+                                 method="aft", harmonics=9, options=fine)
+        label, states = ref.state_at(w)
+        if len(states) != sm.n[i, j]:
+            mismatches.append((float(yg[i]), w, label, sm.label[i, j]))
+    assert not mismatches, mismatches
