@@ -331,16 +331,21 @@ def make_parser():
     return parser
 
 
-def main(argv=None):
-    parser = make_parser()
+def run(parser, argv=None):
+    """Parse ``argv`` and run the chosen sub-command; a ValueError (a CliError or a
+    model's validation error) becomes ``hbgear: error: ...`` with exit code 2."""
     args = parser.parse_args(argv)
     if getattr(args, "points", 2) < 2:
         parser.error(f"--points must be >= 2, got {args.points}")
     try:
         return args.func(args)
-    except ValueError as err:   # CliError and the model's validation errors
+    except ValueError as err:
         parser.error(str(err))
     return 2
+
+
+def main(argv=None):
+    return run(make_parser(), argv)
 
 
 if __name__ == "__main__":

@@ -288,13 +288,8 @@ def make_parser():
 
 
 def main(argv=None):
-    parser = make_parser()
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except ValueError as err:   # CliError and the map's validation errors
-        parser.error(str(err))
-    return 2
+    from ..cli import run
+    return run(make_parser(), argv)
 
 
 if __name__ == "__main__":

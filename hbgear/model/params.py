@@ -29,6 +29,17 @@ def _check_finite(name, value):
         raise ValueError(f"{name} must be finite, got {value!r}")
 
 
+def check_int(name, value, low):
+    """Validate an integral count ``>= low`` (``2.0`` passes, ``True``, ``2.5`` and NaN do not).
+
+    Returns it as int."""
+    ok = (not isinstance(value, bool) and isinstance(value, numbers.Real)
+          and math.isfinite(value) and int(value) == value and value >= low)
+    if not ok:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    return int(value)
+
+
 def check_omega(omega, name="omega"):
     """Validate an excitation frequency: finite and > 0. Returns it as float."""
     if isinstance(omega, bool):

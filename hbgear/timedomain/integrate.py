@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.params import check_omega
+from ..model.params import check_int, check_omega
 from . import _dop853, _scipy_path, backend
 from ._dop853 import (STATUS_CHATTER, STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK,
                       STATUS_STEP_TOO_SMALL, initial_regions)
@@ -381,10 +381,8 @@ def simulate(system, omega, x0=None, *, periods=50, t0=0.0, samples_per_period=6
     Trajectory
     """
     omega = check_omega(omega)
-    if int(periods) != periods or periods < 1:
-        raise ValueError(f"periods must be an integer >= 1, got {periods!r}")
-    if int(samples_per_period) != samples_per_period or samples_per_period < 1:
-        raise ValueError(f"samples_per_period must be an integer >= 1, got {samples_per_period!r}")
+    periods = check_int("periods", periods, 1)
+    samples_per_period = check_int("samples_per_period", samples_per_period, 1)
     n = system.ndof
     x0 = static_state(system) if x0 is None else np.asarray(x0, dtype=float)
     if x0.shape != (2 * n,):

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import metrics as _metrics
-from ..model.params import check_omega
+from ..model.params import check_int, check_omega
 from .integrate import Flow, IntegrationError, IntegratorOptions, static_state
 
 TRANSIENT_FIRST = 600   # periods before the first point: the bearing modes
@@ -330,10 +330,8 @@ def phase_portrait(system, omega, *, x0=None, transient=TRANSIENT_FIRST, periods
                    samples_per_period=128, coordinate=None, options=None):
     """Trajectory and Poincaré points of ``coordinate`` (default ``lam``) after a transient."""
     omega = check_omega(omega)
-    if int(periods) != periods or periods < 1:
-        raise ValueError(f"periods must be an integer >= 1, got {periods!r}")
-    if int(transient) != transient or transient < 0:
-        raise ValueError(f"transient must be an integer >= 0, got {transient!r}")
+    periods = check_int("periods", periods, 1)
+    transient = check_int("transient", transient, 0)
     n = system.ndof
     if coordinate is None:
         dof = system.mesh.dof if system.mesh is not None else 0
