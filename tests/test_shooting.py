@@ -381,7 +381,32 @@ def test_lyapunov_exponent_labels_quasi_periodic_and_chaotic_motion():
     assert gear.label == "QP"
 
 
+def test_adaptive_lyapunov_run_stops_early_only_when_the_label_is_clear():
+    one = np.ones(1)
+    ueda = System(np.eye(1), [[0.05]], [[0.0]], (Element("cubic", one, one),), [0.0],
+                  (Harmonic(1, [7.5], [0.0]),))
+    full = lyapunov_exponent(ueda, 1.0, x0=[2.5, 0.0], transient=200, periods=1600, blocks=10)
+    quick = lyapunov_exponent(ueda, 1.0, x0=[2.5, 0.0], transient=200, periods=1600, blocks=10,
+                              min_periods=200)
+    assert quick.label == full.label == "C" and quick.periods == 200
+    assert quick.exponent == pytest.approx(full.exponent, abs=5 * quick.stderr + 0.01)
+    # bounded motion: the estimate decays like 1/(K T), 1.2e-4 after 100 periods, far inside
+    # the zero band (2e-3): clear at once; with a band of 3e-4 it is not, and the run doubles
+    mathieu = preset("mathieu", delta=0.5, eps=0.1)
+    qp = lyapunov_exponent(mathieu, 1.0, x0=[1.0, 0.0], transient=0, periods=800, blocks=10,
+                           min_periods=100)
+    assert qp.label == "QP" and qp.periods == 100
+    tight = lyapunov_exponent(mathieu, 1.0, x0=[1.0, 0.0], transient=0, periods=800, blocks=10,
+                              min_periods=100, zero_tol=3e-4)
+    assert tight.label == "QP" and tight.periods >= 200
+    damped = lyapunov_exponent(preset("duffing", gamma=0.0), 1.3, transient=10, periods=400,
+                               blocks=10, min_periods=40)
+    assert damped.label == "P" and damped.periods == 40
+
+
 @pytest.mark.parametrize("kwargs,match", [
+    (dict(min_periods=30, periods=400, blocks=20), "min_periods"),
+    (dict(min_periods=800, periods=400, blocks=20), "min_periods"),
     (dict(blocks=1), "blocks"), (dict(periods=25, blocks=10), "multiple"),
     (dict(transient=-1), "transient"), (dict(x0=[0.0]), "x0"),
 ])

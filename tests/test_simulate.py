@@ -212,3 +212,30 @@ def test_grid_propagators_equal_the_switching_kernel(name, omega, kw):
     assert fast.counters[3] > 100             # the propagators did the work
     assert np.max(np.abs(sec_f - sec_s)) < 1e-8
     assert np.max(np.abs(ext_f - ext_s)) < 1e-8
+
+
+@pytest.mark.skipif(not numba_available(), reason="the grid propagators are on the compiled path")
+@pytest.mark.parametrize("name,omega,kw", [
+    ("cpnf", 1.5, dict(alpha=0.2)),            # single-sided impacts
+    ("cpnf", 1.62, dict(alpha=0.4)),           # double-sided impacts
+])
+def test_tangent_columns_on_the_grid_equal_the_switching_kernel(name, omega, kw):
+    # the monodromy over 5 periods with the tangents on the propagators (Y <- Phi Y inside a
+    # region, the kernel across the switching steps) against the kernel alone at tight tolerance
+    system = preset(name, **kw)
+    n2 = 2 * system.ndof
+    T = 2 * np.pi / omega
+    x, _ = Flow(system, omega).advance(static_state(system), 0.0, 200 * T)
+    y0 = np.concatenate([x, np.eye(n2).ravel()])
+    fast = Flow(system, omega, ncol=n2, grid_tangents=True)
+    slow = Flow(system, omega, IntegratorOptions(propagator=False, rtol=1e-12, atol=1e-14),
+                ncol=n2)
+    yf, _ = fast.advance(y0, 0.0, 5 * T)
+    ys, _ = slow.advance(y0, 0.0, 5 * T)
+    assert fast.counters[3] > 40 and fast.counters[2] > 0     # propagators and switchings both
+    Mf, Ms = yf[n2:].reshape(n2, n2), ys[n2:].reshape(n2, n2)
+    assert np.max(np.abs(Mf - Ms)) < 1e-7 * max(1.0, np.max(np.abs(Ms)))
+    assert np.max(np.abs(yf[:n2] - ys[:n2])) < 1e-8
+    # the state-only sibling keeps the grid; without grid_tangents a tangent flow stays on the kernel
+    assert fast.with_columns(0)._grid_ok
+    assert not Flow(system, omega, ncol=n2)._grid_ok

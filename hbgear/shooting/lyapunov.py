@@ -9,7 +9,12 @@ is integrated with the state and renormalised every excitation period
     \\lambda_1 = \\frac{1}{K T} \\sum_{k=1}^{K} \\ln \\|v(kT)\\|, \\qquad \\|v((k-1)T)\\| = 1.
 
 The uncertainty is the standard error of the means of ``blocks`` consecutive
-blocks of periods. SPEC 2 labels a cell with no stable periodic orbit ``QP``
+blocks of periods.  With ``min_periods`` the run is adaptive: it stops after
+``min_periods`` when the label is already clear (the exponent is more than three
+classification bands from zero, or less than a third of one), and otherwise goes
+on, doubling, up to ``periods``.  On the compiled path the tangent rides on
+the grid propagators (:mod:`hbgear.timedomain._propagator`), about three
+times cheaper per period than the switching kernel. SPEC 2 labels a cell with no stable periodic orbit ``QP``
 when :math:`\\lambda_1` is 0 within tolerance and ``C`` when it is positive; a
 clearly negative exponent means the motion settles on a periodic attractor
 (``"P"``, e.g. of a period above ``pmax``).  The exponent is per unit of the
@@ -33,6 +38,8 @@ ZERO_TOL = 2e-3        # |lambda| below this (per unit tau) counts as zero: a bo
                        # decaying tangent gives ~ln(growth)/(K T) ~ 1e-4 after 2000 periods
 SIGMAS = 3.0           # ... or below this many standard errors
 PERIODIC_LABEL = "P"
+CLEAR_FACTOR = 3.0     # an adaptive run stops once |lambda| > 3 bands (C or P) or < band / 3 (QP)
+RENORM = 10            # periods between renormalisations of the tangent (growth <= e^(10 T lambda))
 
 
 @dataclass
@@ -81,8 +88,14 @@ def _count(name, value, low):
     return int(value)
 
 
+def _clear(exponent, stderr, zero_tol):
+    """Whether the label of ``exponent`` is clear of the classification boundaries."""
+    band = max(zero_tol, SIGMAS * stderr)
+    return abs(exponent) > CLEAR_FACTOR * band or abs(exponent) < band / CLEAR_FACTOR
+
+
 def lyapunov_exponent(system, omega, x0=None, *, transient=TRANSIENT, periods=PERIODS,
-                      blocks=BLOCKS, options=None, zero_tol=ZERO_TOL, seed=0):
+                      blocks=BLOCKS, options=None, zero_tol=ZERO_TOL, seed=0, min_periods=None):
     """The largest Lyapunov exponent of the motion of ``system`` at ``omega``.
 
     Parameters
@@ -102,6 +115,10 @@ def lyapunov_exponent(system, omega, x0=None, *, transient=TRANSIENT, periods=PE
         Exponents within ``max(zero_tol, 3 stderr)`` of 0 are ``QP``.
     seed : int
         Seed of the random initial tangent vector.
+    min_periods : int, optional
+        Make the run adaptive: stop after ``min_periods`` (a multiple of
+        ``blocks``) if the label is clear, else double up to ``periods``.
+        Default: always ``periods``.
 
     Returns
     -------
@@ -113,6 +130,12 @@ def lyapunov_exponent(system, omega, x0=None, *, transient=TRANSIENT, periods=PE
     periods = _count("periods", periods, blocks)
     if periods % blocks:
         raise ValueError(f"periods ({periods}) must be a multiple of blocks ({blocks})")
+    if min_periods is None:
+        min_periods = periods
+    min_periods = _count("min_periods", min_periods, blocks)
+    if min_periods % blocks or min_periods > periods:
+        raise ValueError(f"min_periods ({min_periods}) must be a multiple of blocks ({blocks}) "
+                         f"and <= periods ({periods})")
     if not (math.isfinite(zero_tol) and zero_tol >= 0):
         raise ValueError(f"zero_tol must be finite and >= 0, got {zero_tol!r}")
     opts = options or IntegratorOptions()
@@ -124,19 +147,25 @@ def lyapunov_exponent(system, omega, x0=None, *, transient=TRANSIENT, periods=PE
     T = flow0.period
     if transient:
         x, _ = flow0.advance(x, 0.0, transient * T)
-    flow = Flow(system, omega, IntegratorOptions(rtol=opts.rtol, atol=opts.atol,
-                                                 max_step_fraction=opts.max_step_fraction,
-                                                 backend=opts.backend, propagator=False), ncol=1)
+    flow = Flow(system, omega, opts, ncol=1, grid_tangents=True)
     v = np.random.default_rng(seed).standard_normal(n2)
     y = np.concatenate([x, v / np.linalg.norm(v)])
     logs = np.empty(periods)
-    for k in range(periods):
-        y, _ = flow.advance(y, 0.0, T)
-        nv = float(np.linalg.norm(y[n2:]))
-        logs[k] = math.log(nv)
-        y[n2:] /= nv
-    per_block = logs.reshape(blocks, -1).sum(axis=1) / (periods // blocks * T)
-    exponent = float(logs.sum() / (periods * T))
-    stderr = float(np.std(per_block, ddof=1) / math.sqrt(blocks))
-    return LyapunovResult(exponent, stderr, classify(exponent, stderr, zero_tol), periods, blocks,
+    done, target = 0, min_periods
+    while True:
+        while done < target:
+            k = min(RENORM, target - done)
+            y, ys = flow.advance(y, 0.0, k * T, T * np.arange(1, k + 1))
+            norms = np.linalg.norm(ys[:, n2:], axis=1)
+            logs[done:done + k] = np.log(norms / np.concatenate([[1.0], norms[:-1]]))
+            y[n2:] /= norms[-1]
+            done += k
+        per_block = logs[:done].reshape(blocks, -1).sum(axis=1) / (done // blocks * T)
+        exponent = float(logs[:done].sum() / (done * T))
+        stderr = float(np.std(per_block, ddof=1) / math.sqrt(blocks))
+        if done >= periods or _clear(exponent, stderr, zero_tol):
+            break
+        target = min(periods, 2 * done)
+        target -= target % blocks
+    return LyapunovResult(exponent, stderr, classify(exponent, stderr, zero_tol), done, blocks,
                           per_block, y[:n2].copy())

@@ -16,6 +16,14 @@ Hermite test sees ``lam`` leave its region, or sees an extremum of ``lam``
 when extremes are tracked, are integrated by the switching kernel instead, so
 the switching instants and the extremes stay exact.
 
+Tangent columns (the variational equations ``Y' = A_r(t) Y``, for a
+monodromy matrix or a Lyapunov exponent) ride along: inside a region their
+step is ``Y_{k+1} = Phi_r^{(j)} Y_k``, the same propagator without the
+affine part, and the switching steps integrate them with the kernel.  The
+vector field is continuous across the switching surface, so no jump is
+needed.  (A parameter-sensitivity column is not affine-invariant in this way
+and stays on the kernel path.)
+
 Written for numba (jitted in :mod:`hbgear.timedomain.backend`).
 """
 import numpy as np
@@ -24,7 +32,7 @@ from . import _dop853 as _k
 
 
 def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, out_index,
-              y_out, obs, ext, counters):
+              y_out, obs, ext, counters, ncol=0):
     """Advance ``y`` (in place) by ``nsteps`` grid steps from grid index ``k0``.
 
     Parameters
@@ -41,6 +49,8 @@ def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, o
         Step size carried between kernel calls.
     counters : ndarray of int64, shape (4,)
         ``[kernel steps, rejected, events, propagator steps]``.
+    ncol : int
+        Tangent columns carried after the state (plain variational columns).
 
     Returns
     -------
@@ -49,6 +59,7 @@ def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, o
     """
     m = y.shape[0]
     n = I[_k.I_N]
+    n2 = 2 * n
     N = Phi.shape[1]
     oreg = I[_k.I_REG]
     ynew = np.empty(m)
@@ -68,9 +79,9 @@ def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, o
         r = I[oreg]
         M = Phi[r + 1, j]
         cc = c[r + 1, j]
-        for i in range(m):
+        for i in range(n2):
             acc = cc[i]
-            for l in range(m):
+            for l in range(n2):
                 acc += M[i, l] * y[l]
             ynew[i] = acc
         u0 = 0.0
@@ -86,12 +97,19 @@ def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, o
         exits = _k._first_exit(u0, u1, dt * du0, dt * du1, lo, hi, tol, work) >= 0.0
         turns = obs >= 0 and ((y[n + obs] > 0.0) != (ynew[n + obs] > 0.0))
         if exits or turns:
-            status, h = _k.integrate(P, I, y, k * dt, (k + 1) * dt, 0, rtol, atol, hbox[0], hmax,
-                                     no_t, no_y, obs, ext, sw_w, sw_gap, 1000, counters)
+            status, h = _k.integrate(P, I, y, k * dt, (k + 1) * dt, ncol, rtol, atol, hbox[0],
+                                     hmax, no_t, no_y, obs, ext, sw_w, sw_gap, 1000, counters)
             if status != 0:
                 return status
             hbox[0] = h
         else:
+            for col in range(ncol):
+                base = n2 * (col + 1)
+                for i in range(n2):
+                    acc = 0.0
+                    for l in range(n2):
+                        acc += M[i, l] * y[base + l]
+                    ynew[base + i] = acc
             for i in range(m):
                 y[i] = ynew[i]
             if obs >= 0:

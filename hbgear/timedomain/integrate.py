@@ -101,9 +101,15 @@ class Flow:
         model rebuilt at ``p -+ h`` (exact for parameters that enter linearly;
         :func:`hbgear.timedomain.backend.parameter_derivative`) and ``F_p`` is
         formed from them analytically, region by region.
+    grid_tangents : bool
+        Carry plain tangent columns on the grid-propagator path too (when
+        that path applies). The propagators cost about 25 periods of a
+        monodromy to build once per frequency, so this pays for long runs at
+        one frequency (a Lyapunov exponent, a long-period orbit); a single
+        monodromy at each new frequency is cheaper on the kernel.
     """
 
-    def __init__(self, system, omega, options=None, ncol=0, sensitivity=None):
+    def __init__(self, system, omega, options=None, ncol=0, sensitivity=None, grid_tangents=False):
         self.system = system
         self.omega = check_omega(omega)
         self.options = options or IntegratorOptions()
@@ -132,9 +138,16 @@ class Flow:
         self.counters = np.zeros(4, dtype=np.int64)
         self._fresh = True
         kinds = {e.kind for e in system.elements}
-        self._grid_ok = (self.backend == "numba" and self.options.propagator and self.ncol == 0
-                         and self.sw_w.shape[0] == 1 and "cubic" not in kinds)
-        self._grid = None
+        # the grid propagators need a piecewise-linear model with one switching surface; tangent
+        # columns ride along, a parameter-sensitivity column does not (see _propagator)
+        # (a flow built with tangent columns uses the grid only when asked: its state-only
+        # sibling of with_columns(0) then follows it, see grid_tangents)
+        self.grid_tangents = bool(grid_tangents)
+        self._grid_model = (self.backend == "numba" and self.options.propagator
+                            and self.sw_w.shape[0] == 1 and "cubic" not in kinds
+                            and (self.ncol == 0 or self.grid_tangents))
+        self._grid_ok = self._grid_usable(self.ncol)
+        self._gridbox = [None]   # (Phi, c), shared by the flows of with_columns
         self.dt = self.period / GRID_STEPS
 
     @property
@@ -157,9 +170,15 @@ class Flow:
             raise ValueError(f"ncol must be >= 0, got {ncol!r}")
         other.counters = np.zeros(4, dtype=np.int64)
         other._fresh = True
-        other._grid_ok = self._grid_ok and other.ncol == 0
-        other._grid = self._grid if other._grid_ok else None
+        other._grid_ok = other._grid_usable(other.ncol)
         return other
+
+    def _grid_usable(self, ncol):
+        return self._grid_model and (ncol == 0 or (self.grid_tangents and not self._sensitive(ncol)))
+
+    def _sensitive(self, ncol):
+        """Whether ``ncol`` columns reach the parameter-sensitivity column."""
+        return self.sensitivity is not None and ncol >= int(self.I[_dop853.I_SENS])
 
     def at_omega(self, omega):
         """The same flow (options, columns, sensitivity) at another frequency.
@@ -179,7 +198,7 @@ class Flow:
         other.P, other.I = self.P.copy(), self.I.copy()
         other.regions = backend.unpack(other.P, other.I)["reg"]
         other.counters = np.zeros(4, dtype=np.int64)
-        other._fresh, other._grid = True, None
+        other._fresh, other._gridbox = True, [None]
         n = self.n
         if "_fbase" not in self.__dict__:
             Minv = np.linalg.inv(self.system.M)
@@ -253,7 +272,7 @@ class Flow:
         args = (self.P, self.I, y, float(t0), float(t1), self.ncol, opts.rtol, opts.atol, self.h,
                 opts.max_step_fraction * self.period, t_out, y_out, self.obs if track else -1,
                 ext, self.sw_w, self.sw_gap, max_steps, self.counters)
-        if self.sensitivity is not None and self.ncol >= int(self.I[_dop853.I_SENS]):
+        if self._sensitive(self.ncol):
             status, h = self._integrate(*args, True)
         else:
             status, h = self._integrate(*args)
@@ -273,23 +292,24 @@ class Flow:
 
     def _advance_grid(self, y, grid, t_out, y_out, ext):
         prop = backend.propagator()
-        if self._grid is None:
+        if self._gridbox[0] is None:
             saved = self.regions.copy()
             Phi, c, status = prop.build(self.P, self.I, GRID_STEPS, self.dt, PROPAGATOR_RTOL,
                                         PROPAGATOR_RTOL * 1e-2, self.counters)
             self.regions[:] = saved
             if status != STATUS_OK:
                 raise IntegrationError(status, 0.0)
-            self._grid = (np.ascontiguousarray(Phi), np.ascontiguousarray(c))
+            self._gridbox[0] = (np.ascontiguousarray(Phi), np.ascontiguousarray(c))
+        Phi, c = self._gridbox[0]
         k0, nsteps, out_index = grid
         obs = self.obs if ext is not None else -1
         ext = ext if ext is not None else np.array([np.inf, -np.inf])
         hbox = np.array([min(self.h, self.dt)])
         opts = self.options
-        status = prop.propagate(self._grid[0], self._grid[1], y, int(k0), int(nsteps), self.P,
-                                self.I, self.sw_w, self.sw_gap, opts.rtol, opts.atol, self.dt,
-                                hbox, np.ascontiguousarray(out_index), y_out, obs, ext,
-                                self.counters)
+        status = prop.propagate(Phi, c, y, int(k0), int(nsteps), self.P, self.I, self.sw_w,
+                                self.sw_gap, opts.rtol, opts.atol, self.dt, hbox,
+                                np.ascontiguousarray(out_index), y_out, obs, ext, self.counters,
+                                self.ncol)
         if status != STATUS_OK:
             raise IntegrationError(status, float(k0 * self.dt))
         self.h = float(hbox[0])
