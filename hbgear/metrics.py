@@ -164,30 +164,52 @@ def _bracketed_root(c, lo, hi, neg_lo):
     return x
 
 
+def _straddling(c):
+    """Intervals whose cubic may reach 0, and those certainly below it (shapes (M,)).
+
+    On ``s in [0, 1]`` the cubic lies in the convex hull of its Bernstein
+    control points ``y0, y0 + d0/3, y1 - d1/3, y1``, so an interval whose
+    control points are all of one sign has no crossing.
+    """
+    y0 = c[0]
+    y1 = c[0] + c[1] + c[2] + c[3]
+    d1 = c[1] + 2 * c[2] + 3 * c[3]
+    ctrl = np.array([y0, y0 + c[1] / 3, y1 - d1 / 3, y1])
+    lo, hi = ctrl.min(axis=0), ctrl.max(axis=0)
+    return (lo <= 0) & (hi >= 0), hi < 0
+
+
 def _pieces_at(tau, lam, dlam, level):
-    """Monotone pieces, whether their ends are below ``level``, and crossing roots.
+    """Monotone pieces, whether their ends are below ``level``, and crossing roots,
+    of the intervals that may cross ``level`` (:func:`_straddling`); also the total
+    length of the intervals wholly below it.
 
     Interval ends use the samples themselves, so adjacent intervals agree on
     the side of a shared sample even when it sits exactly on ``level``.
     """
     h, c = _hermite(tau, lam, dlam, level)
+    near, below = _straddling(c)
+    below_length = float(np.sum(h[below]))
+    sel = np.flatnonzero(near)
+    h, c = h[sel], c[:, sel]
     idx, sa, sb = _monotone_pieces(c)
     ci = c[:, idx]
-    end = lam[1:][idx] - level
+    end = lam[1:][sel][idx] - level
     neg_a = np.where(sa == 0, ci[0], _cubic(ci, sa)) < 0
     neg_b = np.where(sb == 1, end, _cubic(ci, sb)) < 0
     cross = neg_a != neg_b
     root = np.full(sa.shape, np.nan)
-    root[cross] = _bracketed_root(ci[:, cross], sa[cross], sb[cross], neg_a[cross])
-    return h[idx], idx, sa, sb, neg_a, neg_b, root
+    if np.any(cross):
+        root[cross] = _bracketed_root(ci[:, cross], sa[cross], sb[cross], neg_a[cross])
+    return h[idx], sel[idx], sa, sb, neg_a, neg_b, root, below_length
 
 
 def _time_below(tau, lam, dlam, level):
-    h, _, sa, sb, neg_a, neg_b, root = _pieces_at(tau, lam, dlam, level)
+    h, _, sa, sb, neg_a, neg_b, root, below_length = _pieces_at(tau, lam, dlam, level)
     length = np.where(neg_a & neg_b, sb - sa, 0.0)
     length = np.where(neg_a & ~neg_b, root - sa, length)
     length = np.where(~neg_a & neg_b, sb - root, length)
-    return float(np.sum(h * length))
+    return below_length + float(np.sum(h * length))
 
 
 def crossing_times(tau, lam, dlam, level):
@@ -208,7 +230,7 @@ def crossing_times(tau, lam, dlam, level):
         tangency from below touching ``level`` exactly gives a repeated instant.
     """
     tau, lam, dlam = _samples(tau, lam, dlam)
-    h, idx, _, _, _, _, root = _pieces_at(tau, lam, dlam, _scalar("level", level, None))
+    h, idx, _, _, _, _, root, _ = _pieces_at(tau, lam, dlam, _scalar("level", level, None))
     ok = np.isfinite(root)
     return np.sort(tau[idx[ok]] + h[ok] * root[ok])
 

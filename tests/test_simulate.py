@@ -239,3 +239,25 @@ def test_tangent_columns_on_the_grid_equal_the_switching_kernel(name, omega, kw)
     # the state-only sibling keeps the grid; without grid_tangents a tangent flow stays on the kernel
     assert fast.with_columns(0)._grid_ok
     assert not Flow(system, omega, ncol=n2)._grid_ok
+
+
+@pytest.mark.skipif(not numba_available(), reason="the grid propagators are on the compiled path")
+def test_propagators_are_built_only_for_the_regions_visited():
+    # in permanent contact (the 0/1 orbit near Omega = 1.3, alpha = 0.1) only region +1 is built;
+    # a run that then separates builds region 0 mid-run, with the outputs before and after
+    # the build on the kernel's trajectory (its short back-flank contacts fall inside
+    # switching steps, which the kernel integrates: region -1 is never needed)
+    system = preset("cpnf", alpha=0.1)
+    flow = Flow(system, 1.3)
+    x, _ = flow.advance(static_state(system), 0.0, 50 * flow.period)
+    assert flow._gridbox[0][2].tolist() == [0, 0, 1]
+    system = preset("cpnf", alpha=0.4)
+    fast = Flow(system, 1.62)
+    slow = Flow(system, 1.62, IntegratorOptions(propagator=False, rtol=1e-12, atol=1e-14))
+    T = fast.period
+    times = T * np.arange(0, 80.5, 0.5)
+    x0 = static_state(system)
+    _, a = fast.advance(x0, 0.0, 80 * T, times)
+    _, b = slow.advance(x0, 0.0, 80 * T, times)
+    assert fast._gridbox[0][2].tolist() == [0, 1, 1]
+    assert np.max(np.abs(a - b)) < 1e-8

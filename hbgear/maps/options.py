@@ -17,11 +17,15 @@ from ..shooting import CPNFOptions
 
 OMEGA = "omega"
 METHODS = ("cpnf", "hb")
-DIRECTIONS = ("up", "down")
+DIRECTIONS = ("up", "down", "both")
 MAX_CELLS = 10_000_000    # larger maps need force=True (issue 5: "more than 10^7 cells")
 HB_HARMONICS = 9          # AFT harmonics of the hb rows: the n/I labels of the gear presets
                           # agree with H = 15 on the seed-004 ranges, at half the cost
-LYAPUNOV_PERIODS = 2000   # periods of the QP/C classification (hbgear.shooting.lyapunov)
+LYAPUNOV_PERIODS = 1000   # longest run of the QP/C classification (hbgear.shooting.lyapunov):
+                          # a bounded tangent then reads below its zero band (2e-3 per tau)
+LYAPUNOV_MIN_PERIODS = 200  # shortest run: enough when the label is clear (C or converging P)
+CARRY_TRANSIENT = 100     # periods of transient between consecutive non-periodic cells: the
+                          # state is already on the neighbouring cell's attractor
 
 
 def _default_cpnf():
@@ -44,8 +48,16 @@ class MapOptions:
         Continuation of the ``cpnf`` rows (branch switching at PD on by
         default); its ``shooting`` options serve the cell solves and the
         transient seeds (``transient``, ``pmax``).
-    lyapunov_periods : int
-        Periods of the Lyapunov exponent that labels a cell ``QP`` or ``C``.
+    lyapunov_periods, lyapunov_min_periods : int
+        Longest and shortest run of the Lyapunov exponent that labels a cell
+        ``QP`` or ``C`` (adaptive: :func:`~hbgear.shooting.lyapunov_exponent`).
+    carry_transient : int
+        Transient periods at a cell that follows a non-periodic one (the full
+        ``cpnf.shooting.transient`` after a periodic cell and at a row's start).
+    locate : bool
+        Locate the special points between cells to ``cpnf.locate_tol`` by a
+        short continuation; default: linear interpolation between the cells
+        (:mod:`hbgear.maps.cells`).
     harmonics : int
         AFT harmonics of the ``hb`` rows.
     frc : FRCOptions
@@ -56,6 +68,9 @@ class MapOptions:
 
     cpnf: CPNFOptions = field(default_factory=_default_cpnf)
     lyapunov_periods: int = LYAPUNOV_PERIODS
+    lyapunov_min_periods: int = LYAPUNOV_MIN_PERIODS
+    carry_transient: int = CARRY_TRANSIENT
+    locate: bool = False
     harmonics: int = HB_HARMONICS
     frc: FRCOptions = field(default_factory=_default_frc)
     omega: float | None = None
@@ -65,12 +80,19 @@ class MapOptions:
             raise ValueError(f"cpnf must be a CPNFOptions, got {self.cpnf!r}")
         if not isinstance(self.frc, FRCOptions):
             raise ValueError(f"frc must be an FRCOptions, got {self.frc!r}")
-        for name, low in (("lyapunov_periods", 20), ("harmonics", 1)):
+        for name, low in (("lyapunov_periods", 20), ("lyapunov_min_periods", 20),
+                          ("carry_transient", 0), ("harmonics", 1)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
                 raise ValueError(f"{name} must be an integer >= {low}, got {v!r}")
-        if self.lyapunov_periods % 20:
-            raise ValueError(f"lyapunov_periods must be a multiple of 20, got {self.lyapunov_periods!r}")
+        for name in ("lyapunov_periods", "lyapunov_min_periods"):
+            if getattr(self, name) % 20:
+                raise ValueError(f"{name} must be a multiple of 20, got {getattr(self, name)!r}")
+        if self.lyapunov_min_periods > self.lyapunov_periods:
+            raise ValueError(f"lyapunov_min_periods must be <= lyapunov_periods, got "
+                             f"{self.lyapunov_min_periods!r} > {self.lyapunov_periods!r}")
+        if not isinstance(self.locate, bool):
+            raise ValueError(f"locate must be a bool, got {self.locate!r}")
         if self.omega is not None and not (isinstance(self.omega, (int, float)) and
                                            math.isfinite(self.omega) and self.omega > 0):
             raise ValueError(f"omega must be None or finite and > 0, got {self.omega!r}")

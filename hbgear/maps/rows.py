@@ -4,18 +4,12 @@ A row is an independent task (:func:`compute_row`): a picklable
 :class:`RowTask` in, a dict of arrays out, so any
 :class:`concurrent.futures.Executor` (a process pool, a dask client) runs it.
 
-``cpnf`` rows (seed 000, section 3.4, simplified)
-    The cells are visited in the sweep direction.  A cell on a stable part of
-    an already continued branch (or of its PD-switched children) is solved
-    exactly by shooting (:func:`~hbgear.shooting.periodic_orbit`, the period
-    of the branch, from the branch state interpolated at the cell): its label
-    and metrics are those of the solved orbit.  A cell no stable branch covers
-    is seeded by a transient from the previous cell's state (the attractor a
-    sweep would land on, period detected up to ``pmax``); a periodic seed is
-    solved by shooting and continued (:func:`~hbgear.shooting.continue_orbit`,
-    switching at PD) to the end of the row.  A cell with no periodic attractor
-    is labelled by its largest Lyapunov exponent: ``QP`` or ``C`` (``P`` when
-    the exponent is negative, i.e. periodic above ``pmax`` or unsolved).
+``cpnf`` rows (seed 000, section 3.4)
+    One continuation step per cell along a stable orbit, seeded by transients
+    where it is lost, PD switching, Lyapunov QP/C labels
+    (:mod:`hbgear.maps.cells`).  ``direction="both"`` sweeps the row up and
+    down; where the two sweeps land on different attractors the cell's label
+    is ``"up|down"`` (e.g. ``"0/1|1/1"``) and its metrics are the up sweep's.
 ``hb`` rows (seed 004)
     One frequency response (AFT) over the row; each cell's ``n/I`` label is
     :meth:`~hbgear.frc_result.FRCResult.state_at`.
@@ -28,9 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..frc import frequency_response
-from ..shooting import continue_orbit, lyapunov_exponent, periodic_orbit
-from ..shooting.orbit import NO_PERIOD, ShootingError
-from ..timedomain import IntegrationError, IntegratorOptions, static_state
+from .cells import sweep_row
 from .options import OMEGA
 
 LABEL_WIDTH = 24         # characters of a stored label ("2/1-0", "1*/2", "QP")
@@ -103,114 +95,63 @@ def _record(row, j, orbit):
     row["state"][j] = orbit.x0
 
 
-def _stable_guesses(branches, p):
-    """``(period, x)`` interpolated at ``p`` on every stable segment bracketing ``p``."""
-    out = []
-    for br in branches:
-        ps, st = br.p, br.stable
-        for i in range(ps.size - 1):
-            a, b = ps[i], ps[i + 1]
-            if not (st[i] and st[i + 1]) or not min(a, b) <= p <= max(a, b):
-                continue
-            t = 0.0 if a == b else (p - a) / (b - a)
-            out.append((br.period, br.x[i] + t * (br.x[i + 1] - br.x[i])))
-        if ps.size == 1 and st[0] and ps[0] == p:
-            out.append((br.period, br.x[0]))
-    return out
+def _fill(row, st):
+    """Write the cells and special points of a :class:`~hbgear.maps.cells.RowState` into ``row``."""
+    for j, orbit in st.orbits.items():
+        _record(row, j, orbit)
+    for j, label in st.labels.items():
+        row["label"][j] = label
 
 
-def _on_branches(task, branches, xv, prev, shooting):
-    """The stable orbit at ``xv`` continued from a branch (nearest ``prev``), or None."""
-    guesses = _stable_guesses(branches, xv)
-    if prev is not None:
-        guesses.sort(key=lambda g: float(np.max(np.abs(g[1] - prev))))
-    for period, guess in guesses:
-        orbit = periodic_orbit(task.system(xv), task.omega(xv), period, guess,
-                               options=shooting, throw=False)
-        if orbit.success and orbit.stable:
-            return orbit
-    return None
+def _same_attractor(a, b):
+    """Whether two sweeps' results at a cell are one attractor (orbit invariants agree)."""
+    if a is None or b is None:
+        return a is None and b is None
+    if a.period != b.period or a.label != b.label:
+        return False
+    scale = 1e-6 * (1.0 + abs(a.lam_min) + abs(a.lam_max))
+    return abs(a.lam_min - b.lam_min) <= scale and abs(a.lam_max - b.lam_max) <= scale
 
 
-def _special(br, task):
-    out = []
-    for b in br.all_branches():
-        for sp in b.special_points:
-            out.append((sp.kind, float(sp.p), int(b.period)))
-    return out
-
-
-def _lyapunov(system, omega, start, transient, opts):
-    sh = opts.cpnf.shooting.integrator
-    try:
-        return lyapunov_exponent(system, omega, start, transient=transient,
-                                 periods=opts.lyapunov_periods,
-                                 options=IntegratorOptions(rtol=sh.rtol, atol=sh.atol))
-    except IntegrationError:
-        return None
+def _merge(row, up, down):
+    """Cells of a ``both`` row: the up sweep's, with ``"A|B"`` labels where the down sweep
+    lands on another attractor (``n`` counts the distinct stable periodic orbits)."""
+    _fill(row, up)
+    for j in range(row["label"].size):
+        a, b = up.orbits.get(j), down.orbits.get(j)
+        la = a.label if a is not None else up.labels.get(j, "")
+        lb = b.label if b is not None else down.labels.get(j, "")
+        if _same_attractor(a, b) and la == lb:
+            continue
+        row["label"][j] = f"{la}|{lb}"
+        row["n"][j] = int(a is not None) + int(b is not None)
+        if a is None and b is not None:     # only the down sweep found a periodic orbit
+            _record(row, j, b)
+            row["label"][j] = f"{la}|{lb}"
+            row["n"][j] = 1
 
 
 def cpnf_row(task):
-    """The cells of one ``cpnf`` row; see the module docstring."""
-    opts = task.options
-    shooting = opts.cpnf.shooting
+    """The cells of one ``cpnf`` row (:mod:`hbgear.maps.cells`)."""
     grid = np.asarray(task.xgrid, dtype=float)
-    order = np.arange(grid.size) if task.direction == "up" else np.arange(grid.size)[::-1]
-    end = float(grid[order[-1]])
-    row_system = task.system()
-    row = _empty_row(grid.size, 2 * row_system.ndof)
-    branches, special = [], []
-    counts = dict(continuations=0, failed_continuations=0, transients=0, lyapunov=0)
-    prev = static_state(row_system)
-    for j in order:
-        xv = float(grid[j])
-        system, omega = task.system(xv), task.omega(xv)
-        orbit = _on_branches(task, branches, xv, prev, shooting)
-        if orbit is None:
-            counts["transients"] += 1
-            seed = periodic_orbit(system, omega, None, prev, options=shooting, throw=False)
-            if seed.success and seed.stable:
-                orbit = seed
-                if xv != end:
-                    counts["continuations"] += 1
-                    kw = dict(param=task.xname, period=seed.period, guess=seed.x0,
-                              options=opts.cpnf)
-                    if task.xname != OMEGA:
-                        kw["omega"] = omega
-                    try:
-                        br = continue_orbit(row_system if task.xname == OMEGA else system, xv,
-                                            end, **kw)
-                    except (ValueError, IntegrationError, ShootingError):
-                        # the continuation wandered out of the model's domain (e.g. omega
-                        # < 0 past a fold): the cells it would have covered are seeded
-                        counts["failed_continuations"] += 1
-                    else:
-                        branches.extend(br.all_branches())
-                        special.extend(_special(br, task))
-        if orbit is not None:
-            _record(row, j, orbit)
-            prev = orbit.x0
-            continue
-        counts["lyapunov"] += 1
-        # no period found: the seed ends on the attractor; else (a period, but no stable
-        # orbit solved) start again from the previous cell with a transient
-        settled = seed.status == NO_PERIOD and np.all(np.isfinite(seed.x0))
-        start, transient = (seed.x0, 0) if settled else (prev, shooting.transient)
-        ly = _lyapunov(system, omega, start, transient, opts)
-        if ly is None:     # the integration failed from there: again from the static state
-            ly = _lyapunov(system, omega, static_state(system), shooting.transient, opts)
-        if ly is None:
-            row["label"][j] = FAILED
-        else:
-            row["label"][j] = ly.label
-            prev = ly.state
+    row = _empty_row(grid.size, 2 * task.system().ndof)
+    up, down = np.arange(grid.size), np.arange(grid.size)[::-1]
+    if task.direction == "both":
+        sweeps = [sweep_row(task, up), sweep_row(task, down)]
+        _merge(row, *sweeps)
+    else:
+        sweeps = [sweep_row(task, up if task.direction == "up" else down)]
+        _fill(row, sweeps[0])
     lo, hi = float(grid[0]), float(grid[-1])
-    special = sorted({s for s in special if lo <= s[1] <= hi}, key=lambda s: (s[1], s[0], s[2]))
+    special = {(k, round(p, 12), q, a, b) for st in sweeps for k, p, q, a, b in st.special
+               if lo <= p <= hi}
+    special = sorted(special, key=lambda s: (s[1], s[0], s[2]))
     row["sp_kind"] = np.array([s[0] for s in special], dtype="<U16")
     row["sp_p"] = np.array([s[1] for s in special], dtype=float)
     row["sp_period"] = np.array([s[2] for s in special], dtype=int)
-    for key, v in counts.items():
-        row["n_" + key] = np.array(v)
+    row["sp_bracket"] = np.array([(s[3], s[4]) for s in special], dtype=float).reshape(-1, 2)
+    for key in sweeps[0].counts:
+        row["n_" + key] = np.array(sum(st.counts[key] for st in sweeps))
     return row
 
 

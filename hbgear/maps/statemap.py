@@ -50,9 +50,11 @@ class StateMap:
         The orbit's state ``[q, q']`` at phase 0 (NaN when none).
     special_points : list of list of dict
         Per row, the bifurcation points in the row's range:
-        ``{"kind", x_name: position, "period"}``.
+        ``{"kind", x_name: position, "period"}``, and for ``cpnf`` the
+        ``"bracket"`` of the two cells they lie between.
     counts : dict of ndarray, shape (ny,)
-        Per row work counters (``cpnf``: continuations, transients, lyapunov).
+        Per row work counters (``cpnf``: steps, tracks, switches, transients,
+        lyapunov).
     seconds : ndarray, shape (ny,)
         Wall time of each row (where it was computed).
     """
@@ -114,8 +116,14 @@ def _assemble(xname, xg, yname, yg, method, direction, rows):
     special = []
     for i in range(ny):
         r = rows[i]
-        special.append([{"kind": str(k), xname: float(p), "period": int(q)}
-                        for k, p, q in zip(r["sp_kind"], r["sp_p"], r["sp_period"])])
+        brackets = r.get("sp_bracket")
+        pts = []
+        for m, (k, p, q) in enumerate(zip(r["sp_kind"], r["sp_p"], r["sp_period"])):
+            d = {"kind": str(k), xname: float(p), "period": int(q)}
+            if brackets is not None and len(brackets) > m:
+                d["bracket"] = [float(brackets[m][0]), float(brackets[m][1])]
+            pts.append(d)
+        special.append(pts)
     counts = {}
     for key in rows[0]:
         if key.startswith("n_"):
@@ -175,9 +183,10 @@ def state_map(model, x=("omega", None), y=("alpha", None), *, method="cpnf", dir
         ``grid`` strictly increasing. ``method="hb"`` needs ``x`` = omega.
     method : {"cpnf", "hb"}
         Shooting cell mapping or harmonic balance (:mod:`hbgear.maps.rows`).
-    direction : {"up", "down"}
+    direction : {"up", "down", "both"}
         Sweep direction of the ``cpnf`` rows (which attractor a cell reports
-        where several coexist).
+        where several coexist); ``"both"`` sweeps each row both ways and
+        labels a cell with coexisting attractors ``"up|down"``.
     executor : Executor, optional
         Anything with ``submit(fn, *args) -> future``; a
         ``dask.distributed.Client`` is used through ``client.get_executor()``.

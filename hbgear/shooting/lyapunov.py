@@ -143,13 +143,28 @@ def lyapunov_exponent(system, omega, x0=None, *, transient=TRANSIENT, periods=PE
     x = static_state(system) if x0 is None else np.array(x0, dtype=float)
     if x.shape != (n2,) or not np.all(np.isfinite(x)):
         raise ValueError(f"x0 must be a finite array of shape ({n2},), got {np.shape(x0)}")
-    flow0 = Flow(system, omega, opts)
-    T = flow0.period
-    if transient:
-        x, _ = flow0.advance(x, 0.0, transient * T)
     flow = Flow(system, omega, opts, ncol=1, grid_tangents=True)
+    if transient:
+        flow0 = flow.with_columns(0)    # shares the grid propagators with the tangent flow
+        x, _ = flow0.advance(x, 0.0, transient * flow.period)
+    return estimate_exponent(flow, x, periods=periods, blocks=blocks, zero_tol=zero_tol,
+                             seed=seed, min_periods=min_periods)
+
+
+def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_TOL, seed=0,
+                      min_periods=None):
+    """The exponent from state ``x`` (already on the attractor) on ``flow``.
+
+    ``flow`` is a :class:`~hbgear.timedomain.Flow` with one tangent column
+    (``ncol=1``); the arguments are those of :func:`lyapunov_exponent`, checked
+    there.  Lets a caller reuse the flow (and its grid propagators) of its
+    own transient.
+    """
+    n2 = 2 * flow.n
+    T = flow.period
+    min_periods = periods if min_periods is None else min_periods
     v = np.random.default_rng(seed).standard_normal(n2)
-    y = np.concatenate([x, v / np.linalg.norm(v)])
+    y = np.concatenate([np.asarray(x, dtype=float), v / np.linalg.norm(v)])
     logs = np.empty(periods)
     done, target = 0, min_periods
     while True:

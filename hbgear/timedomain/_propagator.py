@@ -30,9 +30,14 @@ import numpy as np
 
 from . import _dop853 as _k
 
+# Returned by :func:`propagate` when the next step starts in a region whose
+# propagators are not built yet (they are built on first use: an orbit that
+# never hits the back flank never pays for region -1).
+STATUS_NEED_REGION = 100
+
 
 def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, out_index,
-              y_out, obs, ext, counters, ncol=0):
+              y_out, obs, ext, counters, ncol, have, progress):
     """Advance ``y`` (in place) by ``nsteps`` grid steps from grid index ``k0``.
 
     Parameters
@@ -51,6 +56,12 @@ def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, o
         ``[kernel steps, rejected, events, propagator steps]``.
     ncol : int
         Tangent columns carried after the state (plain variational columns).
+    have : ndarray of int64, shape (3,)
+        Which regions' propagators are built.
+    progress : ndarray of int64, shape (1,)
+        On ``STATUS_NEED_REGION``: the steps done (``y`` is the state there,
+        the outputs up to that step are written); build the region of
+        ``I[I_REG]`` and call again for the rest.
 
     Returns
     -------
@@ -77,6 +88,9 @@ def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, o
         k = k0 + step
         j = k % N
         r = I[oreg]
+        if have[r + 1] == 0:
+            progress[0] = step
+            return STATUS_NEED_REGION
         M = Phi[r + 1, j]
         cc = c[r + 1, j]
         for i in range(n2):
@@ -123,39 +137,38 @@ def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, o
     return 0
 
 
-def build(P, I, N, dt, rtol, atol, counters):
-    """``Phi, c`` of :func:`propagate` for the packed system (one switching surface).
+def build(P, I, N, dt, rtol, atol, counters, Phi, c, region):
+    """Fill ``Phi[region + 1], c[region + 1]`` of :func:`propagate` (one switching surface).
 
-    Each region is integrated frozen (no switching surfaces passed to the
-    kernel) with the ``2n`` tangent columns of the identity.
+    The region is integrated frozen (no switching surfaces passed to the
+    kernel) with the ``2n`` tangent columns of the identity, over each of the
+    ``N`` grid steps.  Returns the kernel status.
     """
     n = I[_k.I_N]
     n2 = 2 * n
     m = n2 * (n2 + 1)
     oreg = I[_k.I_REG]
-    Phi = np.zeros((3, N, n2, n2))
-    c = np.zeros((3, N, n2))
     no_w = np.empty((0, n))
     no_gap = np.empty(0)
     no_t = np.empty(0)
     no_y = np.empty((0, m))
     ext = np.empty(2)
     saved = I[oreg]
-    for ri in range(3):
-        I[oreg] = ri - 1
-        h = dt
-        for j in range(N):
-            y = np.zeros(m)
+    ri = region + 1
+    I[oreg] = region
+    h = dt
+    for j in range(N):
+        y = np.zeros(m)
+        for col in range(n2):
+            y[n2 * (col + 1) + col] = 1.0
+        status, h = _k.integrate(P, I, y, j * dt, (j + 1) * dt, n2, rtol, atol, h, dt,
+                                 no_t, no_y, -1, ext, no_w, no_gap, 100000, counters)
+        if status != 0:
+            I[oreg] = saved
+            return status
+        for i in range(n2):
+            c[ri, j, i] = y[i]
             for col in range(n2):
-                y[n2 * (col + 1) + col] = 1.0
-            status, h = _k.integrate(P, I, y, j * dt, (j + 1) * dt, n2, rtol, atol, h, dt,
-                                     no_t, no_y, -1, ext, no_w, no_gap, 100000, counters)
-            if status != 0:
-                I[oreg] = saved
-                return Phi, c, status
-            for i in range(n2):
-                c[ri, j, i] = y[i]
-                for col in range(n2):
-                    Phi[ri, j, i, col] = y[n2 * (col + 1) + i]
+                Phi[ri, j, i, col] = y[n2 * (col + 1) + i]
     I[oreg] = saved
-    return Phi, c, 0
+    return 0

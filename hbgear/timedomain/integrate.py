@@ -293,23 +293,36 @@ class Flow:
     def _advance_grid(self, y, grid, t_out, y_out, ext):
         prop = backend.propagator()
         if self._gridbox[0] is None:
-            saved = self.regions.copy()
-            Phi, c, status = prop.build(self.P, self.I, GRID_STEPS, self.dt, PROPAGATOR_RTOL,
-                                        PROPAGATOR_RTOL * 1e-2, self.counters)
-            self.regions[:] = saved
-            if status != STATUS_OK:
-                raise IntegrationError(status, 0.0)
-            self._gridbox[0] = (np.ascontiguousarray(Phi), np.ascontiguousarray(c))
-        Phi, c = self._gridbox[0]
+            n2 = 2 * self.n
+            self._gridbox[0] = (np.zeros((3, GRID_STEPS, n2, n2)), np.zeros((3, GRID_STEPS, n2)),
+                                np.zeros(3, dtype=np.int64))
+        Phi, c, have = self._gridbox[0]
         k0, nsteps, out_index = grid
         obs = self.obs if ext is not None else -1
         ext = ext if ext is not None else np.array([np.inf, -np.inf])
         hbox = np.array([min(self.h, self.dt)])
         opts = self.options
-        status = prop.propagate(Phi, c, y, int(k0), int(nsteps), self.P, self.I, self.sw_w,
-                                self.sw_gap, opts.rtol, opts.atol, self.dt, hbox,
-                                np.ascontiguousarray(out_index), y_out, obs, ext, self.counters,
-                                self.ncol)
+        out_index = np.ascontiguousarray(out_index)
+        progress = np.zeros(1, dtype=np.int64)
+        base, first = 0, 0   # steps done; outputs before ``first`` are written
+        while True:
+            status = prop.propagate(Phi, c, y, int(k0 + base), int(nsteps - base), self.P,
+                                    self.I, self.sw_w, self.sw_gap, opts.rtol, opts.atol,
+                                    self.dt, hbox, out_index[first:] - base, y_out[first:], obs,
+                                    ext, self.counters, self.ncol, have, progress)
+            if status != prop.STATUS_NEED_REGION:
+                break
+            # the next step starts in a region not built yet: build it, resume from there
+            base += int(progress[0])
+            first = int(np.searchsorted(out_index, base, side="left"))
+            region = int(self.regions[0])
+            saved = self.regions.copy()
+            st = prop.build(self.P, self.I, GRID_STEPS, self.dt, PROPAGATOR_RTOL,
+                            PROPAGATOR_RTOL * 1e-2, self.counters, Phi, c, region)
+            self.regions[:] = saved
+            if st != STATUS_OK:
+                raise IntegrationError(st, float((k0 + base) * self.dt))
+            have[region + 1] = 1
         if status != STATUS_OK:
             raise IntegrationError(status, float(k0 * self.dt))
         self.h = float(hbox[0])

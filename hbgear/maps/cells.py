@@ -1,0 +1,394 @@
+"""Cell-stepping CPNF rows: one continuation step per cell (seed 000, section 3.4).
+
+The cells of a row are visited in the sweep direction.  While a stable
+periodic orbit is being followed (a *track*, period ``P``), the next cell
+costs one continuation step at the cell's parameter value:
+
+1. predict the orbit by extrapolating the last (up to three) cells of the
+   track, quadratically in the parameter;
+2. correct it by quasi-Newton on :math:`G(X) = X - \\Phi_{PT}(X)`
+   (:func:`hbgear.shooting.cpnf._quasi_newton`: the inverse of
+   :math:`G_X = I - M` from the previous cell, good-Broyden updates,
+   state-only integrations), falling back to Newton;
+3. integrate the monodromy once at the converged orbit: the Floquet
+   multipliers, the stability and the inverse Jacobian for the next cell;
+4. the metrics of SPEC 2 from dense samples of the orbit.
+
+The cell's label and metrics are then those of a converged shooting solve,
+exactly as :func:`~hbgear.shooting.periodic_orbit` gives them.
+
+When the orbit turns unstable, the kind of the event is read from the
+multiplier that left the unit circle (``pd`` through -1, ``sn`` through +1,
+``ns`` a complex pair; a corrector that fails past a fold is an ``sn``).  At
+a PD the period-``2P`` orbit is looked for next to the unstable one, along the
+eigenvector of the multiplier below -1.  Otherwise, and when that fails, the
+cell is seeded by a transient from the previous cell's state (the attractor a
+sweep lands on) with period detection up to ``pmax``; a periodic seed starts a
+new track, and a cell with no periodic attractor is labelled by its largest
+Lyapunov exponent (adaptive length, on the grid propagators): ``QP``, ``C``,
+or ``P`` when negative (periodic above ``pmax``).
+
+Special points found between two cells (kind, position, bracket) are placed
+by linear interpolation between the cells: of the critical multiplier's
+modulus for ``pd``, ``sn`` and ``ns``, of ``lam_min`` for ``grazing``
+(a change of the impact state).  With ``MapOptions(locate=True)`` each is
+located instead to ``CPNFOptions.locate_tol`` by a short pseudo-arclength
+continuation over its bracket (:func:`hbgear.shooting.cpnf.trace`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..shooting.cpnf import _quasi_newton, trace
+from ..shooting.bifurcations import detect_special_points
+from ..shooting.lyapunov import estimate_exponent
+from ..shooting.orbit import CONVERGED, LOOSE_PERIOD_RTOL, NewtonOutcome, newton, orbit_result
+from ..shooting.periodmap import OMEGA, ParameterFamily, PeriodMap
+from ..timedomain import Flow, IntegrationError, IntegratorOptions, detect_period, static_state
+
+SWITCH_AMPLITUDES = (0.01, 0.03, 0.1, 0.3)  # of (1 + |X|): starts of the 2P orbit along v at a PD
+PERIOD_SEPARATION = 1e-6    # |X - Phi_P(X)| above this (1 + |X|): a genuine period-2P orbit
+REAL_TOL = 1e-8             # a multiplier with |Im| below this (times |mu|) is real
+STEP_NEWTON_ITER = 5        # Newton fallback of a step: from a close predictor it converges in 2-3;
+                            # more means the orbit is gone, and seeding is cheaper than insisting
+NAN = float("nan")
+
+
+@dataclass
+class Track:
+    """The stable orbit being followed along the row."""
+
+    period: int
+    ps: list
+    xs: list
+    H: np.ndarray            # (I - M)^-1 at the last cell
+    mu: np.ndarray           # its multipliers
+    lam_min: float
+    impact: int
+    pmap: PeriodMap          # the last cell's period map (a template for the next frequency)
+
+    def predict(self, p):
+        """Quadratic (or lower, with fewer cells) extrapolation of the orbit to ``p``."""
+        ps, xs = self.ps[-3:], self.xs[-3:]
+        out = np.zeros_like(xs[-1])
+        for i, (pi, xi) in enumerate(zip(ps, xs)):
+            w = 1.0
+            for k, pk in enumerate(ps):
+                if k != i:
+                    w *= (p - pk) / (pi - pk)
+            out += w * xi
+        return out
+
+    def push(self, p, orbit, pmap):
+        self.ps.append(p), self.xs.append(orbit.x0)
+        del self.ps[:-3], self.xs[:-3]
+        self.H = _inverse_jacobian(orbit.monodromy)
+        self.mu, self.lam_min, self.impact = orbit.multipliers, orbit.lam_min, orbit.impact_state
+        self.pmap = pmap
+
+
+@dataclass
+class RowState:
+    """What one sweep of a row produces."""
+
+    orbits: dict = field(default_factory=dict)      # cell index -> OrbitResult
+    labels: dict = field(default_factory=dict)      # cell index -> "QP" | "C" | "P" | "failed"
+    special: list = field(default_factory=list)     # (kind, p, period, lo, hi)
+    counts: dict = field(default_factory=lambda: dict(steps=0, tracks=0, switches=0,
+                                                      transients=0, lyapunov=0))
+
+
+def _inverse_jacobian(M):
+    try:
+        H = np.linalg.inv(np.eye(M.shape[0]) - M)
+    except np.linalg.LinAlgError:
+        return None
+    return H if np.all(np.isfinite(H)) else None
+
+
+def _norm(v):
+    return float(np.max(np.abs(v)))
+
+
+def _period_map(task, xv, period, integrator, template=None):
+    if task.xname != OMEGA:
+        template = None
+    return PeriodMap(task.system(xv), task.omega(xv), period, integrator, None, template)
+
+
+def _minimal_period(orbit, T):
+    """The smallest ``d`` dividing ``P`` with ``X(d T) = X(0)``, from the orbit's samples."""
+    P = orbit.period
+    if P == 1 or orbit.tau is None:
+        return P
+    x0 = orbit.x0
+    tol = PERIOD_SEPARATION * (1.0 + _norm(x0))
+    for d in range(1, P):
+        if P % d:
+            continue
+        ok = True
+        for k in range(d, P, d):
+            i = int(np.argmin(np.abs(orbit.tau - k * T)))
+            if _norm(orbit.x[i] - x0) > tol:
+                ok = False
+                break
+        if ok:
+            return d
+    return P
+
+
+def _finish(pm, out, shooting):
+    """The OrbitResult of a converged Newton outcome, with its minimal period: an orbit
+    solved at period ``P`` that is periodic with a divisor ``d`` of ``P`` is solved
+    again at period ``d``.  Returns ``(orbit, pmap)``."""
+    orbit = orbit_result(pm.system, pm, out, shooting, samples=pm.period > 1)
+    d = _minimal_period(orbit, pm.span / pm.period)
+    if d < pm.period:
+        pmd = PeriodMap(pm.system, pm.omega, d, shooting.integrator)
+        res = newton(pmd, out.x, shooting.tol, shooting.max_iter)
+        if res.success:
+            return orbit_result(pm.system, pmd, res, shooting), pmd
+    orbit.tau = orbit.x = None       # the samples were only for the period check
+    return orbit, pm
+
+
+def _solve(task, xv, period, guess, shooting):
+    """Newton at ``period`` from ``guess``: ``(orbit, pmap)``, orbit None if it fails."""
+    pm = _period_map(task, xv, period, shooting.integrator)
+    res = newton(pm, guess, shooting.tol, shooting.max_iter)
+    if not res.success:
+        return None, pm
+    return _finish(pm, res, shooting)
+
+
+def _plain_newton(pm, x, tol):
+    """Undamped Newton from a close predictor: ``(x, value, iterations)`` or None as soon as
+    ``|G|`` stops shrinking (no line search: each trial would cost a monodromy)."""
+    v = pm(x, 1)
+    g_old = np.inf
+    for it in range(STEP_NEWTON_ITER + 1):
+        G = x - v.x1
+        g = _norm(G)
+        if g <= tol * (1.0 + _norm(x)):
+            return x, v, it
+        if not np.isfinite(g) or g >= g_old or it == STEP_NEWTON_ITER:
+            return None
+        try:
+            x = x + np.linalg.solve(np.eye(x.size) - v.monodromy, -G)
+        except np.linalg.LinAlgError:
+            return None
+        g_old = g
+        v = pm(x, 1)
+    return None
+
+
+def _step(task, track, xv, shooting):
+    """The track's orbit at ``xv`` (an OrbitResult, stable or not) or None."""
+    pm = _period_map(task, xv, track.period, shooting.integrator, track.pmap)
+    x_pred = track.predict(xv)
+    out = _quasi_newton(pm, x_pred, track.H, shooting.tol) if track.H is not None else None
+    try:
+        if out is not None:
+            x, nit = out
+            v = pm(x, 1)
+            if _norm(x - v.x1) > 10 * shooting.tol * (1.0 + _norm(x)):
+                out = None
+        if out is None:
+            found = _plain_newton(pm, x_pred, shooting.tol)
+            if found is None:
+                return None, pm
+            x, v, nit = found
+        g = _norm(x - v.x1)
+        out = NewtonOutcome(x, v, True, CONVERGED, f"converged by continuation: |G| = {g:.3g}",
+                            nit, g)
+        return _finish(pm, out, shooting)
+    except IntegrationError:
+        return None, pm
+
+
+def _critical(mu_old, mu_new):
+    """``(kind, position fraction)`` of the multiplier that left the unit circle."""
+    mu = np.asarray(mu_new)
+    out = np.abs(mu) > 1.0
+    real = np.abs(mu.imag) <= REAL_TOL * np.abs(mu)
+    if np.any(out & real & (mu.real < 0)):
+        kind = "pd"
+    elif np.any(out & real):
+        kind = "sn"
+    else:
+        kind = "ns"
+    r_new = float(np.max(np.abs(mu)))
+    r_old = float(np.max(np.abs(mu_old))) if np.size(mu_old) else 0.0
+    frac = (1.0 - r_old) / (r_new - r_old) if r_new > r_old else 0.5
+    return kind, min(max(frac, 0.0), 1.0)
+
+
+def _doubled(task, xv, orbit, shooting):
+    """The stable period-2P orbit next to the period-P orbit just past a PD, or None."""
+    M = orbit.monodromy
+    w, V = np.linalg.eig(M)
+    j = int(np.argmin(np.abs(w + 1.0) + (np.abs(w.imag) > REAL_TOL * np.abs(w)) * 1e9))
+    if not (w[j].real < -1.0):
+        return None, None
+    v = V[:, j].real
+    v /= _norm(v)
+    scale = 1.0 + _norm(orbit.x0)
+    for amp in SWITCH_AMPLITUDES:
+        for sign in (1.0, -1.0):
+            found, pm2 = _solve(task, xv, 2 * orbit.period, orbit.x0 + sign * amp * scale * v,
+                                shooting)
+            # (one that fell back onto the period-P orbit comes out with period P, unstable)
+            if found is not None and found.stable and found.period == 2 * orbit.period:
+                return found, pm2
+    return None, None
+
+
+def _seed(task, xv, start, transient, opts):
+    """A transient from ``start``, period detection, and a shooting solve or a Lyapunov label.
+
+    Returns ``((orbit, pmap) or None, label or None, end state)``."""
+    shooting = opts.cpnf.shooting
+    system, omega = task.system(xv), task.omega(xv)
+    integ = shooting.integrator
+    flow = Flow(system, omega, IntegratorOptions(rtol=integ.rtol, atol=integ.atol), ncol=1,
+                grid_tangents=True)
+    f0 = flow.with_columns(0)
+    T = flow.period
+    R = 2 * shooting.pmax
+    try:
+        x, _ = f0.advance(start, 0.0, transient * T) if transient else (np.asarray(start), None)
+        for attempt in range(2):
+            x, section = f0.advance(x, 0.0, R * T, T * np.arange(R + 1))
+            P = detect_period(section[1:], shooting.pmax, shooting.period_rtol) or \
+                detect_period(section[1:], shooting.pmax, LOOSE_PERIOD_RTOL)
+            if P:
+                orbit, pm = _solve(task, xv, P, x, shooting)
+                if orbit is not None and orbit.stable:
+                    return (orbit, pm), None, orbit.x0
+            if attempt:
+                break
+            ly = estimate_exponent(flow, x, periods=opts.lyapunov_periods,
+                                   min_periods=opts.lyapunov_min_periods)
+            x = ly.state
+            if ly.label != "P":   # a negative exponent: converging, look for the period again
+                return None, ly.label, x
+    except IntegrationError:
+        return None, None, None
+    return None, ly.label, x
+
+
+def _grazing(gap, track, xv, orbit, lo, hi):
+    """A grazing point between the last cell and ``orbit`` when the impact state changed."""
+    a, b = track.impact, orbit.impact_state
+    if gap is None or a == b or a < 0 or b < 0:
+        return None
+    level = gap if {a, b} <= {0, 1} else -gap
+    la, lb = track.lam_min, orbit.lam_min
+    frac = (level - la) / (lb - la) if lb != la else 0.5
+    frac = min(max(frac, 0.0), 1.0)
+    p0 = track.ps[-1]
+    return ("grazing", p0 + frac * (xv - p0), orbit.period, lo, hi)
+
+
+def sweep_row(task, order):
+    """One sweep of a ``cpnf`` row over the cells ``order``; returns a :class:`RowState`."""
+    opts = task.options
+    shooting = opts.cpnf.shooting
+    grid = np.asarray(task.xgrid, dtype=float)
+    st = RowState()
+    track = None
+    row_system = task.system()
+    gap = row_system.mesh.b if row_system.mesh is not None else None
+    prev = static_state(row_system)
+    transient = shooting.transient
+    for j in order:
+        xv = float(grid[j])
+        orbit = None
+        if track is not None:
+            st.counts["steps"] += 1
+            p0 = track.ps[-1]
+            lo, hi = min(p0, xv), max(p0, xv)
+            cand, pm = _step(task, track, xv, shooting)
+            if cand is not None and cand.success:
+                g = _grazing(gap, track, xv, cand, lo, hi)
+                if g is not None:
+                    st.special.append(g)
+            if cand is not None and cand.stable:
+                orbit = cand
+                if orbit.period != track.period:    # it became periodic with a divisor
+                    track = Track(orbit.period, [], [], None, None, NAN, -1, pm)
+                track.push(xv, orbit, pm)
+            else:
+                if cand is None:
+                    st.special.append(("sn", 0.5 * (p0 + xv), track.period, lo, hi))
+                else:
+                    kind, frac = _critical(track.mu, cand.multipliers)
+                    st.special.append((kind, p0 + frac * (xv - p0), track.period, lo, hi))
+                    if kind == "pd" and 2 * track.period <= shooting.pmax:
+                        orbit, pm2 = _doubled(task, xv, cand, shooting)
+                        if orbit is not None:
+                            st.counts["switches"] += 1
+                            track = Track(orbit.period, [], [], None, None, NAN, -1, pm2)
+                            track.push(xv, orbit, pm2)
+                if orbit is None:
+                    track = None
+        if orbit is None:
+            st.counts["transients"] += 1
+            found, label, end = _seed(task, xv, prev, transient, opts)
+            if found is None and label is None:   # the integration failed: again from rest
+                found, label, end = _seed(task, xv, static_state(task.system(xv)),
+                                          shooting.transient, opts)
+            if found is not None:
+                orbit, pm = found
+                st.counts["tracks"] += 1
+                track = Track(orbit.period, [], [], None, None, NAN, -1, pm)
+                track.push(xv, orbit, pm)
+            else:
+                st.counts["lyapunov"] += label is not None
+                st.labels[j] = label if label is not None else "failed"
+                if end is not None and np.all(np.isfinite(end)):
+                    prev = end
+                    transient = opts.carry_transient   # already on (or near) an attractor
+                continue
+        st.orbits[j] = orbit
+        prev = orbit.x0
+        transient = shooting.transient
+    if opts.locate:
+        st.special = _locate(task, st, opts)
+    return st
+
+
+def _locate(task, st, opts):
+    """Locate each interpolated special point on a short continuation over its bracket."""
+    out = []
+    shooting = opts.cpnf.shooting
+    grid = np.asarray(task.xgrid, dtype=float)
+    for kind, p, period, lo, hi in st.special:
+        j = int(np.argmin(np.abs(grid - lo)))
+        orbit = st.orbits.get(j)
+        if orbit is None or orbit.period != period:
+            j = int(np.argmin(np.abs(grid - hi)))
+            orbit = st.orbits.get(j)
+        if orbit is None or orbit.period != period:
+            out.append((kind, p, period, lo, hi))
+            continue
+        start = float(grid[j])
+        end = hi if start == lo else lo
+        system = task.system() if task.xname == OMEGA else task.system(start)
+        fam = ParameterFamily(system, task.xname, task.omega(start), period, shooting.integrator)
+        try:
+            br = trace(fam, orbit.x0, start, end, opts.cpnf, detect=detect_special_points)
+        except (ValueError, IntegrationError):
+            out.append((kind, p, period, lo, hi))
+            continue
+        found = [sp for sp in br.special_points if sp.kind == kind and lo <= sp.p <= hi]
+        if found:
+            out.extend((kind, float(sp.p), period, lo, hi) for sp in found)
+        else:
+            out.append((kind, p, period, lo, hi))
+    return out
+
+
+__all__ = ["RowState", "Track", "sweep_row"]
