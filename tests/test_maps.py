@@ -6,7 +6,7 @@ import os
 import numpy as np
 import pytest
 
-from hbgear import FRCOptions, frequency_response, periodic_orbit, preset
+from hbgear import FRCOptions, continue_orbit, frequency_response, periodic_orbit, preset
 from hbgear.continuation import ContinuationOptions
 from hbgear.maps import MapOptions, StateMap, load_map, state_map
 from hbgear.timedomain import Flow, IntegratorOptions
@@ -168,6 +168,53 @@ def test_options_validation():
         MapOptions(lyapunov_periods=30)
     with pytest.raises(ValueError, match="harmonics"):
         MapOptions(harmonics=0)
+    with pytest.raises(ValueError, match="lyapunov_min_periods must be <="):
+        MapOptions(lyapunov_periods=200, lyapunov_min_periods=400)
+    with pytest.raises(ValueError, match="carry_transient"):
+        MapOptions(carry_transient=-1)
+    with pytest.raises(ValueError, match="locate must be a bool"):
+        MapOptions(locate="yes")
+
+
+@pytest.fixture(scope="module")
+def hysteresis_rows():
+    """alpha = 0.1 across the jump: the non-impacting branch swept up, the impacting one down."""
+    grid = ("omega", np.linspace(1.30, 1.60, 13))
+    plain = state_map(preset("cpnf"), grid, ("alpha", [0.1]), direction="both")
+    located = state_map(preset("cpnf"), grid, ("alpha", [0.1]), direction="both",
+                        options=MapOptions(locate=True))
+    return plain, located
+
+
+def test_both_directions_record_coexisting_attractors(hysteresis_rows):
+    sm, _ = hysteresis_rows
+    up = state_map(preset("cpnf"), ("omega", sm.x), ("alpha", [0.1]), direction="up")
+    down = state_map(preset("cpnf"), ("omega", sm.x), ("alpha", [0.1]), direction="down")
+    both = sm.label[0]
+    differ = up.label[0] != down.label[0]
+    assert differ.sum() >= 2                         # the hysteresis band
+    for j in range(sm.x.size):
+        if differ[j]:
+            assert both[j] == f"{up.label[0, j]}|{down.label[0, j]}" and sm.n[0, j] == 2
+        else:
+            assert both[j] == up.label[0, j] and sm.n[0, j] == 1
+    assert set(both[differ]) == {"0/1|1/1"}
+    # each sweep's jump is a fold between two cells, with its bracket
+    folds = [sp for sp in sm.special_points[0] if sp["kind"] == "sn"]
+    assert len(folds) == 2
+    for sp in folds:
+        lo, hi = sp["bracket"]
+        assert lo <= sp["omega"] <= hi and hi - lo == pytest.approx(0.025)
+
+
+def test_located_folds_equal_those_of_a_continuation(hysteresis_rows):
+    _, sm = hysteresis_rows
+    folds = sorted(sp["omega"] for sp in sm.special_points[0] if sp["kind"] == "sn")
+    model = preset("cpnf", alpha=0.1)
+    br = continue_orbit(model, 1.30, 1.60, period=1)
+    ref = sorted(sp.p for sp in br.special_points if sp.kind == "sn")
+    assert len(ref) == 2
+    np.testing.assert_allclose(folds, ref, atol=1e-6)
 
 
 def test_parameter_axis_other_than_omega():

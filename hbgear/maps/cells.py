@@ -37,6 +37,7 @@ continuation over its bracket (:func:`hbgear.shooting.cpnf.trace`).
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -48,9 +49,13 @@ from ..shooting.orbit import CONVERGED, LOOSE_PERIOD_RTOL, NewtonOutcome, newton
 from ..shooting.periodmap import OMEGA, ParameterFamily, PeriodMap
 from ..timedomain import Flow, IntegrationError, IntegratorOptions, detect_period, static_state
 
+LOCATE_MAX_STEPS = 40       # steps of a locating continuation over one cell's bracket
+LOCATE_DS_FRACTION = 0.02   # its largest (scaled arclength) step
 SWITCH_AMPLITUDES = (0.01, 0.03, 0.1, 0.3)  # of (1 + |X|): starts of the 2P orbit along v at a PD
 PERIOD_SEPARATION = 1e-6    # |X - Phi_P(X)| above this (1 + |X|): a genuine period-2P orbit
 REAL_TOL = 1e-8             # a multiplier with |Im| below this (times |mu|) is real
+GRID_PERIOD = 4             # orbits of this period and longer take the grid-propagator monodromy
+SEED_NEWTON_ITER = 10       # Newton from a transient's section point: more means a loose guess
 STEP_NEWTON_ITER = 5        # Newton fallback of a step: from a close predictor it converges in 2-3;
                             # more means the orbit is gone, and seeding is cheaper than insisting
 NAN = float("nan")
@@ -68,6 +73,7 @@ class Track:
     lam_min: float
     impact: int
     pmap: PeriodMap          # the last cell's period map (a template for the next frequency)
+    cell: int = -1           # index of the last cell
 
     def predict(self, p):
         """Quadratic (or lower, with fewer cells) extrapolation of the orbit to ``p``."""
@@ -81,7 +87,8 @@ class Track:
             out += w * xi
         return out
 
-    def push(self, p, orbit, pmap):
+    def push(self, p, orbit, pmap, cell):
+        self.cell = cell
         self.ps.append(p), self.xs.append(orbit.x0)
         del self.ps[:-3], self.xs[:-3]
         self.H = _inverse_jacobian(orbit.monodromy)
@@ -95,7 +102,7 @@ class RowState:
 
     orbits: dict = field(default_factory=dict)      # cell index -> OrbitResult
     labels: dict = field(default_factory=dict)      # cell index -> "QP" | "C" | "P" | "failed"
-    special: list = field(default_factory=list)     # (kind, p, period, lo, hi)
+    special: list = field(default_factory=list)     # (kind, p, period, lo, hi, from cell)
     counts: dict = field(default_factory=lambda: dict(steps=0, tracks=0, switches=0,
                                                       transients=0, lyapunov=0))
 
@@ -113,9 +120,16 @@ def _norm(v):
 
 
 def _period_map(task, xv, period, integrator, template=None):
+    """The period map at cell ``xv``; long periods carry their monodromy on the grid
+    propagators (:class:`~hbgear.shooting.periodmap.PeriodMap`, ``grid_tangents``)."""
     if task.xname != OMEGA:
         template = None
-    return PeriodMap(task.system(xv), task.omega(xv), period, integrator, None, template)
+    if template is not None:
+        return PeriodMap(task.system(xv), task.omega(xv), period, integrator, None, template)
+    grid = period >= GRID_PERIOD
+    if grid:
+        integrator = dataclasses.replace(integrator, propagator=True)
+    return PeriodMap(task.system(xv), task.omega(xv), period, integrator, None, None, grid)
 
 
 def _minimal_period(orbit, T):
@@ -146,7 +160,8 @@ def _finish(pm, out, shooting):
     orbit = orbit_result(pm.system, pm, out, shooting, samples=pm.period > 1)
     d = _minimal_period(orbit, pm.span / pm.period)
     if d < pm.period:
-        pmd = PeriodMap(pm.system, pm.omega, d, shooting.integrator)
+        pmd = PeriodMap(pm.system, pm.omega, d, pm.flow(0).options, None, None,
+                        pm.flow(0).grid_tangents)
         res = newton(pmd, out.x, shooting.tol, shooting.max_iter)
         if res.success:
             return orbit_result(pm.system, pmd, res, shooting), pmd
@@ -157,7 +172,7 @@ def _finish(pm, out, shooting):
 def _solve(task, xv, period, guess, shooting):
     """Newton at ``period`` from ``guess``: ``(orbit, pmap)``, orbit None if it fails."""
     pm = _period_map(task, xv, period, shooting.integrator)
-    res = newton(pm, guess, shooting.tol, shooting.max_iter)
+    res = newton(pm, guess, shooting.tol, min(shooting.max_iter, SEED_NEWTON_ITER))
     if not res.success:
         return None, pm
     return _finish(pm, res, shooting)
@@ -289,7 +304,7 @@ def _grazing(gap, track, xv, orbit, lo, hi):
     frac = (level - la) / (lb - la) if lb != la else 0.5
     frac = min(max(frac, 0.0), 1.0)
     p0 = track.ps[-1]
-    return ("grazing", p0 + frac * (xv - p0), orbit.period, lo, hi)
+    return ("grazing", p0 + frac * (xv - p0), orbit.period, lo, hi, track.cell)
 
 
 def sweep_row(task, order):
@@ -319,19 +334,20 @@ def sweep_row(task, order):
                 orbit = cand
                 if orbit.period != track.period:    # it became periodic with a divisor
                     track = Track(orbit.period, [], [], None, None, NAN, -1, pm)
-                track.push(xv, orbit, pm)
+                track.push(xv, orbit, pm, j)
             else:
                 if cand is None:
-                    st.special.append(("sn", 0.5 * (p0 + xv), track.period, lo, hi))
+                    st.special.append(("sn", 0.5 * (p0 + xv), track.period, lo, hi, track.cell))
                 else:
                     kind, frac = _critical(track.mu, cand.multipliers)
-                    st.special.append((kind, p0 + frac * (xv - p0), track.period, lo, hi))
+                    st.special.append((kind, p0 + frac * (xv - p0), track.period, lo, hi,
+                                       track.cell))
                     if kind == "pd" and 2 * track.period <= shooting.pmax:
                         orbit, pm2 = _doubled(task, xv, cand, shooting)
                         if orbit is not None:
                             st.counts["switches"] += 1
                             track = Track(orbit.period, [], [], None, None, NAN, -1, pm2)
-                            track.push(xv, orbit, pm2)
+                            track.push(xv, orbit, pm2, j)
                 if orbit is None:
                     track = None
         if orbit is None:
@@ -344,7 +360,7 @@ def sweep_row(task, order):
                 orbit, pm = found
                 st.counts["tracks"] += 1
                 track = Track(orbit.period, [], [], None, None, NAN, -1, pm)
-                track.push(xv, orbit, pm)
+                track.push(xv, orbit, pm, j)
             else:
                 st.counts["lyapunov"] += label is not None
                 st.labels[j] = label if label is not None else "failed"
@@ -361,33 +377,34 @@ def sweep_row(task, order):
 
 
 def _locate(task, st, opts):
-    """Locate each interpolated special point on a short continuation over its bracket."""
+    """Locate each interpolated special point by a short pseudo-arclength continuation
+    from the track's last cell across the bracket (at most ``LOCATE_MAX_STEPS`` steps:
+    past a fold the branch turns back and never reaches the far cell)."""
     out = []
     shooting = opts.cpnf.shooting
+    copts = dataclasses.replace(opts.cpnf, max_steps=LOCATE_MAX_STEPS, switch=False,
+                                ds_max=min(opts.cpnf.ds_max, LOCATE_DS_FRACTION))
     grid = np.asarray(task.xgrid, dtype=float)
-    for kind, p, period, lo, hi in st.special:
-        j = int(np.argmin(np.abs(grid - lo)))
-        orbit = st.orbits.get(j)
+    for sp in st.special:
+        kind, p, period, lo, hi, cell = sp
+        orbit = st.orbits.get(cell)
         if orbit is None or orbit.period != period:
-            j = int(np.argmin(np.abs(grid - hi)))
-            orbit = st.orbits.get(j)
-        if orbit is None or orbit.period != period:
-            out.append((kind, p, period, lo, hi))
+            out.append(sp)
             continue
-        start = float(grid[j])
+        start = float(grid[cell])
         end = hi if start == lo else lo
         system = task.system() if task.xname == OMEGA else task.system(start)
         fam = ParameterFamily(system, task.xname, task.omega(start), period, shooting.integrator)
         try:
-            br = trace(fam, orbit.x0, start, end, opts.cpnf, detect=detect_special_points)
+            br = trace(fam, orbit.x0, start, end, copts, detect=detect_special_points)
         except (ValueError, IntegrationError):
-            out.append((kind, p, period, lo, hi))
+            out.append(sp)
             continue
-        found = [sp for sp in br.special_points if sp.kind == kind and lo <= sp.p <= hi]
+        found = [q for q in br.special_points if q.kind == kind and lo <= q.p <= hi]
         if found:
-            out.extend((kind, float(sp.p), period, lo, hi) for sp in found)
+            out.extend((kind, float(q.p), period, lo, hi, cell) for q in found)
         else:
-            out.append((kind, p, period, lo, hi))
+            out.append(sp)
     return out
 
 

@@ -143,7 +143,7 @@ def cpnf_row(task):
         sweeps = [sweep_row(task, up if task.direction == "up" else down)]
         _fill(row, sweeps[0])
     lo, hi = float(grid[0]), float(grid[-1])
-    special = {(k, round(p, 12), q, a, b) for st in sweeps for k, p, q, a, b in st.special
+    special = {(k, round(p, 12), q, a, b) for st in sweeps for k, p, q, a, b, _ in st.special
                if lo <= p <= hi}
     special = sorted(special, key=lambda s: (s[1], s[0], s[2]))
     row["sp_kind"] = np.array([s[0] for s in special], dtype="<U16")

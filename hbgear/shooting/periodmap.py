@@ -74,9 +74,16 @@ class PeriodMap:
     template : PeriodMap, optional
         A map of the same model, period and options at another frequency:
         its flows are re-targeted (:meth:`hbgear.timedomain.Flow.at_omega`).
+    grid_tangents : bool
+        Carry the monodromy's columns on the grid propagators (when
+        ``integrator.propagator`` and the model allow them): they cost a
+        few periods to build at each frequency and then make every period
+        about four times cheaper, which pays for long periods ``P`` and
+        Newton iterations at one frequency.
     """
 
-    def __init__(self, system, omega, period, integrator, param=None, template=None):
+    def __init__(self, system, omega, period, integrator, param=None, template=None,
+                 grid_tangents=False):
         self.system = system
         self.omega = check_omega(omega)
         self.period = int(period)
@@ -86,7 +93,8 @@ class PeriodMap:
         if template is not None:   # same model and options at another Omega: patch, do not pack
             base = template.flow(ncol).at_omega(self.omega)
         else:
-            base = Flow(system, self.omega, integrator, ncol=ncol, sensitivity=param)
+            base = Flow(system, self.omega, integrator, ncol=ncol, sensitivity=param,
+                        grid_tangents=grid_tangents)
         self._flows = {0: base.with_columns(0), self.n2: base.with_columns(self.n2), ncol: base}
         self.span = self.period * 2 * math.pi / self.omega
         self.nfev = 0   # map evaluations (each one integration over P T)
