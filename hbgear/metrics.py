@@ -191,6 +191,9 @@ def _pieces_at(tau, lam, dlam, level):
     near, below = _straddling(c)
     below_length = float(np.sum(h[below]))
     sel = np.flatnonzero(near)
+    if sel.size == 0:
+        e = np.zeros(0)
+        return e, np.zeros(0, dtype=int), e, e, e.astype(bool), e.astype(bool), e, below_length
     h, c = h[sel], c[:, sel]
     idx, sa, sb = _monotone_pieces(c)
     ci = c[:, idx]
@@ -298,9 +301,10 @@ def _peak(tau, y, regime, i):
             continue
         t = tau[k] + span * (j // n) - tau[i]
         scale = max(abs(t[0]), abs(t[-1]))
-        coef = np.polyfit(t / scale, y[k], 2 * w)
+        ts = t / scale
+        coef = np.linalg.solve(np.vander(ts), y[k])   # the interpolating polynomial (2w + 1 points)
         r = np.roots(np.polyder(coef)).real  # any real point is a safe candidate
-        r = r[(r > t[w - 1] / scale) & (r < t[w + 1] / scale)]
+        r = r[(r > ts[w - 1]) & (r < ts[w + 1])]
         return float(max(y[i], *np.polyval(coef, r)))
     return float(y[i])
 

@@ -172,23 +172,31 @@ def _finish(pm, out, shooting):
 def _solve(task, xv, period, guess, shooting):
     """Newton at ``period`` from ``guess``: ``(orbit, pmap)``, orbit None if it fails."""
     pm = _period_map(task, xv, period, shooting.integrator)
-    res = newton(pm, guess, shooting.tol, min(shooting.max_iter, SEED_NEWTON_ITER))
-    if not res.success:
+    try:
+        found = _plain_newton(pm, np.asarray(guess, dtype=float), shooting.tol, SEED_NEWTON_ITER)
+    except IntegrationError:
         return None, pm
-    return _finish(pm, res, shooting)
+    if found is None:
+        return None, pm
+    x, v, nit = found
+    g = _norm(x - v.x1)
+    return _finish(pm, NewtonOutcome(x, v, True, CONVERGED, f"converged: |G| = {g:.3g}", nit, g),
+                   shooting)
 
 
-def _plain_newton(pm, x, tol):
-    """Undamped Newton from a close predictor: ``(x, value, iterations)`` or None as soon as
-    ``|G|`` stops shrinking (no line search: each trial would cost a monodromy)."""
+def _plain_newton(pm, x, tol, max_iter=None):
+    """Undamped Newton from a close guess: ``(x, value, iterations)`` or None as soon as
+    ``|G|`` stops shrinking (no line search: each trial would cost a monodromy, and a
+    guess that needs one is better replaced by a transient)."""
+    max_iter = STEP_NEWTON_ITER if max_iter is None else max_iter
     v = pm(x, 1)
     g_old = np.inf
-    for it in range(STEP_NEWTON_ITER + 1):
+    for it in range(max_iter + 1):
         G = x - v.x1
         g = _norm(G)
         if g <= tol * (1.0 + _norm(x)):
             return x, v, it
-        if not np.isfinite(g) or g >= g_old or it == STEP_NEWTON_ITER:
+        if not np.isfinite(g) or g >= g_old or it == max_iter:
             return None
         try:
             x = x + np.linalg.solve(np.eye(x.size) - v.monodromy, -G)
@@ -260,10 +268,10 @@ def _doubled(task, xv, orbit, shooting):
     return None, None
 
 
-def _seed(task, xv, start, transient, opts):
+def _seed(task, xv, start, transient, opts, tangent=None):
     """A transient from ``start``, period detection, and a shooting solve or a Lyapunov label.
 
-    Returns ``((orbit, pmap) or None, label or None, end state)``."""
+    Returns ``((orbit, pmap) or None, label or None, end state, Lyapunov tangent)``."""
     shooting = opts.cpnf.shooting
     system, omega = task.system(xv), task.omega(xv)
     integ = shooting.integrator
@@ -273,7 +281,16 @@ def _seed(task, xv, start, transient, opts):
     T = flow.period
     R = 2 * shooting.pmax
     try:
-        x, _ = f0.advance(start, 0.0, transient * T) if transient else (np.asarray(start), None)
+        x = np.asarray(start, dtype=float)
+        # the transient in chunks of 2 pmax periods, ending early once a chunk's Poincare
+        # section repeats to the tight tolerance (the attractor is then periodic and reached)
+        done = 0
+        while done < transient:
+            k = min(R, transient - done)
+            x, section = f0.advance(x, 0.0, k * T, T * np.arange(k + 1))
+            done += k
+            if k == R and detect_period(section[1:], shooting.pmax, shooting.period_rtol):
+                break
         for attempt in range(2):
             x, section = f0.advance(x, 0.0, R * T, T * np.arange(R + 1))
             P = detect_period(section[1:], shooting.pmax, shooting.period_rtol) or \
@@ -281,17 +298,17 @@ def _seed(task, xv, start, transient, opts):
             if P:
                 orbit, pm = _solve(task, xv, P, x, shooting)
                 if orbit is not None and orbit.stable:
-                    return (orbit, pm), None, orbit.x0
+                    return (orbit, pm), None, orbit.x0, None
             if attempt:
                 break
             ly = estimate_exponent(flow, x, periods=opts.lyapunov_periods,
-                                   min_periods=opts.lyapunov_min_periods)
+                                   min_periods=opts.lyapunov_min_periods, tangent=tangent)
             x = ly.state
             if ly.label != "P":   # a negative exponent: converging, look for the period again
-                return None, ly.label, x
+                return None, ly.label, x, ly.tangent
     except IntegrationError:
-        return None, None, None
-    return None, ly.label, x
+        return None, None, None, None
+    return None, ly.label, x, ly.tangent
 
 
 def _grazing(gap, track, xv, orbit, lo, hi):
@@ -318,6 +335,7 @@ def sweep_row(task, order):
     gap = row_system.mesh.b if row_system.mesh is not None else None
     prev = static_state(row_system)
     transient = shooting.transient
+    tangent = None     # the last Lyapunov tangent, carried to the next non-periodic cell
     for j in order:
         xv = float(grid[j])
         orbit = None
@@ -352,10 +370,10 @@ def sweep_row(task, order):
                     track = None
         if orbit is None:
             st.counts["transients"] += 1
-            found, label, end = _seed(task, xv, prev, transient, opts)
+            found, label, end, tangent = _seed(task, xv, prev, transient, opts, tangent)
             if found is None and label is None:   # the integration failed: again from rest
-                found, label, end = _seed(task, xv, static_state(task.system(xv)),
-                                          shooting.transient, opts)
+                found, label, end, tangent = _seed(task, xv, static_state(task.system(xv)),
+                                                   shooting.transient, opts)
             if found is not None:
                 orbit, pm = found
                 st.counts["tracks"] += 1
@@ -370,7 +388,7 @@ def sweep_row(task, order):
                 continue
         st.orbits[j] = orbit
         prev = orbit.x0
-        transient = shooting.transient
+        transient, tangent = shooting.transient, None
     if opts.locate:
         st.special = _locate(task, st, opts)
     return st

@@ -57,6 +57,8 @@ class LyapunovResult:
     blocks_exponent : ndarray, shape (blocks,)
     state : ndarray, shape (2n,)
         The state at the end (phase 0).
+    tangent : ndarray, shape (2n,)
+        The normalised tangent vector at the end.
     """
 
     exponent: float
@@ -66,6 +68,7 @@ class LyapunovResult:
     blocks: int
     blocks_exponent: np.ndarray
     state: np.ndarray
+    tangent: np.ndarray | None = None
 
     def to_dict(self):
         return dict(exponent=float(self.exponent), stderr=float(self.stderr), label=self.label,
@@ -152,18 +155,22 @@ def lyapunov_exponent(system, omega, x0=None, *, transient=TRANSIENT, periods=PE
 
 
 def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_TOL, seed=0,
-                      min_periods=None):
+                      min_periods=None, tangent=None):
     """The exponent from state ``x`` (already on the attractor) on ``flow``.
 
     ``flow`` is a :class:`~hbgear.timedomain.Flow` with one tangent column
     (``ncol=1``); the arguments are those of :func:`lyapunov_exponent`, checked
     there.  Lets a caller reuse the flow (and its grid propagators) of its
-    own transient.
+    own transient.  ``tangent`` (shape (2n,), nonzero) starts the tangent
+    vector instead of a random one: the final tangent of a neighbouring
+    parameter value is already aligned with the most expanding direction.
     """
     n2 = 2 * flow.n
     T = flow.period
     min_periods = periods if min_periods is None else min_periods
-    v = np.random.default_rng(seed).standard_normal(n2)
+    v = None if tangent is None else np.asarray(tangent, dtype=float)
+    if v is None or v.shape != (n2,) or not np.all(np.isfinite(v)) or not np.any(v):
+        v = np.random.default_rng(seed).standard_normal(n2)
     y = np.concatenate([np.asarray(x, dtype=float), v / np.linalg.norm(v)])
     logs = np.empty(periods)
     done, target = 0, min_periods
@@ -183,4 +190,4 @@ def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_
         target = min(periods, 2 * done)
         target -= target % blocks
     return LyapunovResult(exponent, stderr, classify(exponent, stderr, zero_tol), done, blocks,
-                          per_block, y[:n2].copy())
+                          per_block, y[:n2].copy(), y[n2:].copy())
