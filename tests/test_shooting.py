@@ -295,7 +295,10 @@ def test_continuation_in_a_model_parameter_matches_direct_solves():
         for i in (0, len(br.p) // 2, len(br.p) - 1):
             direct = periodic_orbit(system.replace(alpha=float(br.p[i])), 1.5, 1, br.x[i])
             assert np.max(np.abs(direct.x0 - br.x[i])) < 1e-8
-            assert np.allclose(direct.multipliers, br.multipliers[i], atol=1e-8)
+            # both integrate the monodromy at JACOBIAN_RTOL = 1e-8: multipliers to ~1e-8
+            # (compared as sets: five pairs share one modulus, so their order is arbitrary)
+            gap = np.abs(direct.multipliers[:, None] - br.multipliers[i][None, :])
+            assert np.max(gap.min(axis=1)) < 5e-8 and np.max(gap.min(axis=0)) < 5e-8
             assert direct.label == br.label[i]
 
 
@@ -460,3 +463,27 @@ def test_cli_errors():
         _cli(["continue", "--preset", "cpnf", "--param", "alpha", "--range", "0.1:0.2"])
     with pytest.raises(ValueError, match="--omega"):
         _cli(["continue", "--preset", "cpnf", "--omega", "1.3:1.2"])
+
+
+def test_hermite_predictor_is_exact_for_polynomials_of_its_degree():
+    from hbgear.shooting.cpnf import _hermite_extrapolation
+    # X(p) = p^5 - 2 p^3 + p (degree 5 = 2 * 3 - 1): three points with tangents give it exactly
+    X = lambda p: np.array([p ** 5 - 2 * p ** 3 + p, 3.0 * p])
+    dX = lambda p: np.array([5 * p ** 4 - 6 * p ** 2 + 1, 3.0])
+    ps = [0.1, 0.17, 0.24]
+    got = _hermite_extrapolation(ps, [X(p) for p in ps], [dX(p) for p in ps], 0.31)
+    np.testing.assert_allclose(got, X(0.31), rtol=1e-12, atol=1e-13)
+    # two points: the cubic Hermite, exact for cubics only
+    got = _hermite_extrapolation(ps[1:], [X(p) for p in ps[1:]], [dX(p) for p in ps[1:]], 0.31)
+    assert np.max(np.abs(got - X(0.31))) > 1e-6
+
+
+def test_loose_jacobian_keeps_the_orbit_and_gives_multipliers_to_its_tolerance():
+    system = preset("cpnf", alpha=0.2)
+    tight = periodic_orbit(system, 1.5, 1, options=ShootingOptions(jacobian_rtol=1e-10))
+    loose = periodic_orbit(system, 1.5, 1, options=ShootingOptions(jacobian_rtol=1e-8))
+    assert np.max(np.abs(tight.x0 - loose.x0)) < 1e-9          # Newton's residual stays exact
+    gap = np.abs(tight.multipliers[:, None] - loose.multipliers[None, :]).min(axis=1)
+    assert np.max(gap) < 5e-8
+    with pytest.raises(ValueError, match="jacobian_rtol"):
+        ShootingOptions(jacobian_rtol=1e-2)

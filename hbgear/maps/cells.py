@@ -119,17 +119,20 @@ def _norm(v):
     return float(np.max(np.abs(v)))
 
 
-def _period_map(task, xv, period, integrator, template=None):
+def _period_map(task, xv, period, shooting, template=None):
     """The period map at cell ``xv``; long periods carry their monodromy on the grid
     propagators (:class:`~hbgear.shooting.periodmap.PeriodMap`, ``grid_tangents``)."""
     if task.xname != OMEGA:
         template = None
     if template is not None:
-        return PeriodMap(task.system(xv), task.omega(xv), period, integrator, None, template)
+        return PeriodMap(task.system(xv), task.omega(xv), period, shooting.integrator, None,
+                         template)
+    integ, jac = shooting.integrator, shooting.jacobian_integrator()
     grid = period >= GRID_PERIOD
     if grid:
-        integrator = dataclasses.replace(integrator, propagator=True)
-    return PeriodMap(task.system(xv), task.omega(xv), period, integrator, None, None, grid)
+        integ = dataclasses.replace(integ, propagator=True)
+        jac = dataclasses.replace(jac, propagator=True)
+    return PeriodMap(task.system(xv), task.omega(xv), period, integ, None, None, grid, jac)
 
 
 def _minimal_period(orbit, T):
@@ -161,7 +164,7 @@ def _finish(pm, out, shooting):
     d = _minimal_period(orbit, pm.span / pm.period)
     if d < pm.period:
         pmd = PeriodMap(pm.system, pm.omega, d, pm.flow(0).options, None, None,
-                        pm.flow(0).grid_tangents)
+                        pm.flow(pm.n2).grid_tangents, pm.flow(pm.n2).options)
         res = newton(pmd, out.x, shooting.tol, shooting.max_iter)
         if res.success:
             return orbit_result(pm.system, pmd, res, shooting), pmd
@@ -171,7 +174,7 @@ def _finish(pm, out, shooting):
 
 def _solve(task, xv, period, guess, shooting):
     """Newton at ``period`` from ``guess``: ``(orbit, pmap)``, orbit None if it fails."""
-    pm = _period_map(task, xv, period, shooting.integrator)
+    pm = _period_map(task, xv, period, shooting)
     try:
         found = _plain_newton(pm, np.asarray(guess, dtype=float), shooting.tol, SEED_NEWTON_ITER)
     except IntegrationError:
@@ -209,23 +212,20 @@ def _plain_newton(pm, x, tol, max_iter=None):
 
 def _step(task, track, xv, shooting):
     """The track's orbit at ``xv`` (an OrbitResult, stable or not) or None."""
-    pm = _period_map(task, xv, track.period, shooting.integrator, track.pmap)
+    pm = _period_map(task, xv, track.period, shooting, track.pmap)
     x_pred = track.predict(xv)
     out = _quasi_newton(pm, x_pred, track.H, shooting.tol) if track.H is not None else None
     try:
         if out is not None:
             x, nit = out
-            v = pm(x, 1)
-            if _norm(x - v.x1) > 10 * shooting.tol * (1.0 + _norm(x)):
-                out = None
+            v = pm(x, 1, state=False)   # the corrector's residual was integrated accurately
         if out is None:
             found = _plain_newton(pm, x_pred, shooting.tol)
             if found is None:
                 return None, pm
             x, v, nit = found
-        g = _norm(x - v.x1)
-        out = NewtonOutcome(x, v, True, CONVERGED, f"converged by continuation: |G| = {g:.3g}",
-                            nit, g)
+        out = NewtonOutcome(x, v, True, CONVERGED, f"converged by continuation in {nit} "
+                            "iterations", nit, float("nan"))
         return _finish(pm, out, shooting)
     except IntegrationError:
         return None, pm
@@ -412,7 +412,8 @@ def _locate(task, st, opts):
         start = float(grid[cell])
         end = hi if start == lo else lo
         system = task.system() if task.xname == OMEGA else task.system(start)
-        fam = ParameterFamily(system, task.xname, task.omega(start), period, shooting.integrator)
+        fam = ParameterFamily(system, task.xname, task.omega(start), period, shooting.integrator,
+                              shooting.jacobian_integrator())
         try:
             br = trace(fam, orbit.x0, start, end, copts, detect=detect_special_points)
         except (ValueError, IntegrationError):

@@ -131,19 +131,20 @@ class Evaluator:
         self._cache = []
         self.nfev = 0
 
-    def _lookup(self, x, p, order):
+    def _lookup(self, x, p, order, state):
         for (xc, pc, oc, v) in reversed(self._cache):
-            if pc == p and oc >= order and np.array_equal(xc, x):
+            if pc == p and oc >= order and (v.exact or not state) and np.array_equal(xc, x):
                 return v
         return None
 
-    def value(self, x, p, order=2):
-        """The :class:`~hbgear.shooting.periodmap.MapValue` at ``(x, p)``."""
+    def value(self, x, p, order=2, state=True):
+        """The :class:`~hbgear.shooting.periodmap.MapValue` at ``(x, p)`` (``state``: see
+        :meth:`~hbgear.shooting.periodmap.PeriodMap.__call__`)."""
         x = np.asarray(x, dtype=float)
         p = float(p)
-        v = self._lookup(x, p, order)
+        v = self._lookup(x, p, order, state)
         if v is None:
-            v = self.family.at(p)(x, order)
+            v = self.family.at(p)(x, order, state)
             self.nfev += 1
             self._cache.append((x.copy(), p, order, v))
             del self._cache[:-CACHE]
@@ -178,7 +179,9 @@ class PointData:
 def point_data(ev, x, p, shooting):
     """Multipliers, stability, extremes and (gears) metrics of the orbit at ``(x, p)``."""
     fam = ev.family
-    v = ev.value(x, p, 1)
+    mesh = fam.at(p).system.mesh
+    # the metrics integrate the orbit again, so the extremes of a looser tangent run will do
+    v = ev.value(x, p, 1, state=not (mesh is not None and shooting.metrics))
     mu = floquet(v.monodromy)
     d = PointData(mu, is_stable(mu, shooting.stability_tol), v.lam_min, v.lam_max)
     system = fam.at(p).system

@@ -11,8 +11,8 @@ orbits solve :math:`G(X_0, p) = X_0 - \\Phi_{PT}(X_0; p) = 0`, with
 
     .. math:: X_{k+1}^{(0)} = X_k - G_X^{-1} G_p\\, \\Delta p
 
-    (plus, from the second step on, the second-order term from the change of
-    the tangent over the last step), then a quasi-Newton corrector at fixed
+    (from the second step on, the Hermite extrapolation of the last three
+    points and their tangents), then a quasi-Newton corrector at fixed
     :math:`p_{k+1}`: the inverse of :math:`G_X` at the last point with good
     Broyden updates, state-only integrations (full Newton if it stalls). The
     monodromy and the sensitivity are integrated once per point, at the
@@ -50,6 +50,7 @@ GROW, SHRINK = 2.0, 0.5  # step factor limits
 END_TOL = 1e-9           # a step ending this close (relative) to p_end ends there: no sliver step
 KINDS = ("sn", "pd", "ns", "grazing")
 DEFAULT_DS = 0.01        # first step
+PREDICTOR_POINTS = 3     # points (with their tangents) of the natural predictor: quintic Hermite
 STATUS = {_cont.STOP_END_OF_RANGE: _cont.END_OF_RANGE, _cont.STOP_STEP_TOO_SMALL: _cont.STEP_TOO_SMALL,
           _cont.STOP_MAX_STEPS: _cont.MAX_STEPS}   # the stops of the natural method
 
@@ -157,6 +158,22 @@ def _quasi_newton(pm, x, H, tol):
     return None
 
 
+def _hermite_extrapolation(ps, xs, ts, p):
+    """The Hermite polynomial through the states ``xs`` and tangents ``ts = dX/dp`` at the
+    parameters ``ps`` (m points: degree 2m - 1), evaluated at ``p``.  Its weights solve the
+    confluent Vandermonde system in ``(p - ps[-1]) / h``; the error is O(h^(2m))."""
+    m = len(ps)
+    h = ps[-1] - ps[-2]
+    z = (np.asarray(ps, dtype=float) - ps[-1]) / h
+    k = np.arange(2 * m)
+    V = np.zeros((2 * m, 2 * m))
+    V[:m] = z[:, None] ** k                                   # values
+    V[m:] = k * np.where(k > 0, z[:, None] ** np.maximum(k - 1, 0), 0.0)   # derivatives
+    e = ((p - ps[-1]) / h) ** k
+    w = np.linalg.solve(V.T, e)
+    return sum(w[i] * xs[i] for i in range(m)) + h * sum(w[m + i] * ts[i] for i in range(m))
+
+
 def _natural(ev, x0, p0, p_end, opts):
     """Natural-parameter CPNF: tangent predictor, quasi-Newton corrector, adaptive step.
     Returns ``(xs, ps, nits, stop_reason, message)``."""
@@ -172,7 +189,7 @@ def _natural(ev, x0, p0, p_end, opts):
             return xs, ps, nits, _cont.STOP_MAX_STEPS, f"{steps} steps, last p={ps[-1]:.6g}"
         x, p = xs[-1], ps[-1]
         if len(tangents) < len(xs):
-            v = ev.value(x, p, 2)
+            v = ev.value(x, p, 2, state=False)    # the corrector converged on x already
             try:
                 H = np.linalg.inv(np.eye(n2) - v.monodromy)
             except np.linalg.LinAlgError:
@@ -184,8 +201,9 @@ def _natural(ev, x0, p0, p_end, opts):
         p_new = p_end if last else p + sgn * dp
         step = p_new - p
         x_pred = x + tangent * step
-        if len(xs) > 1:   # second order: the change of the tangent over the last step
-            x_pred += 0.5 * (tangent - tangents[-2]) / (p - ps[-2]) * step ** 2
+        if len(xs) > 1:   # the Hermite polynomial through the last (up to) three points and tangents
+            q = min(len(xs), PREDICTOR_POINTS)
+            x_pred = _hermite_extrapolation(ps[-q:], xs[-q:], tangents[-q:], p_new)
         out = _quasi_newton(ev.family.at(p_new), x_pred, H, sh.tol)
         nit = None
         if out is not None:
@@ -274,7 +292,8 @@ def continue_orbit(system, start, end, *, param=OMEGA, omega=None, period=1, gue
     if param == OMEGA and (start <= 0 or end <= 0):
         raise ValueError(f"omega range must be > 0, got {start!r} to {end!r}")
     family = ParameterFamily(system, param, omega if param != OMEGA else start,
-                             period or 1, opts.shooting.integrator)
+                             period or 1, opts.shooting.integrator,
+                             opts.shooting.jacobian_integrator())
     first = periodic_orbit(family.system_at(start), family.omega_at(start), period, guess,
                            options=opts.shooting, throw=False)
     if not first.success:

@@ -16,6 +16,7 @@ circle (to ``stability_tol``).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -40,7 +41,10 @@ PERIOD_RTOL = 1e-6       # repetition tolerance of the Poincare section
 LOOSE_PERIOD_RTOL = 1e-3  # second try: a section still converging but clearly periodic
 SAMPLES_PER_PERIOD = 256  # dense samples of the orbit for the metrics
 SHOOTING_RTOL = 1e-10    # integrator tolerances of the shooting (the kernel path: the grid
-SHOOTING_ATOL = 1e-12    # propagators carry no tangent columns)
+SHOOTING_ATOL = 1e-12    # propagators cost a build at every new frequency)
+JACOBIAN_RTOL = 1e-8     # tolerance of the monodromy and sensitivity integrations: multipliers
+                         # to ~1e-8 (BENCHMARKS.md), 100x inside the stability tolerance, at
+                         # 0.6x the steps of 1e-10; the map itself keeps SHOOTING_RTOL
 
 # status codes: >= 0 is success
 CONVERGED = 0
@@ -89,6 +93,11 @@ class ShootingOptions:
         An orbit is stable when :math:`\\max |\\mu| \\le 1 + stability\\_tol`.
     metrics : bool
         Compute NMDC, BMDC and DLC (gear models) from dense samples.
+    jacobian_rtol : float
+        Relative tolerance of the integrations that carry the monodromy and
+        the sensitivity (never tighter than ``integrator.rtol``; ``atol``
+        scales with it).  Newton's residual and the orbit itself are always
+        integrated at ``integrator``'s tolerance.
     """
 
     tol: float = NEWTON_TOL
@@ -100,9 +109,10 @@ class ShootingOptions:
     samples_per_period: int = SAMPLES_PER_PERIOD
     stability_tol: float = STABILITY_TOL
     metrics: bool = True
+    jacobian_rtol: float = JACOBIAN_RTOL
 
     def __post_init__(self):
-        for name in ("tol", "period_rtol", "stability_tol"):
+        for name in ("tol", "period_rtol", "stability_tol", "jacobian_rtol"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise ValueError(f"{name} must be finite and > 0, got {v!r}")
@@ -114,6 +124,16 @@ class ShootingOptions:
             raise ValueError(f"integrator must be an IntegratorOptions, got {self.integrator!r}")
         if not isinstance(self.metrics, bool):
             raise ValueError(f"metrics must be a bool, got {self.metrics!r}")
+        if self.jacobian_rtol > 1e-4:
+            raise ValueError(f"jacobian_rtol must be <= 1e-4, got {self.jacobian_rtol!r}")
+
+    def jacobian_integrator(self):
+        """The :class:`IntegratorOptions` of the tangent integrations."""
+        i = self.integrator
+        if self.jacobian_rtol <= i.rtol:
+            return i
+        f = self.jacobian_rtol / i.rtol
+        return dataclasses.replace(i, rtol=self.jacobian_rtol, atol=i.atol * f)
 
 
 @dataclass
@@ -399,7 +419,7 @@ def periodic_orbit(system, omega, period=None, guess=None, *, options=None, thro
             return res
     else:
         P = _check_period(period)
-    pmap = PeriodMap(system, omega, P, opts.integrator)
+    pmap = PeriodMap(system, omega, P, opts.integrator, jacobian=opts.jacobian_integrator())
     out = newton(pmap, x, opts.tol, opts.max_iter)
     res = orbit_result(system, pmap, out, opts, samples)
     if not res.success and throw:

@@ -49,6 +49,9 @@ class MapValue:
         :math:`d\\Phi/dp` at fixed :math:`X_0`.
     lam_min, lam_max : float
         Extremes of the observed coordinate (``lam`` for a gear) over ``[0, PT]``.
+    exact : bool
+        Whether ``x1`` and the extremes have the state integrator's accuracy
+        (False: they come from the looser tangent run).
     """
 
     x1: np.ndarray
@@ -56,6 +59,7 @@ class MapValue:
     dphi_dp: np.ndarray | None
     lam_min: float
     lam_max: float
+    exact: bool = True
 
 
 class PeriodMap:
@@ -80,10 +84,16 @@ class PeriodMap:
         few periods to build at each frequency and then make every period
         about four times cheaper, which pays for long periods ``P`` and
         Newton iterations at one frequency.
+    jacobian : IntegratorOptions, optional
+        Tolerances of the integrations that carry the tangent columns (the
+        monodromy and the sensitivity), when looser than ``integrator``
+        (:attr:`hbgear.shooting.ShootingOptions.jacobian_rtol`): the map
+        ``Phi`` itself is then integrated separately at ``integrator``'s
+        accuracy, unless the caller only wants the derivatives.
     """
 
     def __init__(self, system, omega, period, integrator, param=None, template=None,
-                 grid_tangents=False):
+                 grid_tangents=False, jacobian=None):
         self.system = system
         self.omega = check_omega(omega)
         self.period = int(period)
@@ -92,10 +102,16 @@ class PeriodMap:
         self.param = param
         if template is not None:   # same model and options at another Omega: patch, do not pack
             base = template.flow(ncol).at_omega(self.omega)
+            state = template.flow(0)
+            state = base.with_columns(0) if state.options == base.options else state.at_omega(self.omega)
         else:
-            base = Flow(system, self.omega, integrator, ncol=ncol, sensitivity=param,
+            jac = integrator if jacobian is None else jacobian
+            base = Flow(system, self.omega, jac, ncol=ncol, sensitivity=param,
                         grid_tangents=grid_tangents)
-        self._flows = {0: base.with_columns(0), self.n2: base.with_columns(self.n2), ncol: base}
+            state = base.with_columns(0) if jac == integrator else Flow(system, self.omega,
+                                                                         integrator)
+        self.split = state.options != base.options   # the state is integrated on its own
+        self._flows = {0: state, self.n2: base.with_columns(self.n2), ncol: base}
         self.span = self.period * 2 * math.pi / self.omega
         self.nfev = 0   # map evaluations (each one integration over P T)
 
@@ -103,7 +119,7 @@ class PeriodMap:
         """The flow with ``ncol`` tangent columns (0, 2n, or 2n + 1 with a sensitivity)."""
         return self._flows[ncol]
 
-    def __call__(self, x0, order=1):
+    def __call__(self, x0, order=1, state=True):
         """Evaluate the map at ``x0``.
 
         Parameters
@@ -111,6 +127,11 @@ class PeriodMap:
         x0 : array_like, shape (2n,)
         order : {0, 1, 2}
             0: the state only; 1: with the monodromy; 2: also ``dPhi/dp``.
+        state : bool
+            With ``order >= 1`` and a looser ``jacobian`` tolerance, also
+            integrate ``Phi(x0)`` (and the extremes) at the state's accuracy;
+            ``False`` takes them from the tangent run (``MapValue.exact`` is
+            then False).
 
         Raises
         ------
@@ -132,12 +153,19 @@ class PeriodMap:
         self.nfev += 1
         x1 = y1[:n2].copy()
         M = y1[n2:n2 * (n2 + 1)].reshape(n2, n2).T.copy() if ncol else None
+        exact = not (ncol and self.split)
+        if ncol and self.split and state:
+            sflow = self._flows[0]
+            sflow.reset(x0)
+            ext = np.array([np.inf, -np.inf])
+            x1, _ = sflow.advance(x0, 0.0, self.span, extremes=ext)
+            exact = True
         dp = None
         if order == 2:
             dp = y1[n2 * (n2 + 1):].copy()
             if self.param == OMEGA:
                 dp -= flow.field(self.span, x1) * (self.span / self.omega)
-        return MapValue(x1, M, dp, float(ext[0]), float(ext[1]))
+        return MapValue(x1, M, dp, float(ext[0]), float(ext[1]), exact)
 
 
 class ParameterFamily:
@@ -153,9 +181,11 @@ class ParameterFamily:
         The fixed excitation frequency when ``param`` is not ``"omega"``.
     period : int
     integrator : IntegratorOptions
+    jacobian : IntegratorOptions, optional
+        Tolerances of the tangent integrations (:class:`PeriodMap`).
     """
 
-    def __init__(self, system, param, omega, period, integrator):
+    def __init__(self, system, param, omega, period, integrator, jacobian=None):
         if param != OMEGA:
             if system.params is None or not hasattr(system.params, param):
                 known = sorted(vars(system.params)) if system.params is not None else []
@@ -167,6 +197,7 @@ class ParameterFamily:
         self.system, self.param, self.omega = system, param, omega
         self.period = int(period)
         self.integrator = integrator
+        self.jacobian = jacobian
         self._maps = OrderedDict()
 
     def system_at(self, p):
@@ -194,7 +225,7 @@ class ParameterFamily:
                 template = next((m for (_, per), m in reversed(self._maps.items()) if per == period),
                                 None)
             pm = PeriodMap(self.system_at(p), self.omega_at(p), period, self.integrator, self.param,
-                           template)
+                           template, jacobian=self.jacobian)
             self._maps[key] = pm
             while len(self._maps) > FLOW_CACHE:
                 self._maps.popitem(last=False)
@@ -204,4 +235,5 @@ class ParameterFamily:
 
     def with_period(self, period):
         """The same family for another period ``P`` (shares nothing)."""
-        return ParameterFamily(self.system, self.param, self.omega, period, self.integrator)
+        return ParameterFamily(self.system, self.param, self.omega, period, self.integrator,
+                               self.jacobian)

@@ -309,9 +309,10 @@ def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens=False):
     full_rhs(t + h, ynew, K[N_STAGES], P, I, ncol, sens)
 
 
-def error_norm(y, ynew, K, h, rtol, atol, work):
-    """scipy's DOP853 error norm of the last step; ``work`` is scratch, shape (2, m)."""
-    m = y.shape[0]
+def error_norm(y, ynew, K, h, rtol, atol, work, m):
+    """scipy's DOP853 error norm of the last step over the first ``m`` components (the
+    state: tangent columns follow the state's steps, see :func:`integrate`); ``work``
+    is scratch, shape (2, >= m)."""
     for i in range(m):
         work[0, i] = 0.0
         work[1, i] = 0.0
@@ -588,7 +589,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
     tmp = np.empty(m)
     f = np.empty(m)
     work = np.empty(4)
-    ework = np.empty((2, m))
+    ework = np.empty((2, 2 * n))
     th = np.empty(1)
     t = t0
     iout = 0
@@ -620,7 +621,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             if last:
                 h = t1 - t
             rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens)
-            err = error_norm(y, ynew, K, h, rtol, atol, ework)
+            err = error_norm(y, ynew, K, h, rtol, atol, ework, 2 * n)
             if not math.isfinite(err):
                 return STATUS_NONFINITE, h
             if err < 1.0:
