@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..shooting.cpnf import _quasi_newton, trace
+from ..shooting.cpnf import _hermite_extrapolation, _quasi_newton, trace
 from ..shooting.bifurcations import detect_special_points
 from ..shooting.lyapunov import estimate_exponent
 from ..shooting.orbit import CONVERGED, LOOSE_PERIOD_RTOL, NewtonOutcome, newton, orbit_result
@@ -75,22 +75,34 @@ class Track:
     pmap: PeriodMap          # the last cell's period map (a template for the next frequency)
     cell: int = -1           # index of the last cell
 
+    ts: list = field(default_factory=list)   # tangents dX/dp of the cells (None where unknown)
+
     def predict(self, p):
-        """Quadratic (or lower, with fewer cells) extrapolation of the orbit to ``p``."""
+        """The orbit at ``p`` extrapolated from the last (up to three) cells: the Hermite
+        polynomial of their states and tangents (:func:`hbgear.shooting.cpnf._hermite_extrapolation`)
+        where the tangents are known, else the Lagrange polynomial of the states."""
+        k = 0
+        while k < len(self.ts) and self.ts[-1 - k] is not None:
+            k += 1
+        if k >= 1 and len(self.ps) >= 2:
+            k = max(min(k, len(self.ps)), 2) if k >= 2 else 1
+            if k >= 2:
+                return _hermite_extrapolation(self.ps[-k:], self.xs[-k:], self.ts[-k:], p)
+            return self.xs[-1] + (p - self.ps[-1]) * self.ts[-1]
         ps, xs = self.ps[-3:], self.xs[-3:]
         out = np.zeros_like(xs[-1])
         for i, (pi, xi) in enumerate(zip(ps, xs)):
             w = 1.0
-            for k, pk in enumerate(ps):
-                if k != i:
-                    w *= (p - pk) / (pi - pk)
+            for j, pj in enumerate(ps):
+                if j != i:
+                    w *= (p - pj) / (pi - pj)
             out += w * xi
         return out
 
-    def push(self, p, orbit, pmap, cell):
+    def push(self, p, orbit, pmap, cell, tangent=None):
         self.cell = cell
-        self.ps.append(p), self.xs.append(orbit.x0)
-        del self.ps[:-3], self.xs[:-3]
+        self.ps.append(p), self.xs.append(orbit.x0), self.ts.append(tangent)
+        del self.ps[:-3], self.xs[:-3], self.ts[:-3]
         self.H = _inverse_jacobian(orbit.monodromy)
         self.mu, self.lam_min, self.impact = orbit.multipliers, orbit.lam_min, orbit.impact_state
         self.pmap = pmap
@@ -119,20 +131,21 @@ def _norm(v):
     return float(np.max(np.abs(v)))
 
 
-def _period_map(task, xv, period, shooting, template=None):
+def _period_map(task, xv, period, shooting, template=None, sensitivity=False):
     """The period map at cell ``xv``; long periods carry their monodromy on the grid
     propagators (:class:`~hbgear.shooting.periodmap.PeriodMap`, ``grid_tangents``)."""
     if task.xname != OMEGA:
         template = None
     if template is not None:
-        return PeriodMap(task.system(xv), task.omega(xv), period, shooting.integrator, None,
-                         template)
+        return PeriodMap(task.system(xv), task.omega(xv), period, shooting.integrator,
+                         template.param, template)
     integ, jac = shooting.integrator, shooting.jacobian_integrator()
     grid = period >= GRID_PERIOD
     if grid:
         integ = dataclasses.replace(integ, propagator=True)
         jac = dataclasses.replace(jac, propagator=True)
-    return PeriodMap(task.system(xv), task.omega(xv), period, integ, None, None, grid, jac)
+    return PeriodMap(task.system(xv), task.omega(xv), period, integ,
+                     task.xname if sensitivity else None, None, grid, jac)
 
 
 def _minimal_period(orbit, T):
@@ -211,24 +224,31 @@ def _plain_newton(pm, x, tol, max_iter=None):
 
 
 def _step(task, track, xv, shooting):
-    """The track's orbit at ``xv`` (an OrbitResult, stable or not) or None."""
-    pm = _period_map(task, xv, track.period, shooting, track.pmap)
+    """The track's orbit at ``xv``: ``(OrbitResult or None, pmap, tangent dX/dp or None)``."""
+    template = track.pmap if track.pmap is not None and track.pmap.param == task.xname else None
+    pm = _period_map(task, xv, track.period, shooting, template, sensitivity=True)
     x_pred = track.predict(xv)
     out = _quasi_newton(pm, x_pred, track.H, shooting.tol) if track.H is not None else None
     try:
         if out is not None:
             x, nit = out
-            v = pm(x, 1, state=False)   # the corrector's residual was integrated accurately
+            # the corrector's residual was integrated accurately; the tangent run gives M, dPhi/dp
+            v = pm(x, 2, state=False)
         if out is None:
             found = _plain_newton(pm, x_pred, shooting.tol)
             if found is None:
-                return None, pm
+                return None, pm, None
             x, v, nit = found
-        out = NewtonOutcome(x, v, True, CONVERGED, f"converged by continuation in {nit} "
+        res = NewtonOutcome(x, v, True, CONVERGED, f"converged by continuation in {nit} "
                             "iterations", nit, float("nan"))
-        return _finish(pm, out, shooting)
+        orbit, pm2 = _finish(pm, res, shooting)
     except IntegrationError:
-        return None, pm
+        return None, pm, None
+    tangent = None
+    if pm2 is pm and v.dphi_dp is not None:
+        H = _inverse_jacobian(v.monodromy)
+        tangent = H @ v.dphi_dp if H is not None else None
+    return orbit, pm2, tangent
 
 
 def _critical(mu_old, mu_new):
@@ -343,7 +363,7 @@ def sweep_row(task, order):
             st.counts["steps"] += 1
             p0 = track.ps[-1]
             lo, hi = min(p0, xv), max(p0, xv)
-            cand, pm = _step(task, track, xv, shooting)
+            cand, pm, tangent_x = _step(task, track, xv, shooting)
             if cand is not None and cand.success:
                 g = _grazing(gap, track, xv, cand, lo, hi)
                 if g is not None:
@@ -352,7 +372,7 @@ def sweep_row(task, order):
                 orbit = cand
                 if orbit.period != track.period:    # it became periodic with a divisor
                     track = Track(orbit.period, [], [], None, None, NAN, -1, pm)
-                track.push(xv, orbit, pm, j)
+                track.push(xv, orbit, pm, j, tangent_x)
             else:
                 if cand is None:
                     st.special.append(("sn", 0.5 * (p0 + xv), track.period, lo, hi, track.cell))
