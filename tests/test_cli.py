@@ -97,8 +97,23 @@ def test_module_entry_point_and_demo(tmp_path):
                          capture_output=True, text=True, check=True)
     assert out.stdout.startswith("hbgear ")
     png = tmp_path / "demo.png"
-    out = subprocess.run([sys.executable, "-m", "hbgear", "demo", "--points", "3", "--out", str(png),
-                          "--json"], env=env, capture_output=True, text=True, check=True, cwd=tmp_path)
+    out = subprocess.run([sys.executable, "-m", "hbgear", "demo", "--points", "3", "--workers",
+                          "1", "--out", str(png), "--json"], env=env, capture_output=True,
+                         text=True, check=True, cwd=tmp_path)
     summary = json.loads(out.stdout)
     assert summary["figure"] == str(png) and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert set(summary["runs"]) == {"up", "down"}
+    assert summary["cells"] == 9 and sum(summary["labels"].values()) == 9
+    # the corner cells of seed 000's plane: non-impacting at low Omega and alpha
+    assert summary["max"]["dlc"]["value"] > 1.0
+
+
+@pytest.mark.slow
+def test_demo_without_numba_falls_back_to_an_announced_diagram(tmp_path):
+    env = dict(os.environ, PYTHONPATH=ROOT, HBGEAR_NO_NUMBA="1")
+    png = tmp_path / "demo.png"
+    out = subprocess.run([sys.executable, "-m", "hbgear", "demo", "--points", "2", "--out",
+                          str(png), "--json"], env=env, capture_output=True, text=True,
+                         check=True, cwd=tmp_path)
+    summary = json.loads(out.stdout)
+    assert summary["fallback"] and summary["points"] == 2 and png.exists()
+    assert "numba is not installed" in out.stderr
