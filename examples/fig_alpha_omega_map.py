@@ -20,9 +20,9 @@ grazing in the 1/1 regions, BMDC ~0.38 in the 2/1 regions, DLC ~2.8 in the
 
     python examples/fig_alpha_omega_map.py [--points N | --full] [--workers 2] [--out DIR]
 
-The default 21 x 21 takes a minute or two on 2 cores; ``--full`` is the
-seed's 501 x 501 (hours on 2 cores: use a cluster through ``hbgear map
---scheduler``).
+The default 101 x 101 takes one to two minutes on 2 cores; ``--full`` is the
+seed's 501 x 501 (BENCHMARKS.md gives the time on 2 cores; a cluster runs it
+through ``hbgear map --scheduler``).
 """
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ from hbgear.model import preset
 
 OMEGA_RANGE = (1.2, 1.7)
 ALPHA_RANGE = (0.05, 0.55)
-DEFAULT_POINTS = 21
+DEFAULT_POINTS = 101
 FULL_POINTS = 501
 SLICES = (0.2, 0.4)
 OUT = Path(__file__).resolve().parent / "out"
@@ -80,7 +80,7 @@ def summary(sm):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     g = ap.add_mutually_exclusive_group()
-    g.add_argument("--points", type=int, default=DEFAULT_POINTS, help="cells per axis (default 21)")
+    g.add_argument("--points", type=int, default=DEFAULT_POINTS, help=f"cells per axis (default {DEFAULT_POINTS})")
     g.add_argument("--full", action="store_true", help=f"the seed's {FULL_POINTS} x {FULL_POINTS}")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=OUT)
