@@ -70,11 +70,23 @@ class RowTask:
         return self.values(xv).get(OMEGA, self.options.omega)
 
     def system(self, xv=None):
-        """The model at the row (``xv`` None) or at one cell."""
-        over = {k: v for k, v in self.values(0.0 if xv is None else xv).items() if k != OMEGA}
+        """The model at the row (``xv`` None) or at one cell.  The row's model is built
+        once and kept (with ``x = "omega"`` every cell shares it)."""
         if xv is None or self.xname == OMEGA:
-            over.pop(self.xname, None)
+            cached = self.__dict__.get("_row_system")
+            if cached is None:
+                over = {k: v for k, v in self.values(0.0).items() if k not in (OMEGA, self.xname)}
+                cached = self.builder(self.params.replace(**over))
+                object.__setattr__(self, "_row_system", cached)
+            return cached
+        over = {k: v for k, v in self.values(xv).items() if k != OMEGA}
         return self.builder(self.params.replace(**over))
+
+    def __getstate__(self):       # the cached model is rebuilt where the task runs
+        return {k: v for k, v in self.__dict__.items() if k != "_row_system"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
 
 
 def _empty_row(nx, n2):
