@@ -288,8 +288,12 @@ def _doubled(task, xv, orbit, shooting):
     return None, None
 
 
-def _seed(task, xv, start, transient, opts, tangent=None):
+def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
     """A transient from ``start``, period detection, and a shooting solve or a Lyapunov label.
+
+    With ``lyapunov_first`` (a cell after a non-periodic one) the exponent comes before the
+    period detection: a ``QP`` or ``C`` exponent rules out a stable periodic orbit, so such
+    a cell needs no Poincare section.
 
     Returns ``((orbit, pmap) or None, label or None, end state, Lyapunov tangent)``."""
     shooting = opts.cpnf.shooting
@@ -311,6 +315,16 @@ def _seed(task, xv, start, transient, opts, tangent=None):
             done += k
             if k == R and detect_period(section[1:], shooting.pmax, shooting.period_rtol):
                 break
+        ly = None
+        if lyapunov_first:
+            # a short run first: a clear QP or C needs nothing else; a negative or unclear
+            # exponent sends the cell to the period detection, then to the full run
+            short = opts.lyapunov_min_periods
+            ly = estimate_exponent(flow, x, periods=short, min_periods=short, tangent=tangent)
+            x, tangent = ly.state, ly.tangent
+            if ly.label != "P" and ly.clear:
+                return None, ly.label, x, ly.tangent
+            ly = None
         for attempt in range(2):
             x, section = f0.advance(x, 0.0, R * T, T * np.arange(R + 1))
             P = detect_period(section[1:], shooting.pmax, shooting.period_rtol) or \
@@ -390,7 +404,8 @@ def sweep_row(task, order):
                     track = None
         if orbit is None:
             st.counts["transients"] += 1
-            found, label, end, tangent = _seed(task, xv, prev, transient, opts, tangent)
+            found, label, end, tangent = _seed(task, xv, prev, transient, opts, tangent,
+                                               lyapunov_first=tangent is not None)
             if found is None and label is None:   # the integration failed: again from rest
                 found, label, end, tangent = _seed(task, xv, static_state(task.system(xv)),
                                                    shooting.transient, opts)

@@ -24,7 +24,7 @@ HB_HARMONICS = 9          # AFT harmonics of the hb rows: the n/I labels of the 
 LYAPUNOV_PERIODS = 1000   # longest run of the QP/C classification (hbgear.shooting.lyapunov):
                           # a bounded tangent then reads below its zero band (2e-3 per tau)
 LYAPUNOV_MIN_PERIODS = 200  # shortest run: enough when the label is clear (C or converging P)
-CARRY_TRANSIENT = 100     # periods of transient between consecutive non-periodic cells: the
+CARRY_TRANSIENT = 50      # periods of transient between consecutive non-periodic cells: the
                           # state is already on the neighbouring cell's attractor
 
 

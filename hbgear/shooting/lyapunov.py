@@ -59,6 +59,9 @@ class LyapunovResult:
         The state at the end (phase 0).
     tangent : ndarray, shape (2n,)
         The normalised tangent vector at the end.
+    clear : bool
+        Whether the label is clear of the classification boundaries (the
+        stopping test of an adaptive run).
     """
 
     exponent: float
@@ -69,6 +72,7 @@ class LyapunovResult:
     blocks_exponent: np.ndarray
     state: np.ndarray
     tangent: np.ndarray | None = None
+    clear: bool = True
 
     def to_dict(self):
         return dict(exponent=float(self.exponent), stderr=float(self.stderr), label=self.label,
@@ -190,4 +194,5 @@ def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_
         target = min(periods, 2 * done)
         target -= target % blocks
     return LyapunovResult(exponent, stderr, classify(exponent, stderr, zero_tol), done, blocks,
-                          per_block, y[:n2].copy(), y[n2:].copy())
+                          per_block, y[:n2].copy(), y[n2:].copy(),
+                          _clear(exponent, stderr, zero_tol))
