@@ -97,6 +97,8 @@ def test_bad_sweep_arguments(kwargs, match):
 @pytest.mark.parametrize("kwargs,match", [
     (dict(transient=-1), "transient"), (dict(pmax=0), "pmax"), (dict(record=3, pmax=8), "record"),
     (dict(period_rtol=0.0), "period_rtol"), (dict(samples_per_period=4), "samples_per_period"),
+    (dict(transient=2.5), "transient"), (dict(pmax=True), "pmax"),
+    (dict(transient_next=float("nan")), "transient_next"), (dict(period_rtol="1e-6"), "period_rtol"),
 ])
 def test_bad_sweep_options(kwargs, match):
     with pytest.raises(ValueError, match=match):

@@ -58,18 +58,14 @@ class SweepOptions:
     integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
 
     def __post_init__(self):
-        for name in ("transient", "transient_next"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or int(v) != v or v < 0:
-                raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
-        if isinstance(self.pmax, bool) or int(self.pmax) != self.pmax or self.pmax < 1:
-            raise ValueError(f"pmax must be an integer >= 1, got {self.pmax!r}")
-        if self.record is not None and (int(self.record) != self.record or self.record < self.pmax + 1):
-            raise ValueError(f"record must be an integer >= pmax + 1 = {self.pmax + 1}, got {self.record!r}")
-        if not (math.isfinite(self.period_rtol) and self.period_rtol > 0):
+        for name, low in (("transient", 0), ("transient_next", 0), ("pmax", 1),
+                          ("samples_per_period", 8)):
+            check_int(name, getattr(self, name), low)
+        if self.record is not None:
+            check_int("record (>= pmax + 1)", self.record, self.pmax + 1)
+        if isinstance(self.period_rtol, bool) or not isinstance(self.period_rtol, (int, float)) \
+                or not (math.isfinite(self.period_rtol) and self.period_rtol > 0):
             raise ValueError(f"period_rtol must be finite and > 0, got {self.period_rtol!r}")
-        if int(self.samples_per_period) != self.samples_per_period or self.samples_per_period < 8:
-            raise ValueError(f"samples_per_period must be an integer >= 8, got {self.samples_per_period!r}")
 
     @property
     def n_record(self):
