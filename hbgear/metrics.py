@@ -20,6 +20,7 @@ cell is labelled ``"QP"`` or ``"C"`` (decided elsewhere, nothing computed here).
 """
 from __future__ import annotations
 
+import math
 import numbers
 from dataclasses import asdict, dataclass
 
@@ -48,6 +49,11 @@ PEAK_HALF_WIDTHS = (2, 1)
 # Number of largest discrete local maxima of |load| refined: another peak can
 # only overtake the sample maximum if it is nearly tied with it.
 PEAK_CANDIDATES = 3
+# ... and only those within this fraction of the sample maximum: between samples a
+# peak rises above its samples by ~(pi q / N)^2 / 2 for a feature of q cycles per
+# period sampled N times (3 % for q = 20 at N = 256), so 5 % leaves none out.
+PEAK_TIE = 0.05
+PEAK_NEWTON_ITER = 60     # Newton steps for the largest root of the stencil polynomial's derivative
 
 
 # ----------------------------------------------------------------- validation
@@ -287,6 +293,62 @@ def dead_zone(lam, b):
     return lam - np.clip(lam, -b, b)
 
 
+def _real_roots(cs):
+    """Real roots of the polynomial ``cs`` (highest power first, degree <= 3), in scalar
+    arithmetic: a cubic's largest real root by Newton's method from above its Cauchy
+    bound (monotone convergence), then the deflated quadratic in closed form."""
+    while cs and cs[0] == 0.0:
+        cs = cs[1:]
+    deg = len(cs) - 1
+    if deg <= 0:
+        return []
+    if deg == 1:
+        return [-cs[1] / cs[0]]
+    if deg == 2:
+        a, b, c = cs
+        disc = b * b - 4 * a * c
+        if disc < 0:
+            return []
+        q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
+        return [q / a, c / q] if q != 0.0 else [0.0]
+    a = cs[0]
+    c1, c2, c3 = cs[1] / a, cs[2] / a, cs[3] / a
+    x = 1.0 + max(abs(c1), abs(c2), abs(c3))        # above every real root
+    for _ in range(PEAK_NEWTON_ITER):
+        f = ((x + c1) * x + c2) * x + c3
+        df = (3 * x + 2 * c1) * x + c2
+        if df == 0.0:
+            break
+        step = f / df
+        x -= step
+        if abs(step) <= 1e-15 * (1.0 + abs(x)):
+            break
+    scale = 1.0 + abs(c1) + abs(c2) + abs(c3)
+    if abs(((x + c1) * x + c2) * x + c3) > 1e-12 * scale * (1.0 + abs(x)) ** 3:
+        # Newton wandered (a complex pair close to the real root): the eigenvalue solve
+        r = np.roots([1.0, c1, c2, c3])
+        return [float(v.real) for v in r if abs(v.imag) <= 1e-12 * (1.0 + abs(v))]
+    # deflate: x^3 + c1 x^2 + c2 x + c3 = (x - r)(x^2 + b x + c)
+    b = c1 + x
+    c = c2 + x * b
+    return [x] + _real_roots([1.0, b, c])
+
+
+def _polynomial_max(coef, lo, hi):
+    """Largest value of the polynomial ``coef`` (highest power first, degree <= 4) at its
+    stationary points in ``(lo, hi)``; ``-inf`` if there are none."""
+    deg = len(coef) - 1
+    d1 = [c * (deg - m) for m, c in enumerate(coef[:-1])]
+    best = -math.inf
+    for r in _real_roots(d1):
+        if lo < r < hi:
+            acc = 0.0
+            for c in coef:
+                acc = acc * r + c
+            best = max(best, acc)
+    return best
+
+
 def _peak(tau, y, regime, i):
     """Refined maximum of samples ``y`` (shape (N,), periodic) near index ``i``.
 
@@ -302,10 +364,8 @@ def _peak(tau, y, regime, i):
         t = tau[k] + span * (j // n) - tau[i]
         scale = max(abs(t[0]), abs(t[-1]))
         ts = t / scale
-        coef = np.linalg.solve(np.vander(ts), y[k])   # the interpolating polynomial (2w + 1 points)
-        r = np.roots(np.polyder(coef)).real  # any real point is a safe candidate
-        r = r[(r > ts[w - 1]) & (r < ts[w + 1])]
-        return float(max(y[i], *np.polyval(coef, r)))
+        coef = np.linalg.solve(np.vander(ts), y[k]).tolist()   # interpolant of the 2w + 1 points
+        return max(float(y[i]), _polynomial_max(coef, float(ts[w - 1]), float(ts[w + 1])))
     return float(y[i])
 
 
@@ -318,6 +378,7 @@ def _dlc(tau, lam, dlam, k, b, xi_h, f_m):
     is_max = (a >= a[np.arange(-1, n - 1)]) & (a >= a[(np.arange(n) + 1) % n])
     cand = np.flatnonzero(is_max)
     cand = cand[np.argsort(a[cand])[::-1][:PEAK_CANDIDATES]]
+    cand = cand[a[cand] >= (1.0 - PEAK_TIE) * a[cand[0]]] if cand.size else cand
     regime = np.sign(f)
     best = max(_peak(tau, np.sign(load[i]) * load, regime, i) if load[i] else 0.0
                for i in cand)

@@ -240,3 +240,19 @@ def test_function_level_errors():
         label("3", 1)
     with pytest.raises(ValueError, match="period"):
         label("1", 0)
+
+
+def test_stencil_polynomial_maximum_equals_the_eigenvalue_roots():
+    # the DLC peak refinement: stationary points by scalar Newton + deflation (with an
+    # eigenvalue fallback) against numpy's companion-matrix roots, on random quartics
+    from hbgear.metrics import _polynomial_max
+    rng = np.random.default_rng(7)
+    for deg in (2, 4):
+        for _ in range(3000):
+            coef = rng.standard_normal(deg + 1)
+            r = np.roots(np.polyder(coef))
+            r = r[np.abs(r.imag) < 1e-12].real
+            r = r[(r > -0.5) & (r < 0.5)]
+            ref = max(np.polyval(coef, r)) if r.size else -np.inf
+            got = _polynomial_max(coef.tolist(), -0.5, 0.5)
+            assert (got == ref == -np.inf) or abs(got - ref) < 1e-10
