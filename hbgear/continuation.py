@@ -224,7 +224,8 @@ def _checked(residual, n):
         out = residual(x, p)
         if not (isinstance(out, tuple) and len(out) == 3):
             raise ValueError(f"residual(x, p) must return (R, dR/dx, dR/dp), got {type(out).__name__}")
-        arrays = [np.asarray(a, dtype=float) for a in out]
+        arrays = [a if isinstance(a, np.ndarray) and a.dtype == np.float64 else np.asarray(a, dtype=float)
+                  for a in out]
         for a, name, shape in zip(arrays, ("R", "dR/dx", "dR/dp"), ((n,), (n, n), (n,))):
             if a.shape != shape:
                 raise ValueError(f"residual(x, p) returned {name} of shape {a.shape}, expected {shape}")
@@ -278,15 +279,25 @@ class _Arc:
     def x(self, y):
         return self.scale * y[:-1]
 
-    def G(self, y):
+    def G(self, y, out=None):
+        """Residual and ``[R_x S, R_p]``, written into the first n rows of ``out``
+        (shape (n+1, n+1)) when given."""
         R, Rx, Rp = self.res(self.x(y), y[-1])
-        return R, np.column_stack([Rx * self.scale, Rp])
+        Gy = np.empty((R.size + 1, R.size + 1)) if out is None else out
+        np.multiply(Rx, self.scale, out=Gy[:-1, :-1])
+        Gy[:-1, -1] = Rp
+        return R, (Gy[:-1] if out is None else Gy)
 
     def correct(self, y_pred, t, max_move=None):
         """Corrected point and tangent ``(y, t_new, nit)``, or None on failure."""
         def bordered(y):
-            R, Gy = self.G(y)
-            return np.append(R, t @ (y - y_pred)), np.vstack([Gy, t])
+            J = np.empty((y.size, y.size))
+            R, _ = self.G(y, out=J)
+            J[-1] = t
+            F = np.empty(y.size)
+            F[:-1] = R
+            F[-1] = t @ (y - y_pred)
+            return F, J
         out = solve(bordered, y_pred, jac=True, options=self.corrector)
         if not out.success or (max_move is not None and np.linalg.norm(out.x - y_pred) > max_move):
             return None

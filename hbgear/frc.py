@@ -149,16 +149,16 @@ def _full(problem, X, omega):
 
 
 def _lam_extremes(problem, X):
-    """``(lam_min, lam_max)`` of a solution, memoised on the problem: the grazing
-    step hook and the assembly of the result both need them at every point."""
-    memo = problem.__dict__.setdefault("_extremes_memo", {})
-    key = np.asarray(X, dtype=float).tobytes()
-    if key not in memo:
-        if len(memo) > 20000:
-            memo.clear()
-        lo, hi = problem.extrema(X)
-        memo[key] = (float(lo), float(hi))
-    return memo[key]
+    """Sampled ``(lam_min, lam_max)`` of one solution (no Newton polish: the grazing
+    step hook needs them to about 1e-5 of ``b``; the result's come from :func:`_all_extremes`)."""
+    lo, hi = problem.extrema(X, refine=False)
+    return float(lo), float(hi)
+
+
+def _all_extremes(problem, Xs):
+    """``(lam_min, lam_max)`` of every solution, arrays of shape (m,), in one batched call."""
+    lo, hi = problem.extrema(np.asarray(Xs, dtype=float).reshape(len(Xs), -1))
+    return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
 
 
 def _first_point(problem, omega, guess, options):
@@ -386,10 +386,7 @@ def _assemble(model, problem, method, segments, opts, b):
         offset += idx.size
     omegas = np.array(omegas)
     m = omegas.size
-    lam_min = np.empty(m)
-    lam_max = np.empty(m)
-    for i in range(m):
-        lam_min[i], lam_max[i] = _lam_extremes(problem, Xs[i])
+    lam_min, lam_max = _all_extremes(problem, Xs)
     n2 = 2 * model.ndof
     mult = np.full((m, n2), np.nan + 0j)
     stable = np.zeros(m, dtype=bool)

@@ -32,12 +32,12 @@ The residual norm is the root mean square :math:`\\|r\\|_2 / \\sqrt{n}`.
 """
 from __future__ import annotations
 
+import math
 import numbers
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import LinAlgWarning, lu_factor, lu_solve
+from scipy.linalg.lapack import dgetrf, dgetrs
 
 # --------------------------------------------------------------- status codes
 CONVERGED = 0           # residual norm <= tol
@@ -178,7 +178,11 @@ class SolveResult:
 
 
 def _rms(r):
-    return float(np.linalg.norm(r) / np.sqrt(r.size))
+    return math.sqrt(float(r @ r) / r.size)
+
+
+def _finite(a):
+    return bool(np.isfinite(a).all())
 
 
 class _Problem:
@@ -191,7 +195,8 @@ class _Problem:
         self.nfev = self.njev = 0
 
     def _matrix(self, J, where):
-        J = np.asarray(J, dtype=float)
+        if not (isinstance(J, np.ndarray) and J.dtype == np.float64):
+            J = np.asarray(J, dtype=float)
         if J.shape != (self.n, self.n):
             raise ValueError(f"{where} must be of shape ({self.n}, {self.n}), got {J.shape}")
         return J
@@ -205,7 +210,7 @@ class _Problem:
             if not (isinstance(out, tuple) and len(out) == 2):
                 raise ValueError(f"with jac=True, fun must return (r, J), got {type(out).__name__}")
             out, J = out[0], self._matrix(out[1], "the Jacobian returned by fun")
-        r = np.asarray(out, dtype=float)
+        r = out if isinstance(out, np.ndarray) and out.dtype == np.float64 else np.asarray(out, dtype=float)
         if r.shape != (self.n,):
             raise ValueError(f"fun(x) must return shape ({self.n},) like x0, got {r.shape}")
         return r, J
@@ -227,18 +232,20 @@ class _Problem:
 
 
 class _InverseJacobian:
-    """:math:`H = (I + a_{k-1} b_{k-1}^T) \\cdots (I + a_0 b_0^T) J_0^{-1}`."""
+    """:math:`H = (I + a_{k-1} b_{k-1}^T) \\cdots (I + a_0 b_0^T) J_0^{-1}`.
+
+    The LU factors come from LAPACK's ``getrf`` directly (the scipy wrappers cost more
+    than the factorisation at the sizes of a continuation)."""
 
     def __init__(self, J0):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", LinAlgWarning)
-            self.lu = lu_factor(J0, check_finite=False)
-        u = np.abs(np.diag(self.lu[0]))
-        self.singular = not (u.max() > 0 and u.min() > PIVOT_RTOL * u.max())
+        lu, piv, info = dgetrf(J0)
+        self.lu, self.piv = lu, piv
+        u = np.abs(np.diagonal(lu))
+        self.singular = info != 0 or not (u.max() > 0 and u.min() > PIVOT_RTOL * u.max())
         self.a, self.b = [], []
 
     def apply(self, v):
-        w = lu_solve(self.lu, v, check_finite=False)
+        w = dgetrs(self.lu, self.piv, v)[0]
         for a, b in zip(self.a, self.b):
             w = w + a * (b @ w)
         return w
@@ -247,13 +254,13 @@ class _InverseJacobian:
         w = v
         for a, b in zip(reversed(self.a), reversed(self.b)):
             w = w + b * (a @ w)
-        return lu_solve(self.lu, w, trans=1, check_finite=False)
+        return dgetrs(self.lu, self.piv, w, trans=1)[0]
 
     def update(self, s, y):
         """Good-Broyden update; return False if ill-defined (refresh instead)."""
         hy = self.apply(y)
         denom = s @ hy
-        if not np.isfinite(denom) or abs(denom) <= BROYDEN_DENOM_RTOL * np.linalg.norm(s) * np.linalg.norm(hy):
+        if not math.isfinite(denom) or abs(denom) <= BROYDEN_DENOM_RTOL * math.sqrt((s @ s) * (hy @ hy)):
             return False
         b = self.apply_transpose(s)
         self.a.append((s - hy) / denom)
@@ -267,7 +274,7 @@ def _line_search(prob, x, norm, d):
     for _ in range(MAX_BACKTRACK + 1):
         xt = x + alpha * d
         rt, Jt = prob.residual(xt)
-        if np.all(np.isfinite(rt)):
+        if _finite(rt):
             saw_finite = True
             nt = _rms(rt)
             if nt <= (1.0 - ARMIJO_C * alpha) * norm:
@@ -324,12 +331,12 @@ def solve(fun, x0, jac=None, *, options=None):
     def result(status, message):
         success = status >= 0
         jac_out = J_here if prob.jac is True else J_last
-        nrm = _rms(r) if np.all(np.isfinite(r)) else float("nan")
+        nrm = _rms(r) if _finite(r) else float("nan")
         return SolveResult(x=x, success=success, status=status, message=message, nit=state["nit"],
                            njev=prob.njev, nfev=prob.nfev, residual_norm=nrm, fun=r,
                            jacobian=jac_out, newton_fallback=fallback)
 
-    if not np.all(np.isfinite(r)):
+    if not _finite(r):
         return result(NON_FINITE, "non-finite residual at x0")
     norm = _rms(r)
     if norm <= opts.tol:
@@ -339,7 +346,7 @@ def solve(fun, x0, jac=None, *, options=None):
         state["nit"] += 1
         if need_refresh or newton:
             J_last = prob.jacobian(x, r, J_here)
-            if not np.all(np.isfinite(J_last)):
+            if not _finite(J_last):
                 return result(NON_FINITE, f"non-finite Jacobian at iteration {state['nit']}")
             H = _InverseJacobian(J_last)
             if H.singular:
@@ -349,7 +356,7 @@ def solve(fun, x0, jac=None, *, options=None):
         if fresh and np.max(np.abs(d)) <= opts.xtol * (1.0 + np.max(np.abs(x))):
             xt = x + d
             rt, Jt = prob.residual(xt)
-            if np.all(np.isfinite(rt)):
+            if _finite(rt):
                 x, r, J_here = xt, rt, Jt
                 return result(STEP_CONVERGED, f"converged: Newton step below xtol {opts.xtol:g} "
                                               f"(residual norm {_rms(r):.3g}) after {state['nit']} iterations")

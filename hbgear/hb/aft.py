@@ -44,7 +44,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .fourier import Fourier, _check_int, default_samples
-from .linear import dynamic_stiffness, excitation_vector, modulation_samples
+from .linear import (Excitation, dynamic_stiffness, excitation_vector, modulation_samples,
+                     real_block_diagonal, to_complex, to_real)
 
 
 @dataclass(frozen=True)
@@ -123,6 +124,7 @@ class HBProblem:
             W, _ = _element_arrays(system, all_dofs)
             self.dofs = np.flatnonzero(np.any(W != 0.0, axis=0))
             self._L = np.setdiff1d(all_dofs, self.dofs)
+            condense = bool(self._L.size)       # nothing to eliminate: the plain residual
             self.full = HBProblem(system, H, nu=nu, N=self.options.N)
         else:
             self.dofs, self._L, self.full = all_dofs, all_dofs[:0], self
@@ -132,8 +134,20 @@ class HBProblem:
                              ).reshape(-1, self.fourier.N).T
         j = np.arange(self.fourier.size)[:, None] * self.n
         self._posS = (j + self.dofs).ravel()
-        self._posL = (j + self._L).ravel()
-        excitation_vector(system, self.fourier, 1.0)  # fail early if H cannot hold F
+        groups = {}
+        for i, e in enumerate(system.elements):
+            groups.setdefault((e.kind, e.gap, e.direction.tobytes()), (e, []))[1].append(i)
+        self._groups = list(groups.values())
+        self._group_of = np.empty(len(system.elements), dtype=int)
+        for j, (_, members) in enumerate(self._groups):
+            self._group_of[members] = j
+        self._excitation = Excitation(system, self.fourier)  # fails early if H cannot hold F
+        if condense:            # per-harmonic blocks with the DOFs permuted to (S, L)
+            perm = np.concatenate([self.dofs, self._L])
+            k = np.arange(self.fourier.H + 1, dtype=float)[:, None, None]
+            P = np.ix_(perm, perm)
+            self._perm_blocks = (system.K[P], k * system.C[P], k * k * system.M[P], perm)
+            self._Vp = self._V[:, perm]
 
     def __repr__(self):
         o = self.options
@@ -146,6 +160,23 @@ class HBProblem:
         if X.shape != (self.size,):
             raise ValueError(f"X must have shape ({self.size},), got {X.shape}")
         return X
+
+    def _samples(self, Q):
+        """``m_e g_e(u_e)`` and ``m_e g_e'(u_e)`` at the samples, each (N, E); elements that
+        read the same input through the same ``g`` (the gear's mean and modulated mesh
+        stiffness) share one evaluation."""
+        U = self.fourier.E @ (Q @ self._W.T)                          # (N, E)
+        if len(self._groups) == U.shape[1]:                           # nothing shared
+            g, dg = np.empty_like(U), np.empty_like(U)
+            for i, e in enumerate(self.system.elements):
+                g[:, i], dg[:, i] = e.g(U[:, i]), e.dg(U[:, i])
+        else:
+            g = np.empty((U.shape[0], len(self._groups)))
+            dg = np.empty_like(g)
+            for j, (e, members) in enumerate(self._groups):
+                g[:, j], dg[:, j] = e.g(U[:, members[0]]), e.dg(U[:, members[0]])
+            g, dg = np.take(g, self._group_of, axis=1), np.take(dg, self._group_of, axis=1)
+        return self._mod * g, self._mod * dg
 
     def nonlinear(self, X):
         """Nonlinear force harmonics (all ``n`` rows) and their Jacobian.
@@ -161,18 +192,10 @@ class HBProblem:
         """
         fo = self.fourier
         Q = self._check_x(X).reshape(fo.size, self.dofs.size)
-        U = fo.E @ (Q @ self._W.T)                                   # (N, E)
-        f = np.empty_like(U)
-        df = np.empty_like(U)
-        for i, e in enumerate(self.system.elements):
-            f[:, i] = self._mod[:, i] * e.g(U[:, i])
-            df[:, i] = self._mod[:, i] * e.dg(U[:, i])
+        f, df = self._samples(Q)
         Rnl = (fo.E_inv @ f) @ self._V                               # (2H+1, n)
-        Jnl = np.zeros((fo.size * self.n, self.size))
-        for i in range(len(self.system.elements)):
-            Ae = fo.E_inv @ (df[:, i, None] * fo.E)
-            Jnl += np.kron(Ae, np.outer(self._V[i], self._W[i]))
-        return Rnl.ravel(), Jnl
+        Jnl = np.einsum("ejk,ea,eb->jakb", fo.galerkin(df), self._V, self._W)
+        return Rnl.ravel(), Jnl.reshape(fo.size * self.n, self.size)
 
     # ------------------------------------------------------------------ residual
     def residual(self, X, omega):
@@ -192,44 +215,65 @@ class HBProblem:
         dR_domega : ndarray, shape (size,)
         """
         X = self._check_x(X)
-        if self.options.condense:
+        if self._L.size:
             _, R, J, dR = self._condensed(X, omega)
             return R, J, dR
-        A, dA = dynamic_stiffness(self.system.M, self.system.C, self.system.K, self.fourier, omega)
-        F, dF = excitation_vector(self.system, self.fourier, omega)
-        Rnl, Jnl = self.nonlinear(X)
-        return A @ X + Rnl - F, A + Jnl, dA @ X - dF
+        fo, sysm = self.fourier, self.system
+        A, dA = dynamic_stiffness(sysm.M, sysm.C, sysm.K, fo, omega)
+        F, dF = self._force(omega)
+        Q = X.reshape(fo.size, self.n)
+        f, df = self._samples(Q)
+        R = A @ X + ((fo.E_inv @ f) @ self._V).ravel() - F
+        J = np.einsum("ejk,ea,eb->jakb", fo.galerkin(df), self._V, self._W).reshape(self.size, -1)
+        J += A
+        return R, J, dA @ X - dF
 
-    def _solve_LL(self, A, rhs):
-        """Solve ``A_LL Z = rhs`` harmonic by harmonic (``A_LL`` is block diagonal)."""
-        l, H = self._L.size, self.fourier.H
-        All = A[np.ix_(self._posL, self._posL)]
-        out = np.empty_like(rhs)
-        out[:l] = np.linalg.solve(All[:l, :l], rhs[:l])
-        idx = l + np.arange(H)[:, None] * 2 * l + np.arange(2 * l)   # (H, 2l)
-        blocks = All[idx[:, :, None], idx[:, None, :]]
-        out[l:] = np.linalg.solve(blocks, rhs[idx]).reshape(H * 2 * l, -1)
-        return out
+    def _force(self, omega):
+        """``F`` and ``dF/dOmega`` in the real layout, from the cached complex form."""
+        return self._excitation.real(omega)
 
     def _condensed(self, Xs, omega):
-        sysm, posS, posL = self.system, self._posS, self._posL
-        A, dA = dynamic_stiffness(sysm.M, sysm.C, sysm.K, self.fourier, omega)
-        F, dF = excitation_vector(sysm, self.fourier, omega)
-        Rnl, Jnl = self.nonlinear(Xs)
-        X = np.zeros(self.fourier.size * self.n)
-        X[posS] = Xs
-        J0 = A[:, posS] + Jnl
-        if self._L.size == 0:
-            return X, A @ X + Rnl - F, J0, dA @ X - dF
-        r0 = A[:, posS] @ Xs + Rnl - F                       # residual with X_L = 0
-        ASL = A[np.ix_(posS, posL)]
-        P = self._solve_LL(A, np.column_stack([r0[posL], J0[posL]]))
-        X[posL] = -P[:, 0]
-        R = r0[posS] - ASL @ P[:, 0]
-        J = J0[posS] - ASL @ P[:, 1:]
-        dfull = dA @ X - dF
-        dR = dfull[posS] - ASL @ self._solve_LL(A, dfull[posL, None])[:, 0]
-        return X, R, J, dR
+        """``(X_full, R, dR/dX, dR/dOmega)`` of the condensed problem, per harmonic in the
+        complex form of :mod:`hbgear.hb.linear` (the linear DOFs first permuted to the end).
+        With ``G_k = Z_{SL} Z_{LL}^{-1}`` the Schur complement of harmonic k is
+
+        .. math::
+
+            R_{c,k} = (Z_{SS} - G_k Z_{LS}) x_{S,k} + (r_S - G_k r_L)_k - (F_S - G_k F_L)_k,
+            \\qquad x_{L,k} = -Z_{LL}^{-1}(Z_{LS} x_{S,k} + r_{L,k} - F_{L,k}),
+
+        ``r`` the nonlinear force harmonics; the Jacobian mixes the rows of the nonlinear
+        Jacobian by the same ``G_k``, and ``dR/dOmega`` is the Schur complement of the full
+        ``dA/dOmega X - dF/dOmega`` at the recovered ``x_L`` (implicit function theorem).
+        """
+        fo, ns = self.fourier, self.dofs.size
+        K, kC, k2M, perm = self._perm_blocks
+        Q = Xs.reshape(fo.size, ns)
+        f, df = self._samples(Q)
+        w = omega / fo.nu
+        Z = K + (1j * w) * kC - (w * w) * k2M                       # (H+1, n, n), S first
+        F, dF = self._excitation(omega)
+        F, dF = F[:, perm], dF[:, perm]
+        xs = to_complex(Q)
+        r0 = Z[:, :, :ns] @ xs[:, :, None]
+        r0 = r0[:, :, 0] + to_complex(fo.E_inv @ f) @ self._Vp - F   # residual with x_L = 0
+        Zi = np.linalg.inv(Z[:, ns:, ns:])
+        G = Z[:, :ns, ns:] @ Zi                                      # (H+1, |S|, l)
+        rl = r0[:, ns:, None]
+        xl = -(Zi @ rl)[:, :, 0]
+        R = r0[:, :ns] - (G @ rl)[:, :, 0]
+        schur = Z[:, :ns, :ns] - G @ Z[:, ns:, :ns]
+        Vt = self._Vp[:, :ns].T - G @ self._Vp[:, ns:].T             # (H+1, |S|, E)
+        rows = to_complex(fo.galerkin(df).transpose(1, 0, 2))        # (H+1, E, 2H+1)
+        rows = (rows[:, :, :, None] * self._W[None, :, None, :]).reshape(fo.H + 1, -1, self.size)
+        J = real_block_diagonal(schur) + to_real(Vt @ rows).reshape(self.size, self.size)
+        x = np.concatenate([xs, xl], axis=1)
+        dZ = (1j * kC - (2.0 * w) * k2M) / fo.nu
+        dfull = (dZ @ x[:, :, None])[:, :, 0] - dF
+        dR = dfull[:, :ns] - (G @ dfull[:, ns:, None])[:, :, 0]
+        X = np.empty((fo.size, self.n))
+        X[:, perm] = to_real(x)
+        return X.ravel(), to_real(R).ravel(), J, to_real(dR).ravel()
 
     def expand(self, X, omega):
         """The full harmonic vector (all ``n`` DOFs) of a solution ``X`` of this problem.
@@ -242,7 +286,7 @@ class HBProblem:
         ndarray, shape ((2H+1) n,)
         """
         X = self._check_x(X)
-        if not self.options.condense:
+        if not self._L.size:
             return X.copy()
         return self._condensed(X, omega)[0]
 
@@ -305,11 +349,17 @@ class HBProblem:
             raise ValueError(f"dof must be one of {self.dofs.tolist()}, got {dof!r}")
         return int(pos[0])
 
-    def extrema(self, X, dof=None):
+    def extrema(self, X, dof=None, refine=True):
         """``(min, max)`` of DOF ``dof`` (default: the mesh DOF ``lam``, else the first)
-        over the whole period ``nu T``, from a fine reconstruction."""
-        Q = self._check_x(X).reshape(self.fourier.size, self.dofs.size)
-        return self.fourier.extrema(Q[:, self._dof_position(dof)])
+        over the whole period ``nu T``, from a fine reconstruction.
+
+        ``X`` may hold ``m`` solutions, shape ``(m, size)``: then two arrays of shape (m,).
+        ``refine=False`` skips the Newton polish (see :meth:`Fourier.extrema`).
+        """
+        X = np.asarray(X, dtype=float)
+        Q = self._check_x(X).reshape(self.fourier.size, self.dofs.size) if X.ndim == 1 else \
+            X.reshape(X.shape[0], self.fourier.size, self.dofs.size)
+        return self.fourier.extrema(Q[..., self._dof_position(dof)], refine)
 
     def lam_min(self, X, dof=None):
         """Minimum of ``lam`` (or of ``dof``) over the period."""

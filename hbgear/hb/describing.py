@@ -294,13 +294,16 @@ class DFProblem:
                                         omega * np.asarray(tau, dtype=float).ravel())
         return q, omega * dq
 
-    def extrema(self, X, dof=None):
-        """``(min, max)`` of DOF ``dof`` (default: the mesh DOF, else 0) over a period."""
+    def extrema(self, X, dof=None, refine=True):
+        """``(min, max)`` of DOF ``dof`` (default: the mesh DOF, else 0) over a period
+        (``X`` of shape ``(m, 3n)``: arrays of shape (m,); see :meth:`HBProblem.extrema`)."""
         if dof is None:
             dof = self.system.mesh.dof if self.system.mesh is not None else 0
         if not 0 <= dof < self.n:
             raise ValueError(f"dof must be in [0, {self.n}), got {dof!r}")
-        return self.fourier.extrema(np.asarray(X, dtype=float).reshape(3, self.n)[:, dof])
+        X = np.asarray(X, dtype=float)
+        Q = X.reshape(X.shape[:-1] + (3, self.n))
+        return self.fourier.extrema(Q[..., dof], refine)
 
     def lam_min(self, X, dof=None):
         """Minimum of ``lam`` (or ``dof``) over a period."""

@@ -130,6 +130,55 @@ class Fourier:
         dB[:, 1::2], dB[:, 2::2] = -k * np.sin(kt), k * np.cos(kt)
         return B, dB
 
+    def galerkin(self, s):
+        """Galerkin matrices of the multiplication by sampled signals: ``E_inv diag(s) E``.
+
+        The entry ``(j, k)`` is a sum of ``s`` against the product of two basis functions,
+        a cosine or sine of order ``|o_j - o_k|`` or ``o_j + o_k <= 2H``, so it needs only
+        the sums :math:`\\sum_n s_n \\cos m\\theta_n` and :math:`\\sum_n s_n \\sin m\\theta_n`,
+        ``m = 0..2H`` (exact for any ``N``; ``O(H N)`` instead of ``O(H^2 N)``).
+
+        Parameters
+        ----------
+        s : ndarray, shape (N, E)
+
+        Returns
+        -------
+        ndarray, shape (E, 2H+1, 2H+1)
+        """
+        if getattr(self, "_galerkin_maps", None) is None:
+            self._galerkin_maps = self._galerkin_tables()
+        dft, idx1, idx2, weight = self._galerkin_maps
+        v = dft @ s                                  # (2 (2H+1), E): cos sums, sin sums
+        v = np.concatenate([v, -v])
+        A = np.take(v, idx1, axis=0)
+        A += np.take(v, idx2, axis=0)
+        A *= weight
+        return A.transpose(2, 0, 1)
+
+    def _galerkin_tables(self):
+        """The signed DFT rows and the two terms of every product of basis functions:
+        cos a cos b = [cos(a-b) + cos(a+b)]/2, cos a sin b = [sin(a+b) - sin(a-b)]/2,
+        sin a cos b = [sin(a+b) + sin(a-b)]/2, sin a sin b = [cos(a-b) - cos(a+b)]/2,
+        as indices into ``[cos sums, sin sums, -cos sums, -sin sums]``."""
+        m = np.arange(2 * self.H + 1)
+        rows = np.vstack([np.cos(np.outer(m, self.theta)), np.sin(np.outer(m, self.theta))])
+        dft = rows
+        sin0, neg = 2 * self.H + 1, 2 * (2 * self.H + 1)   # offsets of the sine and negated sums
+        o = self.orders
+        is_sin = np.zeros(self.size, dtype=bool)
+        is_sin[2::2] = True
+        a, b = o[:, None], o[None, :]
+        sa, sb = is_sin[:, None], is_sin[None, :]
+        d, sgn = np.abs(a - b), np.sign(a - b)
+        # first term, order |a - b| (sin(a-b) = sgn sin|a-b|; sin 0 = 0 sits at index sin0)
+        sign1 = np.where(sa == sb, 1, np.where(sa, sgn, -sgn))
+        idx1 = np.where(sa == sb, d, sin0 + d) + np.where(sign1 < 0, neg, 0)
+        # second term, order a + b
+        idx2 = np.where(sa == sb, a + b, sin0 + a + b) + np.where(sa & sb, neg, 0)
+        weight = (np.where(np.arange(self.size) == 0, 1.0, 2.0) / (2.0 * self.N))[:, None, None]
+        return dft, idx1, idx2, weight
+
     def index(self, k, part):
         """Position of harmonic ``k`` in the coefficient vector; ``part`` is ``"cos"`` or ``"sin"``
         (ignored for ``k = 0``)."""
@@ -151,29 +200,47 @@ class Fourier:
         Q = np.asarray(Q, dtype=float)
         return B @ Q, dB @ Q
 
-    def extrema(self, U):
+    def extrema(self, U, refine=True):
         """Minimum and maximum over one base period of the scalar signal with coefficients ``U``.
 
         Sampled on :data:`FINE_SAMPLES` phases, then polished by Newton steps on
         :math:`u'(\\theta) = 0` (kept only where they improve on the sample).
 
+        Parameters
+        ----------
+        U : ndarray, shape (2H+1,) or (m, 2H+1)
+            One signal, or ``m`` signals at once (the cost per call hardly depends on m).
+        refine : bool
+            Polish by Newton; without it the sampled extremes are off by at most
+            :math:`|u''| (\\pi/N_f)^2/2` (:math:`N_f` = :data:`FINE_SAMPLES`), about ``5e-6 |u''|``.
+
         Returns
         -------
-        umin, umax : float
+        umin, umax : float, or ndarray of shape (m,) for ``m`` signals
         """
         U = np.asarray(U, dtype=float)
+        one = U.ndim == 1
+        U2 = U[None] if one else U
         if getattr(self, "_fine", None) is None:     # the fine grid's basis, built once
             theta = 2.0 * np.pi * np.arange(FINE_SAMPLES) / FINE_SAMPLES
-            self._fine = (theta, self.basis(theta)[0])
-        theta, B_fine = self._fine
-        u = B_fine @ U
-        th = theta[[np.argmin(u), np.argmax(u)]]
-        k2 = self.orders.astype(float) ** 2
+            self._fine = (theta, self.basis(theta)[0].T.copy())
+        theta, Bt = self._fine
+        u = U2 @ Bt                                   # (m, FINE_SAMPLES)
+        lo, hi = u.min(axis=1), u.max(axis=1)
+        if not refine:
+            return (float(lo[0]), float(hi[0])) if one else (lo, hi)
+        th = theta[np.stack([u.argmin(axis=1), u.argmax(axis=1)], axis=1)]   # (m, 2)
+        k = np.arange(1, self.H + 1, dtype=float)
+        c, s = U2[:, 1::2, None], U2[:, 2::2, None]   # (m, H, 1)
+        kc, ks = k[:, None] * c, k[:, None] * s
+        kk = k[None, :, None]
         for _ in range(REFINE_ITER):
-            B, dB = self.basis(th)
-            d2 = -(B * k2) @ U                     # second derivative: -k^2 times the basis
-            d1 = dB @ U
+            cs, sn = np.cos(kk * th[:, None, :]), np.sin(kk * th[:, None, :])   # (m, H, 2)
+            d1 = (ks * cs - kc * sn).sum(axis=1)
+            d2 = -(kk * (kc * cs + ks * sn)).sum(axis=1)
             step = np.where(d2 != 0, d1 / np.where(d2 != 0, d2, 1.0), 0.0)
             th = th - np.clip(step, -np.pi / FINE_SAMPLES, np.pi / FINE_SAMPLES)
-        refined = self.basis(th)[0] @ U
-        return min(float(u.min()), float(refined[0])), max(float(u.max()), float(refined[1]))
+        kt = kk * th[:, None, :]
+        refined = U2[:, :1] + (c * np.cos(kt) + s * np.sin(kt)).sum(axis=1)     # (m, 2)
+        lo, hi = np.minimum(lo, refined[:, 0]), np.maximum(hi, refined[:, 1])
+        return (float(lo[0]), float(hi[0])) if one else (lo, hi)

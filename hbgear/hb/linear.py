@@ -111,3 +111,103 @@ def modulation_samples(element, fourier):
         order, amp, phase = (np.array(v, dtype=float) for v in zip(*mod.harmonics))
         out += amp @ np.cos(np.outer(order * fourier.nu, fourier.theta) + phase[:, None])
     return out
+
+
+# ------------------------------------------------------------ per-harmonic complex form
+# On harmonic k >= 1 a real pair (c_k, s_k) is the complex number c_k - i s_k, and a real
+# 2x2 block [[a, b], [-b, a]] acting on the pair is the complex number a + i b.  Harmonic 0
+# is real.  The residuals work on these (H+1, ...) arrays: the dynamic stiffness is then
+# block diagonal, and the condensation of the linear DOFs is a batch of small solves.
+
+
+def to_complex(Y):
+    """Real harmonic-major rows ``(2H+1, ...)`` -> complex ``(H+1, ...)``: ``c_k - i s_k``."""
+    Y = np.asarray(Y)
+    out = np.empty(((Y.shape[0] + 1) // 2,) + Y.shape[1:], dtype=complex)
+    out[0] = Y[0]
+    out[1:] = Y[1::2] - 1j * Y[2::2]
+    return out
+
+
+def to_real(Yc):
+    """Inverse of :func:`to_complex` (harmonic 0 keeps its real part)."""
+    out = np.empty((2 * Yc.shape[0] - 1,) + Yc.shape[1:])
+    out[0] = Yc[0].real
+    out[1::2] = Yc[1:].real
+    out[2::2] = -Yc[1:].imag
+    return out
+
+
+def real_block_diagonal(Zc):
+    """The real matrix ``((2H+1) p, (2H+1) q)`` (harmonic-major rows and columns) of
+    complex per-harmonic blocks ``Zc`` of shape ``(H+1, p, q)``: block
+    ``[[Re Z_k, Im Z_k], [-Im Z_k, Re Z_k]]`` on harmonic k, ``Re Z_0`` on the mean."""
+    H1, p, q = Zc.shape
+    out = np.zeros((2 * H1 - 1, p, 2 * H1 - 1, q))
+    out[0, :, 0, :] = Zc[0].real
+    c = np.arange(1, H1) * 2 - 1
+    s = c + 1
+    a, b = Zc[1:].real, Zc[1:].imag
+    out[c, :, c, :] = a
+    out[c, :, s, :] = b
+    out[s, :, c, :] = -b
+    out[s, :, s, :] = a
+    return out.reshape((2 * H1 - 1) * p, (2 * H1 - 1) * q)
+
+
+def harmonic_stiffness(M, C, K, fourier, omega):
+    """Complex dynamic stiffness of every harmonic and its ``Omega``-derivative.
+
+    .. math:: Z_k = K - (k w)^2 M + i k w C, \\qquad k = 0..H,\\ w = \\Omega/\\nu,
+
+    the complex form of the blocks of :func:`dynamic_stiffness`.
+
+    Returns
+    -------
+    Z, dZ_domega : ndarray of complex, shape (H+1, n, n)
+    """
+    w = omega / fourier.nu
+    k = np.arange(fourier.H + 1, dtype=float)[:, None, None]
+    Z = K + (1j * w) * k * C - (w * w) * (k * k) * M
+    dZ = (1j * k * C - (2.0 * w) * (k * k) * M) / fourier.nu
+    return Z, dZ
+
+
+class Excitation:
+    """``F(tau)`` in the per-harmonic complex form, with the ``Omega`` powers factored out
+    (built once per problem; :func:`excitation_vector` gives the same in the real layout).
+
+    Raises
+    ------
+    ValueError
+        If an excitation harmonic ``l`` needs harmonic ``l nu > H``.
+    """
+
+    def __init__(self, system, fourier):
+        excitation_vector(system, fourier, 1.0)      # the same checks and messages
+        n = system.ndof
+        self.mean = np.zeros((fourier.H + 1, n), dtype=complex)
+        self.mean[0] = system.mean_force
+        self.terms = {}             # omega power -> (H+1, n) complex coefficients
+        for h in system.harmonics:
+            F = self.terms.setdefault(h.omega_power, np.zeros((fourier.H + 1, n), dtype=complex))
+            F[h.order * fourier.nu] += h.cos - 1j * h.sin
+        self._real = (to_real(self.mean).ravel(),
+                      {p: to_real(Fp).ravel() for p, Fp in self.terms.items()})
+
+    @staticmethod
+    def _combine(mean, terms, omega):
+        F, dF = mean.copy(), np.zeros_like(mean)
+        for p, Fp in terms.items():
+            F += omega ** p * Fp
+            if p:
+                dF += p * omega ** (p - 1) * Fp
+        return F, dF
+
+    def __call__(self, omega):
+        """``F`` and ``dF/dOmega``, each of shape (H+1, n) complex."""
+        return self._combine(self.mean, self.terms, omega)
+
+    def real(self, omega):
+        """``F`` and ``dF/dOmega`` in the real layout, each of shape ((2H+1) n,)."""
+        return self._combine(*self._real, omega)
