@@ -42,10 +42,12 @@ harmonics by :math:`O(\\epsilon^2/a)` (below 1e-20 for the amplitudes of interes
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .fourier import Fourier
-from .linear import dynamic_stiffness, excitation_vector
+from .linear import Excitation, dynamic_stiffness
 
 AMPLITUDE_GUARD = 1e-12   # epsilon / b of the smooth amplitude guard (see module docstring)
 _TWO_PI, _FOUR_PI, _FOUR_3PI = 2.0 / np.pi, 4.0 / np.pi, 4.0 / (3.0 * np.pi)
@@ -146,8 +148,49 @@ def _deadzone_ratios(m, a, b):
     return F0, dF[0], phi1, dphi1, psi2, dpsi2
 
 
-def element_harmonics(kind, m, c, s, b=0.0):
+def _deadzone_harmonics(m, c, s, b):
+    """:func:`element_harmonics` of the dead zone in scalar arithmetic (``math``, not numpy:
+    for three numbers numpy's call overhead is most of the cost).  The formulas are those
+    of :func:`_deadzone_ratios`; ``tests/test_hb.py`` checks them against quadrature."""
+    a = math.sqrt(c * c + s * s + (AMPLITUDE_GUARD * b) ** 2)
+    F0, dF0m, dF0a = m, 1.0, 0.0
+    phi1, dphi1m, dphi1a, jd, jpd, jm = 1.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    for sgn in (1.0, -1.0):
+        mu = (sgn * b - m) / a
+        mc = min(max(mu, -1.0), 1.0)
+        r = math.sqrt(1.0 - mc * mc)
+        asn = math.asin(mc)
+        aG = a * _TWO_PI * (mc * asn + r) if abs(mu) < 1 else abs(sgn * b - m)
+        F0 += 0.5 * sgn * aG
+        dF0m -= 0.5 * sgn * _TWO_PI * asn
+        dF0a += sgn * r / math.pi
+        phi1 -= 0.5 * sgn * _TWO_PI * (asn + mc * r)
+        dphi1m += sgn * _FOUR_PI * r / (2 * a)
+        dphi1a += sgn * _FOUR_PI * mc * r / (2 * a)
+        jd += sgn * _FOUR_3PI * r ** 3
+        jpd -= sgn * _FOUR_PI * mc * mc * r
+        jm += sgn * _FOUR_PI * mc * r
+    psi2 = jd / (2 * a)
+    dpsi2m, dpsi2a = jm / (2 * a * a), -(jd + jpd) / (2 * a * a)
+    z = complex(c, -s)
+    dam, dac, das = 0.0, c / a, s / a
+    f1, f2 = phi1 * z / 2, psi2 * z * z / 2
+    d0 = (dF0m, dF0a * dac, dF0a * das)
+    d1 = ((z * (dphi1m + dphi1a * dam)) / 2, (z * dphi1a * dac + phi1) / 2,
+          (z * dphi1a * das - 1j * phi1) / 2)
+    d2 = ((z * z * (dpsi2m + dpsi2a * dam)) / 2, (z * z * dpsi2a * dac + 2 * psi2 * z) / 2,
+          (z * z * dpsi2a * das - 2j * psi2 * z) / 2)
+    f = np.array([f2.conjugate(), f1.conjugate(), F0, f1, f2])
+    df = np.array([[v.conjugate() for v in d2], [v.conjugate() for v in d1], d0, d1, d2],
+                  dtype=complex)
+    return f, df
+
+
+def element_harmonics(kind, m, c, s, b=0.0, fast=True):
     """Two-sided complex harmonics of ``g(u)``, ``u = m + c cos(theta) + s sin(theta)``.
+
+    ``fast=False`` evaluates the dead zone through the vectorised :func:`deadzone_df`
+    (the reference the scalar fast path is tested against).
 
     Returns
     -------
@@ -168,6 +211,8 @@ def element_harmonics(kind, m, c, s, b=0.0):
         return np.convolve(u2, u), du3
     if kind != "deadzone":
         raise ValueError(f"kind must be 'deadzone', 'cubic' or 'linear', got {kind!r}")
+    if fast:
+        return _deadzone_harmonics(float(m), float(c), float(s), float(b))
     a = np.sqrt(c * c + s * s + (AMPLITUDE_GUARD * b) ** 2)
     F0, dF0, phi1, dphi1, psi2, dpsi2 = _deadzone_ratios(m, a, b)
     da = np.array([0.0, c / a, s / a])                                   # d a / d(m, c, s)
@@ -193,6 +238,16 @@ def modulation_coefficients(modulation):
     return out
 
 
+_ORDER = {"deadzone": 2, "cubic": 3, "linear": 1}    # highest harmonic of g(u) kept
+
+
+def _projection(mod, K):
+    """``T`` of shape (2, 2K+1): ``p_k = sum_j T_kj f_j``, ``T_kj = m_{k-j}`` (k = 0, 1)."""
+    L = (mod.size - 1) // 2
+    lag = np.arange(2)[:, None] - np.arange(-K, K + 1)[None, :]          # k - j
+    return np.where(np.abs(lag) <= L, mod[np.clip(lag + L, 0, 2 * L)], 0.0)
+
+
 def project_product(mod, f, df):
     """Mean and first harmonic ``[P0, Pc, Ps]`` of ``m(theta) g(u)`` and their derivatives.
 
@@ -203,9 +258,7 @@ def project_product(mod, f, df):
     P : ndarray, shape (3,)
     dP : ndarray, shape (3, 3)
     """
-    L, K = (mod.size - 1) // 2, (f.size - 1) // 2
-    lag = np.arange(2)[:, None] - np.arange(-K, K + 1)[None, :]          # k - j
-    T = np.where(np.abs(lag) <= L, mod[np.clip(lag + L, 0, 2 * L)], 0.0)
+    T = _projection(mod, (f.size - 1) // 2)
     p, dp = T @ f, T @ df
     P = np.array([p[0].real, 2 * p[1].real, -2 * p[1].imag])
     dP = np.vstack([dp[0].real, 2 * dp[1].real, -2 * dp[1].imag])
@@ -236,8 +289,17 @@ class DFProblem:
         self.dofs = np.arange(self.n)
         self.full = self
         self._mods = [modulation_coefficients(e.modulation) for e in system.elements]
-        self._keys = [(e.kind, e.gap, e.direction.tobytes()) for e in system.elements]
-        excitation_vector(system, self.fourier, 1.0)  # fail early on harmonics of order > 1
+        self._excitation = Excitation(system, self.fourier)   # fails on harmonics of order > 1
+        # elements reading the same input through the same g share its harmonics; each
+        # member's projection p_k = sum_j m_{k-j} f_j (k = 0, 1) is a fixed matrix T
+        groups = {}
+        for i, e in enumerate(system.elements):
+            groups.setdefault((e.kind, e.gap, e.direction.tobytes()), (e, []))[1].append(i)
+        self._groups = [(e, members, np.array([_projection(self._mods[i], _ORDER[e.kind])
+                                               for i in members]))
+                        for e, members in groups.values()]
+        self._V = np.array([e.vector for e in system.elements]).reshape(-1, self.n)
+        self._W = np.array([e.direction for e in system.elements]).reshape(-1, self.n)
 
     def __repr__(self):
         return f"DFProblem({self.system.name!r})"
@@ -262,17 +324,19 @@ class DFProblem:
             raise ValueError(f"X must have shape ({self.size},), got {X.shape}")
         sysm = self.system
         A, dA = dynamic_stiffness(sysm.M, sysm.C, sysm.K, self.fourier, omega)
-        F, dF = excitation_vector(sysm, self.fourier, omega)
-        R, Jx = A @ X - F, A.copy()
+        F, dF = self._excitation.real(omega)
         Q = X.reshape(3, self.n)
-        harmonics = {}      # elements reading the same input through the same g share its harmonics
-        for e, mod, key in zip(sysm.elements, self._mods, self._keys):
-            if key not in harmonics:
-                m, c, s = Q @ e.direction
-                harmonics[key] = element_harmonics(e.kind, m, c, s, e.gap)
-            P, dP = project_product(mod, *harmonics[key])
-            R += np.outer(P, e.vector).ravel()
-            Jx += np.kron(dP, np.outer(e.vector, e.direction))
+        ne = len(sysm.elements)
+        P, dP = np.empty((ne, 3)), np.empty((ne, 3, 3))
+        for e, members, T in self._groups:
+            m, c, s = Q @ e.direction
+            f, df = element_harmonics(e.kind, m, c, s, e.gap)
+            p, dp = T @ f, T @ df                     # (members, 2), (members, 2, 3)
+            P[members] = np.column_stack([p[:, 0].real, 2 * p[:, 1].real, -2 * p[:, 1].imag])
+            dP[members] = np.stack([dp[:, 0].real, 2 * dp[:, 1].real, -2 * dp[:, 1].imag], axis=1)
+        R = A @ X - F + (P.T @ self._V).ravel()
+        Jx = np.einsum("eij,ea,eb->iajb", dP, self._V, self._W).reshape(self.size, self.size)
+        Jx += A
         return R, Jx, dA @ X - dF
 
     def expand(self, X, omega):
