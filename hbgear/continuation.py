@@ -30,7 +30,7 @@ with :math:`N^*` = ``target_iter`` and :math:`h` the optional ``step_hook``.
 A failed corrector multiplies the step by ``shrink`` and retries.
 
 A fold is a sign change of :math:`dp/ds = t_{n+1}` between consecutive points.
-It is located by Brent's method on :math:`\\sigma \\mapsto t_{n+1}(\\sigma)`,
+It is located by the Illinois method on :math:`\\sigma \\mapsto t_{n+1}(\\sigma)`,
 where the point at :math:`\\sigma \\in (0, t_k \\cdot (y_{k+1} - y_k))` is
 corrected from :math:`y_k + \\sigma t_k` as in a step.
 """
@@ -41,7 +41,6 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .solve import SolverOptions, _int_at_least, _real, solve
 
@@ -67,8 +66,17 @@ STEP_EXPONENT = 0.5
 MAX_CORRECTION = 1.0
 # Newton iterations for the first point, where x0 may be a rough guess.
 INITIAL_MAX_ITER = 50
-# Brent iterations when locating a fold (t_p is smooth: ~10 suffice).
-FOLD_MAX_ITER = 60
+# Regula-falsi (Illinois) iterations when locating a fold: superlinear, 3-6 on smooth
+# branches; the cap bounds the work where the AFT makes dp/ds only piecewise smooth.
+FOLD_MAX_ITER = 30
+# A bracket shrunk to FOLD_JUMP_SHRINK of its length while the smaller |dp/ds| at its ends
+# stayed above FOLD_JUMP_RATIO of its value means dp/ds jumps across zero (near a simple
+# root |dp/ds| falls with the distance): a corner of a piecewise-smooth branch.
+FOLD_JUMP_RATIO = 0.5
+FOLD_JUMP_SHRINK = 0.1
+# Bisect a corner until the bracket times max |dp/ds| (a bound on the error in p) is below
+# this: far below the error of the sampled dead zone that makes the corner (~1e-5 in p).
+FOLD_CORNER_P_TOL = 1e-7
 
 
 def _finite(name, value):
@@ -163,7 +171,8 @@ class SpecialPoint:
         Parameters of the two neighbouring branch points. A fold is an
         extremum of p, so it brackets the fold in arclength, not in p.
     data : dict
-        Extra data: for a fold the ``tangent``, ``dp_ds``, ``located``.
+        Extra data: for a fold the ``tangent``, ``dp_ds``, ``located``, and ``corner``
+        (True where dp/ds jumps across zero instead of passing through it).
     """
 
     kind: str
@@ -307,26 +316,68 @@ class _Arc:
         return _null_vector(self.G(y)[1], t_ref)
 
 
-def _locate_fold(arc, i, ya, ta, yb, tol):
-    """Fold between points i (ya, ta) and i + 1 (yb): root of dp/ds along the arc."""
-    cache = {}
+def _locate_fold(arc, i, ya, ta, yb, tb, tol):
+    """Fold between points i (ya, ta) and i + 1 (yb, tb): root of dp/ds along the arc.
 
-    def dp_ds(sigma):
-        out = arc.correct(ya + sigma * ta, ta)
+    The Illinois variant of regula falsi (Dahlquist & Bjorck 1974, section 6.2.2) on
+    :math:`\\sigma \\mapsto t_{n+1}(\\sigma)`, bracketed by the two points' known values
+    (the point at :math:`\\sigma_b = t_a \\cdot (y_b - y_a)` corrected from
+    :math:`y_a + \\sigma_b t_a` is :math:`y_b` itself), so every iteration costs one
+    corrector.  Converged when :math:`|t_{n+1}| \\le` ``tol``; p is extremal there, so its
+    error is of second order in that of :math:`\\sigma`.
+
+    Where the AFT samples a dead zone, the branch is only piecewise smooth and a fold can
+    be a corner: :math:`t_{n+1}` jumps across zero (on the gear from +7.6e-3 to -6.6e-3).
+    When the bracket has shrunk tenfold while the smaller :math:`|t_{n+1}|` at its ends has
+    not halved (:data:`FOLD_JUMP_RATIO`), the fold is taken as a corner and bisected until the bound
+    :math:`(\\sigma_b - \\sigma_a) \\max|t_{n+1}|` on the error in p is below
+    :data:`FOLD_CORNER_P_TOL`; the point with the extreme p is reported (``corner``).
+    """
+    a, fa = 0.0, float(ta[-1])
+    b, fb = float(ta @ (yb - ya)), float(tb[-1])
+    length, f_end = b - a, min(abs(fa), abs(fb))
+    true_a, true_b = abs(fa), abs(fb)           # |dp/ds| at the ends (fa is halved by Illinois)
+    sgn = 1.0 if fa > 0 else -1.0               # p is a maximum (+) or a minimum (-) at the fold
+    best = (abs(fb), yb, tb) if abs(fb) < abs(fa) else (abs(fa), ya, ta)
+    extreme = (sgn * yb[-1], yb, tb) if sgn * yb[-1] > sgn * ya[-1] else (sgn * ya[-1], ya, ta)
+    corner = located = False
+    for _ in range(FOLD_MAX_ITER):
+        if corner and abs(b - a) * max(true_a, true_b) <= FOLD_CORNER_P_TOL:
+            located = True
+            break
+        c = 0.5 * (a + b) if corner or fb == fa else b - fb * (b - a) / (fb - fa)
+        out = arc.correct(ya + c * ta, ta)
         if out is None:
-            raise RuntimeError("corrector failed")
-        cache[sigma] = out
-        return out[1][-1]
-
-    located = True
-    try:
-        sigma = brentq(dp_ds, 0.0, float(ta @ (yb - ya)), xtol=tol, maxiter=FOLD_MAX_ITER)
-        y, t, _ = cache[sigma]
-    except (RuntimeError, ValueError):
-        located, (y, t) = False, (ya, ta)
+            break
+        fc = float(out[1][-1])
+        if abs(fc) < best[0]:
+            best = (abs(fc), out[0], out[1])
+        if sgn * out[0][-1] > extreme[0]:
+            extreme = (sgn * out[0][-1], out[0], out[1])
+        if abs(fc) <= tol:
+            located = True
+            break
+        if corner:              # bisection: keep the sign change
+            if fc * fb < 0:
+                a, fa, true_a = c, fc, abs(fc)
+            else:
+                b, fb, true_b = c, fc, abs(fc)
+            continue
+        if fc * fb < 0:
+            a, fa, true_a = b, fb, true_b
+        else:
+            fa *= 0.5           # Illinois: halve the retained end's value
+        b, fb, true_b = c, fc, abs(fc)
+        # a jump: the bracket shrank tenfold and |dp/ds| did not fall at either end
+        if abs(b - a) <= FOLD_JUMP_SHRINK * length:
+            # a jump: the bracket shrank tenfold and |dp/ds| at its ends did not fall by half
+            corner = min(true_a, true_b) > FOLD_JUMP_RATIO * f_end
+            length, f_end = abs(b - a), min(true_a, true_b)
+    _, y, t = extreme if corner else best
     return SpecialPoint(kind="fold", p=float(y[-1]), index=i, x=arc.x(y),
                         bracket=(float(ya[-1]), float(yb[-1])),
-                        data={"tangent": t, "dp_ds": float(t[-1]), "located": located})
+                        data={"tangent": t, "dp_ds": float(t[-1]), "located": located,
+                              "corner": corner})
 
 
 def _scales(scale, x):
@@ -418,7 +469,7 @@ def continuation(residual, x0, p0, p_end, *, options=None, step_hook=None, point
     def accept(y, t, nit, ds):
         """Append a point (locating a fold before it); return the step_hook factor."""
         if ys and opts.locate_folds and ts[-1][-1] * t[-1] < 0:
-            special.append(_locate_fold(arc, len(ys) - 1, ys[-1], ts[-1], y, opts.fold_tol))
+            special.append(_locate_fold(arc, len(ys) - 1, ys[-1], ts[-1], y, t, opts.fold_tol))
         ys.append(y), ts.append(t), nits.append(nit), dss.append(ds)
         factor, d = _call_hooks(step_hook, point_hook, arc.x(y), float(y[-1]))
         data.append(d)

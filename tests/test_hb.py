@@ -375,3 +375,40 @@ def test_bad_input_raises():
         deadzone_df(0.0, -1.0, 1.0)
     with pytest.raises(ValueError, match="kind must be"):
         dfm.element_harmonics("quadratic", 0.0, 1.0, 0.0)
+
+
+# ------------------------------------------------------------------------------ fast paths
+@pytest.mark.parametrize("H,N,nu", [(1, 16, 1), (7, 29, 1), (15, 128, 2), (5, 21, 3)])
+def test_galerkin_from_dft_sums_equals_aft_product(H, N, nu):
+    fo = Fourier(H, N, nu)
+    s = np.random.default_rng(H).normal(size=(N, 3))
+    direct = np.array([fo.E_inv @ (s[:, i, None] * fo.E) for i in range(3)])
+    np.testing.assert_allclose(fo.galerkin(s), direct, atol=1e-13)
+
+
+def test_batched_extrema_equal_one_by_one():
+    fo = Fourier(9)
+    rng = np.random.default_rng(4)
+    U = rng.normal(size=(40, fo.size)) / np.maximum(fo.orders, 1)
+    lo, hi = fo.extrema(U)
+    one = np.array([fo.extrema(u) for u in U])
+    np.testing.assert_allclose(lo, one[:, 0], atol=1e-14)
+    np.testing.assert_allclose(hi, one[:, 1], atol=1e-14)
+    coarse = np.array([fo.extrema(u, refine=False) for u in U])
+    # the unrefined samples lie inside, within |u''| (pi / 1024)^2 / 2
+    bound = 0.5 * (np.pi / 1024) ** 2 * np.abs(U * fo.orders ** 2).sum(axis=1)
+    assert np.all(coarse[:, 0] >= lo - 1e-15) and np.all(coarse[:, 0] - lo <= bound)
+    assert np.all(coarse[:, 1] <= hi + 1e-15) and np.all(hi - coarse[:, 1] <= bound)
+
+
+def test_scalar_deadzone_harmonics_equal_the_vectorised_formulas():
+    """The DF residual's scalar dead zone against the numpy one (itself checked against
+    quadrature above), over contact, separation, both flanks, m = 0 and a -> 0."""
+    rng = np.random.default_rng(7)
+    pts = [(0.0, 0.0, 0.0), (0.0, 1e-9, 0.0), (2.5, 1e-9, 0.0), (0.0, 2.0, 0.0), (1.0, 0.0, 3.0)]
+    pts += [tuple(rng.normal(size=3) * rng.choice([0.05, 1.0, 4.0])) for _ in range(300)]
+    for m, c, s in pts:
+        f, df = dfm.element_harmonics("deadzone", m, c, s, B)
+        f_ref, df_ref = dfm.element_harmonics("deadzone", m, c, s, B, fast=False)
+        np.testing.assert_allclose(f, f_ref, atol=1e-13)
+        np.testing.assert_allclose(df, df_ref, atol=1e-12)

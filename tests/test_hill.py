@@ -22,6 +22,14 @@ def newton(problem, X, omega, tol=1e-12, maxiter=50):
     raise AssertionError("Newton did not converge")
 
 
+def assert_same_multiset(actual, desired, atol):
+    """Equal as multisets of complex numbers (an optimal one-to-one matching): sorting
+    near-equal values, e.g. repeated bearing exponents, depends on their last bits."""
+    cost = np.abs(np.asarray(actual)[:, None] - np.asarray(desired)[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    assert len(actual) == len(desired) and cost[rows, cols].max() < atol, (actual, desired)
+
+
 def monodromy(rhs, y0, period, h=None):
     """Monodromy matrix: exact columns for a linear rhs (h=None), else central differences."""
     def flow(y):
@@ -100,8 +108,7 @@ def test_gear_in_permanent_contact_exponents_are_linear_eigenvalues(condense):
     X = newton(p, p.linear_solution(1.3), 1.3)
     assert p.lam_min(X) > system.mesh.b
     result = hill(p, X, 1.3)
-    np.testing.assert_allclose(np.sort_complex(result.exponents),
-                               np.sort_complex(system.linear_eigenvalues(contact=True)), atol=1e-8)
+    assert_same_multiset(result.exponents, system.linear_eigenvalues(contact=True), 1e-8)
     assert result.multipliers.shape == (14,) and result.stable
 
 
@@ -250,3 +257,69 @@ def test_exact_contact_galerkin_equals_finely_sampled_aft(nu):
     np.testing.assert_allclose(np.abs(u_edges[(alpha > 0).tolist() + (beta < 2 * np.pi).tolist()]),
                                1.0, atol=1e-12)
     assert np.any(u_edges < 0) and np.any(u_edges > 0)     # both flanks are met
+
+
+# ------------------------------------------------------------------------------ reduction
+def _full_hill_spectrum(problem, X, omega, H):
+    """All eigenvalues of the quadratic Hill problem (the companion of hill_matrices)."""
+    D2, D1, D0 = hill_matrices(problem, X, omega, harmonics=H)
+    size = D0.shape[0]
+    Minv = np.linalg.inv(D2)
+    comp = np.block([[np.zeros((size, size)), np.eye(size)], [-Minv @ D0, -Minv @ D1]])
+    return np.linalg.eigvals(comp)
+
+
+@pytest.mark.parametrize("nu", [1, 2])
+def test_reduced_hill_spectrum_is_the_full_one(gear_orbit, nu):
+    """The reduction (hbgear.hb.reduction) is exact: the first-order Hill matrix of the
+    coupled block (r = 4 of the gear's 14 states) and the copies lambda + i m w of the
+    time-invariant blocks' eigenvalues make up the whole quadratic Hill spectrum."""
+    from hbgear.hb.hill import element_galerkin
+    from hbgear.hb.reduction import reduce_system, reduced_hill_matrix
+    cond, X, omega, _ = gear_orbit
+    H = 4
+    if nu == 2:      # the same orbit seen as a period-2 solution: harmonics 0, 2, 4, ...
+        p2 = HBProblem(cond.system, 2 * cond.fourier.H, nu=2, N=512, condense=True)
+        Q = X.reshape(-1, cond.dofs.size)
+        Q2 = np.zeros((p2.fourier.size, cond.dofs.size))
+        Q2[0], Q2[3::4], Q2[4::4] = Q[0], Q[1::2], Q[2::2]
+        cond, X, H = p2, Q2.ravel(), 8
+    red = reduce_system(cond.system)
+    assert red.r == 4 and red.lti_exponents.size == 10
+    w = omega / nu
+    k = 2 * H + 1
+    block = np.linalg.eigvals(reduced_hill_matrix(red, element_galerkin(cond, X, harmonics=H),
+                                                  cond.fourier.D[:k, :k], w))
+    copies = (red.lti_exponents[:, None] + 1j * w * np.arange(-H, H + 1)[None, :]).ravel()
+    full = _full_hill_spectrum(cond, X, omega, H)
+    assert full.size == block.size + copies.size
+    # the six bearing modes are a near-double eigenvalue: their copies agree to ~sqrt(eps)
+    assert_same_multiset(np.concatenate([block, copies]), full, 1e-6)
+    result = hill(cond, X, omega, harmonics=H)
+    assert result.multipliers.shape == (14,)
+    assert np.all(np.min(np.abs(result.exponents[:, None] - full[None, :]), axis=1) < 1e-6)
+
+
+@pytest.mark.parametrize("name,kw,r", [("duffing", {}, 2), ("spur1dof", {}, 2), ("cpnf", {}, 4),
+                                       ("duffing", dict(gamma=0.0), 0)])
+def test_reduction_orders(name, kw, r):
+    """gamma = 0: the cubic element feeds back nothing, so nothing is coupled."""
+    from hbgear.hb.reduction import reduce_system
+    system = preset(name, **kw)
+    red = reduce_system(system)
+    assert red.r == r and red.lti_exponents.size == 2 * system.ndof - r
+    assert red.A0.shape == (r, r) and red.BC.shape == (len(system.elements), r, r)
+
+
+def test_reduction_of_a_linear_system_keeps_its_eigenvalues():
+    from hbgear.hb.reduction import reduce_system
+    from hbgear.model import System
+    system = preset("cpnf", alpha=0.0)
+    linear = System(M=system.M, C=system.C, K=system.K + np.diag(np.r_[np.zeros(6), 1.0]),
+                    elements=(), mean_force=system.mean_force)
+    red = reduce_system(linear)
+    assert red.r == 0
+    n = linear.ndof
+    Minv = np.linalg.inv(linear.M)
+    A0 = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ linear.K, -Minv @ linear.C]])
+    assert_same_multiset(red.lti_exponents, np.linalg.eigvals(A0), 1e-8)

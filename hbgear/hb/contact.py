@@ -96,7 +96,7 @@ def contact_arcs(U, fourier, b, one_sided=False):
     return alpha[on], beta[on]
 
 
-def deadzone_galerkin(U, modulation, fourier, b, H_out=None, one_sided=False):
+def deadzone_galerkin(U, modulation, fourier, b, H_out=None, one_sided=False, arcs=None):
     """Exact Galerkin matrix of multiplication by ``m(theta) chi(theta)``.
 
     Parameters
@@ -113,6 +113,9 @@ def deadzone_galerkin(U, modulation, fourier, b, H_out=None, one_sided=False):
         Harmonics of the returned matrix (the arcs still come from all of ``U``).
     one_sided : bool
         A unilateral contact (``u > b`` only).
+    arcs : (ndarray, ndarray), optional
+        ``contact_arcs(U, fourier, b, one_sided)`` when already known (elements reading
+        the same input through the same contact share them).
 
     Returns
     -------
@@ -121,7 +124,7 @@ def deadzone_galerkin(U, modulation, fourier, b, H_out=None, one_sided=False):
     """
     nu = fourier.nu
     H = fourier.H if H_out is None else min(int(H_out), fourier.H)   # rows/columns kept
-    alpha, beta = contact_arcs(U, fourier, b, one_sided)
+    alpha, beta = contact_arcs(U, fourier, b, one_sided) if arcs is None else arcs
     orders = [o * nu for o, _, _ in modulation.harmonics]
     L = max(orders, default=0)
     Q = 2 * H + L

@@ -51,8 +51,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .aft import HBProblem
-from .contact import deadzone_galerkin
+from .contact import contact_arcs, deadzone_galerkin
 from .linear import dynamic_stiffness, modulation_samples
+from .reduction import reduce_system, reduced_hill_matrix
 
 CENTROID_SHIFT = 1e-3   # kappa_0: breaks the kappa = +-1/2 tie of period-doubling exponents
 CENTROID_TIE = 1e-6     # centroids closer than this count as tied; |Im lambda| decides
@@ -137,6 +138,67 @@ def hill_matrices(problem, X, omega, *, exact_contact=True, harmonics=None):
     return D2, D1, D0
 
 
+def _central(lam, kappa, count):
+    """Indices of the ``count`` eigenvalues with the most central eigenvectors (module doc)."""
+    distance = np.round(np.abs(kappa - CENTROID_SHIFT) / CENTROID_TIE)
+    return np.lexsort((np.abs(lam.imag), distance))[:count]
+
+
+def element_galerkin(problem, X, *, exact_contact=True, harmonics=None):
+    """Galerkin matrices of the linearised element forces ``s_e = m_e g_e'(u_e)``.
+
+    Parameters
+    ----------
+    problem : HBProblem
+        Condensed or not (the elements read only the DOFs it holds).
+    X : ndarray, shape (problem.size,)
+    exact_contact, harmonics
+        See :func:`hill_matrices`.
+
+    Returns
+    -------
+    ndarray, shape (E, 2H+1, 2H+1)
+        ``E_inv diag(s_e) E`` of the AFT, or from the located contact arcs for dead zones.
+    """
+    fo, sysm = problem.fourier, problem.system
+    Hk = fo.H if harmonics is None else min(fo.H, int(harmonics))
+    k = 2 * Hk + 1
+    U = np.asarray(X, dtype=float).reshape(fo.size, problem.dofs.size) @ problem._W.T   # (2H+1, E)
+    out = np.empty((len(sysm.elements), k, k))
+    arcs = {}
+    for i, e in enumerate(sysm.elements):
+        if exact_contact and e.kind in ("deadzone", "unilateral"):
+            key = (e.kind, e.gap, e.direction.tobytes())
+            if key not in arcs:
+                arcs[key] = contact_arcs(U[:, i], fo, e.gap, one_sided=e.kind == "unilateral")
+            out[i] = deadzone_galerkin(U[:, i], e.modulation, fo, e.gap, H_out=Hk,
+                                       one_sided=e.kind == "unilateral", arcs=arcs[key])
+        else:
+            s = modulation_samples(e, fo) * e.dg(fo.E @ U[:, i])
+            out[i] = fo.galerkin(s[:, None])[0, :k, :k]
+    return out
+
+
+def _reduced_exponents(problem, X, omega, exact_contact, H):
+    """The ``2n`` kept exponents and their centroids from the reduced first-order Hill
+    matrix (:mod:`hbgear.hb.reduction`): the coupled block's ``r`` central ones plus the
+    exact exponents of the time-invariant blocks (centroid 0)."""
+    full = problem.full
+    red = full.__dict__.get("_hill_reduction")
+    if red is None:
+        red = full.__dict__["_hill_reduction"] = reduce_system(full.system)
+    if red.r == 0:
+        return red.lti_exponents, np.zeros(red.lti_exponents.size)
+    fo = full.fourier
+    G = element_galerkin(problem, X, exact_contact=exact_contact, harmonics=H)
+    k = 2 * H + 1
+    lam, vec = np.linalg.eig(reduced_hill_matrix(red, G, fo.D[:k, :k], omega / fo.nu))
+    kappa = harmonic_centroid(vec, H, red.r)
+    keep = _central(lam, kappa, red.r)
+    return (np.concatenate([lam[keep], red.lti_exponents]),
+            np.concatenate([kappa[keep], np.zeros(red.lti_exponents.size)]))
+
+
 def harmonic_centroid(vectors, H, n):
     """Centroid ``kappa`` of the complex harmonics of real-basis coefficient vectors.
 
@@ -189,17 +251,21 @@ def hill(problem, X, omega, *, tol=STABILITY_TOL, exact_contact=True, harmonics=
     if harmonics is not None and (isinstance(harmonics, bool) or int(harmonics) != harmonics
                                   or harmonics < 1):
         raise ValueError(f"harmonics must be an integer >= 1, got {harmonics!r}")
-    D2, D1, D0 = hill_matrices(problem, X, omega, exact_contact=exact_contact, harmonics=harmonics)
     full = problem.full
     n, nu = full.n, full.fourier.nu
     H = full.fourier.H if harmonics is None else min(full.fourier.H, int(harmonics))
-    size = D0.shape[0]
-    Minv = np.kron(np.eye(2 * H + 1), np.linalg.inv(full.system.M))
-    companion = np.block([[np.zeros((size, size)), np.eye(size)], [-Minv @ D0, -Minv @ D1]])
-    lam, vec = np.linalg.eig(companion)
-    kappa = harmonic_centroid(vec[:size], H, n)
-    distance = np.round(np.abs(kappa - CENTROID_SHIFT) / CENTROID_TIE)
-    keep = np.lexsort((np.abs(lam.imag), distance))[:2 * n]
+    if isinstance(full, HBProblem):
+        lam, kappa = _reduced_exponents(problem, X, omega, exact_contact, H)
+        keep = np.arange(lam.size)
+    else:
+        D2, D1, D0 = hill_matrices(problem, X, omega, exact_contact=exact_contact,
+                                   harmonics=harmonics)
+        size = D0.shape[0]
+        Minv = np.kron(np.eye(2 * H + 1), np.linalg.inv(full.system.M))
+        companion = np.block([[np.zeros((size, size)), np.eye(size)], [-Minv @ D0, -Minv @ D1]])
+        lam, vec = np.linalg.eig(companion)
+        kappa = harmonic_centroid(vec[:size], H, n)
+        keep = _central(lam, kappa, 2 * n)
     period = nu * 2.0 * np.pi / omega
     mu = np.exp(lam[keep] * period)
     order = np.argsort(-np.abs(mu), kind="stable")

@@ -1,0 +1,154 @@
+"""Exact reduction of Hill's eigenproblem to the part of the system the nonlinearity couples.
+
+Linearised about a periodic solution, ``M q'' + C q' + K q + sum_e n_e s_e(tau) w_e^T q = 0``
+with :math:`s_e = m_e g_e'(u_e)` is, in the state :math:`y = (q, q')`,
+
+.. math::
+
+    y' = \\big(A_0 + B\\, \\sigma(\\tau)\\, C\\big) y, \\qquad
+    A_0 = \\begin{bmatrix} 0 & I \\\\ -M^{-1}K & -M^{-1}C \\end{bmatrix},\\quad
+    B = \\begin{bmatrix} 0 \\\\ -M^{-1} [n_e] \\end{bmatrix},\\quad
+    C = \\begin{bmatrix} [w_e]^T & 0 \\end{bmatrix},
+
+with :math:`\\sigma = \\mathrm{diag}(s_e)`.  The controllable subspace
+:math:`\\mathcal C = \\mathrm{span}\\{B, A_0 B, \\dots\\}` and the unobservable subspace
+:math:`\\mathcal N` (the largest :math:`A_0`-invariant subspace in :math:`\\ker C`) are
+invariant under :math:`A_0 + B\\sigma C` for every :math:`\\sigma` (Kalman 1963; e.g.
+Antsaklis & Michel 2006, "Linear Systems", section 6.2), and so is the flag
+:math:`0 \\subset \\mathcal C\\cap\\mathcal N \\subset \\mathcal C \\subset \\mathcal C+\\mathcal N
+\\subset \\mathbb R^{2n}`.  In an orthonormal basis adapted to it the system matrix is block upper
+triangular for all :math:`\\tau`; only the block on :math:`\\mathcal C/(\\mathcal C\\cap\\mathcal N)`
+(of dimension ``r``, the order of a minimal realisation) varies in time, the other diagonal
+blocks are those of :math:`A_0`.  So are the blocks of the (first-order) Hill matrix
+:math:`\\mathcal A - w D\\otimes I`, whose spectrum is the union of
+
+- the eigenvalues of :math:`A_0` on the time-invariant blocks (exact exponents), and
+- the Hill spectrum of the ``r``-dimensional block
+  :math:`y_r' = (U^T A_0 U + \\sum_e s_e(\\tau)\\, U^T B_e C_e U)\\, y_r`.
+
+The first-order Galerkin truncation of the full state has the same spectrum as the
+quadratic Hill problem of :mod:`hbgear.hb.hill` (the velocity harmonics equal
+:math:`(\\lambda + wD)` times the position harmonics there), so the reduction changes
+the cost, ``O((r (2H+1))^3)`` instead of ``O((2n (2H+1))^3)``, not the exponents.  For the
+7-DOF gear ``r = 4`` (``lam`` and one combination of the bearings): a 60-dimensional
+eigenproblem at 7 harmonics instead of 210.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+RANK_RTOL = 1e-9    # a Krylov or projection direction below this (relative to |A0|, |B|)
+                    # counts as absent: weaker couplings move the exponents by about as much
+
+
+@dataclass(frozen=True)
+class Reduction:
+    """The adapted basis of a system for Hill's method.
+
+    Attributes
+    ----------
+    A0 : ndarray, shape (r, r)
+        ``U^T A_0 U`` of the coupled block.
+    BC : ndarray, shape (E, r, r)
+        ``U^T B_e C_e U`` of every element.
+    lti_exponents : ndarray of complex, shape (2n - r,)
+        Eigenvalues of ``A_0`` on the time-invariant blocks.
+    r : int
+    """
+
+    A0: np.ndarray
+    BC: np.ndarray
+    lti_exponents: np.ndarray
+    r: int
+
+
+def _orth(V, tol):
+    """Orthonormal basis of the columns of V whose singular values exceed ``tol``."""
+    if V.shape[1] == 0:
+        return V
+    U, s, _ = np.linalg.svd(V, full_matrices=False)
+    return U[:, s > tol]
+
+
+def _krylov(A, B, tol):
+    """Orthonormal basis of span{B, A B, A^2 B, ...} (the controllability staircase)."""
+    Q = _orth(B, tol * max(1.0, np.linalg.norm(B, 2)))
+    new = Q
+    scale = tol * max(1.0, np.linalg.norm(A, 2))
+    while new.shape[1] and Q.shape[1] < A.shape[0]:
+        V = A @ new
+        for _ in range(2):                          # re-orthogonalise (Gram-Schmidt twice)
+            V = V - Q @ (Q.T @ V)
+        new = _orth(V, scale)
+        Q = np.hstack([Q, new])
+    return Q
+
+
+def _complement(Q, n):
+    """Orthonormal basis of the orthogonal complement of the orthonormal columns Q in R^n."""
+    if Q.shape[1] == 0:
+        return np.eye(n)
+    U, _, _ = np.linalg.svd(Q, full_matrices=True)
+    return U[:, Q.shape[1]:]
+
+
+def reduce_system(system):
+    """The :class:`Reduction` of ``system`` (independent of the solution and of ``Omega``).
+
+    Returns
+    -------
+    Reduction
+    """
+    n = system.ndof
+    Minv = np.linalg.inv(system.M)
+    A0 = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ system.K, -Minv @ system.C]])
+    E = len(system.elements)
+    B = np.vstack([np.zeros((n, E)), -Minv @ np.array([e.vector for e in system.elements]
+                                                        ).reshape(E, n).T])
+    C = np.hstack([np.array([e.direction for e in system.elements]).reshape(E, n),
+                   np.zeros((E, n))])
+    Qc = _krylov(A0, B, RANK_RTOL)                   # controllable subspace
+    Qo = _krylov(A0.T, C.T, RANK_RTOL)               # observable subspace = N^perp
+    # split C into C cap N (orthogonal to the observable subspace) and the coupled part U
+    if Qc.shape[1] and Qo.shape[1]:
+        _, s, Vt = np.linalg.svd(Qo.T @ Qc)
+        r = int(np.sum(s > RANK_RTOL))
+        Z = Vt.T
+    else:
+        r, Z = 0, np.eye(Qc.shape[1])
+    U = Qc @ Z[:, :r]
+    U1 = Qc @ Z[:, r:]                               # C cap N
+    Qn = _complement(Qo, 2 * n)                      # N
+    U3 = _orth(Qn - Qc @ (Qc.T @ Qn), RANK_RTOL)     # (C + N) minus C
+    U4 = _complement(np.hstack([Qc, U3]), 2 * n)     # the rest
+    lti = np.concatenate([np.linalg.eigvals(V.T @ A0 @ V) for V in (U1, U3, U4) if V.shape[1]]
+                         or [np.zeros(0, dtype=complex)])
+    BC = np.array([np.outer(U.T @ B[:, i], C[i] @ U) for i in range(E)]).reshape(E, r, r)
+    return Reduction(A0=U.T @ A0 @ U, BC=BC, lti_exponents=lti.astype(complex), r=r)
+
+
+def reduced_hill_matrix(reduction, galerkin, D, w):
+    """The first-order Hill matrix ``I (x) A0_r + sum_e G_e (x) BC_e - w D (x) I_r``.
+
+    Parameters
+    ----------
+    reduction : Reduction
+    galerkin : ndarray, shape (E, 2H+1, 2H+1)
+        Galerkin matrices of the multiplications by ``s_e(theta)``.
+    D : ndarray, shape (2H+1, 2H+1)
+        The derivative operator (:attr:`Fourier.D`, truncated).
+    w : float
+        ``Omega / nu``.
+
+    Returns
+    -------
+    ndarray, shape ((2H+1) r, (2H+1) r)
+        Harmonic-major, like the solution vectors.
+    """
+    r, size = reduction.r, D.shape[0]
+    I = np.eye(size)
+    out = np.einsum("jk,ab->jakb", I, reduction.A0) - w * np.einsum("jk,ab->jakb", D, np.eye(r))
+    out += np.einsum("ejk,eab->jakb", galerkin, reduction.BC)
+    return out.reshape(size * r, size * r)
