@@ -63,11 +63,13 @@ KEY_FUNCTIONS = [
     ("frc.py", "frequency_response"), ("frc.py", "_first_point"), ("frc.py", "_continue"),
     ("frc.py", "_assemble"), ("continuation.py", "continuation"), ("continuation.py", "correct"),
     ("continuation.py", "_locate_fold"), ("solve.py", "solve"), ("aft.py", "residual"),
-    ("aft.py", "_condensed"), ("aft.py", "nonlinear"), ("aft.py", "_solve_LL"),
-    ("describing.py", "residual"), ("hill.py", "hill"), ("hill.py", "hill_matrices"),
+    ("aft.py", "_condensed"), ("aft.py", "_samples"), ("fourier.py", "galerkin"),
+    ("describing.py", "residual"), ("describing.py", "element_harmonics"),
+    ("hill.py", "hill"), ("hill.py", "_reduced_exponents"), ("hill.py", "element_galerkin"),
+    ("hill.py", "hill_matrices"), ("reduction.py", "reduced_hill_matrix"),
     ("contact.py", "deadzone_galerkin"), ("contact.py", "contact_arcs"),
-    ("_linalg.py", "eig"), ("fourier.py", "extrema"), ("fourier.py", "basis"),
-    ("frc.py", "step_hook"), ("frc.py", "_lam_extremes"),
+    ("_linalg.py", "eig"), ("fourier.py", "extrema"), ("frc.py", "step_hook"),
+    ("frc.py", "_all_extremes"), ("frc.py", "_multipliers"),
 ]
 
 
@@ -170,7 +172,7 @@ def main():
           f"{aft.omega.size} points with stability and impact state, unstable ones included, "
           f"in {t_aft:.2f} s; the sweep gives {sub.size} stable attractors in {t_sub:.2f} s")
     print(f"Hill stability costs {t_aft - t_ns:.3f} s of the AFT run "
-          f"({100 * (t_aft - t_ns) / t_aft:.0f}%)")
+          f"({100 * (t_aft - t_ns) / t_aft:.0f}%), monodromy stability {t_mo - t_ns:.3f} s")
 
     missed = t_df >= TARGET_DF or t_aft >= TARGET_AFT
     if args.profile or (args.profile is None and missed):

@@ -75,8 +75,9 @@ FOLD_MAX_ITER = 30
 FOLD_JUMP_RATIO = 0.5
 FOLD_JUMP_SHRINK = 0.1
 # Bisect a corner until the bracket times max |dp/ds| (a bound on the error in p) is below
-# this: far below the error of the sampled dead zone that makes the corner (~1e-5 in p).
-FOLD_CORNER_P_TOL = 1e-7
+# this times max(1, |p|): the sampling that makes the corner moves the fold by far more
+# (the one-DOF gear's AFT at N = 128 puts it at 0.4505 where the physical one is at 0.4550).
+FOLD_CORNER_P_TOL = 1e-5
 
 
 def _finite(name, value):
@@ -331,7 +332,8 @@ def _locate_fold(arc, i, ya, ta, yb, tb, tol):
     When the bracket has shrunk tenfold while the smaller :math:`|t_{n+1}|` at its ends has
     not halved (:data:`FOLD_JUMP_RATIO`), the fold is taken as a corner and bisected until the bound
     :math:`(\\sigma_b - \\sigma_a) \\max|t_{n+1}|` on the error in p is below
-    :data:`FOLD_CORNER_P_TOL`; the point with the extreme p is reported (``corner``).
+    :data:`FOLD_CORNER_P_TOL` :math:`\\max(1, |p|)`; the point with the extreme p is
+    reported (``corner``).
     """
     a, fa = 0.0, float(ta[-1])
     b, fb = float(ta @ (yb - ya)), float(tb[-1])
@@ -342,7 +344,7 @@ def _locate_fold(arc, i, ya, ta, yb, tb, tol):
     extreme = (sgn * yb[-1], yb, tb) if sgn * yb[-1] > sgn * ya[-1] else (sgn * ya[-1], ya, ta)
     corner = located = False
     for _ in range(FOLD_MAX_ITER):
-        if corner and abs(b - a) * max(true_a, true_b) <= FOLD_CORNER_P_TOL:
+        if corner and abs(b - a) * max(true_a, true_b) <= FOLD_CORNER_P_TOL * max(1.0, abs(ya[-1])):
             located = True
             break
         c = 0.5 * (a + b) if corner or fb == fa else b - fb * (b - a) / (fb - fa)
