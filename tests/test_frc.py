@@ -315,12 +315,15 @@ def test_ex03_continuation_reaches_both_ends(ex03_frc):
 
 
 EX03_HILL_REASON = (
-    "engine: Hill's multipliers are not converged in the harmonics for the stiff unilateral "
-    "contact (k = 100). Shooting (finite-difference monodromy) gives max|mu| = 0.859 (stable) "
-    "at Omega = 0.700 on the upper branch and a period doubling mu = -1.19 at 0.751-0.752. "
-    "Hill with exact one-sided contact arcs gives a spurious real mu of 4.2 / 3.3 / 2.2 at "
-    "0.700 with 7 / 14 / 21 harmonics: the contact dynamics (local frequency ~ sqrt(101) ~ 14 "
-    "harmonics of Omega) need far more harmonics than the solution does.")
+    "engine: the H = 21 HB orbit is not accurate enough for the multipliers of the stiff "
+    "unilateral contact (k = 100). Shooting (finite-difference monodromy) gives max|mu| = "
+    "0.859 (stable) at Omega = 0.700 on the upper branch and a period doubling mu = -1.19 at "
+    "0.751-0.752. Hill's multipliers about the HB orbit converge with the truncation (reduced "
+    "Hill, 21 / 42 / 84 / 168 harmonics of the exact contact arcs: 0.86 / 1.54 / 1.576 / 1.580 "
+    "at 0.700) to 1.581, the exact matrix-exponential monodromy of the linearisation about that "
+    "orbit; the FRC's default 7 harmonics are not converged. The HB orbit's contact lasts "
+    "3.58 % of the period against 3.39 % for the time-domain orbit, and the multipliers of "
+    "this stiff contact are that sensitive to it.")
 
 
 @pytest.mark.parametrize("target", [

@@ -323,3 +323,41 @@ def test_reduction_of_a_linear_system_keeps_its_eigenvalues():
     Minv = np.linalg.inv(linear.M)
     A0 = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ linear.K, -Minv @ linear.C]])
     assert_same_multiset(red.lti_exponents, np.linalg.eigvals(A0), 1e-8)
+
+
+@pytest.mark.parametrize("omega", [0.7, 1.3])
+def test_hill_converges_to_the_exact_monodromy_of_a_unilateral_contact(omega):
+    """For a piecewise-constant linearisation (a unilateral spring of stiffness 100, NLvib
+    example 03's system) the monodromy about a given trajectory is a product of three
+    matrix exponentials over the located contact arc.  Hill's multipliers converge to it
+    as the truncation grows, about tenfold per doubling of H (the reduced problem keeps
+    H = 80 at size 4 x 161)."""
+    from scipy.linalg import expm
+    from hbgear.hb.contact import contact_arcs
+    from hbgear.model import Element, Harmonic, System
+    K = np.array([[1.0, -1.0], [-1.0, 2.0]])
+    C = 0.03 * K
+    system = System(np.eye(2), C, K, (Element("unilateral", [1, 0], [100.0, 0], gap=1.0),),
+                    [0.0, 0.0], (Harmonic(1, [0.0, 0.1], [0.0, 0.0]),))
+    Ac = np.block([[np.zeros((2, 2)), np.eye(2)], [-(K + np.diag([100.0, 0.0])), -C]])
+    Af = np.block([[np.zeros((2, 2)), np.eye(2)], [-K, -C]])
+    errors = []
+    for H in (20, 40, 80):
+        p = HBProblem(system, H, N=4 * H + 1)
+        X = np.zeros(p.size)                    # u = 0.3 + 0.8 cos(theta) - 0.1 sin(2 theta)
+        X[0], X[2], X[8] = 0.3, 0.8, -0.1
+        alpha, beta = contact_arcs(X.reshape(-1, 2)[:, 0], p.fourier, 1.0, one_sided=True)
+        assert alpha.size == 1 or (alpha.size == 2 and alpha[0] == 0.0)
+        arcs = sorted(zip(alpha / omega, beta / omega))
+        Phi, t = np.eye(4), 0.0
+        for a, b in arcs:
+            Phi = expm(Ac * (b - a)) @ expm(Af * (a - t)) @ Phi
+            t = b
+        Phi = expm(Af * (2 * np.pi / omega - t)) @ Phi
+        exact = np.linalg.eigvals(Phi)
+        mu = hill(p, X, omega).multipliers
+        cost = np.abs(mu[:, None] - exact[None, :])
+        rows, cols = linear_sum_assignment(cost)
+        errors.append(cost[rows, cols].max())
+    # measured: 0.85, 0.096, 0.0097 at Omega = 0.7 and 0.018, 3.2e-3, 3.0e-4 at 1.3
+    assert errors[2] < 0.02 and errors[1] > 4 * errors[2] and errors[0] > errors[1], errors

@@ -27,6 +27,14 @@ gear at ``N = 256``).  It is linearised to the eigenproblem of size :math:`2n(2H
     \\begin{bmatrix} \\Phi \\\\ \\lambda\\Phi \\end{bmatrix}
     = \\lambda \\begin{bmatrix} \\Phi \\\\ \\lambda\\Phi \\end{bmatrix} .
 
+**Reduction.**  For an :class:`HBProblem` the eigenproblem is not formed at that size:
+the Kalman decomposition of :mod:`hbgear.hb.reduction` splits the linearised system into a
+coupled block of order ``r`` (4 of the 7-DOF gear's 14 states), whose first-order Hill
+matrix of size :math:`r(2H+1)` is solved, and time-invariant blocks whose exponents are
+eigenvalues of the constant part.  Together they have exactly the spectrum of the
+matrix above (``tests/test_hill.py``).  The DF problem, whose Jacobian is not a Galerkin
+matrix of :math:`g'`, keeps the companion form.
+
 **Sorting.**  Each exponent appears as the copies :math:`\\lambda + i m w`, whose
 eigenvectors are the Fourier shifts :math:`e^{-imw\\tau}\\phi`.  For every eigenvector
 the centroid :math:`\\kappa = \\sum_k k |\\hat\\phi_k|^2 / \\sum_k |\\hat\\phi_k|^2` of its
@@ -41,6 +49,9 @@ the smaller :math:`|\\operatorname{Im}\\lambda|`; they occur when the truncation
 for the criterion, e.g. ``H = 1`` for the Duffing, where the mean decouples from the
 first harmonic and both blocks have :math:`\\kappa = 0`.  For a time-invariant system the
 eigenvectors are constant (:math:`\\kappa = 0`) and the kept exponents are its eigenvalues.
+
+For the reduced problem the centroid is taken on the eigenvectors of the coupled block
+(its state coordinates), and the time-invariant exponents have :math:`\\kappa = 0`.
 
 The Floquet multipliers are :math:`\\mu = \\exp(\\lambda\\, \\nu T)`, :math:`T = 2\\pi/\\Omega`.
 """
@@ -239,8 +250,9 @@ def hill(problem, X, omega, *, tol=STABILITY_TOL, exact_contact=True, harmonics=
     harmonics : int, optional
         Truncate Hill's matrix to its first ``harmonics`` harmonics (a Galerkin
         projection of the variational equation on fewer harmonics than the
-        solution uses).  The eigenproblem costs ``O((2H+1)^3 n^3)``; the central
-        exponents converge much faster in ``H`` than the solution does.
+        solution uses).  The eigenproblem costs ``O((2H+1)^3 r^3)`` (``r`` the order of
+        the coupled block, ``2n`` for the DF); the central exponents converge much faster
+        in ``H`` than the solution does.
 
     Returns
     -------
