@@ -31,7 +31,8 @@ CORRECTOR_TOL = 1e-12   # RMS residual of the corrector: near a resonance (|A^-1
                         # 1e-9 left points 2e-8 off the exact linear FRF
 HILL_HARMONICS = 7      # truncation of Hill's matrix (see FRCOptions.hill_harmonics): on the
                         # 7-DOF gear its multipliers differ from the full H = 15 by < 3e-4
-                        # (4 harmonics: 1.7e-3 on the middle branch), at a fifth of the cost
+                        # (4 harmonics: 1.7e-3 on the middle branch); the reduced problem is
+                        # 60-dimensional instead of 124 (about 2 ms per point instead of 7)
 
 
 class FRCError(RuntimeError):
@@ -49,10 +50,11 @@ class FRCOptions:
     solver : SolverOptions
         The Broyden solver of the first point.
     stability : {"hill", "monodromy", False}
-        Multipliers at every point: Hill's method on the HB Jacobian (``True``
-        means ``"hill"``), or the monodromy matrix of one period integrated
-        from the HB state by the time integrator (about 30x cheaper on the
-        7-DOF gear; for models the integrator cannot run, Hill is used), or none.
+        Multipliers at every point: Hill's method on the linearisation about the HB
+        solution (``True`` means ``"hill"``; :mod:`hbgear.hb.reduction` makes it about
+        2.5 ms per point on the 7-DOF gear), or the monodromy matrix of one period
+        integrated from the HB state by the time integrator (about 2 ms per point there;
+        for models the integrator cannot run, Hill is used), or none.
     both_ends : bool
         Continue from both ends of the range and merge.
     grazing_band : float
