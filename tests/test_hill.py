@@ -5,6 +5,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, linear_sum_assignment
 
+from hbgear import FRCOptions
 from hbgear.hb import DFProblem, HBProblem, hill, hill_matrices
 from hbgear.model import preset
 
@@ -361,3 +362,26 @@ def test_hill_converges_to_the_exact_monodromy_of_a_unilateral_contact(omega):
         errors.append(cost[rows, cols].max())
     # measured: 0.85, 0.096, 0.0097 at Omega = 0.7 and 0.018, 3.2e-3, 3.0e-4 at 1.3
     assert errors[2] < 0.02 and errors[1] > 4 * errors[2] and errors[0] > errors[1], errors
+
+
+def test_df_reduced_hill_spectrum_is_the_full_one():
+    """The DF's Jacobian has the same element form (its blocks are the derivatives of the
+    describing functions), so its reduced Hill spectrum is its companion spectrum too."""
+    from hbgear.hb.reduction import reduce_system, reduced_hill_matrix
+    from hbgear import frequency_response
+    system = preset("hb", alpha=0.2)
+    d = DFProblem(system)
+    r = frequency_response(system, (1.3, 1.45), method="df", options=FRCOptions(stability=False))
+    i = int(np.argmin(r.lam_min))                    # a separating DF orbit
+    X, omega = r.X[i], float(r.omega[i])
+    assert np.abs(d.residual(X, omega)[0]).max() < 1e-10 and d.lam_min(X) < system.mesh.b
+    red = reduce_system(system)
+    block = np.linalg.eigvals(reduced_hill_matrix(red, d.element_projections(X)[1], d.fourier.D,
+                                                  omega))
+    copies = (red.lti_exponents[:, None] + 1j * omega * np.arange(-1, 2)[None, :]).ravel()
+    D2, D1, D0 = hill_matrices(d, X, omega)
+    Minv = np.linalg.inv(D2)
+    size = D0.shape[0]
+    full = np.linalg.eigvals(np.block([[np.zeros((size, size)), np.eye(size)],
+                                       [-Minv @ D0, -Minv @ D1]]))
+    assert_same_multiset(np.concatenate([block, copies]), full, 1e-6)

@@ -325,8 +325,25 @@ class DFProblem:
         sysm = self.system
         A, dA = dynamic_stiffness(sysm.M, sysm.C, sysm.K, self.fourier, omega)
         F, dF = self._excitation.real(omega)
-        Q = X.reshape(3, self.n)
-        ne = len(sysm.elements)
+        P, dP = self.element_projections(X)
+        R = A @ X - F + (P.T @ self._V).ravel()
+        Jx = np.einsum("eij,ea,eb->iajb", dP, self._V, self._W).reshape(self.size, self.size)
+        Jx += A
+        return R, Jx, dA @ X - dF
+
+    def element_projections(self, X):
+        """``[P0, Pc, Ps]`` of every element's force ``m_e g_e(u_e)`` and their derivatives
+        with respect to the element input's ``(m, c, s)``.
+
+        Returns
+        -------
+        P : ndarray, shape (E, 3)
+        dP : ndarray, shape (E, 3, 3)
+            The residual's Jacobian is ``A + sum_e dP_e (x) n_e w_e^T``; Hill's method
+            (:func:`hbgear.hb.hill`) uses ``dP_e`` as the element's harmonic matrix.
+        """
+        Q = np.asarray(X, dtype=float).reshape(3, self.n)
+        ne = len(self.system.elements)
         P, dP = np.empty((ne, 3)), np.empty((ne, 3, 3))
         for e, members, T in self._groups:
             m, c, s = Q @ e.direction
@@ -334,10 +351,7 @@ class DFProblem:
             p, dp = T @ f, T @ df                     # (members, 2), (members, 2, 3)
             P[members] = np.column_stack([p[:, 0].real, 2 * p[:, 1].real, -2 * p[:, 1].imag])
             dP[members] = np.stack([dp[:, 0].real, 2 * dp[:, 1].real, -2 * dp[:, 1].imag], axis=1)
-        R = A @ X - F + (P.T @ self._V).ravel()
-        Jx = np.einsum("eij,ea,eb->iajb", dP, self._V, self._W).reshape(self.size, self.size)
-        Jx += A
-        return R, Jx, dA @ X - dF
+        return P, dP
 
     def expand(self, X, omega):
         """The full harmonic vector: ``X`` itself (the DF does not condense)."""

@@ -32,8 +32,9 @@ the Kalman decomposition of :mod:`hbgear.hb.reduction` splits the linearised sys
 coupled block of order ``r`` (4 of the 7-DOF gear's 14 states), whose first-order Hill
 matrix of size :math:`r(2H+1)` is solved, and time-invariant blocks whose exponents are
 eigenvalues of the constant part.  Together they have exactly the spectrum of the
-matrix above (``tests/test_hill.py``).  The DF problem, whose Jacobian is not a Galerkin
-matrix of :math:`g'`, keeps the companion form.
+matrix above (``tests/test_hill.py``).  Only the form of the element terms
+:math:`\\sum_e A_e \\otimes n_e w_e^T` matters, so the DF problem, whose element blocks
+:math:`A_e` are the derivatives of its describing functions, is reduced the same way.
 
 **Sorting.**  Each exponent appears as the copies :math:`\\lambda + i m w`, whose
 eigenvectors are the Fourier shifts :math:`e^{-imw\\tau}\\phi`.  For every eigenvector
@@ -190,18 +191,17 @@ def element_galerkin(problem, X, *, exact_contact=True, harmonics=None):
     return out
 
 
-def _reduced_exponents(problem, X, omega, exact_contact, H):
+def _reduced_exponents(full, G, omega, H):
     """The ``2n`` kept exponents and their centroids from the reduced first-order Hill
-    matrix (:mod:`hbgear.hb.reduction`): the coupled block's ``r`` central ones plus the
-    exact exponents of the time-invariant blocks (centroid 0)."""
-    full = problem.full
+    matrix (:mod:`hbgear.hb.reduction`) with the element blocks ``G`` (E, 2H+1, 2H+1): the
+    coupled block's ``r`` central ones plus the exact exponents of the time-invariant
+    blocks (centroid 0)."""
     red = full.__dict__.get("_hill_reduction")
     if red is None:
         red = full.__dict__["_hill_reduction"] = reduce_system(full.system)
     if red.r == 0:
         return red.lti_exponents, np.zeros(red.lti_exponents.size)
     fo = full.fourier
-    G = element_galerkin(problem, X, exact_contact=exact_contact, harmonics=H)
     k = 2 * H + 1
     lam, vec = np.linalg.eig(reduced_hill_matrix(red, G, fo.D[:k, :k], omega / fo.nu))
     kappa = harmonic_centroid(vec, H, red.r)
@@ -264,23 +264,15 @@ def hill(problem, X, omega, *, tol=STABILITY_TOL, exact_contact=True, harmonics=
                                   or harmonics < 1):
         raise ValueError(f"harmonics must be an integer >= 1, got {harmonics!r}")
     full = problem.full
-    n, nu = full.n, full.fourier.nu
     H = full.fourier.H if harmonics is None else min(full.fourier.H, int(harmonics))
     if isinstance(full, HBProblem):
-        lam, kappa = _reduced_exponents(problem, X, omega, exact_contact, H)
-        keep = np.arange(lam.size)
-    else:
-        D2, D1, D0 = hill_matrices(problem, X, omega, exact_contact=exact_contact,
-                                   harmonics=harmonics)
-        size = D0.shape[0]
-        Minv = np.kron(np.eye(2 * H + 1), np.linalg.inv(full.system.M))
-        companion = np.block([[np.zeros((size, size)), np.eye(size)], [-Minv @ D0, -Minv @ D1]])
-        lam, vec = np.linalg.eig(companion)
-        kappa = harmonic_centroid(vec[:size], H, n)
-        keep = _central(lam, kappa, 2 * n)
-    period = nu * 2.0 * np.pi / omega
-    mu = np.exp(lam[keep] * period)
+        G = element_galerkin(problem, X, exact_contact=exact_contact, harmonics=H)
+    else:                       # DF: the element blocks of its Jacobian
+        G = full.element_projections(X)[1]
+    lam, kappa = _reduced_exponents(full, G, omega, H)
+    period = full.fourier.nu * 2.0 * np.pi / omega
+    mu = np.exp(lam * period)
     order = np.argsort(-np.abs(mu), kind="stable")
-    mu, exps, kap = mu[order], lam[keep][order], kappa[keep][order]
+    mu, exps, kap = mu[order], lam[order], kappa[order]
     return HillResult(multipliers=mu, exponents=exps, stable=bool(np.max(np.abs(mu)) < 1 + tol),
                       kappa=kap, period=period, tol=float(tol))

@@ -136,7 +136,8 @@ def reduced_hill_matrix(reduction, galerkin, D, w):
     ----------
     reduction : Reduction
     galerkin : ndarray, shape (E, 2H+1, 2H+1)
-        Galerkin matrices of the multiplications by ``s_e(theta)``.
+        Galerkin matrices of the multiplications by ``s_e(theta)`` (or any element
+        blocks ``A_e`` of a Jacobian ``A(w) + sum_e A_e (x) n_e w_e^T``: the DF's).
     D : ndarray, shape (2H+1, 2H+1)
         The derivative operator (:attr:`Fourier.D`, truncated).
     w : float
