@@ -412,3 +412,17 @@ def test_scalar_deadzone_harmonics_equal_the_vectorised_formulas():
         f_ref, df_ref = dfm.element_harmonics("deadzone", m, c, s, B, fast=False)
         np.testing.assert_allclose(f, f_ref, atol=1e-13)
         np.testing.assert_allclose(df, df_ref, atol=1e-12)
+
+
+def test_condensed_residual_modal_and_direct_inverse_agree():
+    """The linear DOFs' dynamic stiffness is inverted in modal form when its eigenvectors
+    are well conditioned (the gear's bearings), directly per harmonic otherwise."""
+    p = HBProblem(preset("cpnf", alpha=0.2), 6, nu=2, condense=True)
+    assert p._modal is not None
+    rng = np.random.default_rng(2)
+    X = p.linear_solution(1.3) * (1 + 0.3 * rng.normal(size=p.size))
+    modal = p.residual(X, 1.3)
+    p._modal = None
+    direct = p.residual(X, 1.3)
+    for a, b in zip(modal, direct):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * max(1.0, np.abs(b).max()))

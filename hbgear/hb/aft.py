@@ -81,6 +81,28 @@ class HBOptions:
             raise ValueError(f"condense must be a bool, got {self.condense!r}")
 
 
+MODAL_COND_MAX = 1e6    # eigenvector condition number above which the linear DOFs' dynamic
+                        # stiffness is inverted directly (the modal form would lose digits)
+
+
+def _modal_inverse(M, C, K):
+    """``(lambda, P, Q)`` with :math:`(s^2 M + s C + K)^{-1} = P\\,\\mathrm{diag}(1/(s -
+    \\lambda))\\, Q` for every ``s``, from the eigenvectors ``V`` of the first-order matrix
+    :math:`A = [[0, I], [-M^{-1}K, -M^{-1}C]]`: ``P = [I 0] V``, ``Q = V^{-1} [0; M^{-1}]``
+    (:math:`(sI - A)^{-1}` in modal form).  None when ``V`` is ill-conditioned (a
+    defective or nearly defective pencil): the caller inverts per harmonic then."""
+    l = M.shape[0]
+    if l == 0:
+        return None
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((l, l)), np.eye(l)], [-Minv @ K, -Minv @ C]])
+    lam, V = np.linalg.eig(A)
+    if not np.isfinite(lam).all() or np.linalg.cond(V) > MODAL_COND_MAX:
+        return None
+    Q = np.linalg.solve(V, np.vstack([np.zeros((l, l)), Minv]))
+    return lam, V[:l].copy(), Q
+
+
 def _element_arrays(system, dofs):
     W = np.array([e.direction[dofs] for e in system.elements]).reshape(-1, len(dofs))
     V = np.array([e.vector for e in system.elements]).reshape(-1, system.ndof)
@@ -148,6 +170,8 @@ class HBProblem:
             P = np.ix_(perm, perm)
             self._perm_blocks = (system.K[P], k * system.C[P], k * k * system.M[P], perm)
             self._Vp = self._V[:, perm]
+            self._modal = _modal_inverse(*(m[P][self.dofs.size:, self.dofs.size:]
+                                           for m in (system.M, system.C, system.K)))
 
     def __repr__(self):
         o = self.options
@@ -257,7 +281,12 @@ class HBProblem:
         xs = to_complex(Q)
         r0 = Z[:, :, :ns] @ xs[:, :, None]
         r0 = r0[:, :, 0] + to_complex(fo.E_inv @ f) @ self._Vp - F   # residual with x_L = 0
-        Zi = np.linalg.inv(Z[:, ns:, ns:])
+        if self._modal is None:
+            Zi = np.linalg.inv(Z[:, ns:, ns:])
+        else:                                                        # Z_LL(i k w)^{-1}
+            lam, Pm, Qm = self._modal
+            d = 1.0 / ((1j * w) * np.arange(fo.H + 1)[:, None] - lam[None, :])
+            Zi = (Pm[None] * d[:, None, :]) @ Qm
         G = Z[:, :ns, ns:] @ Zi                                      # (H+1, |S|, l)
         rl = r0[:, ns:, None]
         xl = -(Zi @ rl)[:, :, 0]
