@@ -31,7 +31,8 @@ CORRECTOR_TOL = 1e-12   # RMS residual of the corrector: near a resonance (|A^-1
                         # 1e-9 left points 2e-8 off the exact linear FRF
 HILL_HARMONICS = 7      # truncation of Hill's matrix (see FRCOptions.hill_harmonics): on the
                         # 7-DOF gear its multipliers differ from the full H = 15 by < 3e-4
-                        # (4 harmonics: 1.7e-3 on the middle branch), at a fifth of the cost
+                        # (4 harmonics: 1.7e-3 on the middle branch); the reduced problem is
+                        # 60-dimensional instead of 124 (about 2 ms per point instead of 7)
 
 
 class FRCError(RuntimeError):
@@ -49,10 +50,11 @@ class FRCOptions:
     solver : SolverOptions
         The Broyden solver of the first point.
     stability : {"hill", "monodromy", False}
-        Multipliers at every point: Hill's method on the HB Jacobian (``True``
-        means ``"hill"``), or the monodromy matrix of one period integrated
-        from the HB state by the time integrator (about 30x cheaper on the
-        7-DOF gear; for models the integrator cannot run, Hill is used), or none.
+        Multipliers at every point: Hill's method on the linearisation about the HB
+        solution (``True`` means ``"hill"``; :mod:`hbgear.hb.reduction` makes it about
+        2.5 ms per point on the 7-DOF gear), or the monodromy matrix of one period
+        integrated from the HB state by the time integrator (about 2 ms per point there;
+        for models the integrator cannot run, Hill is used), or none.
     both_ends : bool
         Continue from both ends of the range and merge.
     grazing_band : float
@@ -149,16 +151,16 @@ def _full(problem, X, omega):
 
 
 def _lam_extremes(problem, X):
-    """``(lam_min, lam_max)`` of a solution, memoised on the problem: the grazing
-    step hook and the assembly of the result both need them at every point."""
-    memo = problem.__dict__.setdefault("_extremes_memo", {})
-    key = np.asarray(X, dtype=float).tobytes()
-    if key not in memo:
-        if len(memo) > 20000:
-            memo.clear()
-        lo, hi = problem.extrema(X)
-        memo[key] = (float(lo), float(hi))
-    return memo[key]
+    """Sampled ``(lam_min, lam_max)`` of one solution (no Newton polish: the grazing
+    step hook needs them to about 1e-5 of ``b``; the result's come from :func:`_all_extremes`)."""
+    lo, hi = problem.extrema(X, refine=False)
+    return float(lo), float(hi)
+
+
+def _all_extremes(problem, Xs):
+    """``(lam_min, lam_max)`` of every solution, arrays of shape (m,), in one batched call."""
+    lo, hi = problem.extrema(np.asarray(Xs, dtype=float).reshape(len(Xs), -1))
+    return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
 
 
 def _first_point(problem, omega, guess, options):
@@ -386,10 +388,7 @@ def _assemble(model, problem, method, segments, opts, b):
         offset += idx.size
     omegas = np.array(omegas)
     m = omegas.size
-    lam_min = np.empty(m)
-    lam_max = np.empty(m)
-    for i in range(m):
-        lam_min[i], lam_max[i] = _lam_extremes(problem, Xs[i])
+    lam_min, lam_max = _all_extremes(problem, Xs)
     n2 = 2 * model.ndof
     mult = np.full((m, n2), np.nan + 0j)
     stable = np.zeros(m, dtype=bool)

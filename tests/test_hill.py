@@ -5,6 +5,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, linear_sum_assignment
 
+from hbgear import FRCOptions
 from hbgear.hb import DFProblem, HBProblem, hill, hill_matrices
 from hbgear.model import preset
 
@@ -20,6 +21,14 @@ def newton(problem, X, omega, tol=1e-12, maxiter=50):
         if np.linalg.norm(dX) <= tol * (1.0 + np.linalg.norm(X)):
             return X
     raise AssertionError("Newton did not converge")
+
+
+def assert_same_multiset(actual, desired, atol):
+    """Equal as multisets of complex numbers (an optimal one-to-one matching): sorting
+    near-equal values, e.g. repeated bearing exponents, depends on their last bits."""
+    cost = np.abs(np.asarray(actual)[:, None] - np.asarray(desired)[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    assert len(actual) == len(desired) and cost[rows, cols].max() < atol, (actual, desired)
 
 
 def monodromy(rhs, y0, period, h=None):
@@ -100,8 +109,7 @@ def test_gear_in_permanent_contact_exponents_are_linear_eigenvalues(condense):
     X = newton(p, p.linear_solution(1.3), 1.3)
     assert p.lam_min(X) > system.mesh.b
     result = hill(p, X, 1.3)
-    np.testing.assert_allclose(np.sort_complex(result.exponents),
-                               np.sort_complex(system.linear_eigenvalues(contact=True)), atol=1e-8)
+    assert_same_multiset(result.exponents, system.linear_eigenvalues(contact=True), 1e-8)
     assert result.multipliers.shape == (14,) and result.stable
 
 
@@ -250,3 +258,130 @@ def test_exact_contact_galerkin_equals_finely_sampled_aft(nu):
     np.testing.assert_allclose(np.abs(u_edges[(alpha > 0).tolist() + (beta < 2 * np.pi).tolist()]),
                                1.0, atol=1e-12)
     assert np.any(u_edges < 0) and np.any(u_edges > 0)     # both flanks are met
+
+
+# ------------------------------------------------------------------------------ reduction
+def _full_hill_spectrum(problem, X, omega, H):
+    """All eigenvalues of the quadratic Hill problem (the companion of hill_matrices)."""
+    D2, D1, D0 = hill_matrices(problem, X, omega, harmonics=H)
+    size = D0.shape[0]
+    Minv = np.linalg.inv(D2)
+    comp = np.block([[np.zeros((size, size)), np.eye(size)], [-Minv @ D0, -Minv @ D1]])
+    return np.linalg.eigvals(comp)
+
+
+@pytest.mark.parametrize("nu", [1, 2])
+def test_reduced_hill_spectrum_is_the_full_one(gear_orbit, nu):
+    """The reduction (hbgear.hb.reduction) is exact: the first-order Hill matrix of the
+    coupled block (r = 4 of the gear's 14 states) and the copies lambda + i m w of the
+    time-invariant blocks' eigenvalues make up the whole quadratic Hill spectrum."""
+    from hbgear.hb.hill import element_galerkin
+    from hbgear.hb.reduction import reduce_system, reduced_hill_matrix
+    cond, X, omega, _ = gear_orbit
+    H = 4
+    if nu == 2:      # the same orbit seen as a period-2 solution: harmonics 0, 2, 4, ...
+        p2 = HBProblem(cond.system, 2 * cond.fourier.H, nu=2, N=512, condense=True)
+        Q = X.reshape(-1, cond.dofs.size)
+        Q2 = np.zeros((p2.fourier.size, cond.dofs.size))
+        Q2[0], Q2[3::4], Q2[4::4] = Q[0], Q[1::2], Q[2::2]
+        cond, X, H = p2, Q2.ravel(), 8
+    red = reduce_system(cond.system)
+    assert red.r == 4 and red.lti_exponents.size == 10
+    w = omega / nu
+    k = 2 * H + 1
+    block = np.linalg.eigvals(reduced_hill_matrix(red, element_galerkin(cond, X, harmonics=H),
+                                                  cond.fourier.D[:k, :k], w))
+    copies = (red.lti_exponents[:, None] + 1j * w * np.arange(-H, H + 1)[None, :]).ravel()
+    full = _full_hill_spectrum(cond, X, omega, H)
+    assert full.size == block.size + copies.size
+    # the six bearing modes are a near-double eigenvalue: their copies agree to ~sqrt(eps)
+    assert_same_multiset(np.concatenate([block, copies]), full, 1e-6)
+    result = hill(cond, X, omega, harmonics=H)
+    assert result.multipliers.shape == (14,)
+    assert np.all(np.min(np.abs(result.exponents[:, None] - full[None, :]), axis=1) < 1e-6)
+
+
+@pytest.mark.parametrize("name,kw,r", [("duffing", {}, 2), ("spur1dof", {}, 2), ("cpnf", {}, 4),
+                                       ("duffing", dict(gamma=0.0), 0)])
+def test_reduction_orders(name, kw, r):
+    """gamma = 0: the cubic element feeds back nothing, so nothing is coupled."""
+    from hbgear.hb.reduction import reduce_system
+    system = preset(name, **kw)
+    red = reduce_system(system)
+    assert red.r == r and red.lti_exponents.size == 2 * system.ndof - r
+    assert red.A0.shape == (r, r) and red.BC.shape == (len(system.elements), r, r)
+
+
+def test_reduction_of_a_linear_system_keeps_its_eigenvalues():
+    from hbgear.hb.reduction import reduce_system
+    from hbgear.model import System
+    system = preset("cpnf", alpha=0.0)
+    linear = System(M=system.M, C=system.C, K=system.K + np.diag(np.r_[np.zeros(6), 1.0]),
+                    elements=(), mean_force=system.mean_force)
+    red = reduce_system(linear)
+    assert red.r == 0
+    n = linear.ndof
+    Minv = np.linalg.inv(linear.M)
+    A0 = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ linear.K, -Minv @ linear.C]])
+    assert_same_multiset(red.lti_exponents, np.linalg.eigvals(A0), 1e-8)
+
+
+@pytest.mark.parametrize("omega", [0.7, 1.3])
+def test_hill_converges_to_the_exact_monodromy_of_a_unilateral_contact(omega):
+    """For a piecewise-constant linearisation (a unilateral spring of stiffness 100, NLvib
+    example 03's system) the monodromy about a given trajectory is a product of three
+    matrix exponentials over the located contact arc.  Hill's multipliers converge to it
+    as the truncation grows, about tenfold per doubling of H (the reduced problem keeps
+    H = 80 at size 4 x 161)."""
+    from scipy.linalg import expm
+    from hbgear.hb.contact import contact_arcs
+    from hbgear.model import Element, Harmonic, System
+    K = np.array([[1.0, -1.0], [-1.0, 2.0]])
+    C = 0.03 * K
+    system = System(np.eye(2), C, K, (Element("unilateral", [1, 0], [100.0, 0], gap=1.0),),
+                    [0.0, 0.0], (Harmonic(1, [0.0, 0.1], [0.0, 0.0]),))
+    Ac = np.block([[np.zeros((2, 2)), np.eye(2)], [-(K + np.diag([100.0, 0.0])), -C]])
+    Af = np.block([[np.zeros((2, 2)), np.eye(2)], [-K, -C]])
+    errors = []
+    for H in (20, 40, 80):
+        p = HBProblem(system, H, N=4 * H + 1)
+        X = np.zeros(p.size)                    # u = 0.3 + 0.8 cos(theta) - 0.1 sin(2 theta)
+        X[0], X[2], X[8] = 0.3, 0.8, -0.1
+        alpha, beta = contact_arcs(X.reshape(-1, 2)[:, 0], p.fourier, 1.0, one_sided=True)
+        assert alpha.size == 1 or (alpha.size == 2 and alpha[0] == 0.0)
+        arcs = sorted(zip(alpha / omega, beta / omega))
+        Phi, t = np.eye(4), 0.0
+        for a, b in arcs:
+            Phi = expm(Ac * (b - a)) @ expm(Af * (a - t)) @ Phi
+            t = b
+        Phi = expm(Af * (2 * np.pi / omega - t)) @ Phi
+        exact = np.linalg.eigvals(Phi)
+        mu = hill(p, X, omega).multipliers
+        cost = np.abs(mu[:, None] - exact[None, :])
+        rows, cols = linear_sum_assignment(cost)
+        errors.append(cost[rows, cols].max())
+    # measured: 0.85, 0.096, 0.0097 at Omega = 0.7 and 0.018, 3.2e-3, 3.0e-4 at 1.3
+    assert errors[2] < 0.02 and errors[1] > 4 * errors[2] and errors[0] > errors[1], errors
+
+
+def test_df_reduced_hill_spectrum_is_the_full_one():
+    """The DF's Jacobian has the same element form (its blocks are the derivatives of the
+    describing functions), so its reduced Hill spectrum is its companion spectrum too."""
+    from hbgear.hb.reduction import reduce_system, reduced_hill_matrix
+    from hbgear import frequency_response
+    system = preset("hb", alpha=0.2)
+    d = DFProblem(system)
+    r = frequency_response(system, (1.3, 1.45), method="df", options=FRCOptions(stability=False))
+    i = int(np.argmin(r.lam_min))                    # a separating DF orbit
+    X, omega = r.X[i], float(r.omega[i])
+    assert np.abs(d.residual(X, omega)[0]).max() < 1e-10 and d.lam_min(X) < system.mesh.b
+    red = reduce_system(system)
+    block = np.linalg.eigvals(reduced_hill_matrix(red, d.element_projections(X)[1], d.fourier.D,
+                                                  omega))
+    copies = (red.lti_exponents[:, None] + 1j * omega * np.arange(-1, 2)[None, :]).ravel()
+    D2, D1, D0 = hill_matrices(d, X, omega)
+    Minv = np.linalg.inv(D2)
+    size = D0.shape[0]
+    full = np.linalg.eigvals(np.block([[np.zeros((size, size)), np.eye(size)],
+                                       [-Minv @ D0, -Minv @ D1]]))
+    assert_same_multiset(np.concatenate([block, copies]), full, 1e-6)

@@ -27,6 +27,15 @@ gear at ``N = 256``).  It is linearised to the eigenproblem of size :math:`2n(2H
     \\begin{bmatrix} \\Phi \\\\ \\lambda\\Phi \\end{bmatrix}
     = \\lambda \\begin{bmatrix} \\Phi \\\\ \\lambda\\Phi \\end{bmatrix} .
 
+**Reduction.**  For an :class:`HBProblem` the eigenproblem is not formed at that size:
+the Kalman decomposition of :mod:`hbgear.hb.reduction` splits the linearised system into a
+coupled block of order ``r`` (4 of the 7-DOF gear's 14 states), whose first-order Hill
+matrix of size :math:`r(2H+1)` is solved, and time-invariant blocks whose exponents are
+eigenvalues of the constant part.  Together they have exactly the spectrum of the
+matrix above (``tests/test_hill.py``).  Only the form of the element terms
+:math:`\\sum_e A_e \\otimes n_e w_e^T` matters, so the DF problem, whose element blocks
+:math:`A_e` are the derivatives of its describing functions, is reduced the same way.
+
 **Sorting.**  Each exponent appears as the copies :math:`\\lambda + i m w`, whose
 eigenvectors are the Fourier shifts :math:`e^{-imw\\tau}\\phi`.  For every eigenvector
 the centroid :math:`\\kappa = \\sum_k k |\\hat\\phi_k|^2 / \\sum_k |\\hat\\phi_k|^2` of its
@@ -42,6 +51,9 @@ for the criterion, e.g. ``H = 1`` for the Duffing, where the mean decouples from
 first harmonic and both blocks have :math:`\\kappa = 0`.  For a time-invariant system the
 eigenvectors are constant (:math:`\\kappa = 0`) and the kept exponents are its eigenvalues.
 
+For the reduced problem the centroid is taken on the eigenvectors of the coupled block
+(its state coordinates), and the time-invariant exponents have :math:`\\kappa = 0`.
+
 The Floquet multipliers are :math:`\\mu = \\exp(\\lambda\\, \\nu T)`, :math:`T = 2\\pi/\\Omega`.
 """
 from __future__ import annotations
@@ -51,8 +63,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .aft import HBProblem
-from .contact import deadzone_galerkin
+from .contact import contact_arcs, deadzone_galerkin
 from .linear import dynamic_stiffness, modulation_samples
+from .reduction import reduce_system, reduced_hill_matrix
 
 CENTROID_SHIFT = 1e-3   # kappa_0: breaks the kappa = +-1/2 tie of period-doubling exponents
 CENTROID_TIE = 1e-6     # centroids closer than this count as tied; |Im lambda| decides
@@ -137,6 +150,66 @@ def hill_matrices(problem, X, omega, *, exact_contact=True, harmonics=None):
     return D2, D1, D0
 
 
+def _central(lam, kappa, count):
+    """Indices of the ``count`` eigenvalues with the most central eigenvectors (module doc)."""
+    distance = np.round(np.abs(kappa - CENTROID_SHIFT) / CENTROID_TIE)
+    return np.lexsort((np.abs(lam.imag), distance))[:count]
+
+
+def element_galerkin(problem, X, *, exact_contact=True, harmonics=None):
+    """Galerkin matrices of the linearised element forces ``s_e = m_e g_e'(u_e)``.
+
+    Parameters
+    ----------
+    problem : HBProblem
+        Condensed or not (the elements read only the DOFs it holds).
+    X : ndarray, shape (problem.size,)
+    exact_contact, harmonics
+        See :func:`hill_matrices`.
+
+    Returns
+    -------
+    ndarray, shape (E, 2H+1, 2H+1)
+        ``E_inv diag(s_e) E`` of the AFT, or from the located contact arcs for dead zones.
+    """
+    fo, sysm = problem.fourier, problem.system
+    Hk = fo.H if harmonics is None else min(fo.H, int(harmonics))
+    k = 2 * Hk + 1
+    U = np.asarray(X, dtype=float).reshape(fo.size, problem.dofs.size) @ problem._W.T   # (2H+1, E)
+    out = np.empty((len(sysm.elements), k, k))
+    arcs = {}
+    for i, e in enumerate(sysm.elements):
+        if exact_contact and e.kind in ("deadzone", "unilateral"):
+            key = (e.kind, e.gap, e.direction.tobytes())
+            if key not in arcs:
+                arcs[key] = contact_arcs(U[:, i], fo, e.gap, one_sided=e.kind == "unilateral")
+            out[i] = deadzone_galerkin(U[:, i], e.modulation, fo, e.gap, H_out=Hk,
+                                       one_sided=e.kind == "unilateral", arcs=arcs[key])
+        else:
+            s = modulation_samples(e, fo) * e.dg(fo.E @ U[:, i])
+            out[i] = fo.galerkin(s[:, None])[0, :k, :k]
+    return out
+
+
+def _reduced_exponents(full, G, omega, H):
+    """The ``2n`` kept exponents and their centroids from the reduced first-order Hill
+    matrix (:mod:`hbgear.hb.reduction`) with the element blocks ``G`` (E, 2H+1, 2H+1): the
+    coupled block's ``r`` central ones plus the exact exponents of the time-invariant
+    blocks (centroid 0)."""
+    red = full.__dict__.get("_hill_reduction")
+    if red is None:
+        red = full.__dict__["_hill_reduction"] = reduce_system(full.system)
+    if red.r == 0:
+        return red.lti_exponents, np.zeros(red.lti_exponents.size)
+    fo = full.fourier
+    k = 2 * H + 1
+    lam, vec = np.linalg.eig(reduced_hill_matrix(red, G, fo.D[:k, :k], omega / fo.nu))
+    kappa = harmonic_centroid(vec, H, red.r)
+    keep = _central(lam, kappa, red.r)
+    return (np.concatenate([lam[keep], red.lti_exponents]),
+            np.concatenate([kappa[keep], np.zeros(red.lti_exponents.size)]))
+
+
 def harmonic_centroid(vectors, H, n):
     """Centroid ``kappa`` of the complex harmonics of real-basis coefficient vectors.
 
@@ -177,8 +250,9 @@ def hill(problem, X, omega, *, tol=STABILITY_TOL, exact_contact=True, harmonics=
     harmonics : int, optional
         Truncate Hill's matrix to its first ``harmonics`` harmonics (a Galerkin
         projection of the variational equation on fewer harmonics than the
-        solution uses).  The eigenproblem costs ``O((2H+1)^3 n^3)``; the central
-        exponents converge much faster in ``H`` than the solution does.
+        solution uses).  The eigenproblem costs ``O((2H+1)^3 r^3)`` (``r`` the order of
+        the coupled block, ``2n`` for the DF); the central exponents converge much faster
+        in ``H`` than the solution does.
 
     Returns
     -------
@@ -189,20 +263,16 @@ def hill(problem, X, omega, *, tol=STABILITY_TOL, exact_contact=True, harmonics=
     if harmonics is not None and (isinstance(harmonics, bool) or int(harmonics) != harmonics
                                   or harmonics < 1):
         raise ValueError(f"harmonics must be an integer >= 1, got {harmonics!r}")
-    D2, D1, D0 = hill_matrices(problem, X, omega, exact_contact=exact_contact, harmonics=harmonics)
     full = problem.full
-    n, nu = full.n, full.fourier.nu
     H = full.fourier.H if harmonics is None else min(full.fourier.H, int(harmonics))
-    size = D0.shape[0]
-    Minv = np.kron(np.eye(2 * H + 1), np.linalg.inv(full.system.M))
-    companion = np.block([[np.zeros((size, size)), np.eye(size)], [-Minv @ D0, -Minv @ D1]])
-    lam, vec = np.linalg.eig(companion)
-    kappa = harmonic_centroid(vec[:size], H, n)
-    distance = np.round(np.abs(kappa - CENTROID_SHIFT) / CENTROID_TIE)
-    keep = np.lexsort((np.abs(lam.imag), distance))[:2 * n]
-    period = nu * 2.0 * np.pi / omega
-    mu = np.exp(lam[keep] * period)
+    if isinstance(full, HBProblem):
+        G = element_galerkin(problem, X, exact_contact=exact_contact, harmonics=H)
+    else:                       # DF: the element blocks of its Jacobian
+        G = full.element_projections(X)[1]
+    lam, kappa = _reduced_exponents(full, G, omega, H)
+    period = full.fourier.nu * 2.0 * np.pi / omega
+    mu = np.exp(lam * period)
     order = np.argsort(-np.abs(mu), kind="stable")
-    mu, exps, kap = mu[order], lam[keep][order], kappa[keep][order]
+    mu, exps, kap = mu[order], lam[order], kappa[order]
     return HillResult(multipliers=mu, exponents=exps, stable=bool(np.max(np.abs(mu)) < 1 + tol),
                       kappa=kap, period=period, tol=float(tol))
