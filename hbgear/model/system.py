@@ -17,6 +17,11 @@ one of
 - ``"unilateral"``: ``max(u - b, 0)``, a one-sided contact with gap ``b``
   (NLvib's example 03; harmonic balance only for now).
 
+Optionally a :class:`Friction` term adds the tooth friction of seed 003,
+``mu (A(tau) v_A + beta(tau) v_B) F_n`` with the normal load
+``F_n = sum_e m_e g_e + d . q'`` read from some of the elements; ``A`` and
+``beta`` are piecewise linear in the mesh phase and switch at known instants.
+
 The excitation ``F(tau)`` is a mean plus harmonics of ``Omega``, each with
 an optional power of ``Omega`` in its amplitude (the transmission error enters
 as ``f_e Omega^2 cos(Omega tau)``).
@@ -147,6 +152,88 @@ class Harmonic:
         object.__setattr__(self, "sin", _vector("sin", self.sin, self.cos.size))
 
 
+@dataclass(frozen=True, eq=False)
+class Friction:
+    """Tooth friction on the left-hand side of the equations (seed 003, 1.1-1.2).
+
+    .. math::
+
+        \\mu \\,[A(\\tau)\\, v_A + \\beta(\\tau)\\, v_B]\\, F_n, \\qquad
+        F_n = \\sum_{e \\in E} m_e(\\tau) g_e(w_e \\cdot q) + d \\cdot q'
+
+    ``A`` (the net sliding direction, in ``[-1, 1]``) and ``beta`` (the friction
+    arm term) are piecewise linear in the mesh phase
+    ``phi = frac(Omega tau / (2 pi))``: on piece ``k``, which starts at phase
+    ``phases[k]``, ``A = signs[k]`` and ``beta = arms[k] + slopes[k] (phi - phases[k])``.
+    They jump at the piece boundaries, which are known instants; the integrator
+    steps exactly onto them.
+
+    Parameters
+    ----------
+    mu : float
+        Friction coefficient (>= 0).
+    elements : tuple of int
+        Indices of the system's elements whose forces ``m_e g_e`` make the
+        elastic part of the normal load.
+    damping : array_like, shape (n,)
+        ``d``: the viscous part of the normal load is ``d . q'``.
+    vector_a, vector_b : array_like, shape (n,)
+        ``v_A`` and ``v_B``.
+    phases : tuple of float
+        Increasing piece starts in ``[0, 1)``, the first one 0.
+    signs, arms, slopes : tuple of float
+        ``A``, ``beta`` at the start and ``d beta / d phi`` of each piece.
+    """
+
+    mu: float
+    elements: tuple
+    damping: np.ndarray
+    vector_a: np.ndarray
+    vector_b: np.ndarray
+    phases: tuple
+    signs: tuple
+    arms: tuple
+    slopes: tuple
+
+    def __post_init__(self):
+        if not (np.isfinite(self.mu) and self.mu >= 0):
+            raise ValueError(f"friction coefficient mu must be finite and >= 0, got {self.mu!r}")
+        object.__setattr__(self, "elements", tuple(int(e) for e in self.elements))
+        object.__setattr__(self, "damping", _vector("damping", self.damping))
+        n = self.damping.size
+        object.__setattr__(self, "vector_a", _vector("vector_a", self.vector_a, n))
+        object.__setattr__(self, "vector_b", _vector("vector_b", self.vector_b, n))
+        k = len(self.phases)
+        if k < 1 or not all(len(getattr(self, f)) == k for f in ("signs", "arms", "slopes")):
+            raise ValueError("phases, signs, arms and slopes must have the same length >= 1")
+        ph = np.array(self.phases, dtype=float)
+        if ph[0] != 0.0 or np.any(np.diff(ph) <= 0) or ph[-1] >= 1.0:
+            raise ValueError(f"phases must increase from 0 within [0, 1), got {self.phases!r}")
+        for f in ("phases", "signs", "arms", "slopes"):
+            object.__setattr__(self, f, tuple(float(v) for v in getattr(self, f)))
+
+    def piece(self, phase):
+        """Index of the piece each phase (any real, taken modulo 1) lies on."""
+        frac = np.mod(np.asarray(phase, dtype=float), 1.0)
+        return np.searchsorted(np.array(self.phases), frac, side="right") - 1
+
+    def coefficients(self, tau, omega):
+        """``A(tau)`` and ``beta(tau)``, vectorised."""
+        phase = np.asarray(tau, dtype=float) * omega / (2 * np.pi)
+        k = self.piece(phase)
+        frac = np.mod(phase, 1.0)
+        A = np.array(self.signs)[k]
+        beta = np.array(self.arms)[k] + np.array(self.slopes)[k] * (frac - np.array(self.phases)[k])
+        return A, beta
+
+    def breakpoints(self, t0, t1, omega):
+        """The switching instants in ``[t0, t1]`` (the piece starts), increasing."""
+        T = 2 * np.pi / omega
+        c0, c1 = int(np.floor(t0 / T)) - 1, int(np.ceil(t1 / T)) + 1
+        t = np.array([(c + p) * T for c in range(c0, c1 + 1) for p in self.phases])
+        return t[(t >= t0) & (t <= t1)]
+
+
 @dataclass(frozen=True)
 class MeshInfo:
     """What the metrics of SPEC 2 read from a model: which DOF is ``lam``, the
@@ -192,6 +279,7 @@ class System:
     mesh: MeshInfo | None = None
     params: object = None
     builder: object = None
+    friction: Friction | None = None
 
     def __post_init__(self):
         mats = []
@@ -220,6 +308,13 @@ class System:
             object.__setattr__(self, "dof_names", tuple(f"q{i}" for i in range(n)))
         if abs(np.linalg.det(mats[0])) < 1e-14:
             raise ValueError("M is singular")
+        fr = self.friction
+        if fr is not None:
+            if fr.damping.size != n:
+                raise ValueError(f"friction vectors have size {fr.damping.size}, system has {n} DOFs")
+            if any(not 0 <= e < len(self.elements) for e in fr.elements):
+                raise ValueError(f"friction elements {fr.elements} must index the system's "
+                                 f"{len(self.elements)} elements")
 
     @property
     def ndof(self):
@@ -269,6 +364,23 @@ class System:
             u = q @ e.direction
             out += (e.modulation(tau, omega) * e.g(u))[..., None] * e.vector
         return out
+
+    def friction_force(self, q, qd, tau, omega):
+        """The friction term ``mu (A v_A + beta v_B) F_n`` (zeros without friction),
+        for states ``q, qd`` of shape (..., n)."""
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
+        tau = np.asarray(tau, dtype=float)
+        shape = np.broadcast_shapes(q.shape, tau.shape + (self.ndof,))
+        fr = self.friction
+        if fr is None or fr.mu == 0:
+            return np.zeros(shape)
+        fn = qd @ fr.damping
+        for i in fr.elements:
+            e = self.elements[i]
+            fn = fn + e.modulation(tau, omega) * e.g(q @ e.direction)
+        A, beta = fr.coefficients(tau, omega)
+        return fr.mu * fn[..., None] * (A[..., None] * fr.vector_a + beta[..., None] * fr.vector_b)
 
     def linear_eigenvalues(self, contact=True):
         """Eigenvalues of the linearised, unmodulated system.

@@ -20,6 +20,16 @@ State layout: ``y = [q, q', dq_1, dq'_1, ..., dq_ncol, dq'_ncol]``: the state
 followed by ``ncol`` tangent vectors propagated by the Jacobian.  Optionally
 one of them (``I[I_SENS] - 1``) is a parameter sensitivity: it also receives
 ``dF/dp`` (:func:`sensitivity_rhs`).
+
+Friction (optional, ``I[I_FRIC] > 0``).  The tooth friction of seed 003 is a
+force ``(A(t) v_A + beta(t) v_B) F_n`` whose coefficients ``A`` and ``beta``
+are piecewise linear in time and jump at known instants (the pitch-point
+passages and the entry and exit of tooth pairs).  Like the dead-zone regions,
+the current piece is frozen inside a step (:func:`friction_piece`), and the
+steps are clipped so that they end exactly on the switching instants; the
+jump of the field at a fixed instant needs no correction of the tangent
+columns, and the ``Omega`` sensitivity gets the jump ``(F+ - F-) t_s / Omega``
+of an instant ``t_s`` that scales with ``1 / Omega``.
 """
 import math
 
@@ -69,7 +79,13 @@ I_KINDS, I_ESW, I_MORD, I_FORD, I_REG, I_UNIT = range(18, 24)
 # ``fs``, laid out as in ``P``), ``I[I_DOMEGA]`` is 1 when ``p = Omega`` (the
 # phases ``l Omega t`` then contribute ``l t`` times the quadrature terms).
 I_SENS, I_ODP, I_DOMEGA = 24, 25, 26
-I_HEADER = 27
+# Friction: ``I[I_FRIC]`` is the offset in ``P`` of the friction block (0: none), laid out as
+# [npieces, 0 (reserved), d (n), v_A (n), v_B (n), element mask (ne), pieces (4 per piece: phase, A,
+# beta, d beta / d phase), piece scratch (FR_SCRATCH), per-element m g and m g' (2 ne)].
+I_FRIC = 27
+I_HEADER = 28
+FR_SCRATCH = 5        # current piece: A, beta at its start, d beta / dt, its start, its end
+BREAK_TOL = 8.0 * 2.2e-16  # an instant this close (relative) to a switching instant is on it
 
 
 def rhs(t, y, out, P, I, ncol):
@@ -131,6 +147,8 @@ def rhs(t, y, out, P, I, ncol):
     omc = I[I_OMC]
     oms = I[I_OMS]
     ounit = I[I_UNIT]
+    ofr = I[I_FRIC]
+    ofr_el = ofr + 2 + 3 * n + ne + 4 * int(P[ofr]) + FR_SCRATCH if ofr > 0 else 0
     for e in range(ne):
         k = I[ounit + e]
         if k >= 0:          # the element reads one coordinate: no dot product
@@ -158,6 +176,9 @@ def rhs(t, y, out, P, I, ncol):
             g = u
             dg = 1.0
         mg = m * g
+        if ofr > 0:
+            P[ofr_el + 2 * e] = mg
+            P[ofr_el + 2 * e + 1] = m * dg
         for i in range(n):
             out[n + i] -= P[oB + e * n + i] * mg
         if ncol > 0 and dg != 0.0:
@@ -172,6 +193,97 @@ def rhs(t, y, out, P, I, ncol):
                         du += P[oW + e * n + j] * y[base + j]
                 for i in range(n):
                     out[base + n + i] -= P[oB + e * n + i] * mdg * du
+    if ofr > 0:
+        friction_rhs(t, y, out, P, I, ncol)
+
+
+def friction_rhs(t, y, out, P, I, ncol):
+    """Subtract ``(A v_A + beta v_B) F_n`` (``v`` premultiplied by ``mu M^-1``) from the
+    velocity rows, and its linearisation from the tangent columns.  Reads the
+    element forces ``rhs`` has just stored and the piece set by :func:`friction_piece`."""
+    n = I[I_N]
+    ne = I[I_NE]
+    n2 = 2 * n
+    o = I[I_FRIC]
+    npc = int(P[o])
+    od = o + 2
+    ova = od + n
+    ovb = ova + n
+    omask = ovb + n
+    osc = omask + ne + 4 * npc
+    oel = osc + FR_SCRATCH
+    oW = I[I_OW]
+    A = P[osc]
+    beta = P[osc + 1] + P[osc + 2] * (t - P[osc + 3])
+    fn = 0.0
+    for j in range(n):
+        fn += P[od + j] * y[n + j]
+    for e in range(ne):
+        if P[omask + e] != 0.0:
+            fn += P[oel + 2 * e]
+    for i in range(n):
+        out[n + i] -= (A * P[ova + i] + beta * P[ovb + i]) * fn
+    for c in range(ncol):
+        base = n2 * (c + 1)
+        dfn = 0.0
+        for j in range(n):
+            dfn += P[od + j] * y[base + n + j]
+        for e in range(ne):
+            mdg = P[oel + 2 * e + 1]
+            if P[omask + e] != 0.0 and mdg != 0.0:
+                du = 0.0
+                for j in range(n):
+                    du += P[oW + e * n + j] * y[base + j]
+                dfn += mdg * du
+        for i in range(n):
+            out[base + n + i] -= (A * P[ova + i] + beta * P[ovb + i]) * dfn
+
+
+def friction_piece(t, P, I):
+    """Freeze the friction piece that starts at or contains ``t`` (an instant within
+    ``BREAK_TOL`` of a switching instant counts as on it) and return where it ends."""
+    o = I[I_FRIC]
+    n = I[I_N]
+    ne = I[I_NE]
+    npc = int(P[o])
+    opc = o + 2 + 3 * n + ne
+    osc = opc + 4 * npc
+    omega = P[I[I_OMEGA]]
+    T = 2.0 * math.pi / omega
+    x = t / T
+    c = math.floor(x)
+    tol = BREAK_TOL * max(abs(x), 1.0)
+    k = npc - 1
+    for j in range(npc):
+        nxt = P[opc + 4 * (j + 1)] if j + 1 < npc else 1.0
+        if x < c + nxt - tol:
+            k = j
+            break
+    if k == npc - 1 and x >= c + 1.0 - tol:   # on the start of the next cycle
+        c += 1
+        k = 0
+    phase0 = P[opc + 4 * k]
+    t_start = (c + phase0) * T
+    t_end = (c + (P[opc + 4 * (k + 1)] if k + 1 < npc else 1.0)) * T
+    slope = P[opc + 4 * k + 3]
+    P[osc] = P[opc + 4 * k + 1]
+    # beta at t_start, from the piece's value at its start phase
+    P[osc + 1] = P[opc + 4 * k + 2]
+    P[osc + 2] = slope / T
+    P[osc + 3] = t_start
+    P[osc + 4] = t_end
+    return t_end
+
+
+def friction_omega_term(t, P, I):
+    """``d beta / d Omega`` at fixed ``t`` on the current piece, divided into the
+    ``v_B`` direction by the caller: ``beta = beta_k + s (Omega t / 2 pi - c - phi_k)``."""
+    o = I[I_FRIC]
+    n = I[I_N]
+    ne = I[I_NE]
+    osc = o + 2 + 3 * n + ne + 4 * int(P[o])
+    omega = P[I[I_OMEGA]]
+    return P[osc + 2] * t / omega
 
 
 def sensitivity_rhs(t, y, out, P, I, base):
@@ -270,6 +382,20 @@ def sensitivity_rhs(t, y, out, P, I, base):
         a = dm * g + m * (dg * duw + dgap)
         for i in range(n):
             out[base + n + i] -= P[d + oB + e * n + i] * m * g + P[oB + e * n + i] * a
+    ofr = I[I_FRIC]
+    if ofr > 0 and dom:
+        # only beta's phase depends on Omega (the friction data do not)
+        npc = int(P[ofr])
+        oel = ofr + 2 + 3 * n + ne + 4 * npc + FR_SCRATCH
+        fn = 0.0
+        for j in range(n):
+            fn += P[ofr + 2 + j] * y[n + j]
+        for e in range(ne):
+            if P[ofr + 2 + 3 * n + e] != 0.0:
+                fn += P[oel + 2 * e]
+        db = friction_omega_term(t, P, I)
+        for i in range(n):
+            out[base + n + i] -= P[ofr + 2 + 2 * n + i] * db * fn
 
 
 def full_rhs(t, y, out, P, I, ncol, sens=False):
@@ -547,6 +673,21 @@ def _dense_comp(theta, y, Fd, i):
     return acc + y[i]
 
 
+def _friction_omega_jump(t, y, K, f, P, I, ncol):
+    """Add ``(F+ - F-) t / Omega`` to the ``Omega``-sensitivity column at a friction
+    switching instant ``t = (c + phi) 2 pi / Omega`` (``dt/dOmega = -t / Omega``).
+    ``K[N_STAGES]`` holds ``F-`` (the field at the end of the step, old piece)."""
+    n = I[I_N]
+    sc = I[I_SENS] - 1
+    if sc < 0 or sc >= ncol:
+        return
+    full_rhs(t, y, f, P, I, ncol, False)
+    base = 2 * n * (sc + 1)
+    omega = P[I[I_OMEGA]]
+    for i in range(n, 2 * n):
+        y[base + i] += (f[i] - K[N_STAGES, i]) * t / omega
+
+
 def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
               obs, ext, sw_w, sw_gap, max_steps, counters, sens=False):
     """Integrate ``y`` (in place) from ``t0`` to ``t1``, switching regions exactly.
@@ -599,6 +740,9 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
     if obs >= 0:
         ext[0] = min(ext[0], y[obs])
         ext[1] = max(ext[1], y[obs])
+    t_brk = np.inf
+    if I[I_FRIC] > 0:
+        t_brk = friction_piece(t, P, I)
     full_rhs(t, y, f, P, I, ncol, sens)
     steps = 0
     zero_events = 0
@@ -616,9 +760,10 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
         while True:
             if h < hmin:
                 return STATUS_STEP_TOO_SMALL, h
-            last = t + h >= t1
+            t_stop = min(t1, t_brk)
+            last = t + h >= t_stop
             if last:
-                h = t1 - t
+                h = t_stop - t
             rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens)
             err = error_norm(y, ynew, K, h, rtol, atol, ework)
             if not math.isfinite(err):
@@ -674,7 +819,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
                 else:
                     new_r = 1 if sign_in < 0 else -1
         theta_end = theta_e if s_e >= 0 else 1.0
-        t_end = t + theta_end * h if (s_e >= 0 or not last) else t1
+        t_end = t + theta_end * h if (s_e >= 0 or not last) else t_stop
         # outputs inside the (possibly shortened) step
         while iout < t_out.shape[0] and t_out[iout] <= t_end:
             if t_out[iout] == t_end and s_e < 0:
@@ -727,6 +872,11 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
                 y[i] = ynew[i]
             t = t_end
             h = h_next
+            if last and t_stop == t_brk:
+                # on a friction switching instant: next piece (and the Omega jump)
+                t_brk = friction_piece(t, P, I)
+                if sens and I[I_DOMEGA] != 0:
+                    _friction_omega_jump(t, y, K, f, P, I, ncol)
         if obs >= 0:
             ext[0] = min(ext[0], y[obs])
             ext[1] = max(ext[1], y[obs])

@@ -17,7 +17,7 @@ from ._dop853 import KIND_CUBIC, KIND_DEADZONE, STATUS_MAX_STEPS, STATUS_NONFINI
 MAX_RESTARTS = 10 ** 6   # bound on event restarts in one call, against a chattering loop
 
 
-def _make_rhs(d, ncol):
+def _make_rhs(d, ncol, piece=None):
     A, Bm, W, kinds, esw, gaps = d["A"], d["Bm"], d["W"], d["kinds"], d["esw"], d["gaps"]
     mmean, mc, ms, mord = d["mmean"], d["mc"], d["ms"], d["mord"]
     fmean, ford, fc, fs, omega, reg = d["fmean"], d["ford"], d["fc"], d["fs"], d["omega"], d["reg"]
@@ -28,6 +28,10 @@ def _make_rhs(d, ncol):
     r = reg[esw[dz]].copy()   # regions are frozen for the life of this function
     shift = np.where(r == 1, -gaps[esw[dz]], np.where(r == -1, gaps[esw[dz]], 0.0))
     slope_dz = np.abs(r).astype(float)
+    fr = d.get("friction")
+    if fr is not None:
+        fA, fbeta, fslope, ft0 = piece
+        fmask = fr["mask"]
 
     def fun(t, y):
         out = np.empty_like(y)
@@ -45,14 +49,23 @@ def _make_rhs(d, ncol):
         g[dz] = slope_dz * (u[dz] + shift)
         dg[dz] = slope_dz
         acc -= (m * g) @ Bm
+        if fr is not None:
+            fvec = fA * fr["va"] + (fbeta + fslope * (t - ft0)) * fr["vb"]
+            fn = fr["d"] @ q[n:] + np.sum((m * g)[fmask])
+            acc -= fvec * fn
         out[n:n2] = acc
         if ncol:
             T = y[n2:].reshape(ncol, n2).T
             dT = np.empty_like(T)
             dT[:n] = T[n:]
             dT[n:] = A @ T - Bm.T @ ((m * dg)[:, None] * (W @ T[:n]))
+            if fr is not None:
+                dfn = fr["d"] @ T[n:] + (m * dg)[fmask] @ (W[fmask] @ T[:n])
+                dT[n:] -= np.outer(fvec, dfn)
             if 0 <= sens_col < ncol:
                 dT[n:, sens_col] += sens(t, q, m, g, dg)
+                if fr is not None and d["domega"]:
+                    dT[n:, sens_col] -= fr["vb"] * (fslope * t / omega) * fn
             out[n2:] = dT.T.ravel()
         return out
 
@@ -102,6 +115,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
     from .backend import unpack
 
     d = unpack(P, I)
+    d["packed"] = (P, I)
     if not sens:
         d["sens_col"] = -1
     status, h, y_end = _integrate(d, y.copy(), t0, t1, ncol, rtol, atol, h, hmax, t_out,
@@ -122,6 +136,7 @@ def _integrate(d, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
     if obs >= 0:
         ext[0] = min(ext[0], y[obs])
         ext[1] = max(ext[1], y[obs])
+    t_brk, piece = _friction_piece(d, t)
     for _ in range(MAX_RESTARTS):
         if t >= t1:
             return STATUS_OK, h, y
@@ -139,9 +154,11 @@ def _integrate(d, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             ext_ev = (lambda tt, yy: yy[n + obs])
             ext_ev.terminal = False
             events.append(ext_ev)
-        sel = t_out[(t_out > t) & (t_out <= t1)]
-        sol = solve_ivp(_make_rhs(d, ncol), (t, t1), y, method="DOP853", rtol=rtol,
-                        atol=atol, max_step=hmax, first_step=min(h, t1 - t), events=events,
+        t_stop = min(t1, t_brk)
+        sel = t_out[(t_out > t) & (t_out <= t_stop)]
+        fun = _make_rhs(d, ncol, piece)
+        sol = solve_ivp(fun, (t, t_stop), y, method="DOP853", rtol=rtol,
+                        atol=atol, max_step=hmax, first_step=min(h, t_stop - t), events=events,
                         dense_output=True)
         counters[0] += sol.t.size - 1
         if sol.status == -1:
@@ -163,7 +180,30 @@ def _integrate(d, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             y = sol.y_events[hit[0]][0].copy()
         if len(sol.t) > 1:
             h = max(sol.t[-1] - sol.t[-2], 1e-8)
+        if sol.status == 0 and t_stop == t_brk:
+            t_end = t_brk
+            f_minus = fun(t_end, y)
+            t_brk, piece = _friction_piece(d, t_end)
+            if 0 <= d["sens_col"] < ncol and d["domega"]:
+                f_plus = _make_rhs(d, ncol, piece)(t_end, y)
+                base = 2 * n * (d["sens_col"] + 1)
+                y[base + n:base + 2 * n] += (f_plus[n:2 * n] - f_minus[n:2 * n]) * t_end / d["omega"]
         t = t_end
         if counters[0] > max_steps:
             return STATUS_MAX_STEPS, h, y
     return STATUS_MAX_STEPS, h, y
+
+
+def _friction_piece(d, t):
+    """``(end of the piece, (A, beta at its start, d beta/dt, its start))`` at ``t``
+    (the kernel's :func:`~hbgear.timedomain._dop853.friction_piece`), or ``(inf, None)``."""
+    if d.get("friction") is None:
+        return np.inf, None
+    from . import _dop853
+
+    P, I = d["packed"]
+    t_end = _dop853.friction_piece(float(t), P, I)
+    n, ne = d["n"], d["kinds"].size
+    o = int(I[_dop853.I_FRIC])
+    osc = o + 2 + 3 * n + ne + 4 * int(P[o])
+    return t_end, (float(P[osc]), float(P[osc + 1]), float(P[osc + 2]), float(P[osc + 3]))

@@ -29,10 +29,11 @@ def _compile():
     import numba
 
     jit = numba.njit(cache=True, nogil=True)
-    names = ["sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
+    names = ["friction_rhs", "friction_piece", "friction_omega_term",
+             "sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
              "dense_coefficients", "dense_eval", "dense_dot", "hermite",
              "hermite_extremum_thetas", "_region_bounds", "initial_regions", "_first_exit",
-             "_locate", "_extremum", "_dense_comp", "integrate"]
+             "_locate", "_extremum", "_dense_comp", "_friction_omega_jump", "integrate"]
     # numba resolves globals at compile time, so the jitted versions must
     # replace the Python ones in the module namespace before `integrate` compiles.
     for name in names:
@@ -139,6 +140,10 @@ def pack(system, omega):
               np.zeros(2 * (L + 1)), np.array([float(omega)])]
     offsets = np.cumsum([0] + [b.size for b in blocks])[:-1]
     P = np.concatenate(blocks)
+    fric_offset = 0
+    if system.friction is not None and system.friction.mu != 0:
+        fric_offset = P.size
+        P = np.concatenate([P, _friction_block(system, Minv)])
     # index of the coordinate an element reads when its direction is a unit vector, else -1
     unit = np.array([int(np.flatnonzero(w)[0]) if (np.count_nonzero(w) == 1 and w[np.flatnonzero(w)[0]] == 1.0)
                      else -1 for w in W], dtype=np.int64)
@@ -148,8 +153,26 @@ def pack(system, omega):
     header[k.I_OA:k.I_OMEGA + 1] = offsets
     int_offsets = k.I_HEADER + np.cumsum([0] + [b.size for b in ints])[:-1]
     header[k.I_KINDS:k.I_UNIT + 1] = int_offsets
+    header[k.I_FRIC] = fric_offset
     I = np.concatenate([header] + ints).astype(np.int64)
     return P, I, np.ascontiguousarray(sw_w), sw_gap
+
+
+def _friction_block(system, Minv):
+    """The friction block of ``P`` (layout in :mod:`hbgear.timedomain._dop853`, ``I_FRIC``)."""
+    fr = system.friction
+    mask = np.zeros(len(system.elements))
+    mask[list(fr.elements)] = 1.0
+    pieces = np.column_stack([fr.phases, fr.signs, fr.arms, fr.slopes]).ravel()
+    scratch = np.zeros(_dop853.FR_SCRATCH + 2 * len(system.elements))
+    return np.concatenate([[float(len(fr.phases)), 0.0], fr.damping,
+                           fr.mu * (Minv @ fr.vector_a), fr.mu * (Minv @ fr.vector_b),
+                           mask, pieces, scratch])
+
+
+def has_friction(I):
+    """Whether the packed system carries a friction block."""
+    return int(I[_dop853.I_FRIC]) > 0
 
 
 SENS_FD_STEP = 1e-4   # relative step of the central difference of the packed arrays in a
@@ -200,6 +223,9 @@ def parameter_derivative(system, omega, name, P, I, rel_step=SENS_FD_STEP):
         When ``name`` is not a real parameter, or the model's structure (number
         of elements, harmonics or switching surfaces) changes with it.
     """
+    if has_friction(I):
+        raise ValueError(f"a sensitivity to {name!r} is not available for a model with friction "
+                         "(only the Omega sensitivity is)")
     params = system.params
     if params is None or not hasattr(params, name):
         raise ValueError(f"parameter {name!r} is not a field of the model's parameters")
@@ -305,4 +331,18 @@ def unpack(P, I):
         esw=iblock(k.I_ESW, ne, (ne,)), mord=iblock(k.I_MORD, ne * lm, (ne, lm)),
         ford=iblock(k.I_FORD, nf, (nf,)), reg=iblock(k.I_REG, ns, (ns,)), n=n,
         sens_col=int(I[k.I_SENS]) - 1, domega=bool(I[k.I_DOMEGA]),
+        friction=_unpack_friction(P, I, n, ne),
         dP=P[int(I[k.I_ODP]):int(I[k.I_ODP]) + int(I[k.I_OWORK])] if int(I[k.I_SENS]) else None)
+
+
+def _unpack_friction(P, I, n, ne):
+    """The friction block as named arrays (views), or None."""
+    o = int(I[_dop853.I_FRIC])
+    if o == 0:
+        return None
+    npc = int(P[o])
+    od = o + 2
+    pieces = P[od + 3 * n + ne:od + 3 * n + ne + 4 * npc].reshape(npc, 4)
+    return dict(d=P[od:od + n], va=P[od + n:od + 2 * n], vb=P[od + 2 * n:od + 3 * n],
+                mask=P[od + 3 * n:od + 3 * n + ne] != 0.0, phases=pieces[:, 0], signs=pieces[:, 1],
+                arms=pieces[:, 2], slopes=pieces[:, 3])

@@ -133,7 +133,8 @@ class Flow:
         self._fresh = True
         kinds = {e.kind for e in system.elements}
         self._grid_ok = (self.backend == "numba" and self.options.propagator and self.ncol == 0
-                         and self.sw_w.shape[0] == 1 and "cubic" not in kinds)
+                         and self.sw_w.shape[0] == 1 and "cubic" not in kinds
+                         and not backend.has_friction(self.I))
         self._grid = None
         self.dt = self.period / GRID_STEPS
 
@@ -207,6 +208,8 @@ class Flow:
         initial_regions(x, self.sw_w, self.sw_gap, self.regions)
         out = np.empty(2 * self.n)
         kernel = backend.kernel() if self.backend == "numba" else _dop853
+        if backend.has_friction(self.I):
+            kernel.friction_piece(float(t), self.P, self.I)
         kernel.rhs(float(t), x, out, self.P, self.I, 0)
         self.regions[:] = saved
         return out
@@ -296,25 +299,38 @@ class Flow:
         return y, y_out
 
 
+STATIC_ITER = 10   # region updates of the static equilibrium with several dead zones
+
+
 def static_state(system):
-    """The static equilibrium with every dead zone engaged on its positive side
-    (``u > b``), or zeros where that does not hold or the stiffness is singular.
+    """The static equilibrium with every dead zone engaged (``|u| > b``), on the
+    side its load pushes it to (first guess: the positive side; the sides are
+    then updated from the solution, up to ``STATIC_ITER`` times), or zeros where
+    the stiffness is singular.
 
     Returns
     -------
     ndarray, shape (2n,)
     """
     n = system.ndof
-    K = system.K.copy()
-    F = system.mean_force.copy()
-    for e in system.elements:
-        if e.kind == "deadzone":
+    dz = [e for e in system.elements if e.kind == "deadzone"]
+    side = np.ones(len(dz))
+    q = np.zeros(n)
+    for _ in range(STATIC_ITER if len(dz) > 1 else 1):
+        K = system.K.copy()
+        F = system.mean_force.copy()
+        for e, r in zip(dz, side):
             K = K + e.modulation.mean * np.outer(e.vector, e.direction)
-            F = F + e.modulation.mean * e.gap * e.vector
-    try:
-        q = np.linalg.solve(K, F)
-    except np.linalg.LinAlgError:
-        q = np.zeros(n)
+            F = F + r * e.modulation.mean * e.gap * e.vector
+        try:
+            q = np.linalg.solve(K, F)
+        except np.linalg.LinAlgError:
+            q = np.zeros(n)
+            break
+        new = np.array([1.0 if q @ e.direction >= 0 else -1.0 for e in dz])
+        if np.array_equal(new, side):
+            break
+        side = new
     if not np.all(np.isfinite(q)):
         q = np.zeros(n)
     return np.concatenate([q, np.zeros(n)])
