@@ -99,8 +99,23 @@ def _check_range(omega):
     return lo, hi
 
 
+FRICTION_UNSUPPORTED = (
+    "harmonic balance does not handle the tooth friction of this model: its force "
+    "mu s(tau) F_n depends on the velocity lam' and switches sign at the pitch point, and "
+    "hbgear.hb balances elements g(w . q) of the displacements only. Use the time-domain "
+    "engines (simulate, sweep, periodic_orbit, continue_orbit), or set mu=0")
+
+
 def make_problem(model, method="aft", harmonics=15, subharmonic=1, samples=None, condense=None):
-    """The HB problem for ``model``: DF (mean + first harmonic) or AFT."""
+    """The HB problem for ``model``: DF (mean + first harmonic) or AFT.
+
+    Raises
+    ------
+    ValueError
+        For a model with friction (:data:`FRICTION_UNSUPPORTED`).
+    """
+    if getattr(model, "friction", None) is not None:
+        raise ValueError(FRICTION_UNSUPPORTED)
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if method == "df":

@@ -112,6 +112,9 @@ class HBProblem:
     """
 
     def __init__(self, system, H=5, *, nu=1, N=None, condense=False):
+        if getattr(system, "friction", None) is not None:
+            raise ValueError("harmonic balance does not handle a model with friction (see "
+                             "hbgear.frc.FRICTION_UNSUPPORTED)")
         self.options = HBOptions(H=H, nu=nu, N=N, condense=condense)
         self.system = system
         self.fourier = Fourier(self.options.H, self.options.N, self.options.nu)

@@ -229,6 +229,9 @@ class DFProblem:
     """
 
     def __init__(self, system):
+        if getattr(system, "friction", None) is not None:
+            raise ValueError("harmonic balance does not handle a model with friction (see "
+                             "hbgear.frc.FRICTION_UNSUPPORTED)")
         self.system = system
         self.n = system.ndof
         self.fourier = Fourier(1)

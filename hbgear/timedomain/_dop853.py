@@ -345,6 +345,8 @@ def sensitivity_rhs(t, y, out, P, I, base):
     omm = I[I_OMMEAN]
     omc = I[I_OMC]
     oms = I[I_OMS]
+    ofr = I[I_FRIC]
+    dfn = 0.0
     for e in range(ne):
         u = 0.0
         duw = 0.0
@@ -382,11 +384,17 @@ def sensitivity_rhs(t, y, out, P, I, base):
         a = dm * g + m * (dg * duw + dgap)
         for i in range(n):
             out[base + n + i] -= P[d + oB + e * n + i] * m * g + P[oB + e * n + i] * a
-    ofr = I[I_FRIC]
+        if ofr > 0 and P[ofr + 2 + 3 * n + e] != 0.0:
+            dfn += a
     if ofr > 0 and dom:
-        # only beta's phase depends on Omega (the friction data do not)
+        # the friction data do not depend on Omega: the normal load's modulation
+        # k(t) and beta's phase do
         npc = int(P[ofr])
         oel = ofr + 2 + 3 * n + ne + 4 * npc + FR_SCRATCH
+        osc = oel - FR_SCRATCH
+        beta = P[osc + 1] + P[osc + 2] * (t - P[osc + 3])
+        for i in range(n):
+            out[base + n + i] -= (P[osc] * P[ofr + 2 + n + i] + beta * P[ofr + 2 + 2 * n + i]) * dfn
         fn = 0.0
         for j in range(n):
             fn += P[ofr + 2 + j] * y[n + j]

@@ -63,9 +63,13 @@ def _make_rhs(d, ncol, piece=None):
                 dfn = fr["d"] @ T[n:] + (m * dg)[fmask] @ (W[fmask] @ T[:n])
                 dT[n:] -= np.outer(fvec, dfn)
             if 0 <= sens_col < ncol:
-                dT[n:, sens_col] += sens(t, q, m, g, dg)
-                if fr is not None and d["domega"]:
-                    dT[n:, sens_col] -= fr["vb"] * (fslope * t / omega) * fn
+                if fr is not None:
+                    ds, dfn_p = sens(t, q, m, g, dg)
+                    dT[n:, sens_col] += ds - fvec * dfn_p
+                    if d["domega"]:
+                        dT[n:, sens_col] -= fr["vb"] * (fslope * t / omega) * fn
+                else:
+                    dT[n:, sens_col] += sens(t, q, m, g, dg)
             out[n2:] = dT.T.ravel()
         return out
 
@@ -86,6 +90,8 @@ def _make_sensitivity(d, r, slope_dz):
     dgap_dz = np.where(r == 1, -dd["gaps"][esw[dz]], np.where(r == -1, dd["gaps"][esw[dz]], 0.0))
     del slope_dz
 
+    fr = d.get("friction")
+
     def sens(t, q, m, g, dg):
         acc = dd["A"] @ q + dd["fmean"]
         if ford.size:
@@ -103,7 +109,11 @@ def _make_sensitivity(d, r, slope_dz):
         dgap = np.zeros_like(g)
         dgap[dz] = dgap_dz
         a = dm * g + m * (dg * (dd["W"] @ q[:n]) + dgap)
-        return acc - (m * g) @ dd["Bm"] - a @ d["Bm"]
+        out = acc - (m * g) @ dd["Bm"] - a @ d["Bm"]
+        if fr is not None:
+            # d F_n / dp through the modulations; the caller adds the friction factor
+            out = out, float(np.sum(a[fr["mask"]]))
+        return out
 
     return sens
 

@@ -327,7 +327,9 @@ def static_state(system):
         except np.linalg.LinAlgError:
             q = np.zeros(n)
             break
-        new = np.array([1.0 if q @ e.direction >= 0 else -1.0 for e in dz])
+        # a spring found in tension belongs on the other side
+        new = np.array([1.0 if q @ e.direction - r * e.gap >= 0 else -1.0
+                        for e, r in zip(dz, side)])
         if np.array_equal(new, side):
             break
         side = new
