@@ -9,7 +9,7 @@ positive). Writes ``examples/out/seed003_damping.png`` and
 with seed 003: more damping shrinks the chaotic ranges.
 
 Run ``python examples/fig_seed003_damping.py [--points N | --full] [--out DIR]``;
-the default (61 points) takes about two minutes, ``--full`` (241 points and
+the default (81 points) takes about a minute and a half, ``--full`` (241 points and
 2000-period Lyapunov estimates) some ten minutes.
 """
 from __future__ import annotations
@@ -29,7 +29,7 @@ from hbgear import plots  # noqa: E402
 from hbgear.model import preset  # noqa: E402
 
 ZETAS = (0.06, 0.07, 0.08)    # seed 003, section 3.2
-DEFAULT_POINTS = 61
+DEFAULT_POINTS = 81
 FULL_POINTS = 241
 OUT = Path(__file__).resolve().parent / "out"
 

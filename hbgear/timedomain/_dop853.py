@@ -147,8 +147,6 @@ def rhs(t, y, out, P, I, ncol):
     omc = I[I_OMC]
     oms = I[I_OMS]
     ounit = I[I_UNIT]
-    ofr = I[I_FRIC]
-    ofr_el = ofr + 2 + 3 * n + ne + 4 * int(P[ofr]) + FR_SCRATCH if ofr > 0 else 0
     for e in range(ne):
         k = I[ounit + e]
         if k >= 0:          # the element reads one coordinate: no dot product
@@ -176,9 +174,6 @@ def rhs(t, y, out, P, I, ncol):
             g = u
             dg = 1.0
         mg = m * g
-        if ofr > 0:
-            P[ofr_el + 2 * e] = mg
-            P[ofr_el + 2 * e + 1] = m * dg
         for i in range(n):
             out[n + i] -= P[oB + e * n + i] * mg
         if ncol > 0 and dg != 0.0:
@@ -193,17 +188,19 @@ def rhs(t, y, out, P, I, ncol):
                         du += P[oW + e * n + j] * y[base + j]
                 for i in range(n):
                     out[base + n + i] -= P[oB + e * n + i] * mdg * du
-    if ofr > 0:
-        friction_rhs(t, y, out, P, I, ncol)
 
 
 def friction_rhs(t, y, out, P, I, ncol):
     """Subtract ``(A v_A + beta v_B) F_n`` (``v`` premultiplied by ``mu M^-1``) from the
-    velocity rows, and its linearisation from the tangent columns.  Reads the
-    element forces ``rhs`` has just stored and the piece set by :func:`friction_piece`."""
+    velocity rows, and its linearisation from the tangent columns.  ``F_n`` is
+    formed from the masked elements (their ``m g`` and ``m g'`` are left in the
+    scratch for :func:`sensitivity_rhs`); reads the trig scratch ``rhs`` has
+    filled and the piece set by :func:`friction_piece`."""
     n = I[I_N]
     ne = I[I_NE]
     n2 = 2 * n
+    L = I[I_L]
+    lm = I[I_LM]
     o = I[I_FRIC]
     npc = int(P[o])
     od = o + 2
@@ -213,14 +210,45 @@ def friction_rhs(t, y, out, P, I, ncol):
     osc = omask + ne + 4 * npc
     oel = osc + FR_SCRATCH
     oW = I[I_OW]
+    ow = I[I_OWORK]
+    omord = I[I_MORD]
+    oreg = I[I_REG]
+    ogap = I[I_OGAP]
     A = P[osc]
     beta = P[osc + 1] + P[osc + 2] * (t - P[osc + 3])
     fn = 0.0
     for j in range(n):
         fn += P[od + j] * y[n + j]
     for e in range(ne):
-        if P[omask + e] != 0.0:
-            fn += P[oel + 2 * e]
+        P[oel + 2 * e] = 0.0
+        P[oel + 2 * e + 1] = 0.0
+        if P[omask + e] == 0.0:
+            continue
+        u = 0.0
+        for j in range(n):
+            u += P[oW + e * n + j] * y[j]
+        m = P[I[I_OMMEAN] + e]
+        for l in range(lm):
+            k = I[omord + e * lm + l]
+            if k > 0:
+                m += (P[I[I_OMC] + e * lm + l] * P[ow + k]
+                      + P[I[I_OMS] + e * lm + l] * P[ow + L + 1 + k])
+        kind = I[I[I_KINDS] + e]
+        if kind == KIND_DEADZONE:
+            sw = I[I[I_ESW] + e]
+            r = I[oreg + sw]
+            gap = P[ogap + sw]
+            g = (u - gap) if r == 1 else ((u + gap) if r == -1 else 0.0)
+            dg = 1.0 if r != 0 else 0.0
+        elif kind == KIND_CUBIC:
+            g = u * u * u
+            dg = 3.0 * u * u
+        else:
+            g = u
+            dg = 1.0
+        P[oel + 2 * e] = m * g
+        P[oel + 2 * e + 1] = m * dg
+        fn += m * g
     for i in range(n):
         out[n + i] -= (A * P[ova + i] + beta * P[ovb + i]) * fn
     for c in range(ncol):
@@ -406,18 +434,21 @@ def sensitivity_rhs(t, y, out, P, I, base):
             out[base + n + i] -= P[ofr + 2 + 2 * n + i] * db * fn
 
 
-def full_rhs(t, y, out, P, I, ncol, sens=False):
-    """``rhs``, plus the sensitivity column when ``sens``.  ``sens`` is a trailing
+def full_rhs(t, y, out, P, I, ncol, sens=False, fric=False):
+    """``rhs``, plus the friction when ``fric`` (:func:`friction_rhs`), plus the
+    sensitivity column when ``sens``.  ``sens`` is a trailing
     argument with a default so that numba compiles the callers that omit it
     with a literal ``False``: the plain path carries no trace of the sensitivity."""
     rhs(t, y, out, P, I, ncol)
+    if fric:
+        friction_rhs(t, y, out, P, I, ncol)
     if sens:
         sc = I[I_SENS] - 1
         if sc >= 0 and sc < ncol:
             sensitivity_rhs(t, y, out, P, I, 2 * I[I_N] * (sc + 1))
 
 
-def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens=False):
+def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens=False, fric=False):
     """One DOP853 step from ``(t, y)`` with ``f = F(t, y)``; fills ``K`` (its row
     ``N_STAGES`` is ``F(t + h, ynew)``) and ``ynew``.  Loops run over the stage
     outside and the component inside (contiguous), skipping zero coefficients."""
@@ -432,7 +463,7 @@ def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens=False):
             if a != 0.0:
                 for i in range(m):
                     tmp[i] += a * K[j, i]
-        full_rhs(t + RK_C[s] * h, tmp, K[s], P, I, ncol, sens)
+        full_rhs(t + RK_C[s] * h, tmp, K[s], P, I, ncol, sens, fric)
     for i in range(m):
         ynew[i] = y[i]
     for j in range(N_STAGES):
@@ -440,7 +471,7 @@ def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens=False):
         if bj != 0.0:
             for i in range(m):
                 ynew[i] += bj * K[j, i]
-    full_rhs(t + h, ynew, K[N_STAGES], P, I, ncol, sens)
+    full_rhs(t + h, ynew, K[N_STAGES], P, I, ncol, sens, fric)
 
 
 def error_norm(y, ynew, K, h, rtol, atol, work):
@@ -466,7 +497,7 @@ def error_norm(y, ynew, K, h, rtol, atol, work):
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * m)
 
 
-def dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens=False):
+def dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens=False, fric=False):
     """The 7 polynomial coefficients of the dense output of the last step."""
     m = y.shape[0]
     for s in range(N_STAGES + 1, N_EXTENDED):
@@ -475,7 +506,7 @@ def dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens=False):
             for j in range(s):
                 acc += RK_A_EXTRA[s - N_STAGES - 1, j] * K[j, i]
             tmp[i] = y[i] + h * acc
-        full_rhs(t + RK_C_EXTRA[s - N_STAGES - 1] * h, tmp, K[s], P, I, ncol, sens)
+        full_rhs(t + RK_C_EXTRA[s - N_STAGES - 1] * h, tmp, K[s], P, I, ncol, sens, fric)
     for i in range(m):
         dy = ynew[i] - y[i]
         Fd[0, i] = dy
@@ -689,7 +720,7 @@ def _friction_omega_jump(t, y, K, f, P, I, ncol):
     sc = I[I_SENS] - 1
     if sc < 0 or sc >= ncol:
         return
-    full_rhs(t, y, f, P, I, ncol, False)
+    full_rhs(t, y, f, P, I, ncol, False, True)
     base = 2 * n * (sc + 1)
     omega = P[I[I_OMEGA]]
     for i in range(n, 2 * n):
@@ -697,7 +728,7 @@ def _friction_omega_jump(t, y, K, f, P, I, ncol):
 
 
 def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
-              obs, ext, sw_w, sw_gap, max_steps, counters, sens=False):
+              obs, ext, sw_w, sw_gap, max_steps, counters, sens=False, fric=False):
     """Integrate ``y`` (in place) from ``t0`` to ``t1``, switching regions exactly.
 
     Parameters
@@ -720,6 +751,10 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
         ``[steps, rejected, events]``, incremented.
     sens : bool
         Integrate the sensitivity column of ``I[I_SENS]`` (see :func:`full_rhs`).
+    fric : bool
+        The model has friction (``I[I_FRIC] > 0``): add it, and stop at its
+        switching instants. Like ``sens``, a trailing default: the callers that
+        omit it compile without any of the friction code.
 
     Returns
     -------
@@ -749,9 +784,9 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
         ext[0] = min(ext[0], y[obs])
         ext[1] = max(ext[1], y[obs])
     t_brk = np.inf
-    if I[I_FRIC] > 0:
+    if fric:
         t_brk = friction_piece(t, P, I)
-    full_rhs(t, y, f, P, I, ncol, sens)
+    full_rhs(t, y, f, P, I, ncol, sens, fric)
     steps = 0
     zero_events = 0
     # last accepted step in each region of each switch: after a switch the
@@ -772,7 +807,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             last = t + h >= t_stop
             if last:
                 h = t_stop - t
-            rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens)
+            rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens, fric)
             err = error_norm(y, ynew, K, h, rtol, atol, ework)
             if not math.isfinite(err):
                 return STATUS_NONFINITE, h
@@ -810,7 +845,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             if cand < 0.0:
                 continue
             if not dense_ready:
-                dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens)
+                dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens, fric)
                 dense_ready = True
             # which boundary: the one the cubic violates at cand
             v = hermite(cand, u0, u1, h * du0, h * du1)
@@ -835,7 +870,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
                     y_out[iout, i] = ynew[i]
             else:
                 if not dense_ready:
-                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens)
+                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens, fric)
                     dense_ready = True
                 dense_eval((t_out[iout] - t) / h, y, Fd, tmp)
                 for i in range(m):
@@ -845,14 +880,14 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             v0 = y[n + obs]
             if s_e >= 0:
                 if not dense_ready:
-                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens)
+                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens, fric)
                     dense_ready = True
                 v1 = _dense_comp(theta_end, y, Fd, n + obs)
             else:
                 v1 = ynew[n + obs]
             if (v0 > 0.0) != (v1 > 0.0) and v0 != 0.0:
                 if not dense_ready:
-                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens)
+                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens, fric)
                     dense_ready = True
                 lam_x = _extremum(y, Fd, obs, n, th)
                 if th[0] <= theta_end:
@@ -880,7 +915,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
                 y[i] = ynew[i]
             t = t_end
             h = h_next
-            if last and t_stop == t_brk:
+            if fric and last and t_stop == t_brk:
                 # on a friction switching instant: next piece (and the Omega jump)
                 t_brk = friction_piece(t, P, I)
                 if sens and I[I_DOMEGA] != 0:
@@ -888,5 +923,5 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
         if obs >= 0:
             ext[0] = min(ext[0], y[obs])
             ext[1] = max(ext[1], y[obs])
-        full_rhs(t, y, f, P, I, ncol, sens)
+        full_rhs(t, y, f, P, I, ncol, sens, fric)
     return STATUS_OK, max(h, h_prop) if steps > 0 else h

@@ -119,9 +119,10 @@ def _make_sensitivity(d, r, slope_dz):
 
 
 def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
-              obs, ext, sw_w, sw_gap, max_steps, counters, sens=False):
+              obs, ext, sw_w, sw_gap, max_steps, counters, sens=False, fric=False):
     """Same contract as :func:`hbgear.timedomain._dop853.integrate` (``y`` is
-    overwritten with the final state)."""
+    overwritten with the final state; the friction is read from the packed
+    arrays whatever ``fric`` says)."""
     from .backend import unpack
 
     d = unpack(P, I)

@@ -210,7 +210,7 @@ class Flow:
         kernel = backend.kernel() if self.backend == "numba" else _dop853
         if backend.has_friction(self.I):
             kernel.friction_piece(float(t), self.P, self.I)
-        kernel.rhs(float(t), x, out, self.P, self.I, 0)
+        kernel.full_rhs(float(t), x, out, self.P, self.I, 0, False, backend.has_friction(self.I))
         self.regions[:] = saved
         return out
 
@@ -256,7 +256,10 @@ class Flow:
         args = (self.P, self.I, y, float(t0), float(t1), self.ncol, opts.rtol, opts.atol, self.h,
                 opts.max_step_fraction * self.period, t_out, y_out, self.obs if track else -1,
                 ext, self.sw_w, self.sw_gap, max_steps, self.counters)
-        if self.sensitivity is not None and self.ncol >= int(self.I[_dop853.I_SENS]):
+        sens = self.sensitivity is not None and self.ncol >= int(self.I[_dop853.I_SENS])
+        if backend.has_friction(self.I):
+            status, h = self._integrate(*args, sens, True)
+        elif sens:
             status, h = self._integrate(*args, True)
         else:
             status, h = self._integrate(*args)
