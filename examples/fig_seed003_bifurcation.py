@@ -79,6 +79,7 @@ def main(argv=None):
         pp = phase_portrait(system, w, x0=initial_state(system), transient=600, periods=200)
         plots.phase_portrait(pp, ax=ax, title=rf"$\Omega$ = {w}, P = {pp.period or '-'}")
         print(f"  phase portrait at Omega = {w}: period {pp.period or 'none up to 32'}")
+    fig.tight_layout()
     print(f"  wrote {plots.save(fig, args.out / 'seed003_phase.png')}")
     plt.close(fig)
 

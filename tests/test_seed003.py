@@ -147,7 +147,7 @@ def test_preset_overrides_and_cli_fields():
     assert preset("seed003", module=5e-3).params.module == 5e-3
 
 
-@pytest.mark.parametrize("field,value", [
+BAD_VALUES = [
     ("module", 0.0), ("module", -4e-3), ("z1", 12.5), ("z1", True), ("z2", 3), ("z1", "12"),
     ("face_width", 0.0), ("face_width", 0.02), ("shaft_angle", 0.0), ("shaft_angle", 180.0),
     ("pressure_angle", 0.0), ("pressure_angle", 45.0), ("pressure_angle", -20.0),
@@ -156,7 +156,14 @@ def test_preset_overrides_and_cli_fields():
     ("bearing_clearance", -1e-6), ("k_b", 0.0), ("zeta_b", -0.01), ("T1", 0.0), ("T1", -200.0),
     ("mu", -0.01), ("mu", 1.0), ("zeta_m", -0.07), ("b_c", 0.0), ("b_c", float("nan")),
     ("k_m", float("inf")),
-])
+]
+
+
+def test_the_bad_values_cover_every_field():
+    assert {f for f, _ in BAD_VALUES} == {f.name for f in dataclasses.fields(GearPairDesign)}
+
+
+@pytest.mark.parametrize("field,value", BAD_VALUES)
 def test_every_field_is_validated(field, value):
     with pytest.raises(ValueError, match=field):
         SEED003.replace(**{field: value})
