@@ -20,6 +20,16 @@ State layout: ``y = [q, q', dq_1, dq'_1, ..., dq_ncol, dq'_ncol]``: the state
 followed by ``ncol`` tangent vectors propagated by the Jacobian.  Optionally
 one of them (``I[I_SENS] - 1``) is a parameter sensitivity: it also receives
 ``dF/dp`` (:func:`sensitivity_rhs`).
+
+Friction (optional, ``I[I_FRIC] > 0``).  The tooth friction of seed 003 is a
+force ``(A(t) v_A + beta(t) v_B) F_n`` whose coefficients ``A`` and ``beta``
+are piecewise linear in time and jump at known instants (the pitch-point
+passages and the entry and exit of tooth pairs).  Like the dead-zone regions,
+the current piece is frozen inside a step (:func:`friction_piece`), and the
+steps are clipped so that they end exactly on the switching instants; the
+jump of the field at a fixed instant needs no correction of the tangent
+columns, and the ``Omega`` sensitivity gets the jump ``(F+ - F-) t_s / Omega``
+of an instant ``t_s`` that scales with ``1 / Omega``.
 """
 import math
 
@@ -69,7 +79,13 @@ I_KINDS, I_ESW, I_MORD, I_FORD, I_REG, I_UNIT = range(18, 24)
 # ``fs``, laid out as in ``P``), ``I[I_DOMEGA]`` is 1 when ``p = Omega`` (the
 # phases ``l Omega t`` then contribute ``l t`` times the quadrature terms).
 I_SENS, I_ODP, I_DOMEGA = 24, 25, 26
-I_HEADER = 27
+# Friction: ``I[I_FRIC]`` is the offset in ``P`` of the friction block (0: none), laid out as
+# [npieces, 0 (reserved), d (n), v_A (n), v_B (n), element mask (ne), pieces (4 per piece: phase, A,
+# beta, d beta / d phase), piece scratch (FR_SCRATCH), per-element m g and m g' (2 ne)].
+I_FRIC = 27
+I_HEADER = 28
+FR_SCRATCH = 5        # current piece: A, beta at its start, d beta / dt, its start, its end
+BREAK_TOL = 8.0 * 2.2e-16  # an instant this close (relative) to a switching instant is on it
 
 
 def rhs(t, y, out, P, I, ncol):
@@ -174,6 +190,130 @@ def rhs(t, y, out, P, I, ncol):
                     out[base + n + i] -= P[oB + e * n + i] * mdg * du
 
 
+def friction_rhs(t, y, out, P, I, ncol):
+    """Subtract ``(A v_A + beta v_B) F_n`` (``v`` premultiplied by ``mu M^-1``) from the
+    velocity rows, and its linearisation from the tangent columns.  ``F_n`` is
+    formed from the masked elements (their ``m g`` and ``m g'`` are left in the
+    scratch for :func:`sensitivity_rhs`); reads the trig scratch ``rhs`` has
+    filled and the piece set by :func:`friction_piece`."""
+    n = I[I_N]
+    ne = I[I_NE]
+    n2 = 2 * n
+    L = I[I_L]
+    lm = I[I_LM]
+    o = I[I_FRIC]
+    npc = int(P[o])
+    od = o + 2
+    ova = od + n
+    ovb = ova + n
+    omask = ovb + n
+    osc = omask + ne + 4 * npc
+    oel = osc + FR_SCRATCH
+    oW = I[I_OW]
+    ow = I[I_OWORK]
+    omord = I[I_MORD]
+    oreg = I[I_REG]
+    ogap = I[I_OGAP]
+    A = P[osc]
+    beta = P[osc + 1] + P[osc + 2] * (t - P[osc + 3])
+    fn = 0.0
+    for j in range(n):
+        fn += P[od + j] * y[n + j]
+    for e in range(ne):
+        P[oel + 2 * e] = 0.0
+        P[oel + 2 * e + 1] = 0.0
+        if P[omask + e] == 0.0:
+            continue
+        u = 0.0
+        for j in range(n):
+            u += P[oW + e * n + j] * y[j]
+        m = P[I[I_OMMEAN] + e]
+        for l in range(lm):
+            k = I[omord + e * lm + l]
+            if k > 0:
+                m += (P[I[I_OMC] + e * lm + l] * P[ow + k]
+                      + P[I[I_OMS] + e * lm + l] * P[ow + L + 1 + k])
+        kind = I[I[I_KINDS] + e]
+        if kind == KIND_DEADZONE:
+            sw = I[I[I_ESW] + e]
+            r = I[oreg + sw]
+            gap = P[ogap + sw]
+            g = (u - gap) if r == 1 else ((u + gap) if r == -1 else 0.0)
+            dg = 1.0 if r != 0 else 0.0
+        elif kind == KIND_CUBIC:
+            g = u * u * u
+            dg = 3.0 * u * u
+        else:
+            g = u
+            dg = 1.0
+        P[oel + 2 * e] = m * g
+        P[oel + 2 * e + 1] = m * dg
+        fn += m * g
+    for i in range(n):
+        out[n + i] -= (A * P[ova + i] + beta * P[ovb + i]) * fn
+    for c in range(ncol):
+        base = n2 * (c + 1)
+        dfn = 0.0
+        for j in range(n):
+            dfn += P[od + j] * y[base + n + j]
+        for e in range(ne):
+            mdg = P[oel + 2 * e + 1]
+            if P[omask + e] != 0.0 and mdg != 0.0:
+                du = 0.0
+                for j in range(n):
+                    du += P[oW + e * n + j] * y[base + j]
+                dfn += mdg * du
+        for i in range(n):
+            out[base + n + i] -= (A * P[ova + i] + beta * P[ovb + i]) * dfn
+
+
+def friction_piece(t, P, I):
+    """Freeze the friction piece that starts at or contains ``t`` (an instant within
+    ``BREAK_TOL`` of a switching instant counts as on it) and return where it ends."""
+    o = I[I_FRIC]
+    n = I[I_N]
+    ne = I[I_NE]
+    npc = int(P[o])
+    opc = o + 2 + 3 * n + ne
+    osc = opc + 4 * npc
+    omega = P[I[I_OMEGA]]
+    T = 2.0 * math.pi / omega
+    x = t / T
+    c = math.floor(x)
+    tol = BREAK_TOL * max(abs(x), 1.0)
+    k = npc - 1
+    for j in range(npc):
+        nxt = P[opc + 4 * (j + 1)] if j + 1 < npc else 1.0
+        if x < c + nxt - tol:
+            k = j
+            break
+    if k == npc - 1 and x >= c + 1.0 - tol:   # on the start of the next cycle
+        c += 1
+        k = 0
+    phase0 = P[opc + 4 * k]
+    t_start = (c + phase0) * T
+    t_end = (c + (P[opc + 4 * (k + 1)] if k + 1 < npc else 1.0)) * T
+    slope = P[opc + 4 * k + 3]
+    P[osc] = P[opc + 4 * k + 1]
+    # beta at t_start, from the piece's value at its start phase
+    P[osc + 1] = P[opc + 4 * k + 2]
+    P[osc + 2] = slope / T
+    P[osc + 3] = t_start
+    P[osc + 4] = t_end
+    return t_end
+
+
+def friction_omega_term(t, P, I):
+    """``d beta / d Omega`` at fixed ``t`` on the current piece, divided into the
+    ``v_B`` direction by the caller: ``beta = beta_k + s (Omega t / 2 pi - c - phi_k)``."""
+    o = I[I_FRIC]
+    n = I[I_N]
+    ne = I[I_NE]
+    osc = o + 2 + 3 * n + ne + 4 * int(P[o])
+    omega = P[I[I_OMEGA]]
+    return P[osc + 2] * t / omega
+
+
 def sensitivity_rhs(t, y, out, P, I, base):
     """Add ``dF/dp (t, y)`` to the velocity rows of the tangent column at ``base``.
 
@@ -233,6 +373,8 @@ def sensitivity_rhs(t, y, out, P, I, base):
     omm = I[I_OMMEAN]
     omc = I[I_OMC]
     oms = I[I_OMS]
+    ofr = I[I_FRIC]
+    dfn = 0.0
     for e in range(ne):
         u = 0.0
         duw = 0.0
@@ -270,20 +412,43 @@ def sensitivity_rhs(t, y, out, P, I, base):
         a = dm * g + m * (dg * duw + dgap)
         for i in range(n):
             out[base + n + i] -= P[d + oB + e * n + i] * m * g + P[oB + e * n + i] * a
+        if ofr > 0 and P[ofr + 2 + 3 * n + e] != 0.0:
+            dfn += a
+    if ofr > 0 and dom:
+        # the friction data do not depend on Omega: the normal load's modulation
+        # k(t) and beta's phase do
+        npc = int(P[ofr])
+        oel = ofr + 2 + 3 * n + ne + 4 * npc + FR_SCRATCH
+        osc = oel - FR_SCRATCH
+        beta = P[osc + 1] + P[osc + 2] * (t - P[osc + 3])
+        for i in range(n):
+            out[base + n + i] -= (P[osc] * P[ofr + 2 + n + i] + beta * P[ofr + 2 + 2 * n + i]) * dfn
+        fn = 0.0
+        for j in range(n):
+            fn += P[ofr + 2 + j] * y[n + j]
+        for e in range(ne):
+            if P[ofr + 2 + 3 * n + e] != 0.0:
+                fn += P[oel + 2 * e]
+        db = friction_omega_term(t, P, I)
+        for i in range(n):
+            out[base + n + i] -= P[ofr + 2 + 2 * n + i] * db * fn
 
 
-def full_rhs(t, y, out, P, I, ncol, sens=False):
-    """``rhs``, plus the sensitivity column when ``sens``.  ``sens`` is a trailing
+def full_rhs(t, y, out, P, I, ncol, sens=False, fric=False):
+    """``rhs``, plus the friction when ``fric`` (:func:`friction_rhs`), plus the
+    sensitivity column when ``sens``.  ``sens`` is a trailing
     argument with a default so that numba compiles the callers that omit it
     with a literal ``False``: the plain path carries no trace of the sensitivity."""
     rhs(t, y, out, P, I, ncol)
+    if fric:
+        friction_rhs(t, y, out, P, I, ncol)
     if sens:
         sc = I[I_SENS] - 1
         if sc >= 0 and sc < ncol:
             sensitivity_rhs(t, y, out, P, I, 2 * I[I_N] * (sc + 1))
 
 
-def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens=False):
+def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens=False, fric=False):
     """One DOP853 step from ``(t, y)`` with ``f = F(t, y)``; fills ``K`` (its row
     ``N_STAGES`` is ``F(t + h, ynew)``) and ``ynew``.  Loops run over the stage
     outside and the component inside (contiguous), skipping zero coefficients."""
@@ -298,7 +463,7 @@ def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens=False):
             if a != 0.0:
                 for i in range(m):
                     tmp[i] += a * K[j, i]
-        full_rhs(t + RK_C[s] * h, tmp, K[s], P, I, ncol, sens)
+        full_rhs(t + RK_C[s] * h, tmp, K[s], P, I, ncol, sens, fric)
     for i in range(m):
         ynew[i] = y[i]
     for j in range(N_STAGES):
@@ -306,7 +471,7 @@ def rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens=False):
         if bj != 0.0:
             for i in range(m):
                 ynew[i] += bj * K[j, i]
-    full_rhs(t + h, ynew, K[N_STAGES], P, I, ncol, sens)
+    full_rhs(t + h, ynew, K[N_STAGES], P, I, ncol, sens, fric)
 
 
 def error_norm(y, ynew, K, h, rtol, atol, work, m):
@@ -333,7 +498,7 @@ def error_norm(y, ynew, K, h, rtol, atol, work, m):
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * m)
 
 
-def dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens=False):
+def dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens=False, fric=False):
     """The 7 polynomial coefficients of the dense output of the last step."""
     m = y.shape[0]
     for s in range(N_STAGES + 1, N_EXTENDED):
@@ -342,7 +507,7 @@ def dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens=False):
             for j in range(s):
                 acc += RK_A_EXTRA[s - N_STAGES - 1, j] * K[j, i]
             tmp[i] = y[i] + h * acc
-        full_rhs(t + RK_C_EXTRA[s - N_STAGES - 1] * h, tmp, K[s], P, I, ncol, sens)
+        full_rhs(t + RK_C_EXTRA[s - N_STAGES - 1] * h, tmp, K[s], P, I, ncol, sens, fric)
     for i in range(m):
         dy = ynew[i] - y[i]
         Fd[0, i] = dy
@@ -548,8 +713,23 @@ def _dense_comp(theta, y, Fd, i):
     return acc + y[i]
 
 
+def _friction_omega_jump(t, y, K, f, P, I, ncol):
+    """Add ``(F+ - F-) t / Omega`` to the ``Omega``-sensitivity column at a friction
+    switching instant ``t = (c + phi) 2 pi / Omega`` (``dt/dOmega = -t / Omega``).
+    ``K[N_STAGES]`` holds ``F-`` (the field at the end of the step, old piece)."""
+    n = I[I_N]
+    sc = I[I_SENS] - 1
+    if sc < 0 or sc >= ncol:
+        return
+    full_rhs(t, y, f, P, I, ncol, False, True)
+    base = 2 * n * (sc + 1)
+    omega = P[I[I_OMEGA]]
+    for i in range(n, 2 * n):
+        y[base + i] += (f[i] - K[N_STAGES, i]) * t / omega
+
+
 def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
-              obs, ext, sw_w, sw_gap, max_steps, counters, sens=False):
+              obs, ext, sw_w, sw_gap, max_steps, counters, sens=False, fric=False):
     """Integrate ``y`` (in place) from ``t0`` to ``t1``, switching regions exactly.
 
     Parameters
@@ -572,6 +752,10 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
         ``[steps, rejected, events]``, incremented.
     sens : bool
         Integrate the sensitivity column of ``I[I_SENS]`` (see :func:`full_rhs`).
+    fric : bool
+        The model has friction (``I[I_FRIC] > 0``): add it, and stop at its
+        switching instants. Like ``sens``, a trailing default: the callers that
+        omit it compile without any of the friction code.
 
     Returns
     -------
@@ -600,7 +784,10 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
     if obs >= 0:
         ext[0] = min(ext[0], y[obs])
         ext[1] = max(ext[1], y[obs])
-    full_rhs(t, y, f, P, I, ncol, sens)
+    t_brk = np.inf
+    if fric:
+        t_brk = friction_piece(t, P, I)
+    full_rhs(t, y, f, P, I, ncol, sens, fric)
     steps = 0
     zero_events = 0
     # last accepted step in each region of each switch: after a switch the
@@ -617,10 +804,11 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
         while True:
             if h < hmin:
                 return STATUS_STEP_TOO_SMALL, h
-            last = t + h >= t1
+            t_stop = min(t1, t_brk)
+            last = t + h >= t_stop
             if last:
-                h = t1 - t
-            rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens)
+                h = t_stop - t
+            rk_step(t, y, f, h, K, ynew, P, I, ncol, tmp, sens, fric)
             err = error_norm(y, ynew, K, h, rtol, atol, ework, 2 * n)
             if not math.isfinite(err):
                 return STATUS_NONFINITE, h
@@ -658,7 +846,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             if cand < 0.0:
                 continue
             if not dense_ready:
-                dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens)
+                dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens, fric)
                 dense_ready = True
             # which boundary: the one the cubic violates at cand
             v = hermite(cand, u0, u1, h * du0, h * du1)
@@ -675,7 +863,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
                 else:
                     new_r = 1 if sign_in < 0 else -1
         theta_end = theta_e if s_e >= 0 else 1.0
-        t_end = t + theta_end * h if (s_e >= 0 or not last) else t1
+        t_end = t + theta_end * h if (s_e >= 0 or not last) else t_stop
         # outputs inside the (possibly shortened) step
         while iout < t_out.shape[0] and t_out[iout] <= t_end:
             if t_out[iout] == t_end and s_e < 0:
@@ -683,7 +871,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
                     y_out[iout, i] = ynew[i]
             else:
                 if not dense_ready:
-                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens)
+                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens, fric)
                     dense_ready = True
                 dense_eval((t_out[iout] - t) / h, y, Fd, tmp)
                 for i in range(m):
@@ -693,14 +881,14 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             v0 = y[n + obs]
             if s_e >= 0:
                 if not dense_ready:
-                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens)
+                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens, fric)
                     dense_ready = True
                 v1 = _dense_comp(theta_end, y, Fd, n + obs)
             else:
                 v1 = ynew[n + obs]
             if (v0 > 0.0) != (v1 > 0.0) and v0 != 0.0:
                 if not dense_ready:
-                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens)
+                    dense_coefficients(t, y, ynew, h, K, Fd, P, I, ncol, tmp, sens, fric)
                     dense_ready = True
                 lam_x = _extremum(y, Fd, obs, n, th)
                 if th[0] <= theta_end:
@@ -728,8 +916,13 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
                 y[i] = ynew[i]
             t = t_end
             h = h_next
+            if fric and last and t_stop == t_brk:
+                # on a friction switching instant: next piece (and the Omega jump)
+                t_brk = friction_piece(t, P, I)
+                if sens and I[I_DOMEGA] != 0:
+                    _friction_omega_jump(t, y, K, f, P, I, ncol)
         if obs >= 0:
             ext[0] = min(ext[0], y[obs])
             ext[1] = max(ext[1], y[obs])
-        full_rhs(t, y, f, P, I, ncol, sens)
+        full_rhs(t, y, f, P, I, ncol, sens, fric)
     return STATUS_OK, max(h, h_prop) if steps > 0 else h

@@ -138,13 +138,14 @@ class Flow:
         self.counters = np.zeros(4, dtype=np.int64)
         self._fresh = True
         kinds = {e.kind for e in system.elements}
-        # the grid propagators need a piecewise-linear model with one switching surface; tangent
-        # columns ride along, a parameter-sensitivity column does not (see _propagator)
-        # (a flow built with tangent columns uses the grid only when asked: its state-only
-        # sibling of with_columns(0) then follows it, see grid_tangents)
+        # the grid propagators need a piecewise-linear model with one switching surface and
+        # no friction; tangent columns ride along, a parameter-sensitivity column does not
+        # (see _propagator). A flow built with tangent columns uses the grid only when asked:
+        # its state-only sibling of with_columns(0) then follows it, see grid_tangents.
         self.grid_tangents = bool(grid_tangents)
         self._grid_model = (self.backend == "numba" and self.options.propagator
                             and self.sw_w.shape[0] == 1 and "cubic" not in kinds
+                            and not backend.has_friction(self.I)
                             and (self.ncol == 0 or self.grid_tangents))
         self._grid_ok = self._grid_usable(self.ncol)
         self._gridbox = [None]   # (Phi, c), shared by the flows of with_columns
@@ -226,7 +227,9 @@ class Flow:
         initial_regions(x, self.sw_w, self.sw_gap, self.regions)
         out = np.empty(2 * self.n)
         kernel = backend.kernel() if self.backend == "numba" else _dop853
-        kernel.rhs(float(t), x, out, self.P, self.I, 0)
+        if backend.has_friction(self.I):
+            kernel.friction_piece(float(t), self.P, self.I)
+        kernel.full_rhs(float(t), x, out, self.P, self.I, 0, False, backend.has_friction(self.I))
         self.regions[:] = saved
         return out
 
@@ -272,7 +275,10 @@ class Flow:
         args = (self.P, self.I, y, float(t0), float(t1), self.ncol, opts.rtol, opts.atol, self.h,
                 opts.max_step_fraction * self.period, t_out, y_out, self.obs if track else -1,
                 ext, self.sw_w, self.sw_gap, max_steps, self.counters)
-        if self._sensitive(self.ncol):
+        sens = self._sensitive(self.ncol)
+        if backend.has_friction(self.I):
+            status, h = self._integrate(*args, sens, True)
+        elif sens:
             status, h = self._integrate(*args, True)
         else:
             status, h = self._integrate(*args)
@@ -329,25 +335,40 @@ class Flow:
         return y, y_out
 
 
+STATIC_ITER = 10   # region updates of the static equilibrium with several dead zones
+
+
 def static_state(system):
-    """The static equilibrium with every dead zone engaged on its positive side
-    (``u > b``), or zeros where that does not hold or the stiffness is singular.
+    """The static equilibrium with every dead zone engaged (``|u| > b``), on the
+    side its load pushes it to (first guess: the positive side; the sides are
+    then updated from the solution, up to ``STATIC_ITER`` times), or zeros where
+    the stiffness is singular.
 
     Returns
     -------
     ndarray, shape (2n,)
     """
     n = system.ndof
-    K = system.K.copy()
-    F = system.mean_force.copy()
-    for e in system.elements:
-        if e.kind == "deadzone":
+    dz = [e for e in system.elements if e.kind == "deadzone"]
+    side = np.ones(len(dz))
+    q = np.zeros(n)
+    for _ in range(STATIC_ITER if len(dz) > 1 else 1):
+        K = system.K.copy()
+        F = system.mean_force.copy()
+        for e, r in zip(dz, side):
             K = K + e.modulation.mean * np.outer(e.vector, e.direction)
-            F = F + e.modulation.mean * e.gap * e.vector
-    try:
-        q = np.linalg.solve(K, F)
-    except np.linalg.LinAlgError:
-        q = np.zeros(n)
+            F = F + r * e.modulation.mean * e.gap * e.vector
+        try:
+            q = np.linalg.solve(K, F)
+        except np.linalg.LinAlgError:
+            q = np.zeros(n)
+            break
+        # a spring found in tension belongs on the other side
+        new = np.array([1.0 if q @ e.direction - r * e.gap >= 0 else -1.0
+                        for e, r in zip(dz, side)])
+        if np.array_equal(new, side):
+            break
+        side = new
     if not np.all(np.isfinite(q)):
         q = np.zeros(n)
     return np.concatenate([q, np.zeros(n)])
