@@ -1,12 +1,14 @@
 """Shooting costs on the 7-DOF gear (``cpnf`` preset, alpha = 0.2), measured in one run.
 
-1. One converged CPNF continuation step in Omega (tangent predictor from the
-   sensitivity equation, quasi-Newton corrector on state-only integrations,
-   then the monodromy and the sensitivity at the new orbit for its
-   multipliers and the next predictor),
+1. One converged CPNF continuation step in Omega (Hermite predictor from the
+   last three orbits and their tangents, the sensitivity equation's, a
+   quasi-Newton corrector on state-only integrations, then the monodromy and
+   the sensitivity at the new orbit, at ``jacobian_rtol``, for its multipliers
+   and the next predictor),
    against reaching the same orbit, to the same accuracy, by transient
    integration from the previous orbit (the fastest path: grid propagators,
-   their build at the new frequency included). Target (issue 4): >= 20x cheaper.
+   their build at the new frequency included), and by the switching kernel
+   alone. Target (issue 4): >= 20x cheaper.
 2. The same for a pseudo-arclength step (bordered Newton with the monodromy
    at every iteration).
 3. The monodromy (14 tangent columns) per period against plain integration
@@ -31,11 +33,11 @@ from hbgear.shooting.periodmap import ParameterFamily  # noqa: E402
 from hbgear.timedomain import Flow, IntegratorOptions  # noqa: E402
 
 
-def transient_to(system, omega, x_start, target, tol, max_periods=20000):
+def transient_to(system, omega, x_start, target, tol, max_periods=20000, options=None):
     """Periods and seconds for the flow from ``x_start`` to come within ``tol`` of ``target``
     (checked every period, the check costing nothing on the grid path)."""
     t = time.perf_counter()
-    flow = Flow(system, omega)
+    flow = Flow(system, omega, options)
     T = flow.period
     x = x_start
     chunk = 25
@@ -96,6 +98,10 @@ def main():
         periods.append(n)
         t_tr.append(dt)
     t_transient = float(np.mean(t_tr))
+    # ... and on the switching kernel alone: the integrator the CPNF step itself runs on
+    kern = IntegratorOptions(rtol=sh.integrator.rtol, atol=sh.integrator.atol, propagator=False)
+    t_kern = float(np.mean([transient_to(system, ps[k], xs[k - 1], xs[k], args.tol,
+                                         options=kern)[1] for k in range(1, len(ps), 4)]))
 
     # 2. pseudo-arclength steps over the same range, of the arclength of the natural steps
     X, Pn = np.array(xs), np.array(ps)
@@ -110,11 +116,13 @@ def main():
 
     # 3. monodromy per period against plain integration per period
     n2 = 2 * system.ndof
-    kern = IntegratorOptions(rtol=sh.integrator.rtol, atol=sh.integrator.atol, propagator=False)
     y_mono = np.concatenate([first.x0, np.eye(n2).ravel()])
     y_sens = np.concatenate([y_mono, np.zeros(n2)])
+    jac = sh.jacobian_integrator()
     t_mono = per_period(Flow(system, w0, kern, ncol=n2), y_mono, 50)
     t_sens = per_period(Flow(system, w0, kern, ncol=n2 + 1, sensitivity="omega"), y_sens, 50)
+    t_mono_j = per_period(Flow(system, w0, jac, ncol=n2), y_mono, 50)
+    t_sens_j = per_period(Flow(system, w0, jac, ncol=n2 + 1, sensitivity="omega"), y_sens, 50)
     t_plain = per_period(Flow(system, w0, kern), first.x0, 200)
     grid = Flow(system, w0)
     grid.advance(first.x0, 0.0, 2 * grid.period)
@@ -134,13 +142,18 @@ def main():
     ]
     for label, t in rows:
         print(f"  {label:<100} {t * 1e3:7.2f} ms")
+    print(f"  {'transient on the switching kernel alone (the integrator of the CPNF step)':<100} "
+          f"{t_kern * 1e3:7.2f} ms")
     print(f"  ratio transient / natural CPNF step: {t_transient / t_step:5.1f}x  (target >= 20x)")
+    print(f"  ratio kernel transient / natural CPNF step: {t_kern / t_step:5.1f}x")
     print(f"  ratio transient / arclength step:    {t_transient / t_arc:5.1f}x")
     print(f"per period of the orbit at Omega = {w0:g}:")
     for label, t in [("plain integration, switching kernel", t_plain),
                      ("plain integration, grid propagators", t_grid),
                      ("monodromy (14 tangent columns), kernel", t_mono),
-                     ("monodromy + Omega sensitivity (15 columns), kernel", t_sens)]:
+                     ("monodromy + Omega sensitivity (15 columns), kernel", t_sens),
+                     (f"monodromy at jacobian_rtol = {jac.rtol:g}", t_mono_j),
+                     (f"monodromy + sensitivity at jacobian_rtol = {jac.rtol:g}", t_sens_j)]:
         print(f"  {label:<52} {t * 1e3:7.3f} ms  = {t / t_plain:4.1f}x kernel, "
               f"{t / t_grid:5.1f}x propagators")
 

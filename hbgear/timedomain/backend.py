@@ -282,6 +282,12 @@ def unpack_derivative(d):
     return out
 
 
+def regions_view(I):
+    """The current dead-zone regions of a packed system: a view into ``I``."""
+    o = int(I[_dop853.I_REG])
+    return I[o:o + int(I[_dop853.I_NS])]
+
+
 def unpack(P, I):
     """The named arrays of a packed system (for the scipy path and for tests)."""
     k = _dop853

@@ -126,7 +126,7 @@ class Flow:
                 dP = backend.parameter_derivative(system, self.omega, sensitivity, self.P, self.I)
             self.P, self.I = backend.with_sensitivity(self.P, self.I, dP, self.ncol - 1,
                                                       sensitivity == "omega")
-        self.regions = backend.unpack(self.P, self.I)["reg"]  # a view into I
+        self.regions = backend.regions_view(self.I)
         self.backend = self.options.backend or backend.get_backend()
         if self.backend == "numba":
             self._integrate = backend.kernel().integrate
@@ -196,7 +196,7 @@ class Flow:
         other.dt = other.period / GRID_STEPS
         other.h = other.period / 50
         other.P, other.I = self.P.copy(), self.I.copy()
-        other.regions = backend.unpack(other.P, other.I)["reg"]
+        other.regions = backend.regions_view(other.I)
         other.counters = np.zeros(4, dtype=np.int64)
         other._fresh, other._gridbox = True, [None]
         n = self.n
