@@ -177,6 +177,25 @@ def test_nlvib03_period_doubling_near_the_peak_and_neimark_sacker_near_0_6():
     assert not br.stable[at] and np.sum(np.abs(br.multipliers[at]) > 1) == 2
 
 
+def test_nlvib03_with_its_unilateral_spring_gives_the_same_bifurcations():
+    """The stated model (a genuine unilateral element, one-sided switching surface) against
+    the dead-zone formulation above: the same PD and NS points."""
+    K = np.array([[1.0, -1.0], [-1.0, 2.0]])
+    system = System(np.eye(2), 0.03 * K, K,
+                    (Element("unilateral", [1.0, 0.0], [100.0, 0.0], gap=1.0),), [0.0, 0.0],
+                    (Harmonic(1, [0.0, 0.1], [0.0, 0.0]),), dof_names=("q1", "q2"))
+    opts = CPNFOptions(ds_max=0.02)
+    br = continue_orbit(system, 0.8, 0.5, period=1, guess=np.zeros(4), options=opts)
+    ref = continue_orbit(nlvib03(), 0.8, 0.5, period=1,
+                         guess=np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]), options=opts)
+    assert br.success and br.p[-1] == pytest.approx(0.5)
+    for kind in ("pd", "ns"):
+        got = sorted(sp.p for sp in br.special_points if sp.kind == kind)
+        want = sorted(sp.p for sp in ref.special_points if sp.kind == kind)
+        assert len(got) == len(want) > 0
+        np.testing.assert_allclose(got, want, atol=1e-5)
+
+
 def test_gear_grazing_and_folds_are_located():
     system = preset("cpnf", alpha=0.2)
     br = continue_orbit(system, 1.37, 1.43, period=1, options=CPNFOptions(ds_max=0.01))

@@ -344,6 +344,21 @@ def test_ex03_hill_multipliers_match_shooting(ex03_frc, ex03_shooting):
         assert abs(np.abs(ex03_frc.multipliers[i]).max() - np.abs(mu).max()) < 1e-2
 
 
+def test_ex03_monodromy_stability_matches_shooting(ex03_frc, ex03_shooting):
+    # with the unilateral spring on the time integrator, FRCOptions(stability="monodromy")
+    # integrates the variational equations from each HB state: the flags Hill gets wrong
+    # at 0.70 (see the xfails above) come out right
+    r = frequency_response(ex03(), (0.5, 0.8), method="aft", harmonics=21, samples=1024,
+                           options=FRCOptions(stability="monodromy"))
+    for target in (0.70, 0.752):
+        i, w, _, J = ex03_shooting(target)
+        j = int(np.argmin(np.abs(r.omega - w) + 10 * np.abs(r.amplitude[:, 1]
+                                                            - ex03_frc.amplitude[i, 1])))
+        ref = np.max(np.abs(np.linalg.eigvals(J)))
+        assert bool(r.stable[j]) == bool(ref < 1), (w, np.abs(r.multipliers[j]).max(), ref)
+        assert abs(np.abs(r.multipliers[j]).max() - ref) < 0.05
+
+
 def test_ex03_top_is_period_doubled_by_shooting(ex03_shooting):
     # the period-1 orbit at the top of the resonance loses stability by a flip: the
     # time-domain attractor there is of period 2 (see the slow test below)

@@ -261,3 +261,34 @@ def test_propagators_are_built_only_for_the_regions_visited():
     _, b = slow.advance(x0, 0.0, 80 * T, times)
     assert fast._gridbox[0][2].tolist() == [0, 1, 1]
     assert np.max(np.abs(a - b)) < 1e-8
+
+
+@pytest.mark.parametrize("backend_name", ["numba", "scipy"])
+def test_unilateral_contact_integrates_like_its_dead_zone_equivalent(backend_name):
+    # NLvib example 03's one-sided spring 100 max(q1 - 1, 0), against the same force written
+    # as a dead zone read through an auxiliary coordinate z = 1 (u = q1 + 10 z, gap 11: its
+    # lower side at q1 < -21 is never reached), from the same state over 20 periods
+    if backend_name == "numba" and not numba_available():
+        pytest.skip("numba not installed")
+    K = np.array([[1.0, -1.0], [-1.0, 2.0]])
+    uni = System(np.eye(2), 0.03 * K, K, (Element("unilateral", [1.0, 0.0], [100.0, 0.0], gap=1.0),),
+                 [0.0, 0.0], (Harmonic(1, [0.0, 0.1], [0.0, 0.0]),))
+    K3 = np.zeros((3, 3)); K3[:2, :2] = K; K3[2, 2] = 1.0
+    C3 = 0.03 * K3; C3[2, 2] = 2.5
+    dz = System(np.eye(3), C3, K3, (Element("deadzone", [1.0, 0.0, 10.0], [100.0, 0.0, 0.0],
+                                            gap=11.0),), [0.0, 0.0, 1.0],
+                (Harmonic(1, [0.0, 0.1, 0.0], [0.0, 0.0, 0.0]),))
+    omega = 0.754
+    T = 2 * np.pi / omega
+    opts = IntegratorOptions(backend=backend_name, rtol=1e-11, atol=1e-13)
+    times = T * np.arange(21)
+    x0 = np.array([1.2, 0.5, 0.0, 0.0])
+    fu = Flow(uni, omega, opts)
+    _, a = fu.advance(x0, 0.0, 20 * T, times)
+    _, b = Flow(dz, omega, opts).advance(np.array([1.2, 0.5, 1.0, 0.0, 0.0, 0.0]), 0.0, 20 * T,
+                                         times)
+    assert fu.counters[2] >= 4                          # the contact closed and opened
+    assert np.max(np.abs(a[:, [0, 1]] - b[:, [0, 1]])) < 1e-8
+    assert np.max(np.abs(a[:, [2, 3]] - b[:, [3, 4]])) < 1e-8
+    assert np.min(a[:, 0]) < -0.5     # far below the gap: where the dead zone's second side
+                                      # would act on a symmetric (wrong) one-sided model

@@ -15,7 +15,7 @@ one of
 - ``"cubic"``: ``u**3`` (Duffing);
 - ``"linear"``: ``u`` (a parametric linear stiffness such as Mathieu's);
 - ``"unilateral"``: ``max(u - b, 0)``, a one-sided contact with gap ``b``
-  (NLvib's example 03; harmonic balance only for now).
+  (NLvib's example 03; the time integrator treats it as a one-sided switching surface).
 
 Optionally a :class:`Friction` term adds the tooth friction of seed 003,
 ``mu (A(tau) v_A + beta(tau) v_B) F_n`` with the normal load

@@ -586,7 +586,16 @@ def hermite_extremum_thetas(p0, p1, d0, d1, out):
 
 
 def _region_bounds(r, gap):
-    """The interval of ``u`` that region ``r`` is valid on."""
+    """The interval of ``u`` that region ``r`` is valid on.
+
+    ``gap > 0``: a dead zone, regions -1, 0, +1 split at ``-gap`` and ``gap``.
+    ``gap < 0``: a one-sided surface (a unilateral contact) at ``u = -gap``:
+    region 0 below it, +1 above, no region -1.
+    """
+    if gap < 0.0:
+        if r == 1:
+            return -gap, np.inf
+        return -np.inf, -gap
     if r == 1:
         return gap, np.inf
     if r == -1:
@@ -604,7 +613,9 @@ def initial_regions(y, sw_w, sw_gap, reg):
             u += sw_w[s, j] * y[j]
             du += sw_w[s, j] * y[n + j]
         b = sw_gap[s]
-        if u > b or (u == b and du > 0):
+        if b < 0.0:                      # one-sided surface at u = -b
+            reg[s] = 1 if (u > -b or (u == -b and du > 0)) else 0
+        elif u > b or (u == b and du > 0):
             reg[s] = 1
         elif u < -b or (u == -b and du < 0):
             reg[s] = -1
@@ -841,7 +852,7 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
                 du0 += sw_w[s, j] * y[n + j]
                 du1 += sw_w[s, j] * ynew[n + j]
             lo, hi = _region_bounds(I[oreg + s], sw_gap[s])
-            tol = EDGE_TOL * (1.0 + sw_gap[s])
+            tol = EDGE_TOL * (1.0 + abs(sw_gap[s]))
             cand = _first_exit(u0, u1, h * du0, h * du1, lo, hi, tol, work)
             if cand < 0.0:
                 continue

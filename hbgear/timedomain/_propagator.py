@@ -82,7 +82,7 @@ def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, o
         for i in range(m):
             y_out[iout, i] = y[i]
         iout += 1
-    tol = _k.EDGE_TOL * (1.0 + sw_gap[0])
+    tol = _k.EDGE_TOL * (1.0 + abs(sw_gap[0]))
     hmax = dt
     for step in range(nsteps):
         k = k0 + step

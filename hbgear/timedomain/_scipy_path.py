@@ -154,7 +154,10 @@ def _integrate(d, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
         events, targets = [], []
         for s in range(sw_w.shape[0]):
             w, b = sw_w[s], sw_gap[s]
-            bounds = {1: [(b, -1, 0)], -1: [(-b, 1, 0)], 0: [(b, 1, 1), (-b, -1, -1)]}[int(reg[s])]
+            if b < 0:      # one-sided surface at u = -b (a unilateral contact)
+                bounds = {1: [(-b, -1, 0)], 0: [(-b, 1, 1)]}[int(reg[s])]
+            else:
+                bounds = {1: [(b, -1, 0)], -1: [(-b, 1, 0)], 0: [(b, 1, 1), (-b, -1, -1)]}[int(reg[s])]
             for level, direction, new_r in bounds:
                 ev = (lambda tt, yy, w=w, level=level: w @ yy[:n] - level)
                 ev.terminal = True

@@ -111,7 +111,10 @@ def pack(system, omega):
     mc = np.zeros((ne, lm))
     ms = np.zeros((ne, lm))
     switches = []
-    codes = {"deadzone": k.KIND_DEADZONE, "cubic": k.KIND_CUBIC, "linear": k.KIND_LINEAR}
+    # a unilateral contact max(u - b, 0) is the dead zone's force on a one-sided switching
+    # surface (regions 0 and +1 only), marked by a negative gap in sw_gap
+    codes = {"deadzone": k.KIND_DEADZONE, "unilateral": k.KIND_DEADZONE, "cubic": k.KIND_CUBIC,
+             "linear": k.KIND_LINEAR}
     for e in system.elements:
         if e.kind not in codes:
             raise ValueError(f"the time integrator does not support {e.kind!r} elements yet "
@@ -124,18 +127,18 @@ def pack(system, omega):
         for l, (order, amp, phase) in enumerate(e.modulation.harmonics):
             # amp cos(l w t + phase) = mc cos(l w t) + ms sin(l w t)
             mord[i, l], mc[i, l], ms[i, l] = order, amp * np.cos(phase), -amp * np.sin(phase)
-        if e.kind == "deadzone":
-            key = (tuple(e.direction), e.gap)
+        if e.kind in ("deadzone", "unilateral"):
+            key = (tuple(e.direction), e.gap if e.kind == "deadzone" else -e.gap)
             if key not in switches:
                 switches.append(key)
             esw[i] = switches.index(key)
     ns = len(switches)
     sw_w = np.array([key[0] for key in switches], dtype=float).reshape(ns, n)
-    sw_gap = np.array([key[1] for key in switches], dtype=float)
+    sw_gap = np.array([key[1] for key in switches], dtype=float)   # < 0: one-sided
     mean, orders, fc, fs = system.excitation(omega)
     nf = orders.size
     L = int(max([1] + list(orders) + list(mord.ravel())))
-    blocks = [A.ravel(), Bm.ravel(), W.ravel(), sw_gap, mmean, mc.ravel(), ms.ravel(),
+    blocks = [A.ravel(), Bm.ravel(), W.ravel(), np.abs(sw_gap), mmean, mc.ravel(), ms.ravel(),
               Minv @ mean, (fc @ Minv.T).ravel(), (fs @ Minv.T).ravel(),
               np.zeros(2 * (L + 1)), np.array([float(omega)])]
     offsets = np.cumsum([0] + [b.size for b in blocks])[:-1]
