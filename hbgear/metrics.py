@@ -451,6 +451,24 @@ def _stiffness(k, shape):
     return _finite_array("k", k, shape)
 
 
+def metrics_from_run(*, period, span, t_inside, t_back, lam_min, lam_max, tau, lam, dlam, k,
+                     b, f_m, xi_h, grazing_tol=GRAZING_TOL):
+    """:class:`PeriodicMetrics` from an integration that measured them directly: the times
+    spent inside the backlash (``|lam| < b``) and on the back flank (``lam < -b``) over the
+    ``span`` of ``period`` excitation periods, the located extremes of ``lam``, and samples
+    ``tau, lam, dlam, k`` of the period for the dynamic load coefficient (as in
+    :func:`periodic_metrics`)."""
+    b, f_m = _scalar("b", b), _scalar("f_m", f_m)
+    xi_h = _scalar("xi_h", xi_h, ">=")
+    period, grazing_tol = _period(period), _grazing_tol(grazing_tol)
+    state = impact_state(lam_min, b, grazing_tol)
+    return PeriodicMetrics(
+        period=period, impact_state=state, impact=int(state[0]),
+        nmdc=max(0.0, float(t_inside)) / float(span), bmdc=max(0.0, float(t_back)) / float(span),
+        dlc=float(_dlc(tau, lam, dlam, _stiffness(k, np.shape(tau)), b, xi_h, f_m)),
+        lam_min=float(lam_min), lam_max=float(lam_max), label=label(state, period))
+
+
 def periodic_metrics(tau, lam, dlam, *, b, f_m, xi_h, k=None, period=1, omega=None,
                      grazing_tol=GRAZING_TOL):
     """Impact state, duty coefficients and load of one periodic orbit.

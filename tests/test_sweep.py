@@ -121,3 +121,24 @@ def test_period_two_is_found_on_a_subharmonic_orbit():
     if p.period:
         assert np.allclose(sorted(p.poincare), sorted(sec[1:p.period + 1]), atol=1e-6)
     assert math.isfinite(p.lam_min)
+
+
+@pytest.mark.parametrize("alpha,omega,period", [(0.2, 1.5, 1), (0.4, 1.62, 1), (0.2, 1.26, 2)])
+def test_one_pass_metrics_equal_the_interpolated_ones(alpha, omega, period):
+    # the duty coefficients from the integrator's region times and the located extremes
+    # against the Hermite-interpolated crossings of the refined samples (two passes)
+    from hbgear.shooting import periodic_orbit
+    from hbgear.timedomain import Flow, orbit_metrics, orbit_samples_and_metrics, periodic_samples
+    system = preset("cpnf", alpha=alpha)
+    orb = periodic_orbit(system, omega, period)
+    assert orb.period == period
+    flow = Flow(system, omega)
+    _, _, fast = orbit_samples_and_metrics(flow, orb.x0, period, 256)
+    tau, x = periodic_samples(Flow(system, omega), orb.x0, period, 256)
+    ref = orbit_metrics(system, omega, tau, x, period)
+    assert fast.label == ref.label
+    for key in ("nmdc", "bmdc", "lam_min", "lam_max"):
+        assert getattr(fast, key) == pytest.approx(getattr(ref, key), abs=1e-8), key
+    assert fast.dlc == pytest.approx(ref.dlc, rel=1e-6)
+    rt = flow.region_times()[0]
+    assert rt.sum() == pytest.approx(period * flow.period, rel=1e-13)   # the whole span

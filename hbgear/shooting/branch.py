@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import continuation as _cont
 from .. import metrics as _metrics
-from ..timedomain import IntegrationError, orbit_metrics, periodic_samples
+from ..timedomain import IntegrationError, orbit_samples_and_metrics
 from .orbit import floquet, is_stable
 from .periodmap import OMEGA
 
@@ -190,9 +190,7 @@ def point_data(ev, x, p, shooting):
         return d
     if shooting.metrics:
         flow = fam.at(p).flow(0)
-        flow.reset(x)
-        tau, xs = periodic_samples(flow, x, fam.period, shooting.samples_per_period)
-        m = orbit_metrics(system, fam.omega_at(p), tau, xs, fam.period)
+        _, _, m = orbit_samples_and_metrics(flow, x, fam.period, shooting.samples_per_period)
         d.lam_min, d.lam_max = m.lam_min, m.lam_max
         d.impact_state, d.label = m.impact, m.label
         d.nmdc, d.bmdc, d.dlc = m.nmdc, m.bmdc, m.dlc

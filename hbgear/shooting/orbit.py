@@ -25,7 +25,7 @@ import numpy as np
 from .. import metrics as _metrics
 from ..model.params import check_omega
 from ..timedomain import (Flow, IntegrationError, IntegratorOptions, detect_period,
-                          orbit_metrics, periodic_samples, static_state)
+                          orbit_samples_and_metrics, static_state)
 from .periodmap import PeriodMap
 
 # ----------------------------------------------------------------- constants
@@ -339,12 +339,10 @@ def orbit_result(system, pmap, out, opts, samples=False):
     want = samples or (opts.metrics and system.mesh is not None)
     if want:
         flow = pmap.flow(0)
-        flow.reset(out.x)
-        tau, xs = periodic_samples(flow, out.x, P, opts.samples_per_period)
+        tau, xs, m = orbit_samples_and_metrics(flow, out.x, P, opts.samples_per_period)
         if samples:
             res.tau, res.x = tau, xs
         if system.mesh is not None and opts.metrics:
-            m = orbit_metrics(system, omega, tau, xs, P)
             res.metrics = m
             res.lam_min, res.lam_max = m.lam_min, m.lam_max
             res.nmdc, res.bmdc, res.dlc = m.nmdc, m.bmdc, m.dlc

@@ -6,7 +6,8 @@ from .integrate import (Flow, IntegrationError, IntegratorOptions, Trajectory, s
 __all__ = ["Flow", "IntegrationError", "IntegratorOptions", "Trajectory", "get_backend",
            "numba_available", "set_backend", "simulate", "static_state"]
 from .sweep import (PhasePortrait, SweepOptions, SweepPoint, SweepResult, detect_period,
-                    orbit_metrics, periodic_samples, phase_portrait, sweep)
+                    orbit_metrics, orbit_samples_and_metrics, periodic_samples, phase_portrait,
+                    sweep)
 
 __all__ += ["PhasePortrait", "SweepOptions", "SweepPoint", "SweepResult", "detect_period",
-            "orbit_metrics", "periodic_samples", "phase_portrait", "sweep"]
+            "orbit_metrics", "orbit_samples_and_metrics", "periodic_samples", "phase_portrait", "sweep"]

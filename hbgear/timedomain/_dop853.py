@@ -83,7 +83,12 @@ I_SENS, I_ODP, I_DOMEGA = 24, 25, 26
 # [npieces, 0 (reserved), d (n), v_A (n), v_B (n), element mask (ne), pieces (4 per piece: phase, A,
 # beta, d beta / d phase), piece scratch (FR_SCRATCH), per-element m g and m g' (2 ne)].
 I_FRIC = 27
-I_HEADER = 28
+# Region times: ``I[I_OACC]`` is the offset in ``P`` of ``3 ns`` accumulators, the time spent
+# in regions -1, 0, +1 of every switching surface (``P[o + 3 s + r + 1]``), summed over the
+# accepted steps (cut at the located switching instants): exact duty coefficients for the
+# metrics of SPEC 2 (:meth:`hbgear.timedomain.Flow.region_times`).
+I_OACC = 28
+I_HEADER = 29
 FR_SCRATCH = 5        # current piece: A, beta at its start, d beta / dt, its start, its end
 BREAK_TOL = 8.0 * 2.2e-16  # an instant this close (relative) to a switching instant is on it
 
@@ -875,6 +880,9 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
                     new_r = 1 if sign_in < 0 else -1
         theta_end = theta_e if s_e >= 0 else 1.0
         t_end = t + theta_end * h if (s_e >= 0 or not last) else t_stop
+        oacc = I[I_OACC]
+        for s in range(ns):
+            P[oacc + 3 * s + I[oreg + s] + 1] += t_end - t
         # outputs inside the (possibly shortened) step
         while iout < t_out.shape[0] and t_out[iout] <= t_end:
             if t_out[iout] == t_end and s_e < 0:

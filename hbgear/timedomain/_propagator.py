@@ -117,6 +117,7 @@ def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, o
                 return status
             hbox[0] = h
         else:
+            P[I[_k.I_OACC] + r + 1] += dt      # the region times (one switching surface)
             for col in range(ncol):
                 base = n2 * (col + 1)
                 for i in range(n2):

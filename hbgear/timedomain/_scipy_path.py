@@ -186,6 +186,8 @@ def _integrate(d, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
             ext[0] = min(ext[0], min(lam))
             ext[1] = max(ext[1], max(lam))
         y = sol.y[:, -1].copy()
+        for s_ in range(sw_w.shape[0]):          # the region times (see _dop853.I_OACC)
+            d["acc"][s_, int(reg[s_]) + 1] += t_end - t
         if sol.status == 1:
             hit = [i for i in range(len(targets)) if sol.t_events[i].size]
             s, new_r = targets[hit[0]]

@@ -147,6 +147,8 @@ def pack(system, omega):
     if system.friction is not None and system.friction.mu != 0:
         fric_offset = P.size
         P = np.concatenate([P, _friction_block(system, Minv)])
+    acc_offset = P.size
+    P = np.concatenate([P, np.zeros(3 * ns)])
     # index of the coordinate an element reads when its direction is a unit vector, else -1
     unit = np.array([int(np.flatnonzero(w)[0]) if (np.count_nonzero(w) == 1 and w[np.flatnonzero(w)[0]] == 1.0)
                      else -1 for w in W], dtype=np.int64)
@@ -157,6 +159,7 @@ def pack(system, omega):
     int_offsets = k.I_HEADER + np.cumsum([0] + [b.size for b in ints])[:-1]
     header[k.I_KINDS:k.I_UNIT + 1] = int_offsets
     header[k.I_FRIC] = fric_offset
+    header[k.I_OACC] = acc_offset
     I = np.concatenate([header] + ints).astype(np.int64)
     return P, I, np.ascontiguousarray(sw_w), sw_gap
 
@@ -339,6 +342,7 @@ def unpack(P, I):
         omega=float(P[int(I[k.I_OMEGA])]), kinds=iblock(k.I_KINDS, ne, (ne,)),
         esw=iblock(k.I_ESW, ne, (ne,)), mord=iblock(k.I_MORD, ne * lm, (ne, lm)),
         ford=iblock(k.I_FORD, nf, (nf,)), reg=iblock(k.I_REG, ns, (ns,)), n=n,
+        acc=block(k.I_OACC, 3 * ns, (ns, 3)),
         sens_col=int(I[k.I_SENS]) - 1, domega=bool(I[k.I_DOMEGA]),
         friction=_unpack_friction(P, I, n, ne),
         dP=P[int(I[k.I_ODP]):int(I[k.I_ODP]) + int(I[k.I_OWORK])] if int(I[k.I_SENS]) else None)

@@ -233,6 +233,26 @@ class Flow:
         self.regions[:] = saved
         return out
 
+    def region_times(self):
+        """Time spent in regions -1, 0, +1 of every switching surface since the last
+        :meth:`reset_region_times`: an array of shape (ns, 3), located switching instants
+        included exactly (SPEC 2's duty coefficients)."""
+        o = int(self.I[_dop853.I_OACC])
+        return self.P[o:o + 3 * self.sw_w.shape[0]].reshape(-1, 3).copy()
+
+    def reset_region_times(self):
+        o = int(self.I[_dop853.I_OACC])
+        self.P[o:o + 3 * self.sw_w.shape[0]] = 0.0
+
+    def switch_index(self, direction, gap):
+        """Index of the switching surface reading ``direction`` with half-gap ``gap``
+        (a dead zone), or -1."""
+        w = np.asarray(direction, dtype=float)
+        for s in range(self.sw_w.shape[0]):
+            if self.sw_gap[s] == gap and np.array_equal(self.sw_w[s], w):
+                return s
+        return -1
+
     def reset(self, y):
         """Take the regions from state ``y`` (call after setting a new state by hand)."""
         initial_regions(np.asarray(y, dtype=float), self.sw_w, self.sw_gap, self.regions)

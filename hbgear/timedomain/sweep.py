@@ -213,6 +213,49 @@ def periodic_samples(flow, x0, period, samples_per_period, refine=True):
     return tau2, x2
 
 
+def orbit_samples_and_metrics(flow, x0, period, samples_per_period):
+    """Uniform samples of one whole period ``P T`` from ``x0`` and the SPEC 2 metrics, from
+    one integration.
+
+    The duty coefficients come from the integrator's region times (the time between the
+    located switching instants of the mesh's dead zone, :meth:`Flow.region_times`), the
+    extremes of ``lam`` from its located extrema, and the dynamic load coefficient from the
+    samples (:func:`hbgear.metrics.periodic_metrics`' peak refinement).  Models whose mesh
+    has no switching surface of its own fall back to :func:`periodic_samples` and
+    :func:`orbit_metrics`.
+
+    Returns
+    -------
+    tau : ndarray, shape (k,)
+    x : ndarray, shape (k, 2n)
+    metrics : PeriodicMetrics or None
+        None when the model has no mesh.
+    """
+    system = flow.system
+    mesh = system.mesh
+    n = system.ndof
+    sw = flow.switch_index(np.eye(n)[mesh.dof], mesh.b) if mesh is not None else -1
+    if sw < 0:
+        tau, x = periodic_samples(flow, x0, period, samples_per_period)
+        return tau, x, orbit_metrics(system, flow.omega, tau, x, period)
+    T = flow.period
+    span = period * T
+    tau = T * np.arange(period * samples_per_period + 1) / samples_per_period
+    tau[-1] = span
+    ext = np.array([np.inf, -np.inf])
+    flow.reset(x0)
+    flow.reset_region_times()
+    _, x = flow.advance(x0, 0.0, span, tau, ext)
+    times = flow.region_times()[sw]
+    lam, dlam = x[:, mesh.dof], x[:, n + mesh.dof]
+    k = mesh.stiffness(tau, flow.omega)
+    metrics = _metrics.metrics_from_run(period=period, span=span, t_inside=times[1],
+                                        t_back=times[0], lam_min=float(ext[0]),
+                                        lam_max=float(ext[1]), tau=tau, lam=lam, dlam=dlam,
+                                        k=k, b=mesh.b, f_m=mesh.f_m, xi_h=mesh.xi_h)
+    return tau, x, metrics
+
+
 def orbit_metrics(system, omega, tau, x, period):
     """SPEC 2 metrics of a periodic orbit from its samples (needs ``system.mesh``)."""
     mesh = system.mesh
@@ -238,8 +281,7 @@ def _point(system, omega, x, transient, opts):
     lam = section[1:, system.mesh.dof if system.mesh is not None else 0]
     metrics = None
     if P:
-        tau, samples = periodic_samples(flow, x, P, opts.samples_per_period)
-        metrics = orbit_metrics(system, omega, tau, samples, P)
+        tau, samples, metrics = orbit_samples_and_metrics(flow, x, P, opts.samples_per_period)
         lam_min = metrics.lam_min if metrics is not None else float(ext[0])
         lam_max = metrics.lam_max if metrics is not None else float(ext[1])
         poincare = lam[-P:]
