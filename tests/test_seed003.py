@@ -470,3 +470,36 @@ def test_packed_friction_block_round_trip():
     assert list(np.flatnonzero(fr["mask"])) == [0, 1]
     P0, I0, _, _ = backend.pack(preset("seed003", mu=0.0), 0.9)
     assert backend.unpack(P0, I0)["friction"] is None
+
+
+def test_given_masses_and_inertias_replace_the_frusta():
+    d = SEED003.replace(mass1=2.0, mass2=3.0, inertia1=1e-3, inertia2=2e-3)
+    g = d.geometry
+    assert (g.mass1, g.mass2, g.inertia1, g.inertia2) == (2.0, 3.0, 1e-3, 2e-3)
+    mt1, mt2 = 1e-3 / g.mean_radius1 ** 2, 2e-3 / g.mean_radius2 ** 2
+    assert g.equivalent_mass == pytest.approx(mt1 * mt2 / (mt1 + mt2), rel=1e-14)
+    p = d.gear_params()
+    assert p.kh1 == pytest.approx(g.equivalent_mass / 2.0, rel=1e-14)
+    assert p.kh2 == pytest.approx(g.equivalent_mass / 3.0, rel=1e-14)
+
+
+@pytest.mark.parametrize("change,match", [
+    (dict(mu=-0.1), "mu"), (dict(phases=(0.1, 0.5)), "phases"), (dict(phases=(0.0, 0.5, 0.4)), "phases"),
+    (dict(signs=(1.0,)), "same length"), (dict(vector_a=np.zeros(3)), "vector_a"),
+])
+def test_friction_term_is_validated(change, match):
+    fr = preset("seed003").friction
+    fields = {f.name: getattr(fr, f.name) for f in dataclasses.fields(fr)}
+    if "phases" in change:
+        k = len(change["phases"])
+        fields.update(signs=(0.0,) * k, arms=(0.0,) * k, slopes=(0.0,) * k)
+    fields.update(change)
+    with pytest.raises(ValueError, match=match):
+        Friction(**fields)
+
+
+def test_system_refuses_friction_on_missing_elements():
+    s = preset("seed003")
+    bad = dataclasses.replace(s.friction, elements=(0, 9))
+    with pytest.raises(ValueError, match="friction elements"):
+        dataclasses.replace(s, friction=bad)

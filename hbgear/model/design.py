@@ -119,6 +119,12 @@ class GearPairDesign:
     The defaults are the ``seed003`` preset: seed 003's table, plus the choices
     it does not make (marked *chosen*), each a field.
 
+    The bearing coordinates of both gears are the pinion's radial, axial and
+    tangential directions at the mesh point (the layout of the 7-DOF model,
+    SPEC 1.1). For a 90 deg shaft angle they are also the gear's own axial,
+    radial and tangential directions; for another shaft angle the gear's
+    bearings are taken in the pinion's directions.
+
     Attributes
     ----------
     module : float
