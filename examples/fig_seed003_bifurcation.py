@@ -12,9 +12,10 @@ Lyapunov exponent (QP or C). Writes into ``examples/out/``:
 - ``seed003_phase.png``: phase portraits ``(lam, lam')`` with their Poincaré
   points at Omega = 0.5, 0.85, 1.0 and 1.2;
 
-and prints the label runs of each sweep and the jumps of ``max lam``, to
-compare with seed 003: a jump near 0.57, period doubling from about 0.87
-into chaos.
+and prints the label runs of each sweep, the jumps of ``max lam``, and the
+special points of the period-1 branch continued by shooting (CPNF) from
+Omega = 0.75 to 0.95, to compare with seed 003: a jump near 0.57, period
+doubling from about 0.87 into chaos.
 
 Run ``python examples/fig_seed003_bifurcation.py [--points N | --full] [--out DIR]``;
 the default (81 points) takes about a minute, ``--full`` (241 points, the
@@ -34,12 +35,14 @@ from seed003_common import OMEGA_RANGE, initial_state, jumps, label_runs, study 
 
 from hbgear import plots  # noqa: E402
 from hbgear.model import preset  # noqa: E402
+from hbgear.shooting import continue_orbit, periodic_orbit  # noqa: E402
 from hbgear.timedomain import phase_portrait  # noqa: E402
 
 DEFAULT_POINTS = 81
 FULL_POINTS = 241             # the seed's Omega grid 0.1:0.01:2.5
 PORTRAIT_OMEGAS = (0.5, 0.85, 1.0, 1.2)
 JUMP = 0.05                   # a change of max lam larger than this between neighbours is a jump
+BRANCH = (0.75, 0.95)         # the P1 branch continued across the first jump into chaos
 OUT = Path(__file__).resolve().parent / "out"
 
 
@@ -67,6 +70,10 @@ def main(argv=None):
         print(f"  {res.direction}: {label_runs(res, lab)}")
         print(f"  {res.direction} jumps of max lam > {JUMP}: "
               + ", ".join(f"{a:.3f}->{b:.3f} ({d:+.3f})" for a, b, d in jumps(res, JUMP)))
+    start = periodic_orbit(system, BRANCH[0], period=1, guess=initial_state(system))
+    branch = continue_orbit(system, *BRANCH, period=1, guess=start.x0)
+    print(f"  P1 branch {BRANCH[0]} -> {BRANCH[1]} by CPNF ({branch.stop_reason}): "
+          + ", ".join(f"{sp.kind} at {sp.p:.4f}" for sp in branch.special_points))
     ax = plots.bifurcation_diagram(
         results, b=system.mesh.b,
         title=rf"seed003, $\zeta_m$ = {args.zeta}: Poincaré points of $\lambda$, swept up and down")
