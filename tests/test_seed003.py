@@ -503,3 +503,19 @@ def test_system_refuses_friction_on_missing_elements():
     bad = dataclasses.replace(s.friction, elements=(0, 9))
     with pytest.raises(ValueError, match="friction elements"):
         dataclasses.replace(s, friction=bad)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("script", ["fig_seed003_bifurcation.py", "fig_seed003_damping.py"])
+def test_example_scripts_run(script, tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    env = dict(__import__("os").environ, PYTHONPATH=str(root), MPLBACKEND="Agg")
+    out = subprocess.run([sys.executable, str(root / "examples" / script), "--points", "4",
+                          "--out", str(tmp_path)], capture_output=True, text=True, env=env,
+                         timeout=900)
+    assert out.returncode == 0, out.stderr
+    assert list(tmp_path.glob("*.png"))
