@@ -5,6 +5,7 @@ Sub-commands::
     hbgear demo                                   # the flagship chart on the cpnf preset
     hbgear simulate --preset cpnf --set omega=1.5 --periods 100 --json
     hbgear sweep --preset cpnf --set alpha=0.2 --omega 1.2:1.7:26 --json
+    hbgear sweep --preset seed003 --set zeta_m=0.08 --omega 0.1:2.5:241 --json   # dimensional fields
     hbgear frc --preset cpnf --set alpha=0.1 --omega 1.2:1.7 --method aft --harmonics 15 --json
     hbgear orbit --preset cpnf --set omega=1.5 --set alpha=0.2 --period 1 --json
     hbgear continue --preset cpnf --set alpha=0.2 --omega 1.2:1.7 --period 1 --json
