@@ -338,14 +338,20 @@ def test_parameter_sensitivity_with_friction_is_refused():
         Flow(preset("seed003"), 0.9, ncol=15, sensitivity="zeta_m")
 
 
-def test_backends_agree_with_friction():
+@pytest.mark.parametrize("omega", [0.5, 0.7])
+def test_backends_agree_with_friction(omega):
+    """Two independent steppers and event locators (the kernel, solve_ivp with
+    events and stops) on the model with friction, with (0.5) and without (0.7)
+    bearing-clearance crossings."""
     system = preset("seed003", mu=0.08)
-    x0 = _orbit(system, 0.7)
+    x0 = _orbit(system, omega)
+    T = 2 * np.pi / omega
+    assert (_events(system, omega, x0, T) > 0) == (omega == 0.5)
     out = []
     for be in ("numba", "scipy"):
-        f = Flow(system, 0.7, IntegratorOptions(rtol=1e-11, atol=1e-13, backend=be))
-        f.reset(x0)
-        out.append(f.advance(x0, 0.0, 5 * 2 * np.pi / 0.7)[0])
+        f = Flow(system, omega, IntegratorOptions(rtol=1e-11, atol=1e-13, backend=be))
+        f.reset(x0 + 1e-3)
+        out.append(f.advance(x0 + 1e-3, 0.0, 5 * T)[0])
     np.testing.assert_allclose(out[0], out[1], rtol=0, atol=1e-7)
 
 
