@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ._dop853 import KIND_CUBIC, KIND_DEADZONE, STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK
+from ._dop853 import (EDGE_TOL, KIND_CUBIC, KIND_DEADZONE, STATUS_MAX_STEPS, STATUS_NONFINITE,
+                      STATUS_OK)
 
 MAX_RESTARTS = 10 ** 6   # bound on event restarts in one call, against a chattering loop
 
@@ -151,6 +152,7 @@ def _integrate(d, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
     for _ in range(MAX_RESTARTS):
         if t >= t1:
             return STATUS_OK, h, y
+        _repair_regions(reg, y, sw_w, sw_gap, n)
         events, targets = [], []
         for s in range(sw_w.shape[0]):
             w, b = sw_w[s], sw_gap[s]
@@ -218,3 +220,17 @@ def _friction_piece(d, t):
     o = int(I[_dop853.I_FRIC])
     osc = o + 2 + 3 * n + ne + 4 * int(P[o])
     return t_end, (float(P[osc]), float(P[osc + 1]), float(P[osc + 2]), float(P[osc + 3]))
+
+
+def _repair_regions(reg, y, sw_w, sw_gap, n):
+    """Put a switching variable that is already outside its region (a crossing at
+    the very end of the last segment, which ``solve_ivp`` reports at no event)
+    into the region it is in: its directed event would never fire."""
+    for s in range(sw_w.shape[0]):
+        u = sw_w[s] @ y[:n]
+        b = sw_gap[s]
+        tol = EDGE_TOL * (1.0 + b)
+        r = int(reg[s])
+        lo, hi = {1: (b, np.inf), -1: (-np.inf, -b), 0: (-b, b)}[r]
+        if u > hi + tol or u < lo - tol:
+            reg[s] = 1 if u > b else (-1 if u < -b else 0)
