@@ -338,14 +338,20 @@ def test_parameter_sensitivity_with_friction_is_refused():
         Flow(preset("seed003"), 0.9, ncol=15, sensitivity="zeta_m")
 
 
-def test_backends_agree_with_friction():
+@pytest.mark.parametrize("omega", [0.5, 0.7])
+def test_backends_agree_with_friction(omega):
+    """Two independent steppers and event locators (the kernel, solve_ivp with
+    events and stops) on the model with friction, with (0.5) and without (0.7)
+    bearing-clearance crossings."""
     system = preset("seed003", mu=0.08)
-    x0 = _orbit(system, 0.7)
+    x0 = _orbit(system, omega)
+    T = 2 * np.pi / omega
+    assert (_events(system, omega, x0, T) > 0) == (omega == 0.5)
     out = []
     for be in ("numba", "scipy"):
-        f = Flow(system, 0.7, IntegratorOptions(rtol=1e-11, atol=1e-13, backend=be))
-        f.reset(x0)
-        out.append(f.advance(x0, 0.0, 5 * 2 * np.pi / 0.7)[0])
+        f = Flow(system, omega, IntegratorOptions(rtol=1e-11, atol=1e-13, backend=be))
+        f.reset(x0 + 1e-3)
+        out.append(f.advance(x0 + 1e-3, 0.0, 5 * T)[0])
     np.testing.assert_allclose(out[0], out[1], rtol=0, atol=1e-7)
 
 
@@ -470,3 +476,52 @@ def test_packed_friction_block_round_trip():
     assert list(np.flatnonzero(fr["mask"])) == [0, 1]
     P0, I0, _, _ = backend.pack(preset("seed003", mu=0.0), 0.9)
     assert backend.unpack(P0, I0)["friction"] is None
+
+
+def test_given_masses_and_inertias_replace_the_frusta():
+    d = SEED003.replace(mass1=2.0, mass2=3.0, inertia1=1e-3, inertia2=2e-3)
+    g = d.geometry
+    assert (g.mass1, g.mass2, g.inertia1, g.inertia2) == (2.0, 3.0, 1e-3, 2e-3)
+    mt1, mt2 = 1e-3 / g.mean_radius1 ** 2, 2e-3 / g.mean_radius2 ** 2
+    assert g.equivalent_mass == pytest.approx(mt1 * mt2 / (mt1 + mt2), rel=1e-14)
+    p = d.gear_params()
+    assert p.kh1 == pytest.approx(g.equivalent_mass / 2.0, rel=1e-14)
+    assert p.kh2 == pytest.approx(g.equivalent_mass / 3.0, rel=1e-14)
+
+
+@pytest.mark.parametrize("change,match", [
+    (dict(mu=-0.1), "mu"), (dict(phases=(0.1, 0.5)), "phases"), (dict(phases=(0.0, 0.5, 0.4)), "phases"),
+    (dict(signs=(1.0,)), "same length"), (dict(vector_a=np.zeros(3)), "vector_a"),
+])
+def test_friction_term_is_validated(change, match):
+    fr = preset("seed003").friction
+    fields = {f.name: getattr(fr, f.name) for f in dataclasses.fields(fr)}
+    if "phases" in change:
+        k = len(change["phases"])
+        fields.update(signs=(0.0,) * k, arms=(0.0,) * k, slopes=(0.0,) * k)
+    fields.update(change)
+    with pytest.raises(ValueError, match=match):
+        Friction(**fields)
+
+
+def test_system_refuses_friction_on_missing_elements():
+    s = preset("seed003")
+    bad = dataclasses.replace(s.friction, elements=(0, 9))
+    with pytest.raises(ValueError, match="friction elements"):
+        dataclasses.replace(s, friction=bad)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("script", ["fig_seed003_bifurcation.py", "fig_seed003_damping.py"])
+def test_example_scripts_run(script, tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    env = dict(__import__("os").environ, PYTHONPATH=str(root), MPLBACKEND="Agg")
+    out = subprocess.run([sys.executable, str(root / "examples" / script), "--points", "4",
+                          "--out", str(tmp_path)], capture_output=True, text=True, env=env,
+                         timeout=900)
+    assert out.returncode == 0, out.stderr
+    assert list(tmp_path.glob("*.png"))
