@@ -292,3 +292,30 @@ def test_unilateral_contact_integrates_like_its_dead_zone_equivalent(backend_nam
     assert np.max(np.abs(a[:, [2, 3]] - b[:, [3, 4]])) < 1e-8
     assert np.min(a[:, 0]) < -0.5     # far below the gap: where the dead zone's second side
                                       # would act on a symmetric (wrong) one-sided model
+
+
+def test_stale_numba_cache_of_the_kernel_is_dropped(tmp_path):
+    # numba keys its cache on a function's own file: the hash of both kernel sources decides
+    import shutil
+    from hbgear.timedomain import backend
+    src = os.path.dirname(backend.__file__)
+    for name in backend.KERNEL_SOURCES:
+        shutil.copy(os.path.join(src, name), tmp_path / name)
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+    stale = [cache / "_propagator.propagate-30.py311.nbi", cache / "_dop853.rhs-75.py311.1.nbc"]
+    keep = cache / "other.f-1.py311.nbi"
+    for f in stale + [keep]:
+        f.write_text("x")
+    backend._invalidate_stale_cache(str(tmp_path))
+    assert not any(f.exists() for f in stale) and keep.exists()
+    stamp = (cache / backend.CACHE_STAMP).read_text()
+    for f in stale:
+        f.write_text("x")
+    backend._invalidate_stale_cache(str(tmp_path))          # unchanged sources: kept
+    assert all(f.exists() for f in stale)
+    with open(tmp_path / "_dop853.py", "a") as fh:
+        fh.write("\n# changed\n")
+    backend._invalidate_stale_cache(str(tmp_path))          # a changed kernel: dropped
+    assert not any(f.exists() for f in stale)
+    assert (cache / backend.CACHE_STAMP).read_text() != stamp

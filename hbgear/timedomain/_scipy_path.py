@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from . import _dop853
 from ._dop853 import (EDGE_TOL, KIND_CUBIC, KIND_DEADZONE, STATUS_MAX_STEPS, STATUS_NONFINITE,
                       STATUS_OK)
 
@@ -234,8 +235,11 @@ def _repair_regions(reg, y, sw_w, sw_gap, n):
     for s in range(sw_w.shape[0]):
         u = sw_w[s] @ y[:n]
         b = sw_gap[s]
-        tol = EDGE_TOL * (1.0 + b)
+        tol = EDGE_TOL * (1.0 + abs(b))
         r = int(reg[s])
-        lo, hi = {1: (b, np.inf), -1: (-np.inf, -b), 0: (-b, b)}[r]
+        lo, hi = _dop853._region_bounds(r, b)     # b < 0: a one-sided surface at -b
         if u > hi + tol or u < lo - tol:
-            reg[s] = 1 if u > b else (-1 if u < -b else 0)
+            if b < 0:
+                reg[s] = 1 if u > -b else 0
+            else:
+                reg[s] = 1 if u > b else (-1 if u < -b else 0)

@@ -25,9 +25,49 @@ def numba_available():
     return True
 
 
+KERNEL_SOURCES = ("_dop853.py", "_propagator.py")
+CACHE_STAMP = "hbgear_kernel.sha256"   # hash of the kernel sources the numba cache was built from
+
+
+def _invalidate_stale_cache(here=None):
+    """Drop numba's on-disk cache of the kernel when its sources changed.
+
+    numba keys a cached function on its own file only, so ``_propagator``'s cache (which
+    inlines ``_dop853``'s functions) would survive a change of ``_dop853.py``: after an
+    update in place the old machine code would run.  A hash of both sources kept next to
+    the cache decides.
+    """
+    import glob
+    import hashlib
+    here = os.path.dirname(os.path.abspath(__file__)) if here is None else here
+    h = hashlib.sha256()
+    for name in KERNEL_SOURCES:
+        with open(os.path.join(here, name), "rb") as fh:
+            h.update(fh.read())
+    digest = h.hexdigest()
+    cache = os.path.join(here, "__pycache__")
+    stamp = os.path.join(cache, CACHE_STAMP)
+    try:
+        with open(stamp) as fh:
+            if fh.read().strip() == digest:
+                return
+    except OSError:
+        pass
+    try:
+        for name in KERNEL_SOURCES:
+            for f in glob.glob(os.path.join(cache, os.path.splitext(name)[0] + ".*.nb[ic]")):
+                os.remove(f)
+        os.makedirs(cache, exist_ok=True)
+        with open(stamp, "w") as fh:
+            fh.write(digest)
+    except OSError:      # a read-only install: numba then compiles in memory or its own dir
+        pass
+
+
 def _compile():
     import numba
 
+    _invalidate_stale_cache()
     jit = numba.njit(cache=True, nogil=True)
     names = ["friction_rhs", "friction_piece", "friction_omega_term",
              "sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
