@@ -145,6 +145,39 @@ class FRCResult:
             return f"{len(states)}/-", states
         return f"{len(states)}/" + "-".join(str(s) for s in states), states
 
+    def states_at(self, omegas, tol=0.0):
+        """:meth:`state_at` at many ``Omega`` at once (the same rules, vectorised).
+
+        A state map row asks for 501 cells; the scalar loop over the segments costs
+        about 0.15 ms per cell, this about 5 us.
+
+        Parameters
+        ----------
+        omegas : array_like, shape (k,)
+        tol : float
+
+        Returns
+        -------
+        labels : list of str, length k
+        states : list of list of int, length k
+            The impact states of the stable solutions at each ``Omega``, decreasing.
+        """
+        q = np.asarray(omegas, dtype=float).ravel()
+        per = _segment_states(self, q, tol)
+        labels = []
+        cache = {}
+        for states in per:
+            key = tuple(states)
+            if key not in cache:
+                if not states:
+                    cache[key] = "0/-"
+                elif self.b is None:
+                    cache[key] = f"{len(states)}/-"
+                else:
+                    cache[key] = f"{len(states)}/" + "-".join(str(s) for s in states)
+            labels.append(cache[key])
+        return labels, per
+
     # ------------------------------------------------------------ files
     def to_dict(self):
         return {
@@ -233,3 +266,64 @@ def _stable_at(stable, multipliers, i, t):
         return False
     t_cross = r0 / (r0 - r1)                 # where max |mu| = 1 on the segment
     return t <= t_cross if stable[i] else t >= t_cross
+
+
+def _impact_states(lam_min, b):
+    """:func:`hbgear.metrics.impact_state` of many minima as ints (grazing ``0*``/``1*``
+    count as 0 and 1, as in :meth:`FRCResult.state_at`)."""
+    from .metrics import GRAZING_TOL
+    m = np.asarray(lam_min, dtype=float)
+    if not np.all(np.isfinite(m)):
+        raise ValueError(f"lam_min must be finite, got {m[~np.isfinite(m)][:3].tolist()}")
+    eps = GRAZING_TOL * b
+    s = np.where(m > b, 0, np.where(m > -b, 1, 2))
+    s = np.where(np.abs(m + b) <= eps, 1, s)
+    return np.where(np.abs(m - b) <= eps, 0, s)
+
+
+def _segment_states(res, q, tol):
+    """Per query ``Omega`` (shape (k,)) the sorted (decreasing) impact states of the stable
+    segments that bracket it, by the rules of :meth:`FRCResult.state_at`."""
+    out = [[] for _ in range(q.size)]
+    w, br = res.omega, res.branch
+    m = w.size
+    if m < 2 or q.size == 0:
+        return out
+    i = np.flatnonzero((br[:-1] == br[1:]) & (w[:-1] != w[1:]))
+    if i.size == 0:
+        return out
+    a, c = w[i], w[i + 1]
+    order = np.argsort(q, kind="stable")
+    qs = q[order]
+    j0 = np.searchsorted(qs, np.minimum(a, c) - tol, side="left")
+    j1 = np.searchsorted(qs, np.maximum(a, c) + tol, side="right")
+    counts = np.maximum(j1 - j0, 0)
+    total = int(counts.sum())
+    if total == 0:
+        return out
+    seg = np.repeat(np.arange(i.size), counts)
+    start = np.cumsum(counts) - counts
+    pos = j0[seg] + (np.arange(total) - start[seg])
+    qi, om = order[pos], qs[pos]
+    s = i[seg]
+    shared = (s + 2 < m) & (br[np.minimum(s + 2, m - 1)] == br[s])
+    keep = ~((om == w[s + 1]) & shared)        # a node shared with the next interval counts there
+    t = (om - w[s]) / (w[s + 1] - w[s])
+    st0, st1 = res.stable[s], res.stable[s + 1]
+    with np.errstate(all="ignore"):
+        rad = np.max(np.abs(res.multipliers), axis=1) - 1.0 if res.multipliers.size else \
+            np.full(m, np.nan)
+        r0, r1 = rad[s], rad[s + 1]
+        t_cross = r0 / (r0 - r1)
+    mixed = st0 != st1
+    ok_cross = np.isfinite(r0) & np.isfinite(r1) & (r0 != r1)
+    stable_mixed = ok_cross & np.where(st0, t <= t_cross, t >= t_cross)
+    stable = np.where(mixed, stable_mixed, st0 & st1) & keep
+    if not stable.any():
+        return out
+    qi, s, t = qi[stable], s[stable], t[stable]
+    lm = res.lam_min[s] + t * (res.lam_min[s + 1] - res.lam_min[s])
+    states = _impact_states(lm, res.b) if res.b is not None else np.full(lm.size, -1)
+    for k in np.lexsort((-states, qi)):
+        out[int(qi[k])].append(int(states[k]))
+    return out

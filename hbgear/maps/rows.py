@@ -175,15 +175,15 @@ def hb_row(task):
     row = _empty_row(grid.size, 2 * system.ndof)
     frc = frequency_response(system, (float(grid[0]), float(grid[-1])), method="aft",
                              harmonics=opts.harmonics, options=opts.frc, throw=False)
-    for j, w in enumerate(grid):
-        if not frc.success and frc.omega.size == 0:
-            row["label"][j] = FAILED
-            continue
-        label, states = frc.state_at(float(w))
-        row["label"][j] = label
-        row["n"][j] = len(states)
-        row["period"][j] = frc.subharmonic if states else 0
-        row["impact"][j] = max(states) if states else -1
+    if frc.omega.size == 0:
+        row["label"][:] = FAILED
+    else:
+        labels, per = frc.states_at(grid)
+        for j, (label, states) in enumerate(zip(labels, per)):
+            row["label"][j] = label
+            row["n"][j] = len(states)
+            row["period"][j] = frc.subharmonic if states else 0
+            row["impact"][j] = max(states) if states else -1
     sps = [(sp.kind, float(sp.p)) for sp in frc.special_points
            if grid[0] <= sp.p <= grid[-1]]
     row["sp_kind"] = np.array([s[0] for s in sps], dtype="<U16")
