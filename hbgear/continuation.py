@@ -50,12 +50,14 @@ STOP_LEFT_RANGE = "left the range"
 STOP_STEP_TOO_SMALL = "step too small"
 STOP_MAX_STEPS = "max steps"
 STOP_INITIAL_FAILED = "initial point did not converge"
+STOP_UNBOUNDED = "unbounded"
 STOP_REASONS = (STOP_END_OF_RANGE, STOP_LEFT_RANGE, STOP_STEP_TOO_SMALL, STOP_MAX_STEPS,
-                STOP_INITIAL_FAILED)
-# Status codes: >= 0 is success.
-END_OF_RANGE, LEFT_RANGE, STEP_TOO_SMALL, MAX_STEPS, INITIAL_FAILED = 0, 1, -1, -2, -3
+                STOP_INITIAL_FAILED, STOP_UNBOUNDED)
+# Status codes: >= 0 is success.  "unbounded" (|x| passed max_norm) is not: the branch
+# goes on beyond the bound, so the range is not covered.
+END_OF_RANGE, LEFT_RANGE, STEP_TOO_SMALL, MAX_STEPS, INITIAL_FAILED, UNBOUNDED = 0, 1, -1, -2, -3, -4
 _STATUS = dict(zip(STOP_REASONS, (END_OF_RANGE, LEFT_RANGE, STEP_TOO_SMALL, MAX_STEPS,
-                                   INITIAL_FAILED)))
+                                   INITIAL_FAILED, UNBOUNDED)))
 
 # ---------------------------------------------------------------- constants
 # Newton's error after N_k iterations scales like a power of the step, so the
@@ -78,6 +80,20 @@ FOLD_JUMP_SHRINK = 0.1
 # this times max(1, |p|): the sampling that makes the corner moves the fold by far more
 # (the one-DOF gear's AFT at N = 128 puts it at 0.4505 where the physical one is at 0.4550).
 FOLD_CORNER_P_TOL = 1e-5
+# Corners turning by more than 90 degrees.  A piecewise-smooth branch (the AFT of a dead
+# zone: its Jacobian jumps where a sample crosses the backlash) can turn so sharply that
+# the hyperplane orthogonal to the incoming tangent never meets the outgoing leg: every
+# step longer than the distance to the corner fails, the accepted points pile up on the
+# corner and the step shrinks below ds_min (the hb preset at alpha = 0.6, Omega = 0.4509:
+# a 92-degree turn).  Once a failed step is below CORNER_TRIGGER * ds_max, the tangent of
+# the leg beyond the corner (the null vector at the failed prediction, which lies past it)
+# is tried as the new direction.
+CORNER_TRIGGER = 1e-2
+# The outgoing tangent is a new direction only if it is not (anti)parallel to the incoming
+# one within this cosine; the accepted point must leave the incoming line by at least
+# CORNER_MIN_SINE of its distance (it is not the incoming leg retraced).
+CORNER_MAX_COS = 0.95
+CORNER_MIN_SINE = 0.3
 
 
 def _finite(name, value):
@@ -112,6 +128,12 @@ class ContinuationOptions:
         value, checked by :func:`continuation`).
     locate_folds : bool
         Locate the folds (sign changes of dp/ds) along the branch.
+    corners : bool
+        Step across corners that turn by more than 90 degrees (see
+        :data:`CORNER_TRIGGER`); the corner is a special point of kind "corner".
+    max_norm : float or None
+        Stop ("unbounded") at the first point with :math:`\\|x\\|_\\infty` above this
+        (a branch growing without bound towards an asymptote in p).
     fold_tol : float
         Arclength tolerance of the fold location (the error in p is of second
         order in it, since p is extremal at a fold).
@@ -130,6 +152,8 @@ class ContinuationOptions:
     direction: int | None = None
     locate_folds: bool = True
     fold_tol: float = 1e-8
+    corners: bool = True
+    max_norm: float | None = None
 
     def __post_init__(self):
         for name in ("ds", "ds_min", "ds_max", "tol", "fold_tol"):
@@ -147,6 +171,10 @@ class ContinuationOptions:
             raise ValueError(f"direction must be None, +1 or -1, got {self.direction!r}")
         if not isinstance(self.locate_folds, bool):
             raise ValueError(f"locate_folds must be a bool, got {self.locate_folds!r}")
+        if not isinstance(self.corners, bool):
+            raise ValueError(f"corners must be a bool, got {self.corners!r}")
+        if self.max_norm is not None:
+            _real("max_norm", self.max_norm, 0.0, strict=True)
         if not (isinstance(self.scale, str) and self.scale == "auto"):
             s = np.asarray(self.scale, dtype=float) if not isinstance(self.scale, str) else None
             if s is None or s.ndim > 1 or s.size == 0 or not np.all(np.isfinite(s)) or np.any(s <= 0):
@@ -161,7 +189,7 @@ class SpecialPoint:
     Attributes
     ----------
     kind : str
-        "fold" here; other modules add "pd", "ns", "bp", "grazing".
+        "fold" and "corner" here; other modules add "pd", "ns", "bp", "grazing".
     p : float
         Parameter at the point.
     index : int
@@ -382,6 +410,38 @@ def _locate_fold(arc, i, ya, ta, yb, tb, tol):
                               "corner": corner})
 
 
+def _corner_step(arc, y, t, ds_fail, ds_try):
+    """A step across a corner of the branch at ``y`` (see :data:`CORNER_TRIGGER`).
+
+    The prediction ``y + ds_fail t`` of the failed step lies past the corner, so the null
+    vector of the Jacobian there is the tangent of the outgoing leg.  It is tried in both
+    orientations (first the one against ``t``: a turn of more than 90 degrees, the case
+    the ordinary corrector cannot pass), with steps from ``ds_try`` down to ``ds_fail``.
+
+    Returns
+    -------
+    ((y_new, t_new, nit), ds, cos_turn) or None
+        ``cos_turn`` is the cosine between ``t`` and the direction of the step taken.
+    """
+    try:
+        t_out = arc.tangent(y + ds_fail * t, -t)
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    if not np.all(np.isfinite(t_out)) or abs(float(t_out @ t)) > CORNER_MAX_COS:
+        return None
+    for c in (t_out, -t_out):
+        ds_c = max(ds_try, ds_fail)
+        while ds_c >= ds_fail:
+            out = arc.correct(y + ds_c * c, c, max_move=MAX_CORRECTION * ds_c)
+            if out is not None:
+                d = out[0] - y
+                length = float(np.linalg.norm(d))
+                if length > 0 and np.linalg.norm(d - (d @ t) * t) >= CORNER_MIN_SINE * length:
+                    return out, ds_c, float(c @ t)
+            ds_c *= 0.25
+    return None
+
+
 def _scales(scale, x):
     """Scales (n,) from the option ("auto": common scale |x|_inf, or 1 if x = 0)."""
     n = x.size
@@ -468,9 +528,20 @@ def continuation(residual, x0, p0, p_end, *, options=None, step_hook=None, point
                       success=_STATUS[reason] >= 0, status=_STATUS[reason],
                       message=f"{reason}: {detail}", stop_reason=reason, data=data, scale=scale)
 
-    def accept(y, t, nit, ds):
-        """Append a point (locating a fold before it); return the step_hook factor."""
-        if ys and opts.locate_folds and ts[-1][-1] * t[-1] < 0:
+    def accept(y, t, nit, ds, corner=None):
+        """Append a point (locating a fold before it); return the step_hook factor.
+        ``corner``: the cosine of the turn when the step crossed a corner at ``ys[-1]``."""
+        if corner is not None:
+            i = len(ys) - 1
+            special.append(SpecialPoint(kind="corner", p=float(ys[-1][-1]), index=i,
+                                        x=arc.x(ys[-1]), bracket=(float(ys[-1][-1]), float(y[-1])),
+                                        data={"cos_turn": corner}))
+            if opts.locate_folds and ts[-1][-1] * t[-1] < 0:   # the corner is the fold
+                special.append(SpecialPoint(kind="fold", p=float(ys[-1][-1]), index=i,
+                                            x=arc.x(ys[-1]), bracket=(float(ys[-1][-1]), float(y[-1])),
+                                            data={"tangent": ts[-1], "dp_ds": float(ts[-1][-1]),
+                                                  "located": True, "corner": True}))
+        elif ys and opts.locate_folds and ts[-1][-1] * t[-1] < 0:
             special.append(_locate_fold(arc, len(ys) - 1, ys[-1], ts[-1], y, t, opts.fold_tol))
         ys.append(y), ts.append(t), nits.append(nit), dss.append(ds)
         factor, d = _call_hooks(step_hook, point_hook, arc.x(y), float(y[-1]))
@@ -482,11 +553,18 @@ def continuation(residual, x0, p0, p_end, *, options=None, step_hook=None, point
     y0 = np.append(first.x / scale, p0)
     hook = accept(y0, arc.tangent(y0, np.r_[np.zeros(n), sgn]), first.nit, 0.0)
     ds, steps = max(opts.ds * hook, opts.ds_min), 0
+    corner_tried = False
     while True:
         if steps >= opts.max_steps:
             return finish(STOP_MAX_STEPS, f"{steps} steps, last p={ys[-1][-1]:.6g}")
         y, t = ys[-1], ts[-1]
         out = arc.correct(y + ds * t, t, max_move=MAX_CORRECTION * ds)
+        corner = None
+        if out is None and opts.corners and not corner_tried and ds <= CORNER_TRIGGER * opts.ds_max:
+            corner_tried = True             # once per point: the step below keeps shrinking
+            found = _corner_step(arc, y, t, ds, dss[-1] if dss[-1] > 0 else opts.ds)
+            if found is not None:
+                out, ds, corner = found
         if out is not None and (out[0][-1] - p_end) * sgn >= 0:  # passed p_end
             ya, yb = y, out[0]
             w = (p_end - ya[-1]) / (yb[-1] - ya[-1])
@@ -494,7 +572,8 @@ def continuation(residual, x0, p0, p_end, *, options=None, step_hook=None, point
             end = fixed_parameter_solve(res, guess, p_end, arc.corrector)
             if end.success:
                 y_end = np.append(end.x / scale, p_end)
-                accept(y_end, arc.tangent(y_end, t), end.nit, float(np.linalg.norm(y_end - y)))
+                accept(y_end, arc.tangent(y_end, out[1]), end.nit, float(np.linalg.norm(y_end - y)),
+                       corner)
                 return finish(STOP_END_OF_RANGE, f"reached p_end={p_end!r} in {steps + 1} steps")
             out = None
         if out is None:
@@ -504,9 +583,13 @@ def continuation(residual, x0, p0, p_end, *, options=None, step_hook=None, point
                                                    f"at p={y[-1]:.6g}")
             continue
         y_new, t_new, nit = out
-        hook = accept(y_new, t_new, nit, ds)
+        hook = accept(y_new, t_new, nit, ds, corner)
+        corner_tried = False
         steps += 1
         if (y_new[-1] - p0) * sgn < 0:
             return finish(STOP_LEFT_RANGE, f"the branch returned beyond p0={p0!r} to p={y_new[-1]:.6g}")
+        if opts.max_norm is not None and np.max(np.abs(arc.x(y_new))) > opts.max_norm:
+            return finish(STOP_UNBOUNDED, f"|x| = {np.max(np.abs(arc.x(y_new))):.4g} > max_norm="
+                                          f"{opts.max_norm!r} at p={y_new[-1]:.6g}")
         factor = min(max((opts.target_iter / max(nit, 1)) ** STEP_EXPONENT, opts.shrink), opts.grow)
         ds = max(min(max(ds * factor, opts.ds_min), opts.ds_max) * hook, opts.ds_min)

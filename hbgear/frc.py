@@ -9,6 +9,7 @@ signal), the impact state and the Hill multipliers (:func:`hbgear.hb.hill`).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -64,6 +65,13 @@ class FRCOptions:
         Harmonics of Hill's matrix (None: all of the solution's).  The central
         exponents converge fast: at 7 harmonics the 7-DOF gear's multipliers
         agree with the time-domain monodromy to 3e-4.
+    unbounded_ratio : float or None
+        Stop a branch (reason "unbounded") where :math:`\|X\|_\infty` exceeds this
+        multiple of its first point's: a branch that grows without bound towards an
+        asymptote (a forced response at the edge of a parametric-instability tongue
+        of the full-contact linear system, where the dead zone no longer matters).
+        The Omega interval the curve then leaves uncovered is
+        :attr:`FRCResult.unresolved`.  None: no bound.
     """
 
     continuation: ContinuationOptions = field(default_factory=lambda: ContinuationOptions(
@@ -73,6 +81,7 @@ class FRCOptions:
     both_ends: bool = True
     grazing_band: float = GRAZING_BAND
     hill_harmonics: int | None = HILL_HARMONICS
+    unbounded_ratio: float | None = None
 
     def __post_init__(self):
         if self.stability not in STABILITY_METHODS:
@@ -85,6 +94,11 @@ class FRCOptions:
             raise ValueError(f"continuation must be a ContinuationOptions, got {self.continuation!r}")
         if not isinstance(self.solver, SolverOptions):
             raise ValueError(f"solver must be a SolverOptions, got {self.solver!r}")
+        if self.unbounded_ratio is not None and not (
+                isinstance(self.unbounded_ratio, (int, float)) and not isinstance(self.unbounded_ratio, bool)
+                and math.isfinite(self.unbounded_ratio) and self.unbounded_ratio > 1):
+            raise ValueError(f"unbounded_ratio must be None or a finite number > 1, "
+                             f"got {self.unbounded_ratio!r}")
         if not (math.isfinite(self.grazing_band) and self.grazing_band >= 0):
             raise ValueError(f"grazing_band must be finite and >= 0, got {self.grazing_band!r}")
 
@@ -223,29 +237,49 @@ def _continue(problem, X0, p0, p_end, options, b):
         inside[0] = d < options.grazing_band
         return GRAZING_FACTOR if entering else 1.0
 
-    return continuation(residual, X0, p0, p_end, options=options.continuation, step_hook=step_hook)
+    copts = options.continuation
+    if options.unbounded_ratio is not None:
+        copts = dataclasses.replace(copts, max_norm=options.unbounded_ratio * max(
+            float(np.max(np.abs(X0))), np.finfo(float).tiny))
+    return continuation(residual, X0, p0, p_end, options=copts, step_hook=step_hook)
+
+
+MERGE_CHUNK = 2_000_000  # elements of the point-to-chord array formed at once (16 MB)
+
+
+def _chord_distance(U, D):
+    """Distance of every row of ``D`` (k, d) to the polyline through the rows of ``U``,
+    in chunks of ``D`` (two max_steps branches would otherwise need an array of
+    k x m x d doubles: 95 GB for 20 000-point branches)."""
+    if U.shape[0] == 1:
+        return np.max(np.abs(D - U[0]), axis=1)
+    a, d = U[:-1], U[1:] - U[:-1]                      # chords
+    dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
+    out = np.empty(D.shape[0])
+    step = max(1, MERGE_CHUNK // max(1, a.size))
+    for k in range(0, D.shape[0], step):
+        Dk = D[k:k + step]
+        t = np.clip(np.einsum("kij,ij->ki", Dk[:, None, :] - a[None], d) / dd, 0.0, 1.0)
+        near = a[None] + t[..., None] * d[None]
+        out[k:k + step] = np.min(np.linalg.norm(Dk[:, None, :] - near, axis=2), axis=1)
+    return out
 
 
 def _merge(up, down, scale):
     """Mask of the points of ``down`` that are not on ``up`` (None if there are none).
 
-    A point is on ``up`` when it lies within ``DUPLICATE_TOL * scale`` of the
-    chord between two consecutive ``up`` points (so the two continuations'
+    ``up`` may be one branch or a list of branches (the points must be on none of them).
+    A point is on a branch when it lies within ``DUPLICATE_TOL * scale`` of the
+    chord between two consecutive points (so the two continuations'
     different step sequences along one curve do not count as new points).
     """
     if down is None or down.x.shape[0] == 0:
         return None
-    U = np.column_stack([up.x, up.p])
     D = np.column_stack([down.x, down.p])
-    if U.shape[0] == 1:
-        dist = np.max(np.abs(D - U[0]), axis=1)
-    else:
-        a, d = U[:-1], U[1:] - U[:-1]                      # chords
-        dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
-        t = np.clip(np.einsum("kij,ij->ki", D[:, None, :] - a[None], d) / dd, 0.0, 1.0)
-        near = a[None] + t[..., None] * d[None]
-        dist = np.min(np.linalg.norm(D[:, None, :] - near, axis=2), axis=1)
-    keep = dist > DUPLICATE_TOL * scale * max(1.0, float(np.sqrt(U.shape[1])))
+    keep = np.ones(D.shape[0], dtype=bool)
+    for br in (up if isinstance(up, list) else [up]):
+        U = np.column_stack([br.x, br.p])
+        keep &= _chord_distance(U, D) > DUPLICATE_TOL * scale * max(1.0, float(np.sqrt(U.shape[1])))
     return keep if keep.any() else None
 
 
@@ -312,23 +346,122 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=15, s
         if throw:
             raise FRCError(msg)
         return FRCResult.empty(model, method, problem, msg)
-    up = branches[0]
-    down = branches[1] if len(branches) > 1 else None
-    if up is None:
-        up, down = down, None
+    starts = [(lo, hi), (hi, lo)][:len(branches)]
+    gaps = _open_intervals([(br, p0, p1) for br, (p0, p1) in zip(branches, starts)], lo, hi)
+    extra, notes, unresolved = [], [], []
+    for a, c in gaps:
+        found, left, note = _fill_gap(problem, a, c, opts, b)
+        extra += found
+        unresolved += left
+        notes.append(note)
+    kept = [br for br in branches if br is not None] + extra
+    unresolved += [_asymptote(br) for br in kept if br.stop_reason == "unbounded"]
+    up = kept[0]
     scale = 1.0 + max(np.max(np.abs(up.x)), 1.0)
     segments = [(up, np.ones(up.x.shape[0], dtype=bool))]
-    if down is not None:
-        keep = _merge(up, down, scale)
+    for br in kept[1:]:
+        keep = _merge([sg[0] for sg in segments], br, scale)
         if keep is not None:
-            segments.append((down, keep))
+            segments.append((br, keep))
     result = _assemble(model, problem, method, segments, opts, b)
-    if failed:      # part of the curve may be missing: say so
+    result.unresolved = [(float(a), float(c)) for a, c in unresolved]
+    if failed or notes:      # part of the curve may be missing: say so
         result.success = False
-        result.message = "; ".join([result.message] + failed)
+        result.message = "; ".join([result.message] + failed + notes)
     if verify == "shooting":
         result.verification = verify_by_shooting(model, result, every=int(verify_every))
     return result
+
+
+CLOSED = ("end of range", "left the range")   # stop reasons of a branch that joins the range's ends
+GAP_MIN = 1e-3          # gaps narrower than this fraction of the range are not seeded: the
+                        # slivers left at an asymptote, where any seed climbs the same wall
+
+
+def _open_intervals(runs, lo, hi):
+    """The Omega intervals the continuations from the ends leave uncovered.
+
+    ``runs`` holds ``(branch or None, p0, p_end)``.  A branch that reached ``p_end`` or
+    returned beyond ``p0`` is closed.  Two open ends (a branch stopped at ``p``, or a
+    start that did not converge, at ``p0``) leave the arc between them, at least the
+    interval between their parameters; one open end leaves the interval from it to the
+    end of the range it was heading for.
+    """
+    ends = []
+    for br, p0, p1 in runs:
+        if br is None:
+            ends.append((p0, 1.0 if p1 > p0 else -1.0))
+        elif br.stop_reason not in CLOSED:
+            heading = float(np.sign(br.tangent[-1][-1])) or (1.0 if p1 > p0 else -1.0)
+            ends.append((float(br.p[-1]), heading))
+    if not ends:
+        return []
+    if len(ends) == 1:
+        p, heading = ends[0]
+        return [(p, hi) if heading > 0 else (lo, p)]
+    ps = [p for p, _ in ends]
+    return [(min(ps), max(ps))] if max(ps) > min(ps) else []
+
+
+def _asymptote(br):
+    """The Omega interval between where an unbounded branch stopped and its asymptote,
+    estimated from the last two points with :math:`\|x\| \approx c / |p^* - p|`
+    (a pole of the full-contact linear response): it holds solutions not computed."""
+    p1, p2 = float(br.p[-2]), float(br.p[-1])
+    n1, n2 = float(np.max(np.abs(br.x[-2]))), float(np.max(np.abs(br.x[-1])))
+    p_star = (p2 * n2 - p1 * n1) / (n2 - n1) if n2 > n1 else p2
+    if not np.isfinite(p_star) or abs(p_star - p2) > 10 * abs(p2 - p1) + 1e-12:
+        p_star = p2 + 10 * (p2 - p1)    # no pole-like growth: a wider, conservative interval
+    return (min(p2, p_star), max(p2, p_star))
+
+
+def _fill_gap(problem, a, c, opts, b):
+    """Seed a branch inside the uncovered interval ``(a, c)`` from the attractor a transient
+    reaches at its middle, and continue it to both ends of the interval.
+
+    Returns
+    -------
+    branches : list of Branch
+    unresolved : list of (float, float)
+        What is still uncovered: ``(a, c)`` less the Omega spans of the new branches.
+    note : str
+        What was done, for the result's message.
+    """
+    span = f"({a:.6g}, {c:.6g})"
+    if c - a < GAP_MIN * max(abs(c), abs(a), 1.0):
+        return [], [(a, c)], f"Omega in {span} not covered"
+    mid = 0.5 * (a + c)
+    guess = _time_domain_guess(problem, mid)
+    seed = None
+    if guess is not None:
+        seed = solve(lambda X: problem.residual(X, mid)[:2], guess, jac=True, options=opts.solver)
+    if seed is None or not seed.success:
+        return [], [(a, c)], f"Omega in {span} not covered (no seed at {mid:.6g})"
+    found = [_continue(problem, seed.x, mid, end, opts, b) for end in (a, c)]
+    found = [br for br in found if br.p.size]
+    covered = [(float(np.min(br.p)), float(np.max(br.p))) for br in found]
+    left = _subtract((a, c), covered)
+    reasons = ", ".join(br.stop_reason for br in found)
+    tail = (f"; not covered: {', '.join(f'({u:.6g}, {v:.6g})' for u, v in left)}" if left
+            else "; covered")
+    return found, left, f"gap {span} seeded at {mid:.6g} ({reasons}){tail}"
+
+
+def _subtract(interval, covered):
+    """``interval`` less the union of the closed intervals ``covered`` (a list of pairs)."""
+    out = [interval]
+    for u, v in covered:
+        nxt = []
+        for a, c in out:
+            if v <= a or u >= c:
+                nxt.append((a, c))
+                continue
+            if u > a:
+                nxt.append((a, u))
+            if v < c:
+                nxt.append((v, c))
+        out = nxt
+    return out
 
 
 def verify_by_shooting(model, result, every=1):

@@ -10,7 +10,8 @@ File format (``FRCResult.save(path)``, JSON, UTF-8)::
      "multipliers": [m lists of [re, im] pairs],
      "X": [m lists of (2H+1) n floats],   # harmonic-major: X.reshape(2H+1, n)[j]
      "special_points": [{"kind": str, "omega": float, "index": int,
-                         "bracket": [lo, hi] | null, "data": {...}}]}
+                         "bracket": [lo, hi] | null, "data": {...}}],
+     "unresolved": [[lo, hi], ...]}       # Omega intervals not covered (may be absent)
 
 ``to_csv`` writes one row per point: ``omega, branch, lam_min, lam_max, stable,
 impact_state, max_abs_multiplier`` and the fundamental amplitude of every DOF.
@@ -25,6 +26,7 @@ import numpy as np
 
 from .continuation import SpecialPoint
 
+UNKNOWN = "unknown"     # n/I label where the curve does not cover Omega (FRCResult.unresolved)
 FORMAT = "hbgear-frc"
 VERSION = 1
 
@@ -48,9 +50,14 @@ class FRCResult:
         0, 1 or 2 (SPEC 2); -1 for models without a mesh.
     branch : ndarray of int, shape (m,)
         0 for the curve continued up from ``lo``; 1 for the points only the
-        continuation down from ``hi`` found.
+        continuation down from ``hi`` found; 2, 3, ... for the branches seeded inside
+        an uncovered interval (both directions from the seed), points not already found.
     special_points : list of SpecialPoint
-        Folds, stability changes (``sn``, ``pd``, ``ns``) and grazing.
+        Folds, stability changes (``sn``, ``pd``, ``ns``), grazing and corners.
+    unresolved : list of (float, float)
+        Omega intervals the curve does not cover (a branch stopped early: unbounded
+        growth, a failed step; see :func:`hbgear.frc.frequency_response`).  The states
+        there are unknown: :meth:`states_at` says so.
     """
 
     omega: np.ndarray
@@ -71,6 +78,7 @@ class FRCResult:
     message: str = ""
     system_name: str = ""
     verification: dict | None = None   # frequency_response(..., verify="shooting")
+    unresolved: list = field(default_factory=list)
 
     @classmethod
     def empty(cls, model, method, problem, message):
@@ -119,10 +127,13 @@ class FRCResult:
         Returns
         -------
         label : str
-            e.g. ``"1/0"``, ``"2/1-0"`` (states in decreasing order), ``"0/-"`` if none.
-        states : list of int
+            e.g. ``"1/0"``, ``"2/1-0"`` (states in decreasing order), ``"0/-"`` if none,
+            :data:`UNKNOWN` inside an interval of :attr:`unresolved`.
+        states : list of int, or None where unknown
         """
         from .metrics import impact_state
+        if any(a <= omega <= c for a, c in self.unresolved):
+            return UNKNOWN, None
         states = []
         w = self.omega
         for i in range(w.size - 1):
@@ -159,14 +170,21 @@ class FRCResult:
         Returns
         -------
         labels : list of str, length k
-        states : list of list of int, length k
-            The impact states of the stable solutions at each ``Omega``, decreasing.
+        states : list, length k
+            The impact states of the stable solutions at each ``Omega``, decreasing
+            (a list of int), or None inside an interval of :attr:`unresolved`.
         """
         q = np.asarray(omegas, dtype=float).ravel()
         per = _segment_states(self, q, tol)
+        for a, c in self.unresolved:
+            for k in np.flatnonzero((q >= a) & (q <= c)):
+                per[k] = None
         labels = []
         cache = {}
         for states in per:
+            if states is None:
+                labels.append(UNKNOWN)
+                continue
             key = tuple(states)
             if key not in cache:
                 if not states:
@@ -192,6 +210,7 @@ class FRCResult:
             "multipliers": [[[float(z.real), float(z.imag)] for z in row] for row in self.multipliers],
             "X": self.X.tolist(),
             "special_points": [_sp_dict(s) for s in self.special_points],
+            "unresolved": [[float(a), float(c)] for a, c in self.unresolved],
         }
 
     def save(self, path):
@@ -210,11 +229,13 @@ class FRCResult:
         sps = [SpecialPoint(kind=s["kind"], p=s["omega"], index=s["index"], x=None,
                             bracket=tuple(s["bracket"]) if s["bracket"] else None,
                             data=s.get("data") or {}) for s in d["special_points"]]
-        return cls(np.array(d["omega"]), np.array(d["X"]), np.array(d["lam_min"]),
-                   np.array(d["lam_max"]), np.array(d["stable"], dtype=bool), mult,
-                   np.array(d["impact_state"], dtype=int), np.array(d["branch"], dtype=int),
-                   sps, d["method"], d["harmonics"], d["subharmonic"], tuple(d["dof_names"]),
-                   d["b"], d["success"], d["message"], d["system"])
+        out = cls(np.array(d["omega"]), np.array(d["X"]), np.array(d["lam_min"]),
+                  np.array(d["lam_max"]), np.array(d["stable"], dtype=bool), mult,
+                  np.array(d["impact_state"], dtype=int), np.array(d["branch"], dtype=int),
+                  sps, d["method"], d["harmonics"], d["subharmonic"], tuple(d["dof_names"]),
+                  d["b"], d["success"], d["message"], d["system"])
+        out.unresolved = [tuple(v) for v in d.get("unresolved", [])]
+        return out
 
     def to_csv(self, path):
         amp = self.amplitude

@@ -181,6 +181,9 @@ def hb_row(task):
         labels, per = frc.states_at(grid)
         for j, (label, states) in enumerate(zip(labels, per)):
             row["label"][j] = label
+            if states is None:          # Omega not covered by the curve: "unknown", n = -1
+                row["n"][j] = -1
+                continue
             row["n"][j] = len(states)
             row["period"][j] = frc.subharmonic if states else 0
             row["impact"][j] = max(states) if states else -1
