@@ -442,6 +442,51 @@ def _corner_step(arc, y, t, ds_fail, ds_try):
     return None
 
 
+def point_between(residual, branch, i, fraction, options=None):
+    """A branch point between points ``i`` and ``i + 1`` of ``branch``: the corrector of a
+    step of ``fraction`` of the chord's projection on the tangent at ``i``.
+
+    Used to refine a branch where something changes between two points (a stability
+    change located by bisection, :func:`hbgear.frc.frequency_response`).
+
+    Parameters
+    ----------
+    residual : callable
+        The residual the branch was continued with.
+    branch : Branch
+    i : int
+        ``0 <= i < len(branch.p) - 1``.
+    fraction : float
+        In (0, 1).
+    options : ContinuationOptions, optional
+        Corrector tolerance and iterations.
+
+    Returns
+    -------
+    (x, p, tangent) or None
+        None when the corrector fails (e.g. across a corner).
+    """
+    opts = ContinuationOptions() if options is None else options
+    m = branch.p.size
+    if not (isinstance(i, (int, np.integer)) and 0 <= i < m - 1):
+        raise ValueError(f"i must be an index in [0, {m - 2}], got {i!r}")
+    if not 0 < fraction < 1:
+        raise ValueError(f"fraction must be in (0, 1), got {fraction!r}")
+    n = branch.x.shape[1]
+    arc = _Arc(_checked(residual, n), branch.scale, opts)
+    ya = np.append(branch.x[i] / branch.scale, branch.p[i])
+    yb = np.append(branch.x[i + 1] / branch.scale, branch.p[i + 1])
+    ta = branch.tangent[i]
+    sigma = fraction * float(ta @ (yb - ya))
+    if sigma <= 0:
+        return None
+    out = arc.correct(ya + sigma * ta, ta, max_move=MAX_CORRECTION * sigma)
+    if out is None:
+        return None
+    y, t, _ = out
+    return arc.x(y), float(y[-1]), t
+
+
 def _scales(scale, x):
     """Scales (n,) from the option ("auto": common scale |x|_inf, or 1 if x = 0)."""
     n = x.size

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import metrics as _metrics
-from .continuation import ContinuationOptions, SpecialPoint, continuation
+from .continuation import ContinuationOptions, SpecialPoint, continuation, point_between
 from .frc_result import FRCResult
 from .hb import DFProblem, HBProblem, hill
 from .hb.hill import STABILITY_TOL
@@ -72,6 +72,11 @@ class FRCOptions:
         of the full-contact linear system, where the dead zone no longer matters).
         The Omega interval the curve then leaves uncovered is
         :attr:`FRCResult.unresolved`.  None: no bound.
+    locate_stability : float or None
+        Bisect the branch between consecutive points whose stability or impact state
+        differ until they are at most this far apart in Omega (new points are corrected
+        on the branch, with their multipliers), so that :meth:`FRCResult.state_at` places
+        the change within it.  None: no refinement.
     """
 
     continuation: ContinuationOptions = field(default_factory=lambda: ContinuationOptions(
@@ -82,6 +87,7 @@ class FRCOptions:
     grazing_band: float = GRAZING_BAND
     hill_harmonics: int | None = HILL_HARMONICS
     unbounded_ratio: float | None = None
+    locate_stability: float | None = None
 
     def __post_init__(self):
         if self.stability not in STABILITY_METHODS:
@@ -99,6 +105,11 @@ class FRCOptions:
                 and math.isfinite(self.unbounded_ratio) and self.unbounded_ratio > 1):
             raise ValueError(f"unbounded_ratio must be None or a finite number > 1, "
                              f"got {self.unbounded_ratio!r}")
+        if self.locate_stability is not None and not (
+                isinstance(self.locate_stability, (int, float)) and not isinstance(self.locate_stability, bool)
+                and math.isfinite(self.locate_stability) and self.locate_stability > 0):
+            raise ValueError(f"locate_stability must be None or a finite number > 0, "
+                             f"got {self.locate_stability!r}")
         if not (math.isfinite(self.grazing_band) and self.grazing_band >= 0):
             raise ValueError(f"grazing_band must be finite and >= 0, got {self.grazing_band!r}")
 
@@ -241,7 +252,13 @@ def _continue(problem, X0, p0, p_end, options, b):
     if options.unbounded_ratio is not None:
         copts = dataclasses.replace(copts, max_norm=options.unbounded_ratio * max(
             float(np.max(np.abs(X0))), np.finfo(float).tiny))
-    return continuation(residual, X0, p0, p_end, options=copts, step_hook=step_hook)
+    point_hook = None
+    if getattr(problem, "full", problem) is not problem:
+        def point_hook(x, p):
+            """The full vector, recovered right after the corrector's last residual (cached)."""
+            return {"X_full": problem.expand(x, p)}
+    return continuation(residual, X0, p0, p_end, options=copts, step_hook=step_hook,
+                        point_hook=point_hook)
 
 
 MERGE_CHUNK = 2_000_000  # elements of the point-to-chord array formed at once (16 MB)
@@ -504,29 +521,41 @@ def verify_by_shooting(model, result, every=1):
 
 
 def _assemble(model, problem, method, segments, opts, b):
-    omegas, Xs, Xfull, branch, specials = [], [], [], [], []
+    omegas, Xs, Xfull, branch, specials, mults, stabs = [], [], [], [], [], [], []
+    stability = _stability_function(model, problem, opts)
+    n2 = 2 * model.ndof
+    no_mult = np.full(n2, np.nan + 0j)
     offset = 0
     for k, (br, keep) in enumerate(segments):
         idx = np.flatnonzero(keep)
+        pts = []
         for i in idx:
-            omegas.append(float(br.p[i]))
-            Xs.append(br.x[i])
-            Xfull.append(_full(problem, br.x[i], br.p[i]))
+            d = br.data[i] if i < len(br.data) else {}
+            xf = d["X_full"] if "X_full" in d else _full(problem, br.x[i], br.p[i])
+            mu, st = stability(br.x[i], xf, float(br.p[i])) if stability else (no_mult, False)
+            pts.append(_Pt(br.x[i], float(br.p[i]), br.tangent[i], xf, mu, st, int(i)))
+        if stability and opts.locate_stability is not None:
+            pts = _refine(problem, br, pts, opts, b, stability)
+        remap = {}
+        for j, pt in enumerate(pts):
+            omegas.append(pt.p)
+            Xs.append(pt.x)
+            Xfull.append(pt.xf)
+            mults.append(pt.mu)
+            stabs.append(pt.stable)
             branch.append(k)
-        remap = {int(i): offset + j for j, i in enumerate(idx)}
+            if pt.orig is not None:
+                remap[pt.orig] = offset + j
         for sp in br.special_points:
             if sp.index in remap:
                 specials.append(SpecialPoint(kind=sp.kind, p=sp.p, index=remap[sp.index],
                                              x=sp.x, bracket=sp.bracket, data=sp.data))
-        offset += idx.size
+        offset += len(pts)
     omegas = np.array(omegas)
     m = omegas.size
     lam_min, lam_max = _all_extremes(problem, Xs)
-    n2 = 2 * model.ndof
-    mult = np.full((m, n2), np.nan + 0j)
-    stable = np.zeros(m, dtype=bool)
-    if opts.stability:
-        mult, stable = _multipliers(model, problem, Xs, Xfull, omegas, opts)
+    mult = np.array(mults).reshape(m, n2)
+    stable = np.array(stabs, dtype=bool).reshape(m)
     impact = np.array([int(_metrics.impact_state(v, b)[0]) if b is not None else -1 for v in lam_min])
     branch = np.array(branch)
     fold_idx = {sp.index for sp in specials if sp.kind == "fold"}
@@ -545,29 +574,108 @@ def _assemble(model, problem, method, segments, opts, b):
                      system_name=model.name)
 
 
-def _multipliers(model, problem, Xs, Xfull, omegas, opts):
-    """Floquet multipliers and stability flags of every point (see FRCOptions.stability)."""
-    m, n2 = omegas.size, 2 * model.ndof
-    mult = np.full((m, n2), np.nan + 0j)
-    stable = np.zeros(m, dtype=bool)
-    use_monodromy = opts.stability == "monodromy"
-    if use_monodromy:
+@dataclass
+class _Pt:
+    """One point of a segment being assembled (``orig``: its index on the branch, None if
+    inserted by :func:`_refine`)."""
+
+    x: np.ndarray
+    p: float
+    t: np.ndarray
+    xf: np.ndarray
+    mu: np.ndarray
+    stable: bool
+    orig: int | None
+
+
+MAX_BISECTIONS = 12     # per stability or impact-state change: 2^-12 of a segment
+
+
+def _refine(problem, br, pts, opts, b, stability):
+    """Bisect every pair of consecutive branch points whose stability or impact state
+    differ until they are at most ``opts.locate_stability`` apart in Omega.
+
+    ``state_at`` interpolates between the points, and where a pair of multipliers
+    collides on the real axis and leaves the unit circle, ``max |mu|`` grows like a square
+    root: linear interpolation across a long segment puts the change far off (0.03 in
+    Omega on the hb preset at alpha = 0.2).  Inserted points are corrected on the branch
+    (:func:`hbgear.continuation.point_between`)."""
+    tol = float(opts.locate_stability)
+    residual = problem.residual
+
+    def key(pt):
+        lo = _lam_extremes(problem, pt.x)[0]
+        return pt.stable, (_metrics.impact_state(lo, b)[0] if b is not None else None)
+
+    out = [pts[0]] if pts else []
+    keys = [key(pts[0])] if pts else []
+    for nxt in pts[1:]:
+        a, ka = out[-1], keys[-1]
+        kc = key(nxt)
+        adjacent = a.orig is not None and nxt.orig == a.orig + 1
+        inserted = []
+        c, kcur = nxt, kc
+        for _ in range(MAX_BISECTIONS if adjacent else 0):
+            if ka == kcur or abs(c.p - a.p) <= tol:
+                break
+            pair = _Pair(np.array([a.x, c.x]), np.array([a.p, c.p]), np.array([a.t, c.t]), br.scale)
+            got = point_between(residual, pair, 0, 0.5, opts.continuation)
+            if got is None:
+                break
+            x, p, t = got
+            xf = _full(problem, x, p)
+            mu, st = stability(x, xf, p)
+            mid = _Pt(x, p, t, xf, mu, st, None)
+            km = key(mid)
+            inserted.append(mid)
+            if km != ka:
+                c, kcur = mid, km
+            else:
+                a, ka = mid, km
+        if inserted:
+            y0 = np.append(out[-1].x / br.scale, out[-1].p)
+            t0 = out[-1].t
+            inserted.sort(key=lambda q: float(t0 @ (np.append(q.x / br.scale, q.p) - y0)))
+            for q in inserted:
+                out.append(q)
+                keys.append(key(q))
+        out.append(nxt)
+        keys.append(kc)
+    return out
+
+
+@dataclass
+class _Pair:
+    """Two consecutive points in the form :func:`~hbgear.continuation.point_between` reads."""
+
+    x: np.ndarray
+    p: np.ndarray
+    tangent: np.ndarray
+    scale: np.ndarray
+
+
+def _stability_function(model, problem, opts):
+    """``f(X, X_full, omega) -> (multipliers, stable)`` of one point (see
+    FRCOptions.stability), or None without stability."""
+    if not opts.stability:
+        return None
+    nu = getattr(getattr(problem, "fourier", None), "nu", 1)
+    if opts.stability == "monodromy":
         from .timedomain import Flow
         try:
-            Flow(model, float(omegas[0]))
+            Flow(model, 1.0)
         except ValueError:          # an element the time integrator does not support
-            use_monodromy = False
-    nu = getattr(getattr(problem, "fourier", None), "nu", 1)
-    for i in range(m):
-        if use_monodromy:
-            mu = _monodromy_multipliers(model, Xfull[i], float(omegas[i]), nu)
-            mult[i] = mu
-            stable[i] = bool(np.max(np.abs(mu)) < 1 + STABILITY_TOL)
+            pass
         else:
-            hr = hill(problem, Xs[i], omegas[i], harmonics=opts.hill_harmonics)
-            mult[i] = hr.multipliers
-            stable[i] = hr.stable
-    return mult, stable
+            def monodromy(X, Xf, omega):
+                mu = _monodromy_multipliers(model, Xf, float(omega), nu)
+                return mu, bool(np.max(np.abs(mu)) < 1 + STABILITY_TOL)
+            return monodromy
+
+    def by_hill(X, Xf, omega):
+        hr = hill(problem, X, omega, harmonics=opts.hill_harmonics)
+        return hr.multipliers, hr.stable
+    return by_hill
 
 
 def _state_at_zero(model, X, omega, nu):

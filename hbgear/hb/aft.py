@@ -302,7 +302,9 @@ class HBProblem:
         dR = dfull[:, :ns] - (G @ dfull[:, ns:, None])[:, :, 0]
         X = np.empty((fo.size, self.n))
         X[:, perm] = to_real(x)
-        return X.ravel(), to_real(R).ravel(), J, to_real(dR).ravel()
+        X = X.ravel()
+        self._last_expanded = (Xs.copy(), float(omega), X)     # expand() at the same point
+        return X, to_real(R).ravel(), J, to_real(dR).ravel()
 
     def expand(self, X, omega):
         """The full harmonic vector (all ``n`` DOFs) of a solution ``X`` of this problem.
@@ -317,6 +319,9 @@ class HBProblem:
         X = self._check_x(X)
         if not self._L.size:
             return X.copy()
+        last = getattr(self, "_last_expanded", None)
+        if last is not None and last[1] == omega and np.array_equal(last[0], X):
+            return last[2].copy()           # the residual was just evaluated here
         return self._condensed(X, omega)[0]
 
     def restrict(self, X_full):
