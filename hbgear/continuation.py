@@ -131,6 +131,11 @@ class ContinuationOptions:
     corners : bool
         Step across corners that turn by more than 90 degrees (see
         :data:`CORNER_TRIGGER`); the corner is a special point of kind "corner".
+    large_norm : float or None
+        Above this :math:`\\|x\\|_\\infty` the step cap grows in proportion,
+        ``ds_max * |x| / large_norm``, so that a branch climbing towards ``max_norm``
+        (nearly linear there: the corrector takes one or two iterations) gets there in
+        tens of steps instead of hundreds.  None: a fixed cap.
     max_norm : float or None
         Stop ("unbounded") at the first point with :math:`\\|x\\|_\\infty` above this
         (a branch growing without bound towards an asymptote in p).
@@ -153,6 +158,7 @@ class ContinuationOptions:
     locate_folds: bool = True
     fold_tol: float = 1e-8
     corners: bool = True
+    large_norm: float | None = None
     max_norm: float | None = None
 
     def __post_init__(self):
@@ -173,8 +179,9 @@ class ContinuationOptions:
             raise ValueError(f"locate_folds must be a bool, got {self.locate_folds!r}")
         if not isinstance(self.corners, bool):
             raise ValueError(f"corners must be a bool, got {self.corners!r}")
-        if self.max_norm is not None:
-            _real("max_norm", self.max_norm, 0.0, strict=True)
+        for name in ("large_norm", "max_norm"):
+            if getattr(self, name) is not None:
+                _real(name, getattr(self, name), 0.0, strict=True)
         if not (isinstance(self.scale, str) and self.scale == "auto"):
             s = np.asarray(self.scale, dtype=float) if not isinstance(self.scale, str) else None
             if s is None or s.ndim > 1 or s.size == 0 or not np.all(np.isfinite(s)) or np.any(s <= 0):
@@ -637,4 +644,7 @@ def continuation(residual, x0, p0, p_end, *, options=None, step_hook=None, point
             return finish(STOP_UNBOUNDED, f"|x| = {np.max(np.abs(arc.x(y_new))):.4g} > max_norm="
                                           f"{opts.max_norm!r} at p={y_new[-1]:.6g}")
         factor = min(max((opts.target_iter / max(nit, 1)) ** STEP_EXPONENT, opts.shrink), opts.grow)
-        ds = max(min(max(ds * factor, opts.ds_min), opts.ds_max) * hook, opts.ds_min)
+        cap = opts.ds_max
+        if opts.large_norm is not None:
+            cap *= max(1.0, float(np.max(np.abs(arc.x(y_new)))) / opts.large_norm)
+        ds = max(min(max(ds * factor, opts.ds_min), cap) * hook, opts.ds_min)

@@ -26,6 +26,9 @@ from .solve import SolverOptions, solve
 GRAZING_BAND = 0.02     # relative distance of lam_min/lam_max to +-b within which steps shrink
 GRAZING_FACTOR = 0.35   # step factor inside the band (the DF is only C1 there, SPEC 3)
 DUPLICATE_TOL = 1e-3    # relative distance to the other branch below which a point is already on it
+LARGE_RATIO = 3.0       # with unbounded_ratio: above 3x the start's |X| the step cap grows with
+                        # |X| (ContinuationOptions.large_norm); the bounded curves of the hb
+                        # planes stay below 2.7x
 METHODS = ("df", "aft")
 STABILITY_METHODS = ("hill", "monodromy", True, False, None)
 CORRECTOR_TOL = 1e-12   # RMS residual of the corrector: near a resonance (|A^-1| ~ 1/(2 zeta))
@@ -250,8 +253,9 @@ def _continue(problem, X0, p0, p_end, options, b):
 
     copts = options.continuation
     if options.unbounded_ratio is not None:
-        copts = dataclasses.replace(copts, max_norm=options.unbounded_ratio * max(
-            float(np.max(np.abs(X0))), np.finfo(float).tiny))
+        x0 = max(float(np.max(np.abs(X0))), np.finfo(float).tiny)
+        copts = dataclasses.replace(copts, max_norm=options.unbounded_ratio * x0,
+                                    large_norm=min(LARGE_RATIO, options.unbounded_ratio) * x0)
     point_hook = None
     if getattr(problem, "full", problem) is not problem:
         def point_hook(x, p):

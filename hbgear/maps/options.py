@@ -19,8 +19,16 @@ OMEGA = "omega"
 METHODS = ("cpnf", "hb")
 DIRECTIONS = ("up", "down", "both")
 MAX_CELLS = 10_000_000    # larger maps need force=True (issue 5: "more than 10^7 cells")
-HB_HARMONICS = 9          # AFT harmonics of the hb rows: the n/I labels of the gear presets
-                          # agree with H = 15 on the seed-004 ranges, at half the cost
+HB_HARMONICS = 9          # AFT harmonics of the hb rows: with fine steps the n/I labels of the
+                          # gear presets at H = 9 differ from H = 15 in 2 of 2505 cells (alpha 0
+                          # to 0.4, 501 Omega cells; H = 7: more), so the error is the steps'
+HB_LOCATE_STABILITY = 2e-3  # Omega to which the hb rows bisect stability and impact-state changes:
+                          # under half the 501-cell spacing of [0.2, 2.5] (4.6e-3); cuts the label
+                          # differences from a fine H = 15 FRC from 70 to 8 of 5511 cells for
+                          # +18 % time (11 rows at the extremes of the four planes)
+HB_UNBOUNDED_RATIO = 10.0  # a branch whose |X| passes 10x its start's climbs an asymptote (a
+                          # parametric-instability tongue of the full-contact system, alpha = 0.6);
+                          # the largest ratio on the four planes' bounded curves is 2.7
 LYAPUNOV_PERIODS = 1000   # longest run of the QP/C classification (hbgear.shooting.lyapunov):
                           # a bounded tangent then reads below its zero band (2e-3 per tau)
 LYAPUNOV_MIN_PERIODS = 200  # shortest run: enough when the label is clear (C or converging P)
@@ -34,8 +42,10 @@ def _default_cpnf():
 
 
 def _default_frc():
-    # the monodromy stability is ~30x cheaper than Hill's on the 7-DOF gear (hbgear.frc)
-    return FRCOptions(stability="monodromy")
+    # the monodromy stability (1.7 ms per point) is as fast as Hill's at 4 harmonics and more
+    # accurate (Hill at 7 harmonics: about 2.5 ms); hbgear.frc
+    return FRCOptions(stability="monodromy", locate_stability=HB_LOCATE_STABILITY,
+                      unbounded_ratio=HB_UNBOUNDED_RATIO)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,127 @@
+"""Throughput of the ``hb`` ``n/I`` planes (issue 5: 501 x 501 in at most 60 s, 2 workers).
+
+1. ``state_map(preset("hb"), ("omega", grid), (param, values), method="hb")`` of one
+   of the four planes of SPEC 1.1 (``--plane``, default ``alpha``) with ``--omega``
+   Omega cells over [0.2, 2.5] (default 501) and ``--rows`` values of the second
+   parameter spread over its range (default 24), with ``--workers`` processes
+   (default 2).  The wall time includes starting the pool.  Rows/s and the
+   extrapolated time of the 501-row plane (``501 / rows`` times the wall time) are
+   reported, with the labels' shares and the rows whose FRC did not succeed.
+2. Per-row timing in this process (one core): the median and the slowest row.
+3. Unless ``--no-check``: a brute-force comparison on ``--sample`` random cells
+   (default 20): at each, the number of stable solutions of an independent fine FRC
+   (H = 15, steps 8x finer, a local continuation over Omega +- 0.05 with monodromy
+   stability) against the map's ``n``.  This is the issue's acceptance check; its
+   time is reported too.
+
+    python bench/bench_hb_map.py [--plane alpha] [--omega 501] [--rows 24] [--workers 2]
+        [--sample 20] [--seed 0] [--no-check]
+"""
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from hbgear import FRCOptions, frequency_response  # noqa: E402
+from hbgear.continuation import ContinuationOptions  # noqa: E402
+from hbgear.maps import state_map  # noqa: E402
+from hbgear.maps.rows import RowTask, hb_row  # noqa: E402
+from hbgear.maps.options import MapOptions  # noqa: E402
+from hbgear.model import preset  # noqa: E402
+
+OMEGA_RANGE = (0.2, 2.5)
+PLANES = {"b": (0.1, 1.5), "alpha": (0.0, 0.6), "f_e": (0.0, 0.5), "f_m": (0.1, 1.0)}
+FULL = 501
+FINE = FRCOptions(stability="monodromy", continuation=ContinuationOptions(
+    ds=0.002, ds_min=1e-8, ds_max=0.01, max_steps=20000, tol=1e-10))
+FINE_HARMONICS = 15
+FINE_HALF_WIDTH = 0.05
+
+
+def shares(labels):
+    vals, counts = np.unique(labels, return_counts=True)
+    order = np.argsort(-counts)
+    return ", ".join(f"{vals[i]} {100.0 * counts[i] / labels.size:.1f} %" for i in order[:8])
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--plane", default="alpha", choices=sorted(PLANES))
+    ap.add_argument("--omega", type=int, default=FULL, help=f"Omega cells (default {FULL})")
+    ap.add_argument("--rows", type=int, default=24, help="values of the second parameter")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--sample", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--no-check", action="store_true", help="skip the fine-FRC comparison")
+    args = ap.parse_args(argv)
+    if args.omega < 2 or args.rows < 1 or args.workers < 1 or args.sample < 1:
+        ap.error("need --omega >= 2 and --rows, --workers, --sample >= 1")
+    model = preset("hb")
+    omega = np.linspace(*OMEGA_RANGE, args.omega)
+    values = np.linspace(*PLANES[args.plane], args.rows)
+    print(f"hb preset, Omega x {args.plane}: {args.omega} x {args.rows} cells, "
+          f"{args.workers} workers, {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}")
+
+    t = time.perf_counter()
+    sm = state_map(model, ("omega", omega), (args.plane, values), method="hb", workers=args.workers)
+    wall = time.perf_counter() - t
+    rate = args.rows / wall
+    print(f"\nstate_map wall time {wall:.2f} s: {rate:.2f} rows/s, "
+          f"{sm.label.size / wall:.0f} cells/s")
+    print(f"extrapolated {FULL} x {FULL} ({FULL} rows of {args.omega} cells): "
+          f"{FULL / rate:.1f} s (target 60 s)")
+    print(f"labels: {shares(sm.label)}")
+    unknown = int(np.sum(sm.n < 0))
+    if unknown:
+        print(f"cells labelled unknown (Omega not covered by the curve): {unknown}")
+
+    opts = MapOptions()
+    per_row, notes = [], []
+    for i, v in enumerate(values):
+        task = RowTask(model.builder, model.params, "omega", tuple(omega), args.plane, float(v),
+                       "hb", "up", opts, i)
+        t = time.perf_counter()
+        row = hb_row(task)
+        per_row.append(time.perf_counter() - t)
+        if not bool(row["frc_success"]):
+            notes.append(f"{args.plane} = {v:.4g}")
+    per_row = np.array(per_row)
+    print(f"\none core, per row: median {np.median(per_row):.3f} s, mean {per_row.mean():.3f} s, "
+          f"slowest {per_row.max():.3f} s at {args.plane} = {values[int(np.argmax(per_row))]:.4g}; "
+          f"2-worker ideal for {FULL} rows: {FULL * per_row.mean() / 2:.1f} s")
+    if notes:
+        print(f"rows whose FRC did not succeed (message in the store; cells outside "
+              f"FRCResult.unresolved keep their labels): {', '.join(notes)}")
+
+    if args.no_check:
+        return 0
+    rng = np.random.default_rng(args.seed)
+    cells = rng.choice(sm.label.size, size=min(args.sample, sm.label.size), replace=False)
+    t = time.perf_counter()
+    bad = []
+    for c in cells:
+        i, j = divmod(int(c), omega.size)
+        w = float(omega[j])
+        lo, hi = max(w - FINE_HALF_WIDTH, 0.01), w + FINE_HALF_WIDTH
+        ref = frequency_response(preset("hb", **{args.plane: float(values[i])}), (lo, hi),
+                                 method="aft", harmonics=FINE_HARMONICS, options=FINE, throw=False)
+        label, states = ref.state_at(w)
+        n_ref = -1 if states is None else len(states)
+        if n_ref != sm.n[i, j]:
+            bad.append(f"{args.plane}={values[i]:.4g} Omega={w:.4f}: map {sm.label[i, j]}, fine {label}")
+    check = time.perf_counter() - t
+    print(f"\nfine-FRC check (H = {FINE_HARMONICS}, 8x finer steps) at {cells.size} random cells: "
+          f"{cells.size - len(bad)} agree on n, {check:.1f} s ({check / cells.size:.2f} s per cell; "
+          f"for the whole map {check / cells.size * sm.label.size / args.workers:.0f} s on "
+          f"{args.workers} workers, {check / cells.size * sm.label.size / wall:.0f}x the map)")
+    for line in bad:
+        print("  differs:", line)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
