@@ -494,6 +494,16 @@ def point_between(residual, branch, i, fraction, options=None):
     return arc.x(y), float(y[-1]), t
 
 
+def _corner_point(ya, ta, yb, tb):
+    """The corner between the legs through ``ya`` (tangent ``ta``) and ``yb`` (``tb``): the
+    midpoint of the shortest segment between the two lines (exact for straight legs)."""
+    A = np.column_stack([ta, -tb])
+    s = np.linalg.lstsq(A, yb - ya, rcond=None)[0]
+    yc = 0.5 * (ya + s[0] * ta + yb + s[1] * tb)
+    # a corner lies between the two points; otherwise keep the last point before it
+    return yc if np.linalg.norm(yc - ya) <= np.linalg.norm(yb - ya) else ya
+
+
 def _scales(scale, x):
     """Scales (n,) from the option ("auto": common scale |x|_inf, or 1 if x = 0)."""
     n = x.size
@@ -585,12 +595,13 @@ def continuation(residual, x0, p0, p_end, *, options=None, step_hook=None, point
         ``corner``: the cosine of the turn when the step crossed a corner at ``ys[-1]``."""
         if corner is not None:
             i = len(ys) - 1
-            special.append(SpecialPoint(kind="corner", p=float(ys[-1][-1]), index=i,
-                                        x=arc.x(ys[-1]), bracket=(float(ys[-1][-1]), float(y[-1])),
-                                        data={"cos_turn": corner}))
+            yc = _corner_point(ys[-1], ts[-1], y, t)
+            bracket = (float(ys[-1][-1]), float(y[-1]))
+            special.append(SpecialPoint(kind="corner", p=float(yc[-1]), index=i, x=arc.x(yc),
+                                        bracket=bracket, data={"cos_turn": corner}))
             if opts.locate_folds and ts[-1][-1] * t[-1] < 0:   # the corner is the fold
-                special.append(SpecialPoint(kind="fold", p=float(ys[-1][-1]), index=i,
-                                            x=arc.x(ys[-1]), bracket=(float(ys[-1][-1]), float(y[-1])),
+                special.append(SpecialPoint(kind="fold", p=float(yc[-1]), index=i, x=arc.x(yc),
+                                            bracket=bracket,
                                             data={"tangent": ts[-1], "dp_ds": float(ts[-1][-1]),
                                                   "located": True, "corner": True}))
         elif ys and opts.locate_folds and ts[-1][-1] * t[-1] < 0:

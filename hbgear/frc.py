@@ -45,7 +45,7 @@ class FRCError(RuntimeError):
 
 @dataclass(frozen=True)
 class FRCOptions:
-    """Options of :func:`frequency_response`.
+    r"""Options of :func:`frequency_response`.
 
     Parameters
     ----------
@@ -425,7 +425,7 @@ def _open_intervals(runs, lo, hi):
 
 
 def _asymptote(br):
-    """The Omega interval between where an unbounded branch stopped and its asymptote,
+    r"""The Omega interval between where an unbounded branch stopped and its asymptote,
     estimated from the last two points with :math:`\|x\| \approx c / |p^* - p|`
     (a pole of the full-contact linear response): it holds solutions not computed."""
     p1, p2 = float(br.p[-2]), float(br.p[-1])

@@ -264,3 +264,63 @@ def test_bad_arguments():
         continuation(lambda x, p: (x - p, np.eye(1), np.ones(2)), [0.0], 0.0, 1.0)
     with pytest.raises(ValueError, match=r"\(R, dR/dx, dR/dp\)"):
         continuation(lambda x, p: x - p, [0.0], 0.0, 1.0)
+
+
+def corner(x, p):
+    """R = p - g(x), g(x) = x (x < 0), -3x (x >= 0): a branch that turns by 117 degrees at
+    the origin, the fold of a piecewise-linear residual (the AFT of a dead zone)."""
+    g, dg = (x[0], 1.0) if x[0] < 0 else (-3.0 * x[0], -3.0)
+    return np.array([p - g]), np.array([[-dg]]), np.ones(1)
+
+
+def test_corner_turning_more_than_90_degrees_is_crossed():
+    from hbgear.continuation import STOP_LEFT_RANGE
+    opts = ContinuationOptions(ds=0.05, ds_max=0.1, ds_min=1e-8)
+    br = continuation(corner, [-1.0], -1.0, 1.0, options=opts)
+    assert br.success and br.stop_reason == STOP_LEFT_RANGE, br.message
+    # every point is on the branch, and the outgoing leg was followed (x > 0, p = -3x)
+    g = np.where(br.x[:, 0] < 0, br.x[:, 0], -3.0 * br.x[:, 0])
+    assert np.max(np.abs(br.p - g)) < 1e-10
+    assert br.x[-1, 0] > 0.3 and br.p[-1] < -1.0
+    kinds = [sp.kind for sp in br.special_points]
+    assert "corner" in kinds
+    fold = [sp for sp in br.special_points if sp.kind == "fold"]
+    assert len(fold) == 1 and fold[0].data["corner"] and abs(fold[0].p) < 1e-6
+    cos = [sp.data["cos_turn"] for sp in br.special_points if sp.kind == "corner"][0]
+    assert cos == pytest.approx((1 - 3) / (np.sqrt(2) * np.sqrt(10)), abs=1e-6)
+    # without the corner step the steps pile up on the corner
+    stuck = continuation(corner, [-1.0], -1.0, 1.0,
+                         options=ContinuationOptions(ds=0.05, ds_max=0.1, ds_min=1e-8, corners=False))
+    assert not stuck.success and stuck.stop_reason == STOP_STEP_TOO_SMALL
+    assert abs(stuck.p[-1]) < 1e-6
+
+
+def test_max_norm_stops_an_unbounded_branch():
+    """x (p* - p) = 1: x grows without bound towards the asymptote p* = 1."""
+    from hbgear.continuation import STOP_UNBOUNDED
+
+    def pole(x, p):
+        return np.array([x[0] * (1.0 - p) - 1.0]), np.array([[1.0 - p]]), np.array([-x[0]])
+    opts = ContinuationOptions(ds=0.05, ds_max=0.1, max_norm=100.0, max_steps=5000)
+    br = continuation(pole, [1.0], 0.0, 2.0, options=opts)
+    assert not br.success and br.stop_reason == STOP_UNBOUNDED, br.message
+    assert 100.0 < br.x[-1, 0] < 200.0 and 0.99 < br.p[-1] < 1.0
+    fast = continuation(pole, [1.0], 0.0, 2.0, options=ContinuationOptions(
+        ds=0.05, ds_max=0.1, max_norm=100.0, large_norm=3.0, max_steps=5000))
+    assert fast.stop_reason == STOP_UNBOUNDED and fast.p.size < br.p.size / 3
+    assert np.max(np.abs(fast.x[:, 0] * (1.0 - fast.p) - 1.0)) < 1e-8
+
+
+def test_point_between_is_on_the_branch():
+    from hbgear.continuation import point_between
+    br = continuation(cubic, [-1.3], -1.0, 1.0, options=ContinuationOptions(ds=0.1, ds_max=0.2))
+    for i in (0, len(br.p) // 2, len(br.p) - 2):
+        x, p, t = point_between(cubic, br, i, 0.5)
+        assert abs(x[0] ** 3 - x[0] - p) < 1e-9
+        lo, hi = sorted((br.p[i], br.p[i + 1]))
+        assert lo - 1e-3 <= p <= hi + 1e-3
+        assert abs(np.linalg.norm(t) - 1) < 1e-12
+    with pytest.raises(ValueError, match="fraction"):
+        point_between(cubic, br, 0, 1.0)
+    with pytest.raises(ValueError, match="index"):
+        point_between(cubic, br, len(br.p) - 1, 0.5)

@@ -690,3 +690,105 @@ def test_monodromy_stability_agrees_with_hill_on_the_gear():
     assert [s.kind for s in a.special_points] == [s.kind for s in b.special_points]
     with pytest.raises(ValueError, match="stability"):
         FRCOptions(stability="floquet")
+
+
+# ----------------------------------------------------------------- n/I rows (issue 5)
+def _stable_lam_min(r, w):
+    """lam_min of every stable solution of ``r`` at ``w`` (the segments state_at counts)."""
+    out = []
+    for i in range(r.omega.size - 1):
+        a, c = r.omega[i], r.omega[i + 1]
+        if r.branch[i] == r.branch[i + 1] and min(a, c) <= w <= max(a, c) and a != c \
+                and r.stable[i] and r.stable[i + 1]:
+            t = (w - a) / (c - a)
+            out.append(r.lam_min[i] + t * (r.lam_min[i + 1] - r.lam_min[i]))
+    return out
+
+
+@pytest.fixture(scope="module")
+def gear_frc_04():
+    return frequency_response(preset("hb", alpha=0.4), (0.2, 2.5), method="aft", harmonics=9,
+                              options=FRCOptions(stability="monodromy"))
+
+
+def test_states_at_equals_state_at(gear_frc_04):
+    r = gear_frc_04
+    q = np.concatenate([np.linspace(0.15, 2.55, 1201), r.omega[::2], r.omega[-1:]])
+    for tol in (0.0, 1e-3):
+        labels, states = r.states_at(q, tol=tol)
+        for k, w in enumerate(q):
+            assert (labels[k], states[k]) == r.state_at(float(w), tol=tol), (w, tol)
+    assert len(set(labels)) >= 5           # folds and stability changes were crossed
+    r2 = FRCResult(**{**r.__dict__, "unresolved": [(1.0, 1.1)]})
+    labels, states = r2.states_at([0.95, 1.0, 1.05, 1.1, 1.15])
+    assert labels[1:4] == ["unknown"] * 3 and states[1:4] == [None] * 3
+    assert labels[0] == r.state_at(0.95)[0] and labels[4] == r.state_at(1.15)[0]
+    assert r2.state_at(1.05) == ("unknown", None)
+
+
+def test_locate_stability_places_a_period_doubling_within_tolerance():
+    """hb preset, alpha = 0.2: a PD interval begins near Omega = 1.225 (the multipliers'
+    pair collides at -1, so max |mu| grows like a square root).  The default steps put
+    a point inside it; interpolating across the segment misplaces its start by 0.03.
+    Bisection to 2e-3 must agree with a fine FRC (steps 8x finer) to 2e-3 + its step."""
+    model = preset("hb", alpha=0.2)
+    fine = frequency_response(model, (1.1, 1.35), method="aft", harmonics=9, options=FRCOptions(
+        stability="monodromy", continuation=ContinuationOptions(ds=0.002, ds_min=1e-8,
+                                                                ds_max=0.01, tol=1e-10)))
+    grid = np.linspace(1.15, 1.30, 301)
+
+    def first_unstable(r):
+        labels, _ = r.states_at(grid)
+        return grid[labels.index("0/-")]
+    w_ref = first_unstable(fine)
+    assert 1.2 < w_ref < 1.25
+    plain = frequency_response(model, (0.2, 2.5), method="aft", harmonics=9,
+                               options=FRCOptions(stability="monodromy"))
+    located = frequency_response(model, (0.2, 2.5), method="aft", harmonics=9,
+                                 options=FRCOptions(stability="monodromy", locate_stability=2e-3))
+    assert abs(first_unstable(plain) - w_ref) > 0.01          # what the bisection is for
+    step = np.max(np.diff(np.sort(fine.omega[(fine.omega > 1.2) & (fine.omega < 1.25)])))
+    assert abs(first_unstable(located) - w_ref) <= 2e-3 + step + 1e-3
+    assert located.omega.size > plain.omega.size
+    i = np.argsort(np.abs(located.omega - w_ref))[:1]        # inserted points are on the curve
+    assert np.all(located.branch[i] == 0)
+
+
+def test_alpha_06_row_crosses_a_corner_and_stops_unbounded_branches():
+    """hb preset, alpha = 0.6: the branch from 0.2 turns by 92 degrees at Omega = 0.4509
+    (a corner of the AFT), and both branches climb to infinity at the edges of a
+    T-periodic parametric-instability tongue of the full-contact system near 0.57-0.61.
+    Before: 25-47 s, 4103 points, "step too small; max steps".  Now both are reported, the
+    tongue's inside is seeded by a transient, and transients agree with the curve."""
+    model = preset("hb", alpha=0.6)
+    r = frequency_response(model, (0.2, 2.5), method="aft", harmonics=9, throw=False,
+                           options=FRCOptions(stability="monodromy", unbounded_ratio=10))
+    assert not r.success and "unbounded" in r.message and "seeded" in r.message
+    assert r.omega.size < 1000
+    corners = [sp.p for sp in r.special_points if sp.kind == "corner"]
+    assert any(abs(p - 0.4509) < 2e-3 for p in corners), corners
+    assert r.unresolved and all(c - a < 0.01 for a, c in r.unresolved)
+    assert all(0.55 < a < 0.62 for a, _ in r.unresolved)
+    # time integration from rest: each attractor is one of the curve's stable solutions
+    from hbgear.timedomain import static_state
+    for w in (0.45, 0.56, 0.59, 0.60, 0.65):
+        flow = Flow(model, w)
+        x, _ = flow.advance(static_state(model), 0.0, 600 * flow.period)
+        x1, ys = flow.advance(x, 0.0, flow.period, flow.period * np.arange(400) / 400)
+        lam_min = float(np.min(ys[:, 6]))
+        assert np.max(np.abs(x1 - x)) < 1e-4 * (1 + np.max(np.abs(x)))     # period 1
+        cands = _stable_lam_min(r, w)
+        assert cands and min(abs(c - lam_min) for c in cands) < 0.02, (w, lam_min, cands)
+
+
+def test_chord_distance_in_chunks_equals_the_direct_formula(monkeypatch):
+    import hbgear.frc as frc
+    rng = np.random.default_rng(3)
+    U, D = rng.normal(size=(40, 5)), rng.normal(size=(70, 5))
+    a, d = U[:-1], U[1:] - U[:-1]
+    direct = np.empty(len(D))
+    for k, y in enumerate(D):
+        t = np.clip(np.einsum("ij,ij->i", y - a, d) / np.einsum("ij,ij->i", d, d), 0, 1)
+        direct[k] = np.min(np.linalg.norm(y - (a + t[:, None] * d), axis=1))
+    monkeypatch.setattr(frc, "MERGE_CHUNK", 7 * a.size)       # chunks of 7 rows
+    np.testing.assert_allclose(frc._chord_distance(U, D), direct, rtol=1e-12, atol=1e-14)
