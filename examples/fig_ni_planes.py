@@ -13,7 +13,7 @@ Omega x f_m  f_m           [0.1, 1.0]
 ==========  ============  ===============
 
 Each row of a plane is one AFT frequency response (:func:`hbgear.frequency_response`,
-monodromy stability), and each cell's label ``n/I`` gives the number of stable
+monodromy stability, stability changes bisected, unbounded branches stopped), and each cell's label ``n/I`` gives the number of stable
 solutions at that ``Omega`` and their impact states (``2/1-0``: two stable
 solutions, one impacting once per period, one not; :mod:`hbgear.maps.rows`).
 Writes next to this script::
@@ -96,6 +96,10 @@ def main(argv=None):
         failed = int((sm.label == "failed").sum())
         if failed:
             print(f"  {failed} cells in rows whose frequency response failed")
+        unknown = int((sm.n < 0).sum())
+        if unknown:
+            print(f"  {unknown} cells 'unknown': Omega not covered by the row's curve "
+                  f"(a branch stopped early; the reason is in the store's frc_message)")
         print(f"  figure: {path}")
     return 0
 

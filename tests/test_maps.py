@@ -101,6 +101,52 @@ def test_hb_map_counts_equal_finer_frc():
         assert label == sm.label[i, j]
 
 
+def test_hb_cells_where_the_curve_is_unresolved_are_unknown(monkeypatch):
+    """Cells inside FRCResult.unresolved (a branch that stopped early) say "unknown" with
+    n = -1; the others keep the labels of the same curve."""
+    import hbgear.maps.rows as rows
+    grid = np.linspace(1.30, 1.50, 9)
+    plain = state_map(preset("hb"), ("omega", grid), ("alpha", [0.2]), method="hb")
+    real = rows.frequency_response
+
+    def partial(*args, **kwargs):
+        r = real(*args, **kwargs)
+        r.unresolved = [(1.345, 1.405)]
+        return r
+    monkeypatch.setattr(rows, "frequency_response", partial)
+    sm = state_map(preset("hb"), ("omega", grid), ("alpha", [0.2]), method="hb")
+    inside = (grid >= 1.345) & (grid <= 1.405)
+    assert inside.sum() == 3        # 1.35, 1.375, 1.40
+    assert np.all(sm.label[0, inside] == "unknown") and np.all(sm.n[0, inside] == -1)
+    np.testing.assert_array_equal(sm.label[0, ~inside], plain.label[0, ~inside])
+    np.testing.assert_array_equal(sm.n[0, ~inside], plain.n[0, ~inside])
+
+
+@pytest.mark.slow
+def test_hb_map_rows_at_the_planes_extremes_match_a_fine_h15_frc():
+    """The four planes' extreme rows (alpha = 0.6 included: unbounded branches, a corner):
+    at 10 random cells per row, n equals the number of stable solutions of an independent
+    FRC with H = 15 and steps 8x finer (a local continuation over Omega +- 0.05)."""
+    rng = np.random.default_rng(5)
+    xg = np.linspace(0.2, 2.5, 231)
+    fine = FRCOptions(stability="monodromy", continuation=ContinuationOptions(
+        ds=0.002, ds_min=1e-8, ds_max=0.01, max_steps=8000, tol=1e-10))
+    mismatches = []
+    for name, value in (("alpha", 0.6), ("b", 0.1), ("b", 1.5), ("f_e", 0.5), ("f_m", 0.1),
+                        ("f_m", 1.0)):
+        sm = state_map(preset("hb"), ("omega", xg), (name, [value]), method="hb")
+        for j in rng.choice(xg.size, size=10, replace=False):
+            w = float(xg[j])
+            if sm.n[0, j] < 0:
+                continue            # unknown: no claim to check
+            ref = frequency_response(preset("hb", **{name: value}), (max(w - 0.05, 0.05), w + 0.05),
+                                     method="aft", harmonics=15, options=fine, throw=False)
+            label, states = ref.state_at(w)
+            if states is None or len(states) != sm.n[0, j]:
+                mismatches.append((name, value, w, label, sm.label[0, j]))
+    assert not mismatches, mismatches
+
+
 def test_process_pool_equals_in_process(cpnf_map):
     pooled = state_map(preset("cpnf"), OMEGA, ALPHA, method="cpnf", workers=2)
     assert_maps_equal(pooled, cpnf_map)

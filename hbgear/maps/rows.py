@@ -12,7 +12,9 @@ A row is an independent task (:func:`compute_row`): a picklable
     is ``"up|down"`` (e.g. ``"0/1|1/1"``) and its metrics are the up sweep's.
 ``hb`` rows (seed 004)
     One frequency response (AFT) over the row; each cell's ``n/I`` label is
-    :meth:`~hbgear.frc_result.FRCResult.state_at`.
+    :meth:`~hbgear.frc_result.FRCResult.states_at` (all cells at once).  Cells in an
+    Omega interval the curve does not cover (``FRCResult.unresolved``: a branch that
+    stopped early, e.g. climbing an asymptote) are labelled ``"unknown"`` with ``n = -1``.
 """
 from __future__ import annotations
 
@@ -193,6 +195,8 @@ def hb_row(task):
     row["sp_p"] = np.array([s[1] for s in sps], dtype=float)
     row["sp_period"] = np.full(len(sps), frc.subharmonic, dtype=int)
     row["frc_success"] = np.array(bool(frc.success))
+    row["frc_message"] = np.array(str(frc.message))        # why it did not succeed, in the store
+    row["frc_unresolved"] = np.array(frc.unresolved, dtype=float).reshape(-1, 2)
     return row
 
 
