@@ -13,9 +13,11 @@ Omega x f_m  f_m           [0.1, 1.0]
 ==========  ============  ===============
 
 Each row of a plane is one AFT frequency response (:func:`hbgear.frequency_response`,
-monodromy stability, stability changes bisected, unbounded branches stopped), and each cell's label ``n/I`` gives the number of stable
-solutions at that ``Omega`` and their impact states (``2/1-0``: two stable
-solutions, one impacting once per period, one not; :mod:`hbgear.maps.rows`).
+monodromy stability, stability changes bisected, unbounded branches stopped), and
+each cell's label ``n/I`` gives the number of stable solutions at that ``Omega`` and
+their impact states (``2/1-0``: two stable solutions, one impacting once per period,
+one not; ``unknown`` where the row's curve does not cover ``Omega``;
+:mod:`hbgear.maps.rows`).
 Writes next to this script::
 
     out/ni_<param>.png          the n/I map of each plane
