@@ -6,6 +6,15 @@ HB residual (:mod:`hbgear.hb`), solves the first point with the Broyden solver
 (:mod:`hbgear.continuation`) from *both* ends of the range, merges the two, and
 evaluates at every point the extremes of ``lam`` (from the reconstructed
 signal), the impact state and the Hill multipliers (:func:`hbgear.hb.hill`).
+
+Where the two continuations do not join (a branch stopped early: a failed step, or
+``unbounded`` growth towards an asymptote with ``FRCOptions.unbounded_ratio``), the
+Omega interval between their stop points is seeded from the attractor of a transient
+at its middle and continued both ways; what stays uncovered, and the sliver between an
+unbounded branch's last point and its asymptote, is ``FRCResult.unresolved`` (the
+result then has ``success=False`` and its message says why).  With
+``FRCOptions.locate_stability`` the stability and impact-state changes between points
+are bisected on the branch.
 """
 from __future__ import annotations
 
