@@ -726,6 +726,13 @@ def test_states_at_equals_state_at(gear_frc_04):
     assert r2.state_at(1.05) == ("unknown", None)
 
 
+def test_unresolved_survives_the_file_format(tmp_path, gear_frc_04):
+    r = FRCResult(**{**gear_frc_04.__dict__, "unresolved": [(1.0, 1.1)]})
+    back = FRCResult.load(r.save(tmp_path / "r.json"))
+    assert back.unresolved == [(1.0, 1.1)]
+    assert back.states_at([1.05])[0] == ["unknown"]
+
+
 def test_locate_stability_places_a_period_doubling_within_tolerance():
     """hb preset, alpha = 0.2: a PD interval begins near Omega = 1.225 (the multipliers'
     pair collides at -1, so max |mu| grows like a square root).  The default steps put
