@@ -377,13 +377,16 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=15, s
             raise FRCError(msg)
         return FRCResult.empty(model, method, problem, msg)
     starts = [(lo, hi), (hi, lo)][:len(branches)]
-    gaps = _open_intervals([(br, p0, p1) for br, (p0, p1) in zip(branches, starts)], lo, hi)
+    runs = [(br, p0, p1) for br, (p0, p1) in zip(branches, starts)]
+    gaps = _open_intervals(runs, lo, hi)
     extra, notes, unresolved = [], [], []
     for a, c in gaps:
         found, left, note = _fill_gap(problem, a, c, opts, b)
         extra += found
-        unresolved += left
-        notes.append(note)
+        joined = _joined(runs, found)
+        unresolved += left if joined else [(a, c)]
+        notes.append(note if joined else note + "; the stopped branches' missing arcs were not "
+                     f"found: Omega in ({a:.6g}, {c:.6g}) unresolved")
     kept = [br for br in branches if br is not None] + extra
     unresolved += [_asymptote(br) for br in kept if br.stop_reason == "unbounded"]
     up = kept[0]
@@ -431,6 +434,34 @@ def _open_intervals(runs, lo, hi):
         return [(p, hi) if heading > 0 else (lo, p)]
     ps = [p for p, _ in ends]
     return [(min(ps), max(ps))] if max(ps) > min(ps) else []
+
+
+JOIN_TOL = 1e-2         # relative distance below which a seeded branch passes through a stop point
+
+
+def _joined(runs, found):
+    """Whether the branches ``found`` in a gap account for the open ends of ``runs``.
+
+    An end that stopped "unbounded" climbs an asymptote: its missing arc is the sliver up
+    to it (:func:`_asymptote`), so it needs nothing from the gap.  Any other open end (a
+    step too small, max steps, a start that did not converge) is accounted for only when
+    a found branch passes through its stop point (or, for a failed start, reaches it):
+    otherwise the arc that continues it may lie anywhere in the gap and the gap's states
+    stay unknown, whatever else the seed found.
+    """
+    for br, p0, _ in runs:
+        if br is not None and br.stop_reason in CLOSED + ("unbounded",):
+            continue
+        if br is None:
+            ok = any(np.any(np.isclose(f.p, p0, rtol=0, atol=1e-12)) for f in found)
+        else:
+            y = np.append(br.x[-1], br.p[-1])[None]
+            scale = 1.0 + float(np.max(np.abs(br.x[-1])))
+            ok = any(_chord_distance(np.column_stack([f.x, f.p]), y)[0] <= JOIN_TOL * scale
+                     for f in found if f.p.size)
+        if not ok:
+            return False
+    return True
 
 
 def _asymptote(br):

@@ -799,3 +799,22 @@ def test_chord_distance_in_chunks_equals_the_direct_formula(monkeypatch):
         direct[k] = np.min(np.linalg.norm(y - (a + t[:, None] * d), axis=1))
     monkeypatch.setattr(frc, "MERGE_CHUNK", 7 * a.size)       # chunks of 7 rows
     np.testing.assert_allclose(frc._chord_distance(U, D), direct, rtol=1e-12, atol=1e-14)
+
+
+def test_a_gap_is_resolved_only_when_the_seeded_branch_joins_the_stopped_ones():
+    """frc._joined: a branch stopped by max steps leaves an arc that continues it; a branch
+    seeded in the gap accounts for it only if it passes through the stop point."""
+    from hbgear.frc import _joined
+
+    def line(c):
+        return lambda x, p: (x - p - c, np.eye(1), -np.ones(1))
+    stopped = continuation(line(0.0), [0.0], 0.0, 1.0, options=ContinuationOptions(max_steps=3))
+    assert stopped.stop_reason == "max steps"
+    same = continuation(line(0.0), [0.5], 0.5, 0.0)
+    other = continuation(line(0.3), [0.8], 0.5, 0.0)
+    runs = [(stopped, 0.0, 1.0)]
+    assert _joined(runs, [same])
+    assert not _joined(runs, [other])
+    assert not _joined(runs, [])
+    assert _joined([(None, 1.0, 0.0)], [continuation(line(0.0), [0.5], 0.5, 1.0)])  # reaches 1.0
+    assert not _joined([(None, 1.0, 0.0)], [other])
