@@ -6,16 +6,26 @@ HB residual (:mod:`hbgear.hb`), solves the first point with the Broyden solver
 (:mod:`hbgear.continuation`) from *both* ends of the range, merges the two, and
 evaluates at every point the extremes of ``lam`` (from the reconstructed
 signal), the impact state and the Hill multipliers (:func:`hbgear.hb.hill`).
+
+Where the two continuations do not join (a branch stopped early: a failed step, or
+``unbounded`` growth towards an asymptote with ``FRCOptions.unbounded_ratio``), the
+Omega interval between their stop points is seeded from the attractor of a transient
+at its middle and continued both ways; what stays uncovered, and the sliver between an
+unbounded branch's last point and its asymptote, is ``FRCResult.unresolved`` (the
+result then has ``success=False`` and its message says why).  With
+``FRCOptions.locate_stability`` the stability and impact-state changes between points
+are bisected on the branch.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import metrics as _metrics
-from .continuation import ContinuationOptions, SpecialPoint, continuation
+from .continuation import ContinuationOptions, SpecialPoint, continuation, point_between
 from .frc_result import FRCResult
 from .hb import DFProblem, HBProblem, hill
 from .hb.hill import STABILITY_TOL
@@ -25,6 +35,9 @@ from .solve import SolverOptions, solve
 GRAZING_BAND = 0.02     # relative distance of lam_min/lam_max to +-b within which steps shrink
 GRAZING_FACTOR = 0.35   # step factor inside the band (the DF is only C1 there, SPEC 3)
 DUPLICATE_TOL = 1e-3    # relative distance to the other branch below which a point is already on it
+LARGE_RATIO = 3.0       # with unbounded_ratio: above 3x the start's |X| the step cap grows with
+                        # |X| (ContinuationOptions.large_norm); the bounded curves of the hb
+                        # planes stay below 2.7x
 METHODS = ("df", "aft")
 STABILITY_METHODS = ("hill", "monodromy", True, False, None)
 CORRECTOR_TOL = 1e-12   # RMS residual of the corrector: near a resonance (|A^-1| ~ 1/(2 zeta))
@@ -41,7 +54,7 @@ class FRCError(RuntimeError):
 
 @dataclass(frozen=True)
 class FRCOptions:
-    """Options of :func:`frequency_response`.
+    r"""Options of :func:`frequency_response`.
 
     Parameters
     ----------
@@ -64,6 +77,18 @@ class FRCOptions:
         Harmonics of Hill's matrix (None: all of the solution's).  The central
         exponents converge fast: at 7 harmonics the 7-DOF gear's multipliers
         agree with the time-domain monodromy to 3e-4.
+    unbounded_ratio : float or None
+        Stop a branch (reason "unbounded") where :math:`\|X\|_\infty` exceeds this
+        multiple of its first point's: a branch that grows without bound towards an
+        asymptote (a forced response at the edge of a parametric-instability tongue
+        of the full-contact linear system, where the dead zone no longer matters).
+        The Omega interval the curve then leaves uncovered is
+        :attr:`FRCResult.unresolved`.  None: no bound.
+    locate_stability : float or None
+        Bisect the branch between consecutive points whose stability or impact state
+        differ until they are at most this far apart in Omega (new points are corrected
+        on the branch, with their multipliers), so that :meth:`FRCResult.state_at` places
+        the change within it.  None: no refinement.
     """
 
     continuation: ContinuationOptions = field(default_factory=lambda: ContinuationOptions(
@@ -73,6 +98,8 @@ class FRCOptions:
     both_ends: bool = True
     grazing_band: float = GRAZING_BAND
     hill_harmonics: int | None = HILL_HARMONICS
+    unbounded_ratio: float | None = None
+    locate_stability: float | None = None
 
     def __post_init__(self):
         if self.stability not in STABILITY_METHODS:
@@ -85,6 +112,16 @@ class FRCOptions:
             raise ValueError(f"continuation must be a ContinuationOptions, got {self.continuation!r}")
         if not isinstance(self.solver, SolverOptions):
             raise ValueError(f"solver must be a SolverOptions, got {self.solver!r}")
+        if self.unbounded_ratio is not None and not (
+                isinstance(self.unbounded_ratio, (int, float)) and not isinstance(self.unbounded_ratio, bool)
+                and math.isfinite(self.unbounded_ratio) and self.unbounded_ratio > 1):
+            raise ValueError(f"unbounded_ratio must be None or a finite number > 1, "
+                             f"got {self.unbounded_ratio!r}")
+        if self.locate_stability is not None and not (
+                isinstance(self.locate_stability, (int, float)) and not isinstance(self.locate_stability, bool)
+                and math.isfinite(self.locate_stability) and self.locate_stability > 0):
+            raise ValueError(f"locate_stability must be None or a finite number > 0, "
+                             f"got {self.locate_stability!r}")
         if not (math.isfinite(self.grazing_band) and self.grazing_band >= 0):
             raise ValueError(f"grazing_band must be finite and >= 0, got {self.grazing_band!r}")
 
@@ -238,29 +275,56 @@ def _continue(problem, X0, p0, p_end, options, b):
         inside[0] = d < options.grazing_band
         return GRAZING_FACTOR if entering else 1.0
 
-    return continuation(residual, X0, p0, p_end, options=options.continuation, step_hook=step_hook)
+    copts = options.continuation
+    if options.unbounded_ratio is not None:
+        x0 = max(float(np.max(np.abs(X0))), np.finfo(float).tiny)
+        copts = dataclasses.replace(copts, max_norm=options.unbounded_ratio * x0,
+                                    large_norm=min(LARGE_RATIO, options.unbounded_ratio) * x0)
+    point_hook = None
+    if getattr(problem, "full", problem) is not problem:
+        def point_hook(x, p):
+            """The full vector, recovered right after the corrector's last residual (cached)."""
+            return {"X_full": problem.expand(x, p)}
+    return continuation(residual, X0, p0, p_end, options=copts, step_hook=step_hook,
+                        point_hook=point_hook)
+
+
+MERGE_CHUNK = 2_000_000  # elements of the point-to-chord array formed at once (16 MB)
+
+
+def _chord_distance(U, D):
+    """Distance of every row of ``D`` (k, d) to the polyline through the rows of ``U``,
+    in chunks of ``D`` (two max_steps branches would otherwise need an array of
+    k x m x d doubles: 95 GB for 20 000-point branches)."""
+    if U.shape[0] == 1:
+        return np.max(np.abs(D - U[0]), axis=1)
+    a, d = U[:-1], U[1:] - U[:-1]                      # chords
+    dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
+    out = np.empty(D.shape[0])
+    step = max(1, MERGE_CHUNK // max(1, a.size))
+    for k in range(0, D.shape[0], step):
+        Dk = D[k:k + step]
+        t = np.clip(np.einsum("kij,ij->ki", Dk[:, None, :] - a[None], d) / dd, 0.0, 1.0)
+        near = a[None] + t[..., None] * d[None]
+        out[k:k + step] = np.min(np.linalg.norm(Dk[:, None, :] - near, axis=2), axis=1)
+    return out
 
 
 def _merge(up, down, scale):
     """Mask of the points of ``down`` that are not on ``up`` (None if there are none).
 
-    A point is on ``up`` when it lies within ``DUPLICATE_TOL * scale`` of the
-    chord between two consecutive ``up`` points (so the two continuations'
+    ``up`` may be one branch or a list of branches (the points must be on none of them).
+    A point is on a branch when it lies within ``DUPLICATE_TOL * scale`` of the
+    chord between two consecutive points (so the two continuations'
     different step sequences along one curve do not count as new points).
     """
     if down is None or down.x.shape[0] == 0:
         return None
-    U = np.column_stack([up.x, up.p])
     D = np.column_stack([down.x, down.p])
-    if U.shape[0] == 1:
-        dist = np.max(np.abs(D - U[0]), axis=1)
-    else:
-        a, d = U[:-1], U[1:] - U[:-1]                      # chords
-        dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
-        t = np.clip(np.einsum("kij,ij->ki", D[:, None, :] - a[None], d) / dd, 0.0, 1.0)
-        near = a[None] + t[..., None] * d[None]
-        dist = np.min(np.linalg.norm(D[:, None, :] - near, axis=2), axis=1)
-    keep = dist > DUPLICATE_TOL * scale * max(1.0, float(np.sqrt(U.shape[1])))
+    keep = np.ones(D.shape[0], dtype=bool)
+    for br in (up if isinstance(up, list) else [up]):
+        U = np.column_stack([br.x, br.p])
+        keep &= _chord_distance(U, D) > DUPLICATE_TOL * scale * max(1.0, float(np.sqrt(U.shape[1])))
     return keep if keep.any() else None
 
 
@@ -327,23 +391,153 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=15, s
         if throw:
             raise FRCError(msg)
         return FRCResult.empty(model, method, problem, msg)
-    up = branches[0]
-    down = branches[1] if len(branches) > 1 else None
-    if up is None:
-        up, down = down, None
+    starts = [(lo, hi), (hi, lo)][:len(branches)]
+    runs = [(br, p0, p1) for br, (p0, p1) in zip(branches, starts)]
+    gaps = _open_intervals(runs, lo, hi)
+    extra, notes, unresolved = [], [], []
+    for a, c in gaps:
+        found, left, note = _fill_gap(problem, a, c, opts, b)
+        extra += found
+        joined = _joined(runs, found)
+        unresolved += left if joined else [(a, c)]
+        notes.append(note if joined else note + "; the stopped branches' missing arcs were not "
+                     f"found: Omega in ({a:.6g}, {c:.6g}) unresolved")
+    kept = [br for br in branches if br is not None] + extra
+    unresolved += [_asymptote(br) for br in kept if br.stop_reason == "unbounded"]
+    up = kept[0]
     scale = 1.0 + max(np.max(np.abs(up.x)), 1.0)
     segments = [(up, np.ones(up.x.shape[0], dtype=bool))]
-    if down is not None:
-        keep = _merge(up, down, scale)
+    for br in kept[1:]:
+        keep = _merge([sg[0] for sg in segments], br, scale)
         if keep is not None:
-            segments.append((down, keep))
+            segments.append((br, keep))
     result = _assemble(model, problem, method, segments, opts, b)
-    if failed:      # part of the curve may be missing: say so
+    result.unresolved = [(float(a), float(c)) for a, c in unresolved]
+    if failed or notes:      # part of the curve may be missing: say so
         result.success = False
-        result.message = "; ".join([result.message] + failed)
+        result.message = "; ".join([result.message] + failed + notes)
     if verify == "shooting":
         result.verification = verify_by_shooting(model, result, every=int(verify_every))
     return result
+
+
+CLOSED = ("end of range", "left the range")   # stop reasons of a branch that joins the range's ends
+GAP_MIN = 1e-3          # gaps narrower than this fraction of the range are not seeded: the
+                        # slivers left at an asymptote, where any seed climbs the same wall
+
+
+def _open_intervals(runs, lo, hi):
+    """The Omega intervals the continuations from the ends leave uncovered.
+
+    ``runs`` holds ``(branch or None, p0, p_end)``.  A branch that reached ``p_end`` or
+    returned beyond ``p0`` is closed.  Two open ends (a branch stopped at ``p``, or a
+    start that did not converge, at ``p0``) leave the arc between them, at least the
+    interval between their parameters; one open end leaves the interval from it to the
+    end of the range it was heading for.
+    """
+    ends = []
+    for br, p0, p1 in runs:
+        if br is None:
+            ends.append((p0, 1.0 if p1 > p0 else -1.0))
+        elif br.stop_reason not in CLOSED:
+            heading = float(np.sign(br.tangent[-1][-1])) or (1.0 if p1 > p0 else -1.0)
+            ends.append((float(br.p[-1]), heading))
+    if not ends:
+        return []
+    if len(ends) == 1:
+        p, heading = ends[0]
+        return [(p, hi) if heading > 0 else (lo, p)]
+    ps = [p for p, _ in ends]
+    return [(min(ps), max(ps))] if max(ps) > min(ps) else []
+
+
+JOIN_TOL = 1e-2         # relative distance below which a seeded branch passes through a stop point
+
+
+def _joined(runs, found):
+    """Whether the branches ``found`` in a gap account for the open ends of ``runs``.
+
+    An end that stopped "unbounded" climbs an asymptote: its missing arc is the sliver up
+    to it (:func:`_asymptote`), so it needs nothing from the gap.  Any other open end (a
+    step too small, max steps, a start that did not converge) is accounted for only when
+    a found branch passes through its stop point (or, for a failed start, reaches it):
+    otherwise the arc that continues it may lie anywhere in the gap and the gap's states
+    stay unknown, whatever else the seed found.
+    """
+    for br, p0, _ in runs:
+        if br is not None and br.stop_reason in CLOSED + ("unbounded",):
+            continue
+        if br is None:
+            ok = any(np.any(np.isclose(f.p, p0, rtol=0, atol=1e-12)) for f in found)
+        else:
+            y = np.append(br.x[-1], br.p[-1])[None]
+            scale = 1.0 + float(np.max(np.abs(br.x[-1])))
+            ok = any(_chord_distance(np.column_stack([f.x, f.p]), y)[0] <= JOIN_TOL * scale
+                     for f in found if f.p.size)
+        if not ok:
+            return False
+    return True
+
+
+def _asymptote(br):
+    r"""The Omega interval between where an unbounded branch stopped and its asymptote,
+    estimated from the last two points with :math:`\|x\| \approx c / |p^* - p|`
+    (a pole of the full-contact linear response): it holds solutions not computed."""
+    p1, p2 = float(br.p[-2]), float(br.p[-1])
+    n1, n2 = float(np.max(np.abs(br.x[-2]))), float(np.max(np.abs(br.x[-1])))
+    p_star = (p2 * n2 - p1 * n1) / (n2 - n1) if n2 > n1 else p2
+    if not np.isfinite(p_star) or abs(p_star - p2) > 10 * abs(p2 - p1) + 1e-12:
+        p_star = p2 + 10 * (p2 - p1)    # no pole-like growth: a wider, conservative interval
+    return (min(p2, p_star), max(p2, p_star))
+
+
+def _fill_gap(problem, a, c, opts, b):
+    """Seed a branch inside the uncovered interval ``(a, c)`` from the attractor a transient
+    reaches at its middle, and continue it to both ends of the interval.
+
+    Returns
+    -------
+    branches : list of Branch
+    unresolved : list of (float, float)
+        What is still uncovered: ``(a, c)`` less the Omega spans of the new branches.
+    note : str
+        What was done, for the result's message.
+    """
+    span = f"({a:.6g}, {c:.6g})"
+    if c - a < GAP_MIN * max(abs(c), abs(a), 1.0):
+        return [], [(a, c)], f"Omega in {span} not covered"
+    mid = 0.5 * (a + c)
+    guess = _time_domain_guess(problem, mid)
+    seed = None
+    if guess is not None:
+        seed = solve(lambda X: problem.residual(X, mid)[:2], guess, jac=True, options=opts.solver)
+    if seed is None or not seed.success:
+        return [], [(a, c)], f"Omega in {span} not covered (no seed at {mid:.6g})"
+    found = [_continue(problem, seed.x, mid, end, opts, b) for end in (a, c)]
+    found = [br for br in found if br.p.size]
+    covered = [(float(np.min(br.p)), float(np.max(br.p))) for br in found]
+    left = _subtract((a, c), covered)
+    reasons = ", ".join(br.stop_reason for br in found)
+    tail = (f"; not covered: {', '.join(f'({u:.6g}, {v:.6g})' for u, v in left)}" if left
+            else "; covered")
+    return found, left, f"gap {span} seeded at {mid:.6g} ({reasons}){tail}"
+
+
+def _subtract(interval, covered):
+    """``interval`` less the union of the closed intervals ``covered`` (a list of pairs)."""
+    out = [interval]
+    for u, v in covered:
+        nxt = []
+        for a, c in out:
+            if v <= a or u >= c:
+                nxt.append((a, c))
+                continue
+            if u > a:
+                nxt.append((a, u))
+            if v < c:
+                nxt.append((v, c))
+        out = nxt
+    return out
 
 
 def verify_by_shooting(model, result, every=1):
@@ -386,29 +580,41 @@ def verify_by_shooting(model, result, every=1):
 
 
 def _assemble(model, problem, method, segments, opts, b):
-    omegas, Xs, Xfull, branch, specials = [], [], [], [], []
+    omegas, Xs, Xfull, branch, specials, mults, stabs = [], [], [], [], [], [], []
+    stability = _stability_function(model, problem, opts)
+    n2 = 2 * model.ndof
+    no_mult = np.full(n2, np.nan + 0j)
     offset = 0
     for k, (br, keep) in enumerate(segments):
         idx = np.flatnonzero(keep)
+        pts = []
         for i in idx:
-            omegas.append(float(br.p[i]))
-            Xs.append(br.x[i])
-            Xfull.append(_full(problem, br.x[i], br.p[i]))
+            d = br.data[i] if i < len(br.data) else {}
+            xf = d["X_full"] if "X_full" in d else _full(problem, br.x[i], br.p[i])
+            mu, st = stability(br.x[i], xf, float(br.p[i])) if stability else (no_mult, False)
+            pts.append(_Pt(br.x[i], float(br.p[i]), br.tangent[i], xf, mu, st, int(i)))
+        if stability and opts.locate_stability is not None:
+            pts = _refine(problem, br, pts, opts, b, stability)
+        remap = {}
+        for j, pt in enumerate(pts):
+            omegas.append(pt.p)
+            Xs.append(pt.x)
+            Xfull.append(pt.xf)
+            mults.append(pt.mu)
+            stabs.append(pt.stable)
             branch.append(k)
-        remap = {int(i): offset + j for j, i in enumerate(idx)}
+            if pt.orig is not None:
+                remap[pt.orig] = offset + j
         for sp in br.special_points:
             if sp.index in remap:
                 specials.append(SpecialPoint(kind=sp.kind, p=sp.p, index=remap[sp.index],
                                              x=sp.x, bracket=sp.bracket, data=sp.data))
-        offset += idx.size
+        offset += len(pts)
     omegas = np.array(omegas)
     m = omegas.size
     lam_min, lam_max = _all_extremes(problem, Xs)
-    n2 = 2 * model.ndof
-    mult = np.full((m, n2), np.nan + 0j)
-    stable = np.zeros(m, dtype=bool)
-    if opts.stability:
-        mult, stable = _multipliers(model, problem, Xs, Xfull, omegas, opts)
+    mult = np.array(mults).reshape(m, n2)
+    stable = np.array(stabs, dtype=bool).reshape(m)
     impact = np.array([int(_metrics.impact_state(v, b)[0]) if b is not None else -1 for v in lam_min])
     branch = np.array(branch)
     fold_idx = {sp.index for sp in specials if sp.kind == "fold"}
@@ -427,29 +633,108 @@ def _assemble(model, problem, method, segments, opts, b):
                      system_name=model.name)
 
 
-def _multipliers(model, problem, Xs, Xfull, omegas, opts):
-    """Floquet multipliers and stability flags of every point (see FRCOptions.stability)."""
-    m, n2 = omegas.size, 2 * model.ndof
-    mult = np.full((m, n2), np.nan + 0j)
-    stable = np.zeros(m, dtype=bool)
-    use_monodromy = opts.stability == "monodromy"
-    if use_monodromy:
+@dataclass
+class _Pt:
+    """One point of a segment being assembled (``orig``: its index on the branch, None if
+    inserted by :func:`_refine`)."""
+
+    x: np.ndarray
+    p: float
+    t: np.ndarray
+    xf: np.ndarray
+    mu: np.ndarray
+    stable: bool
+    orig: int | None
+
+
+MAX_BISECTIONS = 12     # per stability or impact-state change: 2^-12 of a segment
+
+
+def _refine(problem, br, pts, opts, b, stability):
+    """Bisect every pair of consecutive branch points whose stability or impact state
+    differ until they are at most ``opts.locate_stability`` apart in Omega.
+
+    ``state_at`` interpolates between the points, and where a pair of multipliers
+    collides on the real axis and leaves the unit circle, ``max |mu|`` grows like a square
+    root: linear interpolation across a long segment puts the change far off (0.03 in
+    Omega on the hb preset at alpha = 0.2).  Inserted points are corrected on the branch
+    (:func:`hbgear.continuation.point_between`)."""
+    tol = float(opts.locate_stability)
+    residual = problem.residual
+
+    def key(pt):
+        lo = _lam_extremes(problem, pt.x)[0]
+        return pt.stable, (_metrics.impact_state(lo, b)[0] if b is not None else None)
+
+    out = [pts[0]] if pts else []
+    keys = [key(pts[0])] if pts else []
+    for nxt in pts[1:]:
+        a, ka = out[-1], keys[-1]
+        kc = key(nxt)
+        adjacent = a.orig is not None and nxt.orig == a.orig + 1
+        inserted = []
+        c, kcur = nxt, kc
+        for _ in range(MAX_BISECTIONS if adjacent else 0):
+            if ka == kcur or abs(c.p - a.p) <= tol:
+                break
+            pair = _Pair(np.array([a.x, c.x]), np.array([a.p, c.p]), np.array([a.t, c.t]), br.scale)
+            got = point_between(residual, pair, 0, 0.5, opts.continuation)
+            if got is None:
+                break
+            x, p, t = got
+            xf = _full(problem, x, p)
+            mu, st = stability(x, xf, p)
+            mid = _Pt(x, p, t, xf, mu, st, None)
+            km = key(mid)
+            inserted.append(mid)
+            if km != ka:
+                c, kcur = mid, km
+            else:
+                a, ka = mid, km
+        if inserted:
+            y0 = np.append(out[-1].x / br.scale, out[-1].p)
+            t0 = out[-1].t
+            inserted.sort(key=lambda q: float(t0 @ (np.append(q.x / br.scale, q.p) - y0)))
+            for q in inserted:
+                out.append(q)
+                keys.append(key(q))
+        out.append(nxt)
+        keys.append(kc)
+    return out
+
+
+@dataclass
+class _Pair:
+    """Two consecutive points in the form :func:`~hbgear.continuation.point_between` reads."""
+
+    x: np.ndarray
+    p: np.ndarray
+    tangent: np.ndarray
+    scale: np.ndarray
+
+
+def _stability_function(model, problem, opts):
+    """``f(X, X_full, omega) -> (multipliers, stable)`` of one point (see
+    FRCOptions.stability), or None without stability."""
+    if not opts.stability:
+        return None
+    nu = getattr(getattr(problem, "fourier", None), "nu", 1)
+    if opts.stability == "monodromy":
         from .timedomain import Flow
         try:
-            Flow(model, float(omegas[0]))
+            Flow(model, 1.0)
         except ValueError:          # an element the time integrator does not support
-            use_monodromy = False
-    nu = getattr(getattr(problem, "fourier", None), "nu", 1)
-    for i in range(m):
-        if use_monodromy:
-            mu = _monodromy_multipliers(model, Xfull[i], float(omegas[i]), nu)
-            mult[i] = mu
-            stable[i] = bool(np.max(np.abs(mu)) < 1 + STABILITY_TOL)
+            pass
         else:
-            hr = hill(problem, Xs[i], omegas[i], harmonics=opts.hill_harmonics)
-            mult[i] = hr.multipliers
-            stable[i] = hr.stable
-    return mult, stable
+            def monodromy(X, Xf, omega):
+                mu = _monodromy_multipliers(model, Xf, float(omega), nu)
+                return mu, bool(np.max(np.abs(mu)) < 1 + STABILITY_TOL)
+            return monodromy
+
+    def by_hill(X, Xf, omega):
+        hr = hill(problem, X, omega, harmonics=opts.hill_harmonics)
+        return hr.multipliers, hr.stable
+    return by_hill
 
 
 def _state_at_zero(model, X, omega, nu):

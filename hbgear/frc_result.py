@@ -10,7 +10,8 @@ File format (``FRCResult.save(path)``, JSON, UTF-8)::
      "multipliers": [m lists of [re, im] pairs],
      "X": [m lists of (2H+1) n floats],   # harmonic-major: X.reshape(2H+1, n)[j]
      "special_points": [{"kind": str, "omega": float, "index": int,
-                         "bracket": [lo, hi] | null, "data": {...}}]}
+                         "bracket": [lo, hi] | null, "data": {...}}],
+     "unresolved": [[lo, hi], ...]}       # Omega intervals not covered (may be absent)
 
 ``to_csv`` writes one row per point: ``omega, branch, lam_min, lam_max, stable,
 impact_state, max_abs_multiplier`` and the fundamental amplitude of every DOF.
@@ -25,6 +26,7 @@ import numpy as np
 
 from .continuation import SpecialPoint
 
+UNKNOWN = "unknown"     # n/I label where the curve does not cover Omega (FRCResult.unresolved)
 FORMAT = "hbgear-frc"
 VERSION = 1
 
@@ -48,9 +50,14 @@ class FRCResult:
         0, 1 or 2 (SPEC 2); -1 for models without a mesh.
     branch : ndarray of int, shape (m,)
         0 for the curve continued up from ``lo``; 1 for the points only the
-        continuation down from ``hi`` found.
+        continuation down from ``hi`` found; 2, 3, ... for the branches seeded inside
+        an uncovered interval (both directions from the seed), points not already found.
     special_points : list of SpecialPoint
-        Folds, stability changes (``sn``, ``pd``, ``ns``) and grazing.
+        Folds, stability changes (``sn``, ``pd``, ``ns``), grazing and corners.
+    unresolved : list of (float, float)
+        Omega intervals the curve does not cover (a branch stopped early: unbounded
+        growth, a failed step; see :func:`hbgear.frc.frequency_response`).  The states
+        there are unknown: :meth:`states_at` says so.
     """
 
     omega: np.ndarray
@@ -71,6 +78,7 @@ class FRCResult:
     message: str = ""
     system_name: str = ""
     verification: dict | None = None   # frequency_response(..., verify="shooting")
+    unresolved: list = field(default_factory=list)
 
     @classmethod
     def empty(cls, model, method, problem, message):
@@ -119,10 +127,13 @@ class FRCResult:
         Returns
         -------
         label : str
-            e.g. ``"1/0"``, ``"2/1-0"`` (states in decreasing order), ``"0/-"`` if none.
-        states : list of int
+            e.g. ``"1/0"``, ``"2/1-0"`` (states in decreasing order), ``"0/-"`` if none,
+            :data:`UNKNOWN` inside an interval of :attr:`unresolved`.
+        states : list of int, or None where unknown
         """
         from .metrics import impact_state
+        if any(a <= omega <= c for a, c in self.unresolved):
+            return UNKNOWN, None
         states = []
         w = self.omega
         for i in range(w.size - 1):
@@ -145,6 +156,46 @@ class FRCResult:
             return f"{len(states)}/-", states
         return f"{len(states)}/" + "-".join(str(s) for s in states), states
 
+    def states_at(self, omegas, tol=0.0):
+        """:meth:`state_at` at many ``Omega`` at once (the same rules, vectorised).
+
+        A state map row asks for 501 cells; the scalar loop over the segments costs
+        about 0.15 ms per cell, this about 5 us.
+
+        Parameters
+        ----------
+        omegas : array_like, shape (k,)
+        tol : float
+
+        Returns
+        -------
+        labels : list of str, length k
+        states : list, length k
+            The impact states of the stable solutions at each ``Omega``, decreasing
+            (a list of int), or None inside an interval of :attr:`unresolved`.
+        """
+        q = np.asarray(omegas, dtype=float).ravel()
+        per = _segment_states(self, q, tol)
+        for a, c in self.unresolved:
+            for k in np.flatnonzero((q >= a) & (q <= c)):
+                per[k] = None
+        labels = []
+        cache = {}
+        for states in per:
+            if states is None:
+                labels.append(UNKNOWN)
+                continue
+            key = tuple(states)
+            if key not in cache:
+                if not states:
+                    cache[key] = "0/-"
+                elif self.b is None:
+                    cache[key] = f"{len(states)}/-"
+                else:
+                    cache[key] = f"{len(states)}/" + "-".join(str(s) for s in states)
+            labels.append(cache[key])
+        return labels, per
+
     # ------------------------------------------------------------ files
     def to_dict(self):
         return {
@@ -159,6 +210,7 @@ class FRCResult:
             "multipliers": [[[float(z.real), float(z.imag)] for z in row] for row in self.multipliers],
             "X": self.X.tolist(),
             "special_points": [_sp_dict(s) for s in self.special_points],
+            "unresolved": [[float(a), float(c)] for a, c in self.unresolved],
         }
 
     def save(self, path):
@@ -177,11 +229,13 @@ class FRCResult:
         sps = [SpecialPoint(kind=s["kind"], p=s["omega"], index=s["index"], x=None,
                             bracket=tuple(s["bracket"]) if s["bracket"] else None,
                             data=s.get("data") or {}) for s in d["special_points"]]
-        return cls(np.array(d["omega"]), np.array(d["X"]), np.array(d["lam_min"]),
-                   np.array(d["lam_max"]), np.array(d["stable"], dtype=bool), mult,
-                   np.array(d["impact_state"], dtype=int), np.array(d["branch"], dtype=int),
-                   sps, d["method"], d["harmonics"], d["subharmonic"], tuple(d["dof_names"]),
-                   d["b"], d["success"], d["message"], d["system"])
+        out = cls(np.array(d["omega"]), np.array(d["X"]), np.array(d["lam_min"]),
+                  np.array(d["lam_max"]), np.array(d["stable"], dtype=bool), mult,
+                  np.array(d["impact_state"], dtype=int), np.array(d["branch"], dtype=int),
+                  sps, d["method"], d["harmonics"], d["subharmonic"], tuple(d["dof_names"]),
+                  d["b"], d["success"], d["message"], d["system"])
+        out.unresolved = [tuple(v) for v in d.get("unresolved", [])]
+        return out
 
     def to_csv(self, path):
         amp = self.amplitude
@@ -233,3 +287,64 @@ def _stable_at(stable, multipliers, i, t):
         return False
     t_cross = r0 / (r0 - r1)                 # where max |mu| = 1 on the segment
     return t <= t_cross if stable[i] else t >= t_cross
+
+
+def _impact_states(lam_min, b):
+    """:func:`hbgear.metrics.impact_state` of many minima as ints (grazing ``0*``/``1*``
+    count as 0 and 1, as in :meth:`FRCResult.state_at`)."""
+    from .metrics import GRAZING_TOL
+    m = np.asarray(lam_min, dtype=float)
+    if not np.all(np.isfinite(m)):
+        raise ValueError(f"lam_min must be finite, got {m[~np.isfinite(m)][:3].tolist()}")
+    eps = GRAZING_TOL * b
+    s = np.where(m > b, 0, np.where(m > -b, 1, 2))
+    s = np.where(np.abs(m + b) <= eps, 1, s)
+    return np.where(np.abs(m - b) <= eps, 0, s)
+
+
+def _segment_states(res, q, tol):
+    """Per query ``Omega`` (shape (k,)) the sorted (decreasing) impact states of the stable
+    segments that bracket it, by the rules of :meth:`FRCResult.state_at`."""
+    out = [[] for _ in range(q.size)]
+    w, br = res.omega, res.branch
+    m = w.size
+    if m < 2 or q.size == 0:
+        return out
+    i = np.flatnonzero((br[:-1] == br[1:]) & (w[:-1] != w[1:]))
+    if i.size == 0:
+        return out
+    a, c = w[i], w[i + 1]
+    order = np.argsort(q, kind="stable")
+    qs = q[order]
+    j0 = np.searchsorted(qs, np.minimum(a, c) - tol, side="left")
+    j1 = np.searchsorted(qs, np.maximum(a, c) + tol, side="right")
+    counts = np.maximum(j1 - j0, 0)
+    total = int(counts.sum())
+    if total == 0:
+        return out
+    seg = np.repeat(np.arange(i.size), counts)
+    start = np.cumsum(counts) - counts
+    pos = j0[seg] + (np.arange(total) - start[seg])
+    qi, om = order[pos], qs[pos]
+    s = i[seg]
+    shared = (s + 2 < m) & (br[np.minimum(s + 2, m - 1)] == br[s])
+    keep = ~((om == w[s + 1]) & shared)        # a node shared with the next interval counts there
+    t = (om - w[s]) / (w[s + 1] - w[s])
+    st0, st1 = res.stable[s], res.stable[s + 1]
+    with np.errstate(all="ignore"):
+        rad = np.max(np.abs(res.multipliers), axis=1) - 1.0 if res.multipliers.size else \
+            np.full(m, np.nan)
+        r0, r1 = rad[s], rad[s + 1]
+        t_cross = r0 / (r0 - r1)
+    mixed = st0 != st1
+    ok_cross = np.isfinite(r0) & np.isfinite(r1) & (r0 != r1)
+    stable_mixed = ok_cross & np.where(st0, t <= t_cross, t >= t_cross)
+    stable = np.where(mixed, stable_mixed, st0 & st1) & keep
+    if not stable.any():
+        return out
+    qi, s, t = qi[stable], s[stable], t[stable]
+    lm = res.lam_min[s] + t * (res.lam_min[s + 1] - res.lam_min[s])
+    states = _impact_states(lm, res.b) if res.b is not None else np.full(lm.size, -1)
+    for k in np.lexsort((-states, qi)):
+        out[int(qi[k])].append(int(states[k]))
+    return out

@@ -12,7 +12,9 @@ A row is an independent task (:func:`compute_row`): a picklable
     is ``"up|down"`` (e.g. ``"0/1|1/1"``) and its metrics are the up sweep's.
 ``hb`` rows (seed 004)
     One frequency response (AFT) over the row; each cell's ``n/I`` label is
-    :meth:`~hbgear.frc_result.FRCResult.state_at`.
+    :meth:`~hbgear.frc_result.FRCResult.states_at` (all cells at once).  Cells in an
+    Omega interval the curve does not cover (``FRCResult.unresolved``: a branch that
+    stopped early, e.g. climbing an asymptote) are labelled ``"unknown"`` with ``n = -1``.
 """
 from __future__ import annotations
 
@@ -175,21 +177,26 @@ def hb_row(task):
     row = _empty_row(grid.size, 2 * system.ndof)
     frc = frequency_response(system, (float(grid[0]), float(grid[-1])), method="aft",
                              harmonics=opts.harmonics, options=opts.frc, throw=False)
-    for j, w in enumerate(grid):
-        if not frc.success and frc.omega.size == 0:
-            row["label"][j] = FAILED
-            continue
-        label, states = frc.state_at(float(w))
-        row["label"][j] = label
-        row["n"][j] = len(states)
-        row["period"][j] = frc.subharmonic if states else 0
-        row["impact"][j] = max(states) if states else -1
+    if frc.omega.size == 0:
+        row["label"][:] = FAILED
+    else:
+        labels, per = frc.states_at(grid)
+        for j, (label, states) in enumerate(zip(labels, per)):
+            row["label"][j] = label
+            if states is None:          # Omega not covered by the curve: "unknown", n = -1
+                row["n"][j] = -1
+                continue
+            row["n"][j] = len(states)
+            row["period"][j] = frc.subharmonic if states else 0
+            row["impact"][j] = max(states) if states else -1
     sps = [(sp.kind, float(sp.p)) for sp in frc.special_points
            if grid[0] <= sp.p <= grid[-1]]
     row["sp_kind"] = np.array([s[0] for s in sps], dtype="<U16")
     row["sp_p"] = np.array([s[1] for s in sps], dtype=float)
     row["sp_period"] = np.full(len(sps), frc.subharmonic, dtype=int)
     row["frc_success"] = np.array(bool(frc.success))
+    row["frc_message"] = np.array(str(frc.message))        # why it did not succeed, in the store
+    row["frc_unresolved"] = np.array(frc.unresolved, dtype=float).reshape(-1, 2)
     return row
 
 
