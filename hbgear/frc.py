@@ -38,6 +38,9 @@ DUPLICATE_TOL = 1e-3    # relative distance to the other branch below which a po
 LARGE_RATIO = 3.0       # with unbounded_ratio: above 3x the start's |X| the step cap grows with
                         # |X| (ContinuationOptions.large_norm); the bounded curves of the hb
                         # planes stay below 2.7x
+MONODROMY_RTOL = 1e-8    # the monodromy of stability="monodromy" (from the HB state, itself off
+                         # the true orbit by the truncation): multipliers to ~1e-8 (BENCHMARKS.md,
+                         # shooting), as ShootingOptions.jacobian_rtol
 METHODS = ("df", "aft")
 STABILITY_METHODS = ("hill", "monodromy", True, False, None)
 CORRECTOR_TOL = 1e-12   # RMS residual of the corrector: near a resonance (|A^-1| ~ 1/(2 zeta))
@@ -720,14 +723,17 @@ def _stability_function(model, problem, opts):
         return None
     nu = getattr(getattr(problem, "fourier", None), "nu", 1)
     if opts.stability == "monodromy":
-        from .timedomain import Flow
+        from .timedomain import Flow, IntegratorOptions
         try:
-            Flow(model, 1.0)
+            # one packed model for the whole curve, re-targeted to each frequency (at_omega)
+            base = Flow(model, 1.0, IntegratorOptions(rtol=MONODROMY_RTOL,
+                                                      atol=MONODROMY_RTOL * 1e-2),
+                        ncol=2 * model.ndof)
         except ValueError:          # an element the time integrator does not support
             pass
         else:
             def monodromy(X, Xf, omega):
-                mu = _monodromy_multipliers(model, Xf, float(omega), nu)
+                mu = _monodromy_multipliers(model, Xf, float(omega), nu, base)
                 return mu, bool(np.max(np.abs(mu)) < 1 + STABILITY_TOL)
             return monodromy
 
@@ -744,11 +750,15 @@ def _state_at_zero(model, X, omega, nu):
     return np.concatenate([Q[0] + Q[1::2].sum(0), (omega / nu) * (k * Q[2::2]).sum(0)])
 
 
-def _monodromy_multipliers(model, X, omega, nu):
-    """Eigenvalues of the monodromy of the period ``nu T`` from the HB state, sorted by modulus."""
-    from .timedomain import Flow
+def _monodromy_multipliers(model, X, omega, nu, base=None):
+    """Eigenvalues of the monodromy of the period ``nu T`` from the HB state, sorted by
+    modulus (``base``: a flow of the model with 2n tangent columns to re-target)."""
     n2 = 2 * model.ndof
-    flow = Flow(model, omega, ncol=n2)
+    if base is None:
+        from .timedomain import Flow, IntegratorOptions
+        base = Flow(model, 1.0, IntegratorOptions(rtol=MONODROMY_RTOL,
+                                                  atol=MONODROMY_RTOL * 1e-2), ncol=n2)
+    flow = base.at_omega(omega)
     y0 = np.concatenate([_state_at_zero(model, X, omega, nu), np.eye(n2).ravel()])
     y1, _ = flow.advance(y0, 0.0, nu * flow.period)
     mu = np.linalg.eigvals(y1[n2:].reshape(n2, n2).T)
