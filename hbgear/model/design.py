@@ -29,7 +29,7 @@ import math
 import numbers
 from dataclasses import dataclass
 
-from .params import GearParams, _check_finite
+from .params import GearParams, _check_finite, replace_fields
 
 STEEL_DENSITY = 7850.0     # kg/m^3, SPEC 1.2
 BEARING_FIELDS = ("x1", "y1", "z1", "x2", "y2", "z2")
@@ -241,11 +241,7 @@ class GearPairDesign:
 
     def replace(self, **overrides):
         """A validated copy with ``overrides`` applied; unknown names raise ValueError."""
-        names = {f.name for f in dataclasses.fields(self)}
-        unknown = sorted(set(overrides) - names)
-        if unknown:
-            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(names)}")
-        return dataclasses.replace(self, **overrides)
+        return replace_fields(self, overrides)
 
     def to_dict(self):
         return dataclasses.asdict(self)

@@ -40,6 +40,17 @@ def check_int(name, value, low):
     return int(value)
 
 
+def replace_fields(params, overrides):
+    """A copy of the parameter dataclass ``params`` with ``overrides`` applied (its
+    ``__post_init__`` validates it); unknown names raise ValueError.  The ``replace`` of
+    every parameter dataclass."""
+    names = {f.name for f in dataclasses.fields(params)}
+    unknown = sorted(set(overrides) - names)
+    if unknown:
+        raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(names)}")
+    return dataclasses.replace(params, **overrides)
+
+
 def check_omega(omega, name="omega"):
     """Validate an excitation frequency: finite and > 0. Returns it as float."""
     if isinstance(omega, bool):
@@ -165,11 +176,7 @@ class GearParams:
 
     def replace(self, **overrides):
         """A validated copy with ``overrides`` applied; unknown names raise ValueError."""
-        names = {f.name for f in dataclasses.fields(self)}
-        unknown = sorted(set(overrides) - names)
-        if unknown:
-            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(names)}")
-        return dataclasses.replace(self, **overrides)
+        return replace_fields(self, overrides)
 
     @property
     def geometry(self):

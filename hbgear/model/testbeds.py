@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .system import Element, Harmonic, MeshInfo, Modulation, System
+from .params import replace_fields
 
 
 class _Params:
@@ -33,11 +34,8 @@ class _Params:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
 
     def replace(self, **overrides):
-        names = {f.name for f in dataclasses.fields(self)}
-        unknown = sorted(set(overrides) - names)
-        if unknown:
-            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(names)}")
-        return dataclasses.replace(self, **overrides)
+        """A validated copy with ``overrides`` applied; unknown names raise ValueError."""
+        return replace_fields(self, overrides)
 
     def to_dict(self):
         return dataclasses.asdict(self)
