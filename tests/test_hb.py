@@ -422,7 +422,7 @@ def test_condensed_residual_modal_and_direct_inverse_agree():
     rng = np.random.default_rng(2)
     X = p.linear_solution(1.3) * (1 + 0.3 * rng.normal(size=p.size))
     modal = p.residual(X, 1.3)
-    p._modal = None
+    p._modal, p._kernel = None, None         # the numpy form with the direct inverse
     direct = p.residual(X, 1.3)
     for a, b in zip(modal, direct):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * max(1.0, np.abs(b).max()))

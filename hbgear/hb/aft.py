@@ -109,6 +109,57 @@ def _element_arrays(system, dofs):
     return W, V
 
 
+def _compiled_condensed(problem):
+    """``(kernel, arguments)`` of the compiled condensed residual for ``problem``, or None
+    where the numpy form must serve: without numba (or with the ``scipy`` backend of
+    :mod:`hbgear.timedomain.backend` selected), without the modal inverse of the linear
+    DOFs, or with an element kind the kernel does not know."""
+    from ..timedomain import backend
+    from . import _aft_kernel
+    if problem._modal is None or backend.get_backend() != "numba":
+        return None
+    if any(e.kind not in _aft_kernel.KIND_CODES for e in problem.system.elements):
+        return None
+    fn = _kernel_function()
+    fo = problem.fourier
+    dft, idx1, idx2, weight = fo._galerkin_tables()
+    K, kC, k2M, perm = problem._perm_blocks
+    lam, Pm, Qm = problem._modal
+    exc = problem._excitation
+    powers = np.array(sorted(exc.terms), dtype=np.int64)
+    Fterms = np.array([exc.terms[p][:, perm] for p in powers], dtype=complex).reshape(
+        powers.size, fo.H + 1, problem.n)
+    groups = problem._groups
+    args = (np.ascontiguousarray(fo.E), np.ascontiguousarray(fo.E_inv), np.ascontiguousarray(dft),
+            np.ascontiguousarray(idx1, dtype=np.int64), np.ascontiguousarray(idx2, dtype=np.int64),
+            np.ascontiguousarray(weight.ravel()),
+            np.ascontiguousarray(np.array([e.direction[problem.dofs] for e, _ in groups]).T),
+            np.array([_aft_kernel.KIND_CODES[e.kind] for e, _ in groups], dtype=np.int64),
+            np.array([float(e.gap) for e, _ in groups]),
+            np.ascontiguousarray(problem._group_of, dtype=np.int64),
+            np.ascontiguousarray(problem._mod), np.ascontiguousarray(problem._W),
+            np.ascontiguousarray(problem._Vp), np.ascontiguousarray(K, dtype=float),
+            np.ascontiguousarray(kC, dtype=float), np.ascontiguousarray(k2M, dtype=float),
+            np.ascontiguousarray(lam, dtype=complex), np.ascontiguousarray(Pm, dtype=complex),
+            np.ascontiguousarray(Qm, dtype=complex),
+            np.ascontiguousarray(exc.mean[:, perm], dtype=complex), powers, Fterms)
+    return fn, args
+
+
+_KERNEL = []
+
+
+def _kernel_function():
+    """The numba-compiled :func:`hbgear.hb._aft_kernel.condensed` (compiled once)."""
+    if not _KERNEL:
+        import numba
+        from . import _aft_kernel
+        jit = numba.njit(cache=True, nogil=True)
+        _aft_kernel._characteristic = jit(_aft_kernel._characteristic)
+        _KERNEL.append(jit(_aft_kernel.condensed))
+    return _KERNEL[0]
+
+
 class HBProblem:
     """The AFT harmonic-balance residual of a :class:`~hbgear.model.system.System`.
 
@@ -175,6 +226,7 @@ class HBProblem:
             self._Vp = self._V[:, perm]
             self._modal = _modal_inverse(*(m[P][self.dofs.size:, self.dofs.size:]
                                            for m in (system.M, system.C, system.K)))
+        self._kernel = _compiled_condensed(self) if condense else None
 
     def __repr__(self):
         o = self.options
@@ -276,6 +328,8 @@ class HBProblem:
         fo, ns = self.fourier, self.dofs.size
         K, kC, k2M, perm = self._perm_blocks
         Q = Xs.reshape(fo.size, ns)
+        if self._kernel is not None:
+            return self._compiled_residual(Q, Xs, omega)
         f, df = self._samples(Q)
         w = omega / fo.nu
         Z = K + (1j * w) * kC - (w * w) * k2M                       # (H+1, n, n), S first
@@ -308,6 +362,20 @@ class HBProblem:
         X = X.ravel()
         self._last_expanded = (Xs.copy(), float(omega), X)     # expand() at the same point
         return X, to_real(R).ravel(), J, to_real(dR).ravel()
+
+    def _compiled_residual(self, Q, Xs, omega):
+        """:meth:`_condensed` by the compiled kernel (:mod:`hbgear.hb._aft_kernel`)."""
+        fn, args = self._kernel
+        fo, perm = self.fourier, self._perm_blocks[3]
+        Xp = np.empty((fo.size, self.n))
+        R, dR = np.empty(self.size), np.empty(self.size)
+        J = np.empty((self.size, self.size))
+        fn(Q, float(omega), float(fo.nu), *args, Xp, R, J, dR)
+        X = np.empty((fo.size, self.n))
+        X[:, perm] = Xp
+        X = X.ravel()
+        self._last_expanded = (Xs.copy(), float(omega), X)
+        return X, R, J, dR
 
     def expand(self, X, omega):
         """The full harmonic vector (all ``n`` DOFs) of a solution ``X`` of this problem.
