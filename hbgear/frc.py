@@ -29,6 +29,7 @@ from .continuation import ContinuationOptions, SpecialPoint, continuation, point
 from .frc_result import FRCResult
 from .hb import DFProblem, HBProblem, hill
 from .hb.hill import STABILITY_TOL
+from .hb.reduction import invariant_split
 from .model.params import check_omega
 from .solve import SolverOptions, solve
 
@@ -724,16 +725,17 @@ def _stability_function(model, problem, opts):
     nu = getattr(getattr(problem, "fourier", None), "nu", 1)
     if opts.stability == "monodromy":
         from .timedomain import Flow, IntegratorOptions
+        split = invariant_split(model)
         try:
             # one packed model for the whole curve, re-targeted to each frequency (at_omega)
             base = Flow(model, 1.0, IntegratorOptions(rtol=MONODROMY_RTOL,
                                                       atol=MONODROMY_RTOL * 1e-2),
-                        ncol=2 * model.ndof)
+                        ncol=2 * model.ndof if split is None else split.basis.shape[1])
         except ValueError:          # an element the time integrator does not support
             pass
         else:
             def monodromy(X, Xf, omega):
-                mu = _monodromy_multipliers(model, Xf, float(omega), nu, base)
+                mu = _monodromy_multipliers(model, Xf, float(omega), nu, base, split)
                 return mu, bool(np.max(np.abs(mu)) < 1 + STABILITY_TOL)
             return monodromy
 
@@ -750,18 +752,24 @@ def _state_at_zero(model, X, omega, nu):
     return np.concatenate([Q[0] + Q[1::2].sum(0), (omega / nu) * (k * Q[2::2]).sum(0)])
 
 
-def _monodromy_multipliers(model, X, omega, nu, base=None):
+def _monodromy_multipliers(model, X, omega, nu, base=None, split=None):
     """Eigenvalues of the monodromy of the period ``nu T`` from the HB state, sorted by
-    modulus (``base``: a flow of the model with 2n tangent columns to re-target)."""
+    modulus.  ``base``: a flow of the model to re-target, with 2n tangent columns, or with
+    one per basis vector of ``split`` (:func:`hbgear.hb.reduction.invariant_split`: the
+    columns then start along the invariant subspace, and the other multipliers are
+    those of the time-invariant quotient)."""
     n2 = 2 * model.ndof
     if base is None:
         from .timedomain import Flow, IntegratorOptions
-        base = Flow(model, 1.0, IntegratorOptions(rtol=MONODROMY_RTOL,
-                                                  atol=MONODROMY_RTOL * 1e-2), ncol=n2)
+        base = Flow(model, 1.0, IntegratorOptions(rtol=MONODROMY_RTOL, atol=MONODROMY_RTOL * 1e-2),
+                    ncol=n2 if split is None else split.basis.shape[1])
     flow = base.at_omega(omega)
-    y0 = np.concatenate([_state_at_zero(model, X, omega, nu), np.eye(n2).ravel()])
+    start = np.eye(n2) if split is None else split.basis.T          # one column per row
+    y0 = np.concatenate([_state_at_zero(model, X, omega, nu), start.ravel()])
     y1, _ = flow.advance(y0, 0.0, nu * flow.period)
-    mu = np.linalg.eigvals(y1[n2:].reshape(n2, n2).T)
+    cols = y1[n2:].reshape(start.shape[0], n2).T                     # Phi @ start.T
+    mu = np.linalg.eigvals(cols) if split is None else \
+        split.multipliers(split.basis.T @ cols, nu * flow.period)
     return mu[np.argsort(-np.abs(mu), kind="stable")]
 
 

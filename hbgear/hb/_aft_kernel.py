@@ -54,7 +54,6 @@ def condensed(xq, omega, nu, E, Einv, dft, idx1, idx2, weight, group_dir, group_
     ng = group_dir.shape[1]
     n = K.shape[0]
     nl = n - ns
-    size = size2 * ns
     w = omega / nu
     # ---- samples of the nonlinear forces and their slopes
     U = E @ (xq @ group_dir)                                    # (N, g)

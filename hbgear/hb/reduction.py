@@ -94,13 +94,8 @@ def _complement(Q, n):
     return U[:, Q.shape[1]:]
 
 
-def reduce_system(system):
-    """The :class:`Reduction` of ``system`` (independent of the solution and of ``Omega``).
-
-    Returns
-    -------
-    Reduction
-    """
+def _first_order(system):
+    """``A_0``, ``B`` and ``C`` of the linearised system in the state ``(q, q')``."""
     n = system.ndof
     Minv = np.linalg.inv(system.M)
     A0 = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ system.K, -Minv @ system.C]])
@@ -109,6 +104,67 @@ def reduce_system(system):
                                                         ).reshape(E, n).T])
     C = np.hstack([np.array([e.direction for e in system.elements]).reshape(E, n),
                    np.zeros((E, n))])
+    return A0, B, C
+
+
+@dataclass(frozen=True)
+class InvariantSplit:
+    """The controllable subspace of a system, invariant under every linearisation.
+
+    Along any trajectory the variational equation is :math:`y' = (A_0 + B \\sigma(\\tau) C) y`
+    (``sigma`` the elements' slopes), and the controllable subspace
+    :math:`\\mathcal C` of :math:`(A_0, B)` is invariant under it.  In the basis
+    ``[basis, complement]`` the monodromy is block upper triangular,
+
+    .. math::
+
+        \\Phi = \\begin{bmatrix} \\Phi_{\\mathcal C} & * \\\\ 0 & e^{A_{22} T} \\end{bmatrix},
+        \\qquad A_{22} = Q_\\perp^T A_0 Q_\\perp ,
+
+    so its multipliers are those of :math:`\\Phi_{\\mathcal C} = Q^T \\Phi Q` (``c`` tangent
+    columns started along ``basis`` instead of ``2n``) and :math:`e^{\\lambda T}` for the
+    eigenvalues ``lambda`` of :math:`A_{22}` (``quotient_exponents``).
+
+    Attributes
+    ----------
+    basis : ndarray, shape (2n, c)
+        Orthonormal basis of :math:`\\mathcal C`.
+    quotient_exponents : ndarray of complex, shape (2n - c,)
+    """
+
+    basis: np.ndarray
+    quotient_exponents: np.ndarray
+
+    def multipliers(self, phi_c, period):
+        """All ``2n`` multipliers from ``phi_c = Q^T Phi Q`` (c, c) and the period."""
+        return np.concatenate([np.linalg.eigvals(phi_c) if phi_c.size else np.zeros(0, complex),
+                               np.exp(self.quotient_exponents * period)])
+
+
+def invariant_split(system):
+    """The :class:`InvariantSplit` of ``system``, or None where it saves nothing (the
+    controllable subspace is the whole state space) or does not apply (tooth friction:
+    its linearisation reads the velocities, outside the ``B sigma C`` form above)."""
+    if getattr(system, "friction", None) is not None or not system.elements:
+        return None
+    A0, B, _ = _first_order(system)
+    Qc = _krylov(A0, B, RANK_RTOL)
+    if Qc.shape[1] >= A0.shape[0]:
+        return None
+    Qp = _complement(Qc, A0.shape[0])
+    return InvariantSplit(basis=Qc, quotient_exponents=np.linalg.eigvals(Qp.T @ A0 @ Qp))
+
+
+def reduce_system(system):
+    """The :class:`Reduction` of ``system`` (independent of the solution and of ``Omega``).
+
+    Returns
+    -------
+    Reduction
+    """
+    n = system.ndof
+    E = len(system.elements)
+    A0, B, C = _first_order(system)
     Qc = _krylov(A0, B, RANK_RTOL)                   # controllable subspace
     Qo = _krylov(A0.T, C.T, RANK_RTOL)               # observable subspace = N^perp
     # split C into C cap N (orthogonal to the observable subspace) and the coupled part U

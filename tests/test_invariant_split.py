@@ -1,0 +1,63 @@
+"""The monodromy multipliers from the invariant (controllable) subspace (hbgear.hb.reduction)."""
+import numpy as np
+import pytest
+
+from hbgear import frc as F
+from hbgear.hb import HBProblem
+from hbgear.hb.reduction import invariant_split
+from hbgear.model import preset
+from hbgear.timedomain import Flow, IntegratorOptions
+
+OPTS = IntegratorOptions(rtol=1e-10, atol=1e-12)
+
+
+def same_spectrum(a, b, tol):
+    """Every multiplier of ``a`` has one of ``b`` within ``tol`` (matched one to one)."""
+    rest = list(b)
+    for z in a:
+        j = int(np.argmin(np.abs(np.array(rest) - z)))
+        assert abs(rest[j] - z) < tol, (z, rest[j])
+        rest.pop(j)
+
+
+@pytest.mark.parametrize("name,alpha", [("hb", 0.3), ("cpnf", 0.2)])
+def test_split_multipliers_equal_the_full_monodromy(name, alpha):
+    system = preset(name, alpha=alpha)
+    split = invariant_split(system)
+    c = split.basis.shape[1]
+    assert c == 4 and split.quotient_exponents.size == 10           # the gear: 4 of 14 states
+    np.testing.assert_allclose(split.basis.T @ split.basis, np.eye(c), atol=1e-12)
+    full, red = Flow(system, 1.0, OPTS, ncol=14), Flow(system, 1.0, OPTS, ncol=c)
+    p = HBProblem(system, 9)
+    for omega, amp in ((0.5, 1.3), (1.45, 2.0), (2.0, 1.0)):
+        X = amp * p.linear_solution(omega)     # an impacting trajectory (amp > 1: lam leaves +-b)
+        a = F._monodromy_multipliers(system, X, omega, 1, full)
+        b = F._monodromy_multipliers(system, X, omega, 1, red, split)
+        assert np.max(np.abs(a)) == pytest.approx(np.max(np.abs(b)), abs=1e-8)
+        same_spectrum(a, b, 1e-6)
+        # the subspace is invariant: the propagated columns stay in it
+        flow = red.at_omega(omega)
+        y0 = np.concatenate([F._state_at_zero(system, X, omega, 1), split.basis.T.ravel()])
+        cols = flow.advance(y0, 0.0, flow.period)[0][14:].reshape(c, 14).T
+        assert np.abs(cols - split.basis @ (split.basis.T @ cols)).max() < 1e-8
+
+
+def test_split_is_none_where_it_saves_nothing():
+    assert invariant_split(preset("seed003")) is None               # friction
+    assert invariant_split(preset("duffing")) is None               # 1 DOF: all controllable
+
+
+def test_monodromy_stability_uses_the_split_on_the_gear():
+    """The FRC with stability="monodromy" gives the multipliers of the full monodromy."""
+    system = preset("hb", alpha=0.2)
+    res = F.frequency_response(system, (2.0, 2.3), method="aft", harmonics=7,
+                               options=F.FRCOptions(stability="monodromy"))
+    prob = F.make_problem(system, "aft", harmonics=7)
+    full = Flow(system, 1.0, IntegratorOptions(rtol=F.MONODROMY_RTOL, atol=F.MONODROMY_RTOL * 1e-2),
+                ncol=14)
+    for i in (0, len(res.omega) // 2, len(res.omega) - 1):
+        w = float(res.omega[i])
+        sol = F.solve(lambda x: prob.residual(x, w)[:2], prob.linear_solution(w), jac=True)
+        assert sol.success and prob.lam_min(sol.x) == pytest.approx(res.lam_min[i], abs=1e-8)
+        mu = F._monodromy_multipliers(system, prob.expand(sol.x, w), w, 1, full)
+        same_spectrum(res.multipliers[i], mu, 1e-6)
