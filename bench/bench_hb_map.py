@@ -102,7 +102,7 @@ def main(argv=None):
     rng = np.random.default_rng(args.seed)
     cells = rng.choice(sm.label.size, size=min(args.sample, sm.label.size), replace=False)
     t = time.perf_counter()
-    bad = []
+    bad, uncovered = [], []
     for c in cells:
         i, j = divmod(int(c), omega.size)
         w = float(omega[j])
@@ -110,16 +110,21 @@ def main(argv=None):
         ref = frequency_response(preset("hb", **{args.plane: float(values[i])}), (lo, hi),
                                  method="aft", harmonics=FINE_HARMONICS, options=FINE, throw=False)
         label, states = ref.state_at(w)
-        n_ref = -1 if states is None else len(states)
-        if n_ref != sm.n[i, j]:
+        if states is None:      # the fine local FRC does not cover Omega (an asymptote nearby)
+            uncovered.append(f"{args.plane}={values[i]:.4g} Omega={w:.4f}: map {sm.label[i, j]}")
+            continue
+        if len(states) != sm.n[i, j]:
             bad.append(f"{args.plane}={values[i]:.4g} Omega={w:.4f}: map {sm.label[i, j]}, fine {label}")
     check = time.perf_counter() - t
     print(f"\nfine-FRC check (H = {FINE_HARMONICS}, 8x finer steps) at {cells.size} random cells: "
-          f"{cells.size - len(bad)} agree on n, {check:.1f} s ({check / cells.size:.2f} s per cell; "
+          f"{cells.size - len(bad) - len(uncovered)} agree on n, {len(bad)} differ, "
+          f"{len(uncovered)} not covered by the fine FRC, {check:.1f} s ({check / cells.size:.2f} s per cell; "
           f"for the whole map {check / cells.size * sm.label.size / args.workers:.0f} s on "
           f"{args.workers} workers, {check / cells.size * sm.label.size / wall:.0f}x the map)")
     for line in bad:
         print("  differs:", line)
+    for line in uncovered:
+        print("  not covered by the fine FRC (no reference):", line)
     return 0
 
 

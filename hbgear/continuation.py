@@ -36,11 +36,13 @@ corrected from :math:`y_k + \\sigma t_k` as in a step.
 """
 from __future__ import annotations
 
+import math
 import numbers
 from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
+from scipy.linalg.lapack import dgesv
 
 from .solve import SolverOptions, _int_at_least, _real, solve
 
@@ -132,10 +134,11 @@ class ContinuationOptions:
         Step across corners that turn by more than 90 degrees (see
         :data:`CORNER_TRIGGER`); the corner is a special point of kind "corner".
     large_norm : float or None
-        Above this :math:`\\|x\\|_\\infty` the step cap grows in proportion,
-        ``ds_max * |x| / large_norm``, so that a branch climbing towards ``max_norm``
-        (nearly linear there: the corrector takes one or two iterations) gets there in
-        tens of steps instead of hundreds.  None: a fixed cap.
+        Above this :math:`\\|x\\|_\\infty` the step cap grows with the square of the
+        ratio, ``ds_max (|x| / large_norm)^2``, so that a branch climbing towards
+        ``max_norm`` (nearly linear there: the corrector takes one or two iterations)
+        gets there in a few tens of steps instead of hundreds (the relative growth of
+        ``|x|`` per step then rises with ``|x|``).  None: a fixed cap.
     max_norm : float or None
         Stop ("unbounded") at the first point with :math:`\\|x\\|_\\infty` above this
         (a branch growing without bound towards an asymptote in p).
@@ -302,15 +305,16 @@ def fixed_parameter_solve(residual, x0, p, options=None):
 
 def _null_vector(A, t_ref):
     """Unit null vector of A (n, n+1), oriented with t_ref (bordered solve, SVD fallback)."""
-    e = np.r_[np.zeros(A.shape[0]), 1.0]
+    n = A.shape[0]
+    B = np.empty((n + 1, n + 1))
+    B[:-1], B[-1] = A, t_ref
+    e = np.zeros(n + 1)
+    e[-1] = 1.0
     with np.errstate(all="ignore"):
-        try:
-            z = np.linalg.solve(np.vstack([A, t_ref]), e)
-        except np.linalg.LinAlgError:
-            z = e * np.nan
-    if not np.all(np.isfinite(z)):
+        z, info = dgesv(B, e, overwrite_a=True, overwrite_b=True)[2:]  # LAPACK, no wrapper cost
+    if info != 0 or not math.isfinite(float(z @ z)):
         z = np.linalg.svd(A)[2][-1]
-    z = z / np.linalg.norm(z)
+    z = z / math.sqrt(float(z @ z))
     return -z if z @ t_ref < 0 else z
 
 
@@ -657,5 +661,5 @@ def continuation(residual, x0, p0, p_end, *, options=None, step_hook=None, point
         factor = min(max((opts.target_iter / max(nit, 1)) ** STEP_EXPONENT, opts.shrink), opts.grow)
         cap = opts.ds_max
         if opts.large_norm is not None:
-            cap *= max(1.0, float(np.max(np.abs(arc.x(y_new)))) / opts.large_norm)
+            cap *= max(1.0, float(np.max(np.abs(arc.x(y_new)))) / opts.large_norm) ** 2
         ds = max(min(max(ds * factor, opts.ds_min), cap) * hook, opts.ds_min)

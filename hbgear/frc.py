@@ -93,6 +93,9 @@ class FRCOptions:
         differ until they are at most this far apart in Omega (new points are corrected
         on the branch, with their multipliers), so that :meth:`FRCResult.state_at` places
         the change within it.  None: no refinement.
+    monodromy_rtol : float
+        Relative tolerance of the integration of ``stability="monodromy"`` (its
+        absolute tolerance is 1e-2 of it); the multipliers are about this accurate.
     """
 
     continuation: ContinuationOptions = field(default_factory=lambda: ContinuationOptions(
@@ -104,6 +107,7 @@ class FRCOptions:
     hill_harmonics: int | None = HILL_HARMONICS
     unbounded_ratio: float | None = None
     locate_stability: float | None = None
+    monodromy_rtol: float = MONODROMY_RTOL
 
     def __post_init__(self):
         if self.stability not in STABILITY_METHODS:
@@ -128,6 +132,9 @@ class FRCOptions:
                              f"got {self.locate_stability!r}")
         if not (math.isfinite(self.grazing_band) and self.grazing_band >= 0):
             raise ValueError(f"grazing_band must be finite and >= 0, got {self.grazing_band!r}")
+        if not (isinstance(self.monodromy_rtol, (int, float)) and not isinstance(self.monodromy_rtol, bool)
+                and 1e-14 <= self.monodromy_rtol <= 1e-3):
+            raise ValueError(f"monodromy_rtol must be a number in [1e-14, 1e-3], got {self.monodromy_rtol!r}")
 
 
 def _check_range(omega):
@@ -728,8 +735,8 @@ def _stability_function(model, problem, opts):
         split = invariant_split(model)
         try:
             # one packed model for the whole curve, re-targeted to each frequency (at_omega)
-            base = Flow(model, 1.0, IntegratorOptions(rtol=MONODROMY_RTOL,
-                                                      atol=MONODROMY_RTOL * 1e-2),
+            base = Flow(model, 1.0, IntegratorOptions(rtol=opts.monodromy_rtol,
+                                                      atol=opts.monodromy_rtol * 1e-2),
                         ncol=2 * model.ndof if split is None else split.basis.shape[1])
         except ValueError:          # an element the time integrator does not support
             pass

@@ -182,7 +182,8 @@ def _rms(r):
 
 
 def _finite(a):
-    return bool(np.isfinite(a).all())
+    # a finite sum means every entry is finite; a non-finite one may be an overflow
+    return math.isfinite(float(a.sum())) or bool(np.isfinite(a).all())
 
 
 class _Problem:

@@ -34,7 +34,7 @@ def _characteristic(kind, gap, u):
 
 def condensed(xq, omega, nu, E, Einv, dft, idx1, idx2, weight, group_dir, group_kind,
               group_gap, group_of, mod, W, Vp, K, kC, k2M, lam, Pm, Qm, Fmean, powers, Fterms,
-              Xfull, R, J, dR):
+              perm, Xfull, R, J, dR):
     """Condensed residual, Jacobian and ``dR/dOmega``, written into ``Xfull`` (2H+1, n),
     ``R`` (size,), ``J`` (size, size) and ``dR`` (size,).
 
@@ -44,8 +44,10 @@ def condensed(xq, omega, nu, E, Einv, dft, idx1, idx2, weight, group_dir, group_
     ``group_gap`` (g,) the shared inputs and characteristics, ``group_of`` (e,); ``mod``
     (N, e); ``W`` (e, ns); ``Vp`` (e, n); ``K`` (n, n), ``kC``, ``k2M`` (H+1, n, n); the modal
     inverse ``lam`` (2l,), ``Pm`` (l, 2l), ``Qm`` (2l, l); the excitation ``Fmean`` (H+1, n)
-    and ``Fterms`` (p, H+1, n) complex with ``Omega`` powers ``powers`` (p,).  Everything
-    indexed by DOF is in the permuted order (retained DOFs first).
+    and ``Fterms`` (p, H+1, n) complex with ``Omega`` powers ``powers`` (p,); ``perm`` (n,)
+    the permutation.  Everything
+    indexed by DOF is in the permuted order (retained DOFs first), except ``Xfull``:
+    its column ``perm[i]`` holds permuted DOF ``i``.
     """
     size2, ns = xq.shape
     H1 = (size2 + 1) // 2
@@ -170,7 +172,7 @@ def condensed(xq, omega, nu, E, Einv, dft, idx1, idx2, weight, group_dir, group_
                 for b in range(ns):
                     J[a, b] += schur[a, b].real
             for i in range(n):
-                Xfull[0, i] = x[i].real
+                Xfull[0, perm[i]] = x[i].real
         else:
             for a in range(ns):
                 R[c * ns + a] = Rk[a].real
@@ -184,8 +186,8 @@ def condensed(xq, omega, nu, E, Einv, dft, idx1, idx2, weight, group_dir, group_
                     J[sn * ns + a, c * ns + b] -= im
                     J[sn * ns + a, sn * ns + b] += re
             for i in range(n):
-                Xfull[c, i] = x[i].real
-                Xfull[sn, i] = -x[i].imag
+                Xfull[c, perm[i]] = x[i].real
+                Xfull[sn, perm[i]] = -x[i].imag
         # nonlinear part of J: the Galerkin rows of harmonic k, mixed by Vt
         for e in range(ne):
             for col in range(size2):

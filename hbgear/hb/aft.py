@@ -142,7 +142,8 @@ def _compiled_condensed(problem):
             np.ascontiguousarray(kC, dtype=float), np.ascontiguousarray(k2M, dtype=float),
             np.ascontiguousarray(lam, dtype=complex), np.ascontiguousarray(Pm, dtype=complex),
             np.ascontiguousarray(Qm, dtype=complex),
-            np.ascontiguousarray(exc.mean[:, perm], dtype=complex), powers, Fterms)
+            np.ascontiguousarray(exc.mean[:, perm], dtype=complex), powers, Fterms,
+            np.ascontiguousarray(perm, dtype=np.int64))
     return fn, args
 
 
@@ -366,14 +367,12 @@ class HBProblem:
     def _compiled_residual(self, Q, Xs, omega):
         """:meth:`_condensed` by the compiled kernel (:mod:`hbgear.hb._aft_kernel`)."""
         fn, args = self._kernel
-        fo, perm = self.fourier, self._perm_blocks[3]
-        Xp = np.empty((fo.size, self.n))
+        fo = self.fourier
+        X = np.empty((fo.size, self.n))
         R, dR = np.empty(self.size), np.empty(self.size)
         J = np.empty((self.size, self.size))
-        fn(Q, float(omega), float(fo.nu), *args, Xp, R, J, dR)
-        X = np.empty((fo.size, self.n))
-        X[:, perm] = Xp
-        X = X.ravel()
+        fn(Q, float(omega), float(fo.nu), *args, X, R, J, dR)
+        X = X.reshape(-1)
         self._last_expanded = (Xs.copy(), float(omega), X)
         return X, R, J, dR
 

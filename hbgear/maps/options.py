@@ -29,6 +29,11 @@ HB_LOCATE_STABILITY = 2e-3  # Omega to which the hb rows bisect stability and im
 HB_UNBOUNDED_RATIO = 10.0  # a branch whose |X| passes 10x its start's climbs an asymptote (a
                           # parametric-instability tongue of the full-contact system, alpha = 0.6);
                           # the largest ratio on the four planes' bounded curves is 2.7
+HB_MONODROMY_RTOL = 1e-6  # the hb rows' multipliers to about 1e-6: the same labels as at 1e-8 on
+                          # 12 rows of the four planes (6012 cells), 6 % faster
+HB_CORRECTOR_TOL = 1e-9   # the hb rows' corrector (hbgear.frc: 1e-12): 10 % faster; 6 of those
+                          # 6012 cells differ, each a stability boundary that moved within
+                          # HB_LOCATE_STABILITY across a cell centre
 LYAPUNOV_PERIODS = 1000   # longest run of the QP/C classification (hbgear.shooting.lyapunov):
                           # a bounded tangent then reads below its zero band (2e-3 per tau)
 LYAPUNOV_MIN_PERIODS = 200  # shortest run: enough when the label is clear (C or converging P)
@@ -42,10 +47,12 @@ def _default_cpnf():
 
 
 def _default_frc():
-    # the monodromy stability (1.7 ms per point) is as fast as Hill's at 4 harmonics and more
-    # accurate (Hill at 7 harmonics: about 2.5 ms); hbgear.frc
+    # the monodromy stability (0.4 ms per point on the invariant subspace) is cheaper than
+    # Hill's at 4 harmonics and more accurate (Hill at 7 harmonics: about 2.5 ms); hbgear.frc
+    continuation = dataclasses.replace(FRCOptions().continuation, tol=HB_CORRECTOR_TOL)
     return FRCOptions(stability="monodromy", locate_stability=HB_LOCATE_STABILITY,
-                      unbounded_ratio=HB_UNBOUNDED_RATIO)
+                      unbounded_ratio=HB_UNBOUNDED_RATIO, monodromy_rtol=HB_MONODROMY_RTOL,
+                      continuation=continuation)
 
 
 @dataclass(frozen=True)
