@@ -74,14 +74,31 @@ def condensed(xq, omega, nu, E, Einv, dft, idx1, idx2, weight, group_dir, group_
     fh = Einv @ f                                               # (2H+1, e)
     v = dft @ df                                                # (2 (2H+1), e)
     nv = v.shape[0]
-    # ---- per harmonic
+    # ---- per harmonic (buffers allocated once)
     J[:, :] = 0.0
+    m2 = lam.size
+    xs = np.empty(ns, dtype=np.complex128)
+    fc = np.empty(ne, dtype=np.complex128)
+    Z = np.empty((n, n), dtype=np.complex128)
+    F = np.empty(n, dtype=np.complex128)
+    dF = np.empty(n, dtype=np.complex128)
+    r0 = np.empty(n, dtype=np.complex128)
+    d = np.empty(m2, dtype=np.complex128)
+    ZP = np.empty((ns, m2), dtype=np.complex128)
+    qr = np.empty(m2, dtype=np.complex128)
+    inv_nu = 1.0 / nu
+    G = np.empty((ns, nl), dtype=np.complex128)
+    x = np.empty(n, dtype=np.complex128)
+    Rk = np.empty(ns, dtype=np.complex128)
+    schur = np.empty((ns, ns), dtype=np.complex128)
+    Vt = np.empty((ns, ne), dtype=np.complex128)
+    dfull = np.empty(n, dtype=np.complex128)
+    dRk = np.empty(ns, dtype=np.complex128)
+    w2 = w * w
     for k in range(H1):
         s = 1j * w * k
         c, sn = 2 * k - 1, 2 * k                                # real rows of harmonic k >= 1
         # complex harmonics of the retained DOFs and of the nonlinear forces
-        xs = np.empty(ns, dtype=np.complex128)
-        fc = np.empty(ne, dtype=np.complex128)
         if k == 0:
             for a in range(ns):
                 xs[a] = xq[0, a]
@@ -92,50 +109,53 @@ def condensed(xq, omega, nu, E, Einv, dft, idx1, idx2, weight, group_dir, group_
                 xs[a] = xq[c, a] - 1j * xq[sn, a]
             for e in range(ne):
                 fc[e] = fh[c, e] - 1j * fh[sn, e]
-        Z = K + (1j * w) * kC[k] - (w * w) * k2M[k]
-        F = Fmean[k].copy()
-        dF = np.zeros(n, dtype=np.complex128)
+        for i in range(n):
+            for j in range(n):
+                Z[i, j] = K[i, j] - w2 * k2M[k, i, j] + (1j * w) * kC[k, i, j]
+            F[i] = Fmean[k, i]
+            dF[i] = 0.0
         for p in range(powers.size):
             pw = powers[p]
-            F += omega ** pw * Fterms[p, k]
-            if pw:
-                dF += pw * omega ** (pw - 1) * Fterms[p, k]
+            op = omega ** pw
+            dop = pw * omega ** (pw - 1) if pw else 0.0
+            for i in range(n):
+                F[i] += op * Fterms[p, k, i]
+                dF[i] += dop * Fterms[p, k, i]
         # residual with x_L = 0
-        r0 = -F
         for i in range(n):
-            acc = r0[i]
+            acc = -F[i]
             for a in range(ns):
                 acc += Z[i, a] * xs[a]
             for e in range(ne):
                 acc += Vp[e, i] * fc[e]
             r0[i] = acc
         # Z_LL^{-1} in modal form, G = Z_SL Z_LL^{-1}
-        d = 1.0 / (s - lam)
-        m2 = lam.size
-        Zi = np.zeros((nl, nl), dtype=np.complex128)
-        for i in range(nl):
-            for m in range(m2):
-                pd = Pm[i, m] * d[m]
-                for j in range(nl):
-                    Zi[i, j] += pd * Qm[m, j]
-        G = np.zeros((ns, nl), dtype=np.complex128)
+        for m in range(m2):
+            d[m] = 1.0 / (s - lam[m])
+        # G = (Z_SL P) diag(d) Q and x_L = -P diag(d) (Q r_L), without forming Z_LL^{-1}
         for a in range(ns):
-            for i in range(nl):
+            for m in range(m2):
                 acc = 0.0j
                 for j in range(nl):
-                    acc += Z[a, ns + j] * Zi[j, i]
+                    acc += Z[a, ns + j] * Pm[j, m]
+                ZP[a, m] = acc * d[m]
+            for i in range(nl):
+                acc = 0.0j
+                for m in range(m2):
+                    acc += ZP[a, m] * Qm[m, i]
                 G[a, i] = acc
-        x = np.empty(n, dtype=np.complex128)
+        for m in range(m2):
+            acc = 0.0j
+            for j in range(nl):
+                acc += Qm[m, j] * r0[ns + j]
+            qr[m] = acc * d[m]
         for a in range(ns):
             x[a] = xs[a]
         for i in range(nl):
             acc = 0.0j
-            for j in range(nl):
-                acc -= Zi[i, j] * r0[ns + j]
+            for m in range(m2):
+                acc -= Pm[i, m] * qr[m]
             x[ns + i] = acc
-        Rk = np.empty(ns, dtype=np.complex128)
-        schur = np.empty((ns, ns), dtype=np.complex128)
-        Vt = np.empty((ns, ne), dtype=np.complex128)
         for a in range(ns):
             acc = r0[a]
             for i in range(nl):
@@ -152,13 +172,13 @@ def condensed(xq, omega, nu, E, Einv, dft, idx1, idx2, weight, group_dir, group_
                     acc -= G[a, i] * Vp[e, ns + i]
                 Vt[a, e] = acc
         # d/dOmega at the recovered x_L
-        dfull = -dF
         for i in range(n):
-            acc = dfull[i]
+            acc_c = 0.0j
+            acc_m = 0.0j
             for j in range(n):
-                acc += ((1j * kC[k, i, j]) - (2.0 * w) * k2M[k, i, j]) / nu * x[j]
-            dfull[i] = acc
-        dRk = np.empty(ns, dtype=np.complex128)
+                acc_c += kC[k, i, j] * x[j]
+                acc_m += k2M[k, i, j] * x[j]
+            dfull[i] = (1j * acc_c - (2.0 * w) * acc_m) * inv_nu - dF[i]
         for a in range(ns):
             acc = dfull[a]
             for i in range(nl):
