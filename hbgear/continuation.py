@@ -42,9 +42,11 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
-from scipy.linalg.lapack import dgesv
+from scipy.linalg.lapack import dgesv, dgetrf, dgetrs
 
-from .solve import SolverOptions, _int_at_least, _real, solve
+from .solve import (ARMIJO_C, BACKTRACK_FACTOR, MAX_BACKTRACK, PIVOT_RTOL, SolverOptions,
+                    _int_at_least, _real, _rms, solve)
+from .solve import _finite as _all_finite
 
 # ------------------------------------------------------------- stop reasons
 STOP_END_OF_RANGE = "end of range"
@@ -339,18 +341,62 @@ class _Arc:
 
     def correct(self, y_pred, t, max_move=None):
         """Corrected point and tangent ``(y, t_new, nit)``, or None on failure."""
+        out = self._newton(y_pred, t)
+        if out is None or (max_move is not None and np.linalg.norm(out[0] - y_pred) > max_move):
+            return None
+        y, J, nit = out
+        return y, _null_vector(J[:-1], t), nit
+
+    def _newton(self, y_pred, t):
+        """Newton's method with backtracking on the bordered system ``[R; t . (y - y_pred)]``:
+        :func:`hbgear.solve.solve` with ``method="newton"`` (the same steps, tests and
+        line search), inlined for the continuation's inner loop.  ``(y, J, nit)`` with
+        the bordered Jacobian ``J`` at ``y``, or None where ``solve`` would fail."""
+        opts = self.corrector
+        n1 = y_pred.size
+
         def bordered(y):
-            J = np.empty((y.size, y.size))
+            J = np.empty((n1, n1))
             R, _ = self.G(y, out=J)
             J[-1] = t
-            F = np.empty(y.size)
+            F = np.empty(n1)
             F[:-1] = R
             F[-1] = t @ (y - y_pred)
             return F, J
-        out = solve(bordered, y_pred, jac=True, options=self.corrector)
-        if not out.success or (max_move is not None and np.linalg.norm(out.x - y_pred) > max_move):
+
+        y = np.array(y_pred, dtype=float)
+        F, J = bordered(y)
+        norm = _rms(F)
+        if not math.isfinite(norm):
             return None
-        return out.x, _null_vector(out.jacobian[:-1], t), out.nit
+        if norm <= opts.tol:
+            return y, J, 0
+        for nit in range(1, opts.max_iter + 1):
+            if not _all_finite(J):
+                return None
+            lu, piv, info = dgetrf(J)
+            u = np.abs(np.diagonal(lu))
+            if info != 0 or not (u.max() > 0 and u.min() > PIVOT_RTOL * u.max()):
+                return None
+            d = -dgetrs(lu, piv, F)[0]
+            if np.abs(d).max() <= opts.xtol * (1.0 + np.abs(y).max()):
+                Ft, Jt = bordered(y + d)
+                if math.isfinite(_rms(Ft)):
+                    return y + d, Jt, nit
+            alpha = 1.0
+            for _ in range(MAX_BACKTRACK + 1):
+                yt = y + alpha * d
+                Ft, Jt = bordered(yt)
+                nt = _rms(Ft)
+                if math.isfinite(nt) and nt <= (1.0 - ARMIJO_C * alpha) * norm:
+                    break
+                alpha *= BACKTRACK_FACTOR
+            else:
+                return None
+            y, F, J, norm = yt, Ft, Jt, nt
+            if norm <= opts.tol:
+                return y, J, nit
+        return None
 
     def tangent(self, y, t_ref):
         return _null_vector(self.G(y)[1], t_ref)
