@@ -23,9 +23,34 @@ analytic (the AFT of :math:`m_e g_e'`, Cameron & Griffin 1989):
 The modulation of order ``l`` is :math:`\\cos(l \\nu \\theta + \\phi)` in the phase
 :math:`\\theta`, so the nonlinear part does not depend on :math:`\\Omega`.
 
+**Tooth friction** (:class:`~hbgear.model.system.Friction`, ``mu > 0``).  The term
+:math:`\\mu\\, c(\\tau) F_n` on the left-hand side, :math:`c = A(\\phi) v_A + \\beta(\\phi) v_B`,
+:math:`F_n = \\sum_{e \\in E_f} m_e g_e(u_e) + d\\cdot q'`, is balanced the same way: at
+the samples the mesh phase is :math:`\\phi_j = \\mathrm{frac}(\\nu\\theta_j / 2\\pi)`, the
+velocity is :math:`q'_j = w (E D Q)_j` and
+
+.. math::
+
+    R_f = \\sum_a \\big(E^{-1} (\\mu a \\textstyle\\sum_{e\\in E_f} f_e)\\big) \\otimes v_a
+        + w \\sum_a (G_a D) \\otimes (v_a d^T)\\, X,
+    \\qquad G_a = E^{-1}\\operatorname{diag}(\\mu a(\\phi_j)) E,
+
+``a`` running over ``A`` and ``beta`` (``beta`` is dropped when ``v_B = 0``, the miter
+pair).  The elastic part is an element ``mu a f_e`` along ``v_a`` (its Jacobian the AFT
+of ``mu a m_e g_e'``), the viscous part a linear time-varying damping whose
+Jacobian is the constant matrix ``w sum_a (G_a D) (x) v_a d^T`` and whose
+:math:`\\partial/\\partial\\Omega` is that matrix times ``X / nu``.
+
+``A`` jumps (at the pitch point and where a pair enters or leaves), so the friction
+force is discontinuous in time: its harmonics decay like ``1/k`` and the truncation
+converges slowly in ``H`` (Gibbs), and the ``N`` samples place each jump only to
+within ``2 pi / N``, an ``O(1/N)`` error.  :data:`FRICTION_SAMPLES_PER_HARMONIC`
+sets the default ``N`` of a model with friction.
+
 **Condensation** (``condense=True``).  The nonlinear elements read only the DOFs
-``S`` in the support of their directions (the gear: ``lam``); the other DOFs ``L``
-enter linearly.  Per harmonic the Schur complement
+``S`` in the support of their directions (the gear: ``lam``; the friction adds the
+support of ``d``, ``lam`` again); the other DOFs ``L`` enter linearly (the friction
+force acts on all DOFs, but only through ``R^{nl}_L(X_S)``).  Per harmonic the Schur complement
 
 .. math::
 
@@ -39,11 +64,12 @@ at the recovered ``X_L``) gives the condensed derivatives.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .fourier import Fourier, _check_int, default_samples
+from .fourier import Fourier, _check_int, default_samples, min_samples
 from .linear import (Excitation, dynamic_stiffness, excitation_vector, modulation_samples,
                      real_block_diagonal, to_complex, to_real)
 
@@ -109,6 +135,88 @@ def _element_arrays(system, dofs):
     return W, V
 
 
+FRICTION_SAMPLES_PER_HARMONIC = 8   # default N ~ 8H with friction (measured: see friction_samples)
+
+
+def friction_samples(H):
+    """Default ``N`` of a model with friction: the power of 2 at or above
+    :data:`FRICTION_SAMPLES_PER_HARMONIC` ``H`` (and at least :func:`default_samples`)."""
+    return max(default_samples(H), 2 ** math.ceil(math.log2(max(min_samples(H),
+                                                               FRICTION_SAMPLES_PER_HARMONIC * H))))
+
+
+class FrictionAFT:
+    """The friction term of :class:`HBProblem` as AFT arrays, built once per problem.
+
+    ``A`` and ``beta`` depend on the phase only, so their samples
+    :math:`a(\\phi_j)`, :math:`\\phi_j = \\mathrm{frac}(\\nu\\theta_j/2\\pi)`, are fixed.
+    The elastic part enters as extra elements: one force ``mu a sum_e f_e`` along
+    ``v_a`` per factor ``a`` (residual), and one Jacobian column ``mu a m_e g_e'`` along
+    ``(v_a, w_e)`` per factor and element of the normal load.  The viscous part is
+    ``w K X`` with the constant matrix
+
+    .. math:: K = \\sum_a (G_a D) \\otimes (v_a d_S^T), \\qquad
+              G_a = E^{-1}\\operatorname{diag}(\\mu a(\\phi_j)) E .
+
+    Parameters
+    ----------
+    system : System
+        With a :class:`~hbgear.model.system.Friction`, ``mu > 0``.
+    fourier : Fourier
+    dofs : ndarray of int
+        The DOFs the problem holds (``d`` must vanish off them).
+    W : ndarray, shape (E, len(dofs))
+    V : ndarray, shape (E, n)
+        The elements' directions (restricted to ``dofs``) and vectors.
+
+    Attributes
+    ----------
+    factors : ndarray, shape (N, F)
+        ``mu a(phi_j)`` for ``a = A`` (and ``beta`` when ``v_B != 0``).
+    V : ndarray, shape (E + F, n)
+        Force vectors of the residual's elements, the friction's last.
+    Vj, Wj : ndarray, shape (E + F |E_f|, n) and (E + F |E_f|, len(dofs))
+        Vectors and directions of the Jacobian's columns.
+    K : ndarray, shape ((2H+1) n, (2H+1) len(dofs))
+    """
+
+    def __init__(self, system, fourier, dofs, W, V):
+        fr = system.friction
+        if np.any(np.delete(fr.damping, dofs) != 0.0):
+            raise ValueError("the friction damping d reads DOFs the problem does not hold")
+        phase = fourier.nu * fourier.theta / (2.0 * np.pi)
+        A, beta = fr.coefficients(2.0 * np.pi * phase, 1.0)      # tau = 2 pi phi at Omega = 1
+        pairs = [(A, fr.vector_a)]
+        if np.any(fr.vector_b != 0.0):
+            pairs.append((beta, fr.vector_b))
+        self.factors = fr.mu * np.column_stack([a for a, _ in pairs])          # (N, F)
+        Va = np.array([v for _, v in pairs])                                   # (F, n)
+        self.elements = np.array(fr.elements, dtype=int)
+        ne = self.elements.size
+        self.V = np.vstack([V, Va])
+        self.Vj = np.vstack([V, np.repeat(Va, ne, axis=0)])
+        self.Wj = np.vstack([W, np.tile(W[self.elements], (len(pairs), 1))])
+        G = fourier.galerkin(self.factors) @ fourier.D                         # (F, 2H+1, 2H+1)
+        d = fr.damping[dofs]
+        self.K = np.einsum("ajk,ax,y->jxky", G, Va, d).reshape(fourier.size * system.ndof,
+                                                               fourier.size * len(dofs))
+
+    def augment(self, f, df):
+        """The element samples ``f, df`` (N, E) with the friction's columns appended:
+        ``(N, E + F)`` and ``(N, E + F |E_f|)``."""
+        fn = f[:, self.elements].sum(axis=1)
+        a = self.factors
+        dfr = (a[:, :, None] * df[:, None, self.elements]).reshape(a.shape[0], -1)
+        return np.hstack([f, fn[:, None] * a]), np.hstack([df, dfr])
+
+    def permute(self, perm):
+        """Arrays of the condensed residual: vectors with the DOFs in the order ``perm``
+        and ``K`` in the per-harmonic complex form, rows permuted, shape (H+1, n, size)."""
+        self.Vp, self.Vpj = self.V[:, perm], self.Vj[:, perm]
+        size = self.K.shape[1]
+        self.Kc = to_complex(self.K.reshape(-1, len(perm), size))[:, perm, :]
+
+
 class HBProblem:
     """The AFT harmonic-balance residual of a :class:`~hbgear.model.system.System`.
 
@@ -135,9 +243,10 @@ class HBProblem:
     """
 
     def __init__(self, system, H=5, *, nu=1, N=None, condense=False):
-        if getattr(system, "friction", None) is not None:
-            raise ValueError("harmonic balance does not handle a model with friction (see "
-                             "hbgear.frc.FRICTION_UNSUPPORTED)")
+        fr = getattr(system, "friction", None)
+        fr = fr if fr is not None and fr.mu != 0 else None      # mu = 0: the plain residual
+        if N is None and fr is not None:
+            N = friction_samples(_check_int("H", H, 1, "number of harmonics"))
         self.options = HBOptions(H=H, nu=nu, N=N, condense=condense)
         self.system = system
         self.fourier = Fourier(self.options.H, self.options.N, self.options.nu)
@@ -147,7 +256,10 @@ class HBProblem:
             if not system.elements:
                 raise ValueError("condense=True needs at least one nonlinear element, got none")
             W, _ = _element_arrays(system, all_dofs)
-            self.dofs = np.flatnonzero(np.any(W != 0.0, axis=0))
+            read = np.any(W != 0.0, axis=0)
+            if fr is not None:
+                read |= fr.damping != 0.0          # the friction's normal load reads d . q'
+            self.dofs = np.flatnonzero(read)
             self._L = np.setdiff1d(all_dofs, self.dofs)
             condense = bool(self._L.size)       # nothing to eliminate: the plain residual
             self.full = HBProblem(system, H, nu=nu, N=self.options.N)
@@ -157,6 +269,8 @@ class HBProblem:
         self._W, self._V = _element_arrays(system, self.dofs)
         self._mod = np.array([modulation_samples(e, self.fourier) for e in system.elements]
                              ).reshape(-1, self.fourier.N).T
+        self._fric = None if fr is None else FrictionAFT(system, self.fourier, self.dofs,
+                                                         self._W, self._V)
         j = np.arange(self.fourier.size)[:, None] * self.n
         self._posS = (j + self.dofs).ravel()
         groups = {}
@@ -173,6 +287,8 @@ class HBProblem:
             P = np.ix_(perm, perm)
             self._perm_blocks = (system.K[P], k * system.C[P], k * k * system.M[P], perm)
             self._Vp = self._V[:, perm]
+            if self._fric is not None:
+                self._fric.permute(perm)
             self._modal = _modal_inverse(*(m[P][self.dofs.size:, self.dofs.size:]
                                            for m in (system.M, system.C, system.K)))
 
@@ -208,6 +324,9 @@ class HBProblem:
     def nonlinear(self, X):
         """Nonlinear force harmonics (all ``n`` rows) and their Jacobian.
 
+        With friction this holds its elastic part only: the viscous part
+        ``w K X`` (:class:`FrictionAFT`) depends on ``Omega``.
+
         Parameters
         ----------
         X : ndarray, shape (size,)
@@ -220,8 +339,12 @@ class HBProblem:
         fo = self.fourier
         Q = self._check_x(X).reshape(fo.size, self.dofs.size)
         f, df = self._samples(Q)
-        Rnl = (fo.E_inv @ f) @ self._V                               # (2H+1, n)
-        Jnl = np.einsum("ejk,ea,eb->jakb", fo.galerkin(df), self._V, self._W)
+        V, Vj, Wj = self._V, self._V, self._W
+        if self._fric is not None:
+            f, df = self._fric.augment(f, df)
+            V, Vj, Wj = self._fric.V, self._fric.Vj, self._fric.Wj
+        Rnl = (fo.E_inv @ f) @ V                                     # (2H+1, n)
+        Jnl = np.einsum("ejk,ea,eb->jakb", fo.galerkin(df), Vj, Wj)
         return Rnl.ravel(), Jnl.reshape(fo.size * self.n, self.size)
 
     # ------------------------------------------------------------------ residual
@@ -250,10 +373,20 @@ class HBProblem:
         F, dF = self._force(omega)
         Q = X.reshape(fo.size, self.n)
         f, df = self._samples(Q)
-        R = A @ X + ((fo.E_inv @ f) @ self._V).ravel() - F
-        J = np.einsum("ejk,ea,eb->jakb", fo.galerkin(df), self._V, self._W).reshape(self.size, -1)
-        J += A
-        return R, J, dA @ X - dF
+        fr = self._fric
+        if fr is None:
+            R = A @ X + ((fo.E_inv @ f) @ self._V).ravel() - F
+            J = np.einsum("ejk,ea,eb->jakb", fo.galerkin(df), self._V, self._W)
+            J = J.reshape(self.size, -1)
+            J += A
+            return R, J, dA @ X - dF
+        f, df = fr.augment(f, df)
+        w = omega / fo.nu
+        KX = fr.K @ X
+        R = A @ X + ((fo.E_inv @ f) @ fr.V).ravel() + w * KX - F
+        J = np.einsum("ejk,ea,eb->jakb", fo.galerkin(df), fr.Vj, fr.Wj).reshape(self.size, -1)
+        J += A + w * fr.K
+        return R, J, dA @ X - dF + KX / fo.nu
 
     def _force(self, omega):
         """``F`` and ``dF/dOmega`` in the real layout, from the cached complex form."""
@@ -277,13 +410,21 @@ class HBProblem:
         K, kC, k2M, perm = self._perm_blocks
         Q = Xs.reshape(fo.size, ns)
         f, df = self._samples(Q)
+        Vp, W = self._Vp, self._W
+        fr = self._fric
+        if fr is not None:
+            f, df = fr.augment(f, df)
+            Vp, Vpj, W = fr.Vp, fr.Vpj, fr.Wj
         w = omega / fo.nu
         Z = K + (1j * w) * kC - (w * w) * k2M                       # (H+1, n, n), S first
         F, dF = self._excitation(omega)
         F, dF = F[:, perm], dF[:, perm]
         xs = to_complex(Q)
         r0 = Z[:, :, :ns] @ xs[:, :, None]
-        r0 = r0[:, :, 0] + to_complex(fo.E_inv @ f) @ self._Vp - F   # residual with x_L = 0
+        r0 = r0[:, :, 0] + to_complex(fo.E_inv @ f) @ Vp - F        # residual with x_L = 0
+        if fr is not None:
+            KX = fr.Kc @ Xs                                          # (H+1, n), viscous friction
+            r0 += w * KX
         if self._modal is None:
             Zi = np.linalg.inv(Z[:, ns:, ns:])
         else:                                                        # Z_LL(i k w)^{-1}
@@ -295,13 +436,19 @@ class HBProblem:
         xl = -(Zi @ rl)[:, :, 0]
         R = r0[:, :ns] - (G @ rl)[:, :, 0]
         schur = Z[:, :ns, :ns] - G @ Z[:, ns:, :ns]
-        Vt = self._Vp[:, :ns].T - G @ self._Vp[:, ns:].T             # (H+1, |S|, E)
+        Vj = Vp if fr is None else Vpj
+        Vt = Vj[:, :ns].T - G @ Vj[:, ns:].T                         # (H+1, |S|, E)
         rows = to_complex(fo.galerkin(df).transpose(1, 0, 2))        # (H+1, E, 2H+1)
-        rows = (rows[:, :, :, None] * self._W[None, :, None, :]).reshape(fo.H + 1, -1, self.size)
-        J = real_block_diagonal(schur) + to_real(Vt @ rows).reshape(self.size, self.size)
+        rows = (rows[:, :, :, None] * W[None, :, None, :]).reshape(fo.H + 1, -1, self.size)
+        Jc = Vt @ rows
+        if fr is not None:                    # the viscous friction's rows, mixed the same way
+            Jc += w * (fr.Kc[:, :ns] - G @ fr.Kc[:, ns:])
+        J = real_block_diagonal(schur) + to_real(Jc).reshape(self.size, self.size)
         x = np.concatenate([xs, xl], axis=1)
         dZ = (1j * kC - (2.0 * w) * k2M) / fo.nu
         dfull = (dZ @ x[:, :, None])[:, :, 0] - dF
+        if fr is not None:
+            dfull += KX / fo.nu
         dR = dfull[:, :ns] - (G @ dfull[:, ns:, None])[:, :, 0]
         X = np.empty((fo.size, self.n))
         X[:, perm] = to_real(x)
