@@ -141,23 +141,18 @@ def _check_range(omega):
     return lo, hi
 
 
-FRICTION_UNSUPPORTED = (
-    "harmonic balance does not handle the tooth friction of this model: its force "
-    "mu s(tau) F_n depends on the velocity lam' and switches sign at the pitch point, and "
-    "hbgear.hb balances elements g(w . q) of the displacements only. Use the time-domain "
-    "engines (simulate, sweep, periodic_orbit, continue_orbit), or set mu=0")
-
-
 def make_problem(model, method="aft", harmonics=15, subharmonic=1, samples=None, condense=None):
     """The HB problem for ``model``: DF (mean + first harmonic) or AFT.
+
+    A model with tooth friction (``mu > 0``) needs ``method="aft"``; its default
+    ``samples`` is :func:`hbgear.hb.aft.friction_samples`.
 
     Raises
     ------
     ValueError
-        For a model with friction (:data:`FRICTION_UNSUPPORTED`).
+        For ``method="df"`` on a model with friction
+        (:data:`hbgear.hb.describing.DF_FRICTION_UNSUPPORTED`).
     """
-    if getattr(model, "friction", None) is not None:
-        raise ValueError(FRICTION_UNSUPPORTED)
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if method == "df":
@@ -219,16 +214,19 @@ def _all_extremes(problem, Xs):
 
 
 def _first_point(problem, omega, guess, options):
-    """Solve the first point; from the linear solution, then (for AFT) from the DF solution."""
+    """Solve the first point; from the linear solution, then (for AFT) from the DF solution
+    (not with friction, which the DF refuses), then from a transient's attractor."""
     fun = lambda X: problem.residual(X, omega)[:2]     # noqa: E731
     X0 = problem.linear_solution(omega) if guess is None else guess
     res = solve(fun, X0, jac=True, options=options.solver)
     if res.success or guess is not None or not isinstance(problem, HBProblem):
         return res
-    df = DFProblem(problem.system)
-    seed = solve(lambda X: df.residual(X, omega)[:2], df.linear_solution(omega), jac=True,
-                 options=options.solver)
-    if seed.success:
+    seed = None
+    if problem._fric is None:           # the DF refuses friction: no DF seed then
+        df = DFProblem(problem.system)
+        seed = solve(lambda X: df.residual(X, omega)[:2], df.linear_solution(omega), jac=True,
+                     options=options.solver)
+    if seed is not None and seed.success:
         retry = solve(fun, _embed(seed.x, problem, omega), jac=True, options=options.solver)
         if retry.success:
             return retry

@@ -43,9 +43,13 @@ Jacobian is the constant matrix ``w sum_a (G_a D) (x) v_a d^T`` and whose
 
 ``A`` jumps (at the pitch point and where a pair enters or leaves), so the friction
 force is discontinuous in time: its harmonics decay like ``1/k`` and the truncation
-converges slowly in ``H`` (Gibbs), and the ``N`` samples place each jump only to
-within ``2 pi / N``, an ``O(1/N)`` error.  :data:`FRICTION_SAMPLES_PER_HARMONIC`
-sets the default ``N`` of a model with friction.
+converges slowly in ``H`` (Gibbs; ``lam``, two integrations away, converges faster:
+on seed 003 at ``Omega = 0.3`` its extremes are off the shooting orbit by 8e-5 at
+``H = 5``, 1e-5 at 10, 4e-6 at 15, 1e-6 at 20, ``tests/test_hb_friction.py``).  Point
+samples would place each jump only to within a cell, an ``O(1/N)`` error (4e-5 at
+``H = 15, N = 512``, 1.5e-5 at 2048); the samples of ``A`` and ``beta`` are therefore cell
+averages (:func:`cell_averages`), ``O(1/N^2)``, and the friction then needs no more
+samples than the dead zone's kink: the default ``N`` (:func:`default_samples`) stays.
 
 **Condensation** (``condense=True``).  The nonlinear elements read only the DOFs
 ``S`` in the support of their directions (the gear: ``lam``; the friction adds the
@@ -69,7 +73,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fourier import Fourier, _check_int, default_samples, min_samples
+from .fourier import Fourier, _check_int, default_samples
 from .linear import (Excitation, dynamic_stiffness, excitation_vector, modulation_samples,
                      real_block_diagonal, to_complex, to_real)
 
@@ -135,14 +139,31 @@ def _element_arrays(system, dofs):
     return W, V
 
 
-FRICTION_SAMPLES_PER_HARMONIC = 8   # default N ~ 8H with friction (measured: see friction_samples)
+def cell_averages(friction, fourier):
+    """``A`` and ``beta`` averaged over the sample cells
+    :math:`[\\theta_j - \\pi/N, \\theta_j + \\pi/N]`, shape (N,) each.
 
-
-def friction_samples(H):
-    """Default ``N`` of a model with friction: the power of 2 at or above
-    :data:`FRICTION_SAMPLES_PER_HARMONIC` ``H`` (and at least :func:`default_samples`)."""
-    return max(default_samples(H), 2 ** math.ceil(math.log2(max(min_samples(H),
-                                                               FRICTION_SAMPLES_PER_HARMONIC * H))))
+    Point samples of a jump place it only to within a cell: the AFT of ``A F_n`` is then
+    off by ``O(1/N)``.  The cell average weights the two sides of a jump by the parts of
+    the cell they cover, which is the midpoint rule with the jump resolved: ``O(1/N^2)``
+    for the product with a smooth ``F_n``.  Away from the jumps (``A`` constant,
+    ``beta`` linear on the cell) the average is the point value.
+    """
+    nu, N = fourier.nu, fourier.N
+    half = 0.5 * nu / N                                  # half a cell, in mesh phase
+    centre = nu * np.arange(N) / N
+    lo, hi = centre - half, centre + half
+    ph = np.array(friction.phases)
+    cuts = (np.arange(np.floor(lo.min()) - 1, np.ceil(hi.max()) + 1)[:, None] + ph).ravel()
+    A = np.empty(N)
+    beta = np.empty(N)
+    for j in range(N):
+        inner = cuts[(cuts > lo[j]) & (cuts < hi[j])]
+        edges = np.concatenate([[lo[j]], inner, [hi[j]]])
+        mid, width = 0.5 * (edges[1:] + edges[:-1]), np.diff(edges)
+        a, b = friction.coefficients(2.0 * np.pi * mid, 1.0)   # tau = 2 pi phi at Omega = 1
+        A[j], beta[j] = (a @ width, b @ width) / (hi[j] - lo[j])   # exact: linear pieces
+    return A, beta
 
 
 class FrictionAFT:
@@ -184,8 +205,7 @@ class FrictionAFT:
         fr = system.friction
         if np.any(np.delete(fr.damping, dofs) != 0.0):
             raise ValueError("the friction damping d reads DOFs the problem does not hold")
-        phase = fourier.nu * fourier.theta / (2.0 * np.pi)
-        A, beta = fr.coefficients(2.0 * np.pi * phase, 1.0)      # tau = 2 pi phi at Omega = 1
+        A, beta = cell_averages(fr, fourier)
         pairs = [(A, fr.vector_a)]
         if np.any(fr.vector_b != 0.0):
             pairs.append((beta, fr.vector_b))
@@ -245,8 +265,6 @@ class HBProblem:
     def __init__(self, system, H=5, *, nu=1, N=None, condense=False):
         fr = getattr(system, "friction", None)
         fr = fr if fr is not None and fr.mu != 0 else None      # mu = 0: the plain residual
-        if N is None and fr is not None:
-            N = friction_samples(_check_int("H", H, 1, "number of harmonics"))
         self.options = HBOptions(H=H, nu=nu, N=N, condense=condense)
         self.system = system
         self.fourier = Fourier(self.options.H, self.options.N, self.options.nu)

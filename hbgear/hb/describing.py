@@ -49,6 +49,11 @@ import numpy as np
 from .fourier import Fourier
 from .linear import Excitation, dynamic_stiffness
 
+DF_FRICTION_UNSUPPORTED = (
+    "the describing function (method='df') does not handle tooth friction (mu > 0): its "
+    "force mu A(tau) F_n switches sign at the pitch point and reads lam', and the DF has "
+    "closed forms for displacement elements only. Use method='aft' (multi-harmonic "
+    "balance with the friction sign sampled in time), or set mu=0")
 AMPLITUDE_GUARD = 1e-12   # epsilon / b of the smooth amplitude guard (see module docstring)
 _TWO_PI, _FOUR_PI, _FOUR_3PI = 2.0 / np.pi, 4.0 / np.pi, 4.0 / (3.0 * np.pi)
 
@@ -282,9 +287,9 @@ class DFProblem:
     """
 
     def __init__(self, system):
-        if getattr(system, "friction", None) is not None:
-            raise ValueError("harmonic balance does not handle a model with friction (see "
-                             "hbgear.frc.FRICTION_UNSUPPORTED)")
+        fr = getattr(system, "friction", None)
+        if fr is not None and fr.mu != 0:
+            raise ValueError(DF_FRICTION_UNSUPPORTED)
         self.system = system
         self.n = system.ndof
         self.fourier = Fourier(1)
