@@ -68,7 +68,6 @@ at the recovered ``X_L``) gives the condensed derivatives.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -139,6 +138,21 @@ def _element_arrays(system, dofs):
     return W, V
 
 
+def active_friction(system):
+    """The system's :class:`~hbgear.model.system.Friction` when it acts (``mu > 0``), else None."""
+    fr = getattr(system, "friction", None)
+    return fr if fr is not None and fr.mu != 0 else None
+
+
+def friction_factors(friction):
+    """The factors of the friction direction ``c = A v_A + beta v_B`` that act:
+    ``[("A", v_A)]``, plus ``("beta", v_B)`` unless ``v_B = 0`` (the miter pair)."""
+    out = [("A", friction.vector_a)]
+    if np.any(friction.vector_b != 0.0):
+        out.append(("beta", friction.vector_b))
+    return out
+
+
 def cell_averages(friction, fourier):
     """``A`` and ``beta`` averaged over the sample cells
     :math:`[\\theta_j - \\pi/N, \\theta_j + \\pi/N]`, shape (N,) each.
@@ -205,10 +219,8 @@ class FrictionAFT:
         fr = system.friction
         if np.any(np.delete(fr.damping, dofs) != 0.0):
             raise ValueError("the friction damping d reads DOFs the problem does not hold")
-        A, beta = cell_averages(fr, fourier)
-        pairs = [(A, fr.vector_a)]
-        if np.any(fr.vector_b != 0.0):
-            pairs.append((beta, fr.vector_b))
+        samples = dict(zip(("A", "beta"), cell_averages(fr, fourier)))
+        pairs = [(samples[name], v) for name, v in friction_factors(fr)]
         self.factors = fr.mu * np.column_stack([a for a, _ in pairs])          # (N, F)
         Va = np.array([v for _, v in pairs])                                   # (F, n)
         self.elements = np.array(fr.elements, dtype=int)
@@ -263,8 +275,7 @@ class HBProblem:
     """
 
     def __init__(self, system, H=5, *, nu=1, N=None, condense=False):
-        fr = getattr(system, "friction", None)
-        fr = fr if fr is not None and fr.mu != 0 else None      # mu = 0: the plain residual
+        fr = active_friction(system)                 # mu = 0: the plain residual
         self.options = HBOptions(H=H, nu=nu, N=N, condense=condense)
         self.system = system
         self.fourier = Fourier(self.options.H, self.options.N, self.options.nu)

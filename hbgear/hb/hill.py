@@ -62,7 +62,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .aft import HBProblem
+from ..model.system import Modulation
+from .aft import HBProblem, active_friction, cell_averages, friction_factors
 from .contact import contact_arcs, deadzone_galerkin
 from .linear import dynamic_stiffness, modulation_samples
 from .reduction import reduce_system, reduced_hill_matrix
@@ -134,6 +135,16 @@ def hill_matrices(problem, X, omega, *, exact_contact=True, harmonics=None):
     Dk = fo.D[:2 * Hk + 1, :2 * Hk + 1]
     D2 = np.kron(I, sysm.M)
     D1 = np.kron(I, sysm.C) + 2.0 * w * np.kron(Dk, sysm.M)
+    fr = active_friction(sysm) if isinstance(full, HBProblem) else None
+    if fr is not None:            # the viscous friction mu c(tau) d . q' feeds Delta_1
+        Q = Xf.reshape(fo.size, full.n)
+        U = Q @ np.array([e.direction for e in sysm.elements]).T
+        G = friction_galerkin(sysm, fo, U, exact_contact=exact_contact, harmonics=Hk)
+        factors = friction_factors(fr)
+        ne = len(fr.elements)
+        elastic, viscous = G[:len(factors) * ne], G[len(factors) * ne:]
+        for Ga, (_, v) in zip(viscous, factors):
+            D1 = D1 + np.kron(Ga, np.outer(v, fr.damping))
     if not (exact_contact and isinstance(full, HBProblem)):
         return D2, D1, full.residual(Xf, omega)[1][:k, :k]
     D0 = dynamic_stiffness(sysm.M, sysm.C, sysm.K, fo, omega)[0][:k, :k]
@@ -147,6 +158,12 @@ def hill_matrices(problem, X, omega, *, exact_contact=True, harmonics=None):
             Ae = (fo.E_inv @ ((modulation_samples(e, fo) * e.dg(fo.E @ U))[:, None] * fo.E))
             Ae = Ae[:2 * Hk + 1, :2 * Hk + 1]
         D0 = D0 + np.kron(Ae, np.outer(e.vector, e.direction))
+    if fr is not None:
+        pairs = [(v, sysm.elements[i].direction) for _, v in factors for i in fr.elements]
+        for Ge, (v, d) in zip(elastic, pairs):
+            D0 = D0 + np.kron(Ge, np.outer(v, d))
+        for Ga, (_, v) in zip(viscous, factors):
+            D0 = D0 + w * np.kron(Ga @ Dk, np.outer(v, fr.damping))
     return D2, D1, D0
 
 
@@ -156,8 +173,101 @@ def _central(lam, kappa, count):
     return np.lexsort((np.abs(lam.imag), distance))[:count]
 
 
+def _piece_intervals(friction, fourier):
+    """The ``theta``-intervals of every friction piece over one base period ``2 pi``:
+    ``[(alpha, beta), ...]`` (``nu`` intervals each: the mesh phase is ``nu theta / 2 pi``)."""
+    nu = fourier.nu
+    ph = np.append(np.array(friction.phases), 1.0)
+    c = np.arange(nu)
+    return [(2.0 * np.pi * (c + ph[k]) / nu, 2.0 * np.pi * (c + ph[k + 1]) / nu)
+            for k in range(len(friction.phases))]
+
+
+def _intersect(arcs, interval):
+    """The arcs ``(alpha, beta)`` intersected with the intervals ``interval``."""
+    lo = np.maximum(arcs[0][:, None], interval[0][None, :])
+    hi = np.minimum(arcs[1][:, None], interval[1][None, :])
+    keep = lo < hi
+    return lo[keep], hi[keep]
+
+
+WHOLE_PERIOD = (np.array([0.0]), np.array([2.0 * np.pi]))
+
+
+def friction_galerkin(system, fourier, U, *, exact_contact=True, harmonics=None, arcs=None):
+    """Galerkin matrices of the linearised friction, in the order of
+    :func:`hbgear.hb.reduction.coupling_pairs`: the elastic couplings
+    :math:`\\mu a\\, m_e g_e'(u_e)` (factor-major over the elements of the normal load),
+    then the viscous ones :math:`\\mu a`.
+
+    With ``exact_contact`` the factor ``A``, constant on each friction piece, is
+    integrated exactly: piece by piece for the viscous part, and on the contact arcs
+    intersected with the pieces (:func:`hbgear.hb.contact.deadzone_galerkin`) for dead
+    zones and linear elements.  ``beta`` (``v_B != 0``, not the miter pair) and cubic
+    elements use the AFT of the cell-averaged samples
+    (:func:`hbgear.hb.aft.cell_averages`).
+
+    Parameters
+    ----------
+    system : System
+        With active friction (``mu > 0``).
+    fourier : Fourier
+    U : ndarray, shape (2H+1, E)
+        Coefficients of every element's input ``u_e``.
+    exact_contact, harmonics
+        See :func:`hill_matrices`.
+    arcs : dict, optional
+        Contact arcs already located, by ``(kind, gap, direction bytes)``.
+
+    Returns
+    -------
+    ndarray, shape (F (|E_f| + 1), 2H+1, 2H+1)
+    """
+    fr = system.friction
+    fo = fourier
+    Hk = fo.H if harmonics is None else min(fo.H, int(harmonics))
+    k = 2 * Hk + 1
+    arcs = {} if arcs is None else arcs
+    cells = dict(zip(("A", "beta"), cell_averages(fr, fo)))
+    pieces = _piece_intervals(fr, fo)
+    unit = Modulation()
+
+    def exact(element_arcs, modulation):
+        """Galerkin of mu A(theta) m(theta) chi(theta), chi = 1 on element_arcs."""
+        out = np.zeros((k, k))
+        for A_k, piece in zip(fr.signs, pieces):
+            if A_k != 0.0:
+                out += A_k * deadzone_galerkin(None, modulation, fo, 1.0, H_out=Hk,
+                                               arcs=_intersect(element_arcs, piece))
+        return fr.mu * out
+
+    elastic, viscous = [], []
+    for name, _ in friction_factors(fr):
+        for i in fr.elements:
+            e = system.elements[i]
+            if exact_contact and name == "A" and e.kind != "cubic":
+                if e.kind == "linear":
+                    on = WHOLE_PERIOD
+                else:
+                    key = (e.kind, e.gap, e.direction.tobytes())
+                    if key not in arcs:
+                        arcs[key] = contact_arcs(U[:, i], fo, e.gap,
+                                                 one_sided=e.kind == "unilateral")
+                    on = arcs[key]
+                elastic.append(exact(on, e.modulation))
+            else:
+                s = fr.mu * cells[name] * modulation_samples(e, fo) * e.dg(fo.E @ U[:, i])
+                elastic.append(fo.galerkin(s[:, None])[0, :k, :k])
+        if exact_contact and name == "A":
+            viscous.append(exact(WHOLE_PERIOD, unit))
+        else:
+            viscous.append(fo.galerkin(fr.mu * cells[name][:, None])[0, :k, :k])
+    return np.array(elastic + viscous).reshape(-1, k, k)
+
+
 def element_galerkin(problem, X, *, exact_contact=True, harmonics=None):
-    """Galerkin matrices of the linearised element forces ``s_e = m_e g_e'(u_e)``.
+    """Galerkin matrices of the linearised element forces ``s_e = m_e g_e'(u_e)``
+    (with friction followed by those of :func:`friction_galerkin`).
 
     Parameters
     ----------
@@ -169,8 +279,9 @@ def element_galerkin(problem, X, *, exact_contact=True, harmonics=None):
 
     Returns
     -------
-    ndarray, shape (E, 2H+1, 2H+1)
-        ``E_inv diag(s_e) E`` of the AFT, or from the located contact arcs for dead zones.
+    ndarray, shape (P, 2H+1, 2H+1)
+        ``E_inv diag(s_e) E`` of the AFT, or from the located contact arcs for dead zones,
+        one per coupling of :func:`hbgear.hb.reduction.coupling_pairs`.
     """
     fo, sysm = problem.fourier, problem.system
     Hk = fo.H if harmonics is None else min(fo.H, int(harmonics))
@@ -188,6 +299,9 @@ def element_galerkin(problem, X, *, exact_contact=True, harmonics=None):
         else:
             s = modulation_samples(e, fo) * e.dg(fo.E @ U[:, i])
             out[i] = fo.galerkin(s[:, None])[0, :k, :k]
+    if active_friction(sysm) is not None:
+        out = np.concatenate([out, friction_galerkin(sysm, fo, U, exact_contact=exact_contact,
+                                                     harmonics=Hk, arcs=arcs)])
     return out
 
 

@@ -1,6 +1,8 @@
 """Exact reduction of Hill's eigenproblem to the part of the system the nonlinearity couples.
 
 Linearised about a periodic solution, ``M q'' + C q' + K q + sum_e n_e s_e(tau) w_e^T q = 0``
+(with friction also :math:`\\sum_a v_a \\mu a(\\tau) (\\sum_e s_e w_e^T q + d^T q')`, the
+further couplings of :func:`coupling_pairs`)
 with :math:`s_e = m_e g_e'(u_e)` is, in the state :math:`y = (q, q')`,
 
 .. math::
@@ -39,6 +41,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .aft import active_friction, friction_factors
+
 RANK_RTOL = 1e-9    # a Krylov or projection direction below this (relative to |A0|, |B|)
                     # counts as absent: weaker couplings move the exponents by about as much
 
@@ -51,8 +55,9 @@ class Reduction:
     ----------
     A0 : ndarray, shape (r, r)
         ``U^T A_0 U`` of the coupled block.
-    BC : ndarray, shape (E, r, r)
-        ``U^T B_e C_e U`` of every element.
+    BC : ndarray, shape (P, r, r)
+        ``U^T B_p C_p U`` of every coupling of :func:`coupling_pairs` (the elements',
+        then the friction's).
     lti_exponents : ndarray of complex, shape (2n - r,)
         Eigenvalues of ``A_0`` on the time-invariant blocks.
     r : int
@@ -94,6 +99,32 @@ def _complement(Q, n):
     return U[:, Q.shape[1]:]
 
 
+def coupling_pairs(system):
+    """The time-varying couplings ``(b_p, c_p)`` of the linearised system, each a term
+    :math:`-\\sigma_p(\\tau) M^{-1} b_p\\, c_p^T y` of :math:`y'`.
+
+    The elements ``(n_e, [w_e, 0])`` (:math:`\\sigma = m_e g_e'`) come first; with friction
+    (``mu > 0``) then its elastic part ``(v_a, [w_e, 0])`` for every factor ``a`` of
+    :func:`hbgear.hb.aft.friction_factors` and every element ``e`` of the normal load
+    (:math:`\\sigma = \\mu a\\, m_e g_e'`, factor-major), and its viscous part
+    ``(v_a, [0, d])`` for every factor (:math:`\\sigma = \\mu a`): the friction reads
+    ``q'`` too, which the first-order form holds as a state.
+
+    Returns
+    -------
+    list of (ndarray (n,), ndarray (2n,))
+    """
+    z = np.zeros(system.ndof)
+    pairs = [(e.vector, np.concatenate([e.direction, z])) for e in system.elements]
+    fr = active_friction(system)
+    if fr is not None:
+        factors = friction_factors(fr)
+        pairs += [(v, np.concatenate([system.elements[i].direction, z]))
+                  for _, v in factors for i in fr.elements]
+        pairs += [(v, np.concatenate([z, fr.damping])) for _, v in factors]
+    return pairs
+
+
 def reduce_system(system):
     """The :class:`Reduction` of ``system`` (independent of the solution and of ``Omega``).
 
@@ -104,11 +135,10 @@ def reduce_system(system):
     n = system.ndof
     Minv = np.linalg.inv(system.M)
     A0 = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ system.K, -Minv @ system.C]])
-    E = len(system.elements)
-    B = np.vstack([np.zeros((n, E)), -Minv @ np.array([e.vector for e in system.elements]
-                                                        ).reshape(E, n).T])
-    C = np.hstack([np.array([e.direction for e in system.elements]).reshape(E, n),
-                   np.zeros((E, n))])
+    pairs = coupling_pairs(system)
+    E = len(pairs)
+    B = np.vstack([np.zeros((n, E)), -Minv @ np.array([b for b, _ in pairs]).reshape(E, n).T])
+    C = np.array([c for _, c in pairs]).reshape(E, 2 * n)
     Qc = _krylov(A0, B, RANK_RTOL)                   # controllable subspace
     Qo = _krylov(A0.T, C.T, RANK_RTOL)               # observable subspace = N^perp
     # split C into C cap N (orthogonal to the observable subspace) and the coupled part U
@@ -135,8 +165,8 @@ def reduced_hill_matrix(reduction, galerkin, D, w):
     Parameters
     ----------
     reduction : Reduction
-    galerkin : ndarray, shape (E, 2H+1, 2H+1)
-        Galerkin matrices of the multiplications by ``s_e(theta)`` (or any element
+    galerkin : ndarray, shape (P, 2H+1, 2H+1)
+        Galerkin matrices of the multiplications by ``sigma_p(theta)`` (or any element
         blocks ``A_e`` of a Jacobian ``A(w) + sum_e A_e (x) n_e w_e^T``: the DF's).
     D : ndarray, shape (2H+1, 2H+1)
         The derivative operator (:attr:`Fourier.D`, truncated).
