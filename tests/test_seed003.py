@@ -431,10 +431,16 @@ def test_energy_balance_detects_a_wrong_friction_vector():
 
 # ---- engines and CLI --------------------------------------------------------------------
 
-def test_harmonic_balance_refuses_friction():
+def test_describing_function_refuses_friction():
+    """The DF has no friction term: it refuses with a message pointing to method='aft'
+    (which handles it: tests/test_hb_friction.py)."""
     from hbgear import frequency_response
+    from hbgear.hb import DFProblem
+    with pytest.raises(ValueError, match=r"friction.*method='aft'"):
+        frequency_response(preset("seed003"), omega=(0.5, 0.6), method="df")
     with pytest.raises(ValueError, match="friction"):
-        frequency_response(preset("seed003"), omega=(0.5, 0.6), method="aft", harmonics=5)
+        DFProblem(preset("seed003"))
+    DFProblem(preset("seed003", mu=0.0))        # without friction it runs
 
 
 def test_frequency_response_without_friction_runs():
