@@ -70,7 +70,9 @@ class FRCOptions:
         solution (``True`` means ``"hill"``; :mod:`hbgear.hb.reduction` makes it about
         2.5 ms per point on the 7-DOF gear), or the monodromy matrix of one period
         integrated from the HB state by the time integrator (about 2 ms per point there;
-        for models the integrator cannot run, Hill is used), or none.
+        for models the integrator cannot run, Hill is used), or none.  Both handle
+        tooth friction (Hill through the friction couplings of
+        :func:`hbgear.hb.reduction.coupling_pairs`).
     both_ends : bool
         Continue from both ends of the range and merge.
     grazing_band : float

@@ -83,6 +83,7 @@ def test_jacobians_match_finite_differences(seed, seed_noclear, clearance, conde
     assert p._fric is not None
     if condense and not clearance:
         assert list(p.dofs) == [LAM]             # the friction reads lam and lam' only
+        assert p._kernel is None                 # the compiled kernel has no friction term
     X = _point(p.fourier.size, seed=H + nu)
     X = p.restrict(X) if condense else X
     err_x, err_w = fd_errors(p, X, 0.87)

@@ -16,7 +16,12 @@ Galerkin projection of the linearised equation is the quadratic eigenvalue probl
 
 with :math:`w = \\Omega/\\nu` and the derivative operator :math:`D`; :math:`\\Delta_0`
 is the HB Jacobian, the Galerkin matrix of the linearised forces
-:math:`\\sum_e n_e m_e g_e'(u_e) w_e^T`.  For dead zones it is built from the located
+:math:`\\sum_e n_e m_e g_e'(u_e) w_e^T`.  With tooth friction
+:math:`\\mu c(\\tau) F_n` (:mod:`hbgear.hb.aft`) the linearisation adds
+:math:`\\sum_a v_a \\mu a(\\tau) (\\sum_{e} m_e g_e' w_e^T p + d^T p')`: its elastic part
+joins :math:`\\Delta_0`, its viscous part adds :math:`\\sum_a G_a \\otimes v_a d^T` to
+:math:`\\Delta_1` and :math:`w \\sum_a G_a D \\otimes v_a d^T` to :math:`\\Delta_0`
+(:func:`friction_galerkin`).  For dead zones it is built from the located
 contact arcs (:mod:`hbgear.hb.contact`) rather than from the ``N`` AFT samples of the
 step :math:`g_e'`, whose ``O(1/N)`` error would show in the multipliers (``3e-3`` for the
 gear at ``N = 256``).  It is linearised to the eigenproblem of size :math:`2n(2H+1)`
