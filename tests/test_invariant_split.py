@@ -61,3 +61,27 @@ def test_monodromy_stability_uses_the_split_on_the_gear():
         assert sol.success and prob.lam_min(sol.x) == pytest.approx(res.lam_min[i], abs=1e-8)
         mu = F._monodromy_multipliers(system, prob.expand(sol.x, w), w, 1, full)
         same_spectrum(res.multipliers[i], mu, 1e-6)
+
+
+def test_period_map_monodromy_from_the_observed_directions():
+    """The shooting map integrates 4 tangent columns on the gear (ObservableSplit) and
+    rebuilds the full monodromy and the Omega sensitivity of the 14-column integration."""
+    from hbgear.hb.reduction import observable_split
+    from hbgear.shooting.periodmap import PeriodMap
+    system = preset("cpnf", alpha=0.2)
+    split = observable_split(system)
+    assert split.basis.shape == (14, 4)
+    opts = IntegratorOptions(rtol=1e-11, atol=1e-13, propagator=False)
+    pm = PeriodMap(system, 1.5, 2, opts, param="omega")
+    assert pm.flow(14).ncol == 4 and pm.flow(15).ncol == 5
+    full = PeriodMap(system, 1.5, 2, opts, param="omega")
+    full.observable = None
+    full._flows = {0: full.flow(0), 14: Flow(system, 1.5, opts, ncol=14),
+                   15: Flow(system, 1.5, opts, ncol=15, sensitivity="omega")}
+    x0 = np.zeros(14)
+    x0[6] = 2.5                                   # an impacting start (|lam| > b = 1)
+    a, b = pm(x0, 2), full(x0, 2)
+    np.testing.assert_allclose(a.x1, b.x1, atol=1e-10)
+    np.testing.assert_allclose(a.monodromy, b.monodromy, atol=1e-8 * np.abs(b.monodromy).max())
+    np.testing.assert_allclose(a.dphi_dp, b.dphi_dp, atol=1e-8 * np.abs(b.dphi_dp).max())
+    assert np.abs(b.monodromy - b.monodromy @ split.basis @ split.basis.T).max() > 1e-3  # not trivial

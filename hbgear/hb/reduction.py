@@ -187,6 +187,74 @@ def invariant_split(system):
     return InvariantSplit(basis=Qc, quotient_exponents=np.linalg.eigvals(Qp.T @ A0 @ Qp))
 
 
+EXPM_COND_MAX = 1e8   # eigenvector condition number above which e^{A T} is taken by scipy's expm
+
+
+@dataclass(frozen=True)
+class ObservableSplit:
+    """The unobservable subspace of a system, on which every linearisation is ``A_0``.
+
+    The unobservable subspace :math:`\\mathcal N` of :math:`(A_0, C)` (the largest
+    :math:`A_0`-invariant subspace in :math:`\\ker C`) holds directions the elements do not
+    read at any time: from :math:`v \\in \\mathcal N`, :math:`e^{A_0 t} v` solves the
+    variational equation :math:`y' = (A_0 + B\\sigma(\\tau)C)\\,y` for every :math:`\\sigma`
+    (its ``C y`` vanishes), so along any trajectory :math:`\\Phi(T) v = e^{A_0 T} v`.  With
+    orthonormal bases ``Qo`` of :math:`\\mathcal N^\\perp` (the observable subspace) and
+    ``Qn`` of :math:`\\mathcal N`,
+
+    .. math::
+
+        \\Phi(T) = \\Phi(T) Q_o Q_o^T + Q_n\\, e^{A_{nn} T} Q_n^T, \\qquad
+        A_{nn} = Q_n^T A_0 Q_n ,
+
+    so the full monodromy needs only ``o`` tangent columns started along ``Qo`` (4 of 14
+    on the gear) and the exponential of the time-invariant block.
+
+    Attributes
+    ----------
+    basis : ndarray, shape (2n, o)
+        ``Qo``.
+    null_basis : ndarray, shape (2n, 2n - o)
+        ``Qn``.
+    """
+
+    basis: np.ndarray
+    null_basis: np.ndarray
+    _A: np.ndarray
+    _eig: tuple | None
+
+    def exp_null(self, t):
+        """:math:`e^{A_{nn} t}`."""
+        if self._eig is None:
+            from scipy.linalg import expm
+            return expm(self._A * t)
+        lam, V, Vi = self._eig
+        return ((V * np.exp(lam * t)) @ Vi).real
+
+    def monodromy(self, cols, t):
+        """The full ``Phi(t)`` (2n, 2n) from ``cols = Phi(t) Qo`` (2n, o)."""
+        Qn = self.null_basis
+        return cols @ self.basis.T + (Qn @ self.exp_null(t)) @ Qn.T
+
+
+def observable_split(system):
+    """The :class:`ObservableSplit` of ``system``, or None where it saves nothing (every
+    direction is observed) or is not used (tooth friction)."""
+    if getattr(system, "friction", None) is not None or not system.elements:
+        return None
+    A0, _, C = _first_order(system)
+    Qo = _krylov(A0.T, C.T, RANK_RTOL)
+    if Qo.shape[1] >= A0.shape[0]:
+        return None
+    Qn = _complement(Qo, A0.shape[0])
+    A = Qn.T @ A0 @ Qn
+    lam, V = np.linalg.eig(A)
+    eig = None
+    if np.all(np.isfinite(lam)) and np.linalg.cond(V) <= EXPM_COND_MAX:
+        eig = (lam, V, np.linalg.inv(V))
+    return ObservableSplit(basis=Qo, null_basis=Qn, _A=A, _eig=eig)
+
+
 def reduce_system(system):
     """The :class:`Reduction` of ``system`` (independent of the solution and of ``Omega``).
 

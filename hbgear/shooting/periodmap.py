@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..hb.reduction import observable_split
 from ..model.params import check_omega
 from ..timedomain import Flow
 
@@ -98,25 +99,37 @@ class PeriodMap:
         self.omega = check_omega(omega)
         self.period = int(period)
         self.n2 = 2 * system.ndof
-        ncol = self.n2 + (1 if param is not None else 0)
         self.param = param
         if template is not None:   # same model and options at another Omega: patch, do not pack
-            base = template.flow(ncol).at_omega(self.omega)
+            self.observable = template.observable
+            base = template.flow(self.n2 + (1 if param is not None else 0)).at_omega(self.omega)
             state = template.flow(0)
             state = base.with_columns(0) if state.options == base.options else state.at_omega(self.omega)
         else:
+            # the monodromy from the tangent columns of the observed directions only
+            # (hbgear.hb.reduction.ObservableSplit: 4 of 14 on the gear)
+            self.observable = observable_split(system)
             jac = integrator if jacobian is None else jacobian
-            base = Flow(system, self.omega, jac, ncol=ncol, sensitivity=param,
-                        grid_tangents=grid_tangents)
+            base = Flow(system, self.omega, jac, ncol=self._ntan() + (1 if param is not None else 0),
+                        sensitivity=param, grid_tangents=grid_tangents)
             state = base.with_columns(0) if jac == integrator else Flow(system, self.omega,
                                                                          integrator)
         self.split = state.options != base.options   # the state is integrated on its own
-        self._flows = {0: state, self.n2: base.with_columns(self.n2), ncol: base}
+        self._flows = {0: state, self.n2: base.with_columns(self._ntan())}
+        if param is not None:
+            self._flows[self.n2 + 1] = base
         self.span = self.period * 2 * math.pi / self.omega
         self.nfev = 0   # map evaluations (each one integration over P T)
 
+    def _ntan(self):
+        """Tangent columns integrated for the monodromy."""
+        return self.n2 if self.observable is None else self.observable.basis.shape[1]
+
     def flow(self, ncol=0):
-        """The flow with ``ncol`` tangent columns (0, 2n, or 2n + 1 with a sensitivity)."""
+        """The flow of the state (``ncol = 0``), of the monodromy (``2n``) or of the
+        monodromy and the sensitivity (``2n + 1``).  With an
+        :class:`~hbgear.hb.reduction.ObservableSplit` the monodromy's flow carries one
+        tangent column per observed direction instead of ``2n``."""
         return self._flows[ncol]
 
     def __call__(self, x0, order=1, state=True):
@@ -141,18 +154,22 @@ class PeriodMap:
         n2 = self.n2
         if order == 2 and self.param is None:
             raise ValueError("this period map was built without a parameter sensitivity")
-        ncol = {0: 0, 1: n2, 2: n2 + 1}[order]
-        flow = self._flows[ncol]
+        flow = self._flows[{0: 0, 1: n2, 2: n2 + 1}[order]]
+        ncol, ntan = flow.ncol, self._ntan() if order else 0
+        obs = self.observable
         y = np.zeros(n2 * (1 + ncol))
         y[:n2] = x0
         if ncol:
-            y[n2:n2 * (n2 + 1)] = np.eye(n2).ravel()
+            y[n2:n2 * (ntan + 1)] = (np.eye(n2) if obs is None else obs.basis.T).ravel()
         flow.reset(y)
         ext = np.array([np.inf, -np.inf])
         y1, _ = flow.advance(y, 0.0, self.span, extremes=ext)
         self.nfev += 1
         x1 = y1[:n2].copy()
-        M = y1[n2:n2 * (n2 + 1)].reshape(n2, n2).T.copy() if ncol else None
+        M = None
+        if ncol:
+            cols = y1[n2:n2 * (ntan + 1)].reshape(ntan, n2).T
+            M = cols.copy() if obs is None else obs.monodromy(cols, self.span)
         exact = not (ncol and self.split)
         if ncol and self.split and state:
             sflow = self._flows[0]
@@ -162,7 +179,7 @@ class PeriodMap:
             exact = True
         dp = None
         if order == 2:
-            dp = y1[n2 * (n2 + 1):].copy()
+            dp = y1[n2 * (ntan + 1):].copy()
             if self.param == OMEGA:
                 dp -= flow.field(self.span, x1) * (self.span / self.omega)
         return MapValue(x1, M, dp, float(ext[0]), float(ext[1]), exact)
