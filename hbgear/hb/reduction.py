@@ -239,7 +239,17 @@ class ObservableSplit:
 
 def observable_split(system):
     """The :class:`ObservableSplit` of ``system``, or None where it saves nothing (every
-    direction is observed) or is not used (tooth friction)."""
+    direction is observed) or is not used (tooth friction).  Computed once per system
+    (kept on the object: a system is immutable)."""
+    cached = system.__dict__.get("_observable_split", False)
+    if cached is not False:
+        return cached
+    split = _observable_split(system)
+    object.__setattr__(system, "_observable_split", split)
+    return split
+
+
+def _observable_split(system):
     if getattr(system, "friction", None) is not None or not system.elements:
         return None
     A0, _, C = _first_order(system)

@@ -34,6 +34,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg.lapack import dgesv
 
 from .. import continuation as _cont
 from ..timedomain import IntegrationError
@@ -166,12 +167,13 @@ def _hermite_extrapolation(ps, xs, ts, p):
     h = ps[-1] - ps[-2]
     z = (np.asarray(ps, dtype=float) - ps[-1]) / h
     k = np.arange(2 * m)
-    V = np.zeros((2 * m, 2 * m))
+    V = np.empty((2 * m, 2 * m))
     V[:m] = z[:, None] ** k                                   # values
-    V[m:] = k * np.where(k > 0, z[:, None] ** np.maximum(k - 1, 0), 0.0)   # derivatives
+    V[m:, 0] = 0.0                                            # derivatives
+    V[m:, 1:] = k[1:] * z[:, None] ** (k[1:] - 1)
     e = ((p - ps[-1]) / h) ** k
-    w = np.linalg.solve(V.T, e)
-    return sum(w[i] * xs[i] for i in range(m)) + h * sum(w[m + i] * ts[i] for i in range(m))
+    w = dgesv(V.T.copy(), e)[2]                               # LAPACK: no wrapper cost
+    return w[:m] @ np.asarray(xs) + h * (w[m:] @ np.asarray(ts))
 
 
 def _natural(ev, x0, p0, p_end, opts):

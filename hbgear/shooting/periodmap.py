@@ -100,11 +100,11 @@ class PeriodMap:
         self.period = int(period)
         self.n2 = 2 * system.ndof
         self.param = param
+        self._template = None
         if template is not None:   # same model and options at another Omega: patch, do not pack
-            self.observable = template.observable
-            base = template.flow(self.n2 + (1 if param is not None else 0)).at_omega(self.omega)
-            state = template.flow(0)
-            state = base.with_columns(0) if state.options == base.options else state.at_omega(self.omega)
+            self.observable, self.split = template.observable, template.split
+            self._flows = {0: template.flow(0).at_omega(self.omega)}
+            self._template = template        # the tangent flows on first use (flow())
         else:
             # the monodromy from the tangent columns of the observed directions only
             # (hbgear.hb.reduction.ObservableSplit: 4 of 14 on the gear)
@@ -114,12 +114,16 @@ class PeriodMap:
                         sensitivity=param, grid_tangents=grid_tangents)
             state = base.with_columns(0) if jac == integrator else Flow(system, self.omega,
                                                                          integrator)
-        self.split = state.options != base.options   # the state is integrated on its own
-        self._flows = {0: state, self.n2: base.with_columns(self._ntan())}
-        if param is not None:
-            self._flows[self.n2 + 1] = base
+            self.split = state.options != base.options   # the state is integrated on its own
+            self._flows = {0: state}
+            self._add_tangent_flows(base)
         self.span = self.period * 2 * math.pi / self.omega
         self.nfev = 0   # map evaluations (each one integration over P T)
+
+    def _add_tangent_flows(self, base):
+        self._flows[self.n2] = base.with_columns(self._ntan())
+        if self.param is not None:
+            self._flows[self.n2 + 1] = base
 
     def _ntan(self):
         """Tangent columns integrated for the monodromy."""
@@ -130,6 +134,10 @@ class PeriodMap:
         monodromy and the sensitivity (``2n + 1``).  With an
         :class:`~hbgear.hb.reduction.ObservableSplit` the monodromy's flow carries one
         tangent column per observed direction instead of ``2n``."""
+        if ncol not in self._flows and self._template is not None:
+            top = self.n2 + (1 if self.param is not None else 0)
+            self._add_tangent_flows(self._template.flow(top).at_omega(self.omega))
+            self._template = None
         return self._flows[ncol]
 
     def __call__(self, x0, order=1, state=True):
@@ -154,7 +162,7 @@ class PeriodMap:
         n2 = self.n2
         if order == 2 and self.param is None:
             raise ValueError("this period map was built without a parameter sensitivity")
-        flow = self._flows[{0: 0, 1: n2, 2: n2 + 1}[order]]
+        flow = self.flow({0: 0, 1: n2, 2: n2 + 1}[order])
         ncol, ntan = flow.ncol, self._ntan() if order else 0
         obs = self.observable
         y = np.zeros(n2 * (1 + ncol))
@@ -172,7 +180,7 @@ class PeriodMap:
             M = cols.copy() if obs is None else obs.monodromy(cols, self.span)
         exact = not (ncol and self.split)
         if ncol and self.split and state:
-            sflow = self._flows[0]
+            sflow = self.flow(0)
             sflow.reset(x0)
             ext = np.array([np.inf, -np.inf])
             x1, _ = sflow.advance(x0, 0.0, self.span, extremes=ext)

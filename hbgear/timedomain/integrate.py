@@ -15,7 +15,13 @@ import numpy as np
 from ..model.params import check_int, check_omega
 from . import _dop853, _scipy_path, backend
 from ._dop853 import (STATUS_CHATTER, STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK,
-                      STATUS_STEP_TOO_SMALL, initial_regions)
+                      STATUS_STEP_TOO_SMALL)
+
+
+def initial_regions(y, sw_w, sw_gap, reg):
+    """:func:`hbgear.timedomain._dop853.initial_regions`, compiled once the kernel is
+    (the module attribute is replaced then)."""
+    _dop853.initial_regions(y, sw_w, sw_gap, reg)
 
 DEFAULT_RTOL = 1e-10       # gives ~1e-8 global accuracy over hundreds of periods (BENCHMARKS.md)
 DEFAULT_ATOL = 1e-12
