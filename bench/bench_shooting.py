@@ -12,7 +12,8 @@
 2. The same for a pseudo-arclength step (bordered Newton with the monodromy
    at every iteration).
 3. The monodromy (14 tangent columns) per period against plain integration
-   per period (switching kernel, and grid propagators).
+   per period (switching kernel, and grid propagators), and the period map's own
+   monodromy, which integrates the 4 observed directions only.
 
     python bench/bench_shooting.py [--start 1.5] [--steps 20] [--dp 0.005] [--tol 1e-8]
 """
@@ -29,7 +30,7 @@ from hbgear import continuation as cont  # noqa: E402
 from hbgear.model import preset  # noqa: E402
 from hbgear.shooting import CPNFOptions, ShootingOptions, periodic_orbit  # noqa: E402
 from hbgear.shooting.cpnf import Evaluator, _arclength, _natural  # noqa: E402
-from hbgear.shooting.periodmap import ParameterFamily  # noqa: E402
+from hbgear.shooting.periodmap import ParameterFamily, PeriodMap  # noqa: E402
 from hbgear.timedomain import Flow, IntegratorOptions  # noqa: E402
 
 
@@ -61,6 +62,14 @@ def per_period(flow, y, periods):
         flow.reset(y)
         flow.advance(y, 0.0, flow.period)
     return (time.perf_counter() - t) / periods
+
+
+def per_call(fn, calls):
+    fn()
+    t = time.perf_counter()
+    for _ in range(calls):
+        fn()
+    return (time.perf_counter() - t) / calls
 
 
 def main():
@@ -123,6 +132,11 @@ def main():
     t_sens = per_period(Flow(system, w0, kern, ncol=n2 + 1, sensitivity="omega"), y_sens, 50)
     t_mono_j = per_period(Flow(system, w0, jac, ncol=n2), y_mono, 50)
     t_sens_j = per_period(Flow(system, w0, jac, ncol=n2 + 1, sensitivity="omega"), y_sens, 50)
+    # the period map's own monodromy: the observed directions only (4 of 14 columns), the
+    # rest from e^{A0 T} (hbgear.hb.reduction.ObservableSplit)
+    pm = PeriodMap(system, w0, 1, kern, "omega", jacobian=jac)
+    t_map = per_call(lambda: pm(first.x0, 1, state=False), 50)
+    t_map_s = per_call(lambda: pm(first.x0, 2, state=False), 50)
     t_plain = per_period(Flow(system, w0, kern), first.x0, 200)
     grid = Flow(system, w0)
     grid.advance(first.x0, 0.0, 2 * grid.period)
@@ -153,7 +167,9 @@ def main():
                      ("monodromy (14 tangent columns), kernel", t_mono),
                      ("monodromy + Omega sensitivity (15 columns), kernel", t_sens),
                      (f"monodromy at jacobian_rtol = {jac.rtol:g}", t_mono_j),
-                     (f"monodromy + sensitivity at jacobian_rtol = {jac.rtol:g}", t_sens_j)]:
+                     (f"monodromy + sensitivity at jacobian_rtol = {jac.rtol:g}", t_sens_j),
+                     ("PeriodMap monodromy (4 observed columns), 1e-08", t_map),
+                     ("PeriodMap monodromy + sensitivity (5 columns), 1e-08", t_map_s)]:
         print(f"  {label:<52} {t * 1e3:7.3f} ms  = {t / t_plain:4.1f}x kernel, "
               f"{t / t_grid:5.1f}x propagators")
 
