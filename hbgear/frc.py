@@ -770,7 +770,7 @@ def _monodromy_multipliers(model, X, omega, nu, base=None, split=None):
         from .timedomain import Flow, IntegratorOptions
         base = Flow(model, 1.0, IntegratorOptions(rtol=MONODROMY_RTOL, atol=MONODROMY_RTOL * 1e-2),
                     ncol=n2 if split is None else split.basis.shape[1])
-    flow = base.at_omega(omega)
+    flow = base.retarget(omega)            # the curve's one flow, moved in place
     start = np.eye(n2) if split is None else split.basis.T          # one column per row
     y0 = np.concatenate([_state_at_zero(model, X, omega, nu), start.ravel()])
     y1, _ = flow.advance(y0, 0.0, nu * flow.period)

@@ -195,25 +195,30 @@ class Flow:
         sensitivity, and ``Omega`` itself), which is much cheaper than packing
         the model again; the result equals ``Flow(system, omega, ...)``.
         """
-        omega = check_omega(omega)
-        k = _dop853
+        self._forcing_base()                       # computed once, shared by the copies
         other = object.__new__(Flow)
         other.__dict__.update(self.__dict__)
-        other.omega, other.period = omega, 2 * math.pi / omega
-        other.dt = other.period / GRID_STEPS
-        other.h = other.period / 50
         other.P, other.I = self.P.copy(), self.I.copy()
         other.regions = backend.regions_view(other.I)
         other.counters = np.zeros(4, dtype=np.int64)
+        other._gridbox = [None]
+        return other.retarget(omega)
+
+    def retarget(self, omega):
+        """Move this flow to another frequency in place (as :meth:`at_omega`, without
+        copying the packed arrays: for a flow used at one frequency after another).
+        Returns the flow."""
+        omega = check_omega(omega)
+        k = _dop853
+        other = self
+        other.omega, other.period = omega, 2 * math.pi / omega
+        other.dt = other.period / GRID_STEPS
+        other.h = other.period / 50
         other._fresh, other._gridbox = True, [None]
         n = self.n
-        if "_fbase" not in self.__dict__:
-            Minv = np.linalg.inv(self.system.M)
-            self._fbase = [(h.omega_power, Minv @ h.cos, Minv @ h.sin) for h in self.system.harmonics]
-            other._fbase = self._fbase
         ofc, ofs = int(self.I[k.I_OFC]), int(self.I[k.I_OFS])
         odp = int(self.I[k.I_ODP]) if self.sensitivity == "omega" else -1
-        for i, (pw, c, sn) in enumerate(self._fbase):
+        for i, (pw, c, sn) in enumerate(self._forcing_base()):
             other.P[ofc + i * n:ofc + (i + 1) * n] = omega ** pw * c
             other.P[ofs + i * n:ofs + (i + 1) * n] = omega ** pw * sn
             if odp >= 0:
@@ -222,6 +227,13 @@ class Flow:
                 other.P[odp + ofs + i * n:odp + ofs + (i + 1) * n] = d * sn
         other.P[int(self.I[k.I_OMEGA])] = omega
         return other
+
+    def _forcing_base(self):
+        """``(Omega power, M^-1 cos, M^-1 sin)`` of every forcing harmonic (cached)."""
+        if "_fbase" not in self.__dict__:
+            Minv = np.linalg.inv(self.system.M)
+            self._fbase = [(h.omega_power, Minv @ h.cos, Minv @ h.sin) for h in self.system.harmonics]
+        return self._fbase
 
     def field(self, t, x):
         """The vector field ``F(t, x)`` of the state ``x``, shape (2n,), with the
