@@ -82,6 +82,8 @@ I_SENS, I_ODP, I_DOMEGA = 24, 25, 26
 # Friction: ``I[I_FRIC]`` is the offset in ``P`` of the friction block (0: none), laid out as
 # [npieces, 0 (reserved), d (n), v_A (n), v_B (n), element mask (ne), pieces (4 per piece: phase, A,
 # beta, d beta / d phase), piece scratch (FR_SCRATCH), per-element m g and m g' (2 ne)].
+# Its data (up to the piece scratch) are part of what a parameter sensitivity differentiates:
+# with friction, ``dP`` runs up to the end of the pieces (``I_OWORK`` and ``omega``: zeros).
 I_FRIC = 27
 # Region times: ``I[I_OACC]`` is the offset in ``P`` of ``3 ns`` accumulators, the time spent
 # in regions -1, 0, +1 of every switching surface (``P[o + 3 s + r + 1]``), summed over the
@@ -89,7 +91,7 @@ I_FRIC = 27
 # metrics of SPEC 2 (:meth:`hbgear.timedomain.Flow.region_times`).
 I_OACC = 28
 I_HEADER = 29
-FR_SCRATCH = 5        # current piece: A, beta at its start, d beta / dt, its start, its end
+FR_SCRATCH = 6        # current piece: A, beta at its start, d beta / dt, its start, its end, its index
 BREAK_TOL = 8.0 * 2.2e-16  # an instant this close (relative) to a switching instant is on it
 
 
@@ -305,6 +307,7 @@ def friction_piece(t, P, I):
     P[osc + 2] = slope / T
     P[osc + 3] = t_start
     P[osc + 4] = t_end
+    P[osc + 5] = k
     return t_end
 
 
@@ -336,8 +339,11 @@ def sensitivity_rhs(t, y, out, P, I, base):
     plus, when ``I[I_DOMEGA]``, the phase terms ``l t (-f_{c,l} s_l + f_{s,l} c_l)``
     in the forcing and in ``dm_e``.  The regions are the frozen ones of ``rhs``,
     so ``F_p`` is exact inside each region; ``F`` is continuous across the
-    boundaries, so ``s`` needs no jump there.  Reads the trig scratch that
-    ``rhs`` has just filled.
+    boundaries, so ``s`` needs no jump there.  With friction, the friction
+    term's derivative follows (:func:`friction_sensitivity`); its switching
+    instants do not move with ``p`` (only with ``Omega``: the jump of
+    :func:`_friction_omega_jump`).  Reads the trig scratch that ``rhs`` has
+    just filled.
     """
     n = I[I_N]
     ne = I[I_NE]
@@ -419,24 +425,61 @@ def sensitivity_rhs(t, y, out, P, I, base):
             out[base + n + i] -= P[d + oB + e * n + i] * m * g + P[oB + e * n + i] * a
         if ofr > 0 and P[ofr + 2 + 3 * n + e] != 0.0:
             dfn += a
-    if ofr > 0 and dom:
-        # the friction data do not depend on Omega: the normal load's modulation
-        # k(t) and beta's phase do
-        npc = int(P[ofr])
-        oel = ofr + 2 + 3 * n + ne + 4 * npc + FR_SCRATCH
-        osc = oel - FR_SCRATCH
-        beta = P[osc + 1] + P[osc + 2] * (t - P[osc + 3])
-        for i in range(n):
-            out[base + n + i] -= (P[osc] * P[ofr + 2 + n + i] + beta * P[ofr + 2 + 2 * n + i]) * dfn
-        fn = 0.0
-        for j in range(n):
-            fn += P[ofr + 2 + j] * y[n + j]
-        for e in range(ne):
-            if P[ofr + 2 + 3 * n + e] != 0.0:
-                fn += P[oel + 2 * e]
-        db = friction_omega_term(t, P, I)
-        for i in range(n):
-            out[base + n + i] -= P[ofr + 2 + 2 * n + i] * db * fn
+    if ofr > 0:
+        friction_sensitivity(t, y, out, P, I, base, dfn)
+
+
+def friction_sensitivity(t, y, out, P, I, base, dfn):
+    """Add the friction's ``F_p`` to the velocity rows of the sensitivity column at ``base``.
+
+    With ``f = A v_A + beta v_B`` (``v`` premultiplied by ``mu M^-1``) and
+    ``F_n = sum_e m_e g_e + d . q'``,
+
+    .. math::
+
+        \\partial_p (f F_n) = (dA\\, v_A + A\\, dv_A + d\\beta\\, v_B + \\beta\\, dv_B) F_n
+              + f\\, (dd \\cdot q' + \\sum_{e \\in E} a_e)
+
+    where ``a_e = d(m_e g_e)/dp`` at fixed state (``dfn``, summed by
+    :func:`sensitivity_rhs` over the friction's elements), ``dA``, ``dbeta`` come
+    from the derivatives of the current piece's ``A``, ``beta_k`` and slope (the
+    phases are fixed: :func:`hbgear.timedomain.backend.parameter_derivative`
+    refuses a parameter that moves them), and, when ``I[I_DOMEGA]``, ``dbeta``
+    gains ``beta``'s phase term (:func:`friction_omega_term`).  Reads the
+    ``m g`` that :func:`friction_rhs` has left in the scratch.
+    """
+    n = I[I_N]
+    ne = I[I_NE]
+    d = I[I_ODP]
+    o = I[I_FRIC]
+    npc = int(P[o])
+    od = o + 2
+    ova = od + n
+    ovb = ova + n
+    omask = ovb + n
+    opc = omask + ne
+    osc = opc + 4 * npc
+    oel = osc + FR_SCRATCH
+    A = P[osc]
+    dt = t - P[osc + 3]
+    beta = P[osc + 1] + P[osc + 2] * dt
+    k = int(P[osc + 5])
+    omega = P[I[I_OMEGA]]
+    dA = P[d + opc + 4 * k + 1]
+    dbeta = P[d + opc + 4 * k + 2] + P[d + opc + 4 * k + 3] * dt * omega / (2.0 * math.pi)
+    if I[I_DOMEGA] != 0:
+        dbeta += friction_omega_term(t, P, I)
+    fn = 0.0
+    for j in range(n):
+        fn += P[od + j] * y[n + j]
+        dfn += P[d + od + j] * y[n + j]
+    for e in range(ne):
+        if P[omask + e] != 0.0:
+            fn += P[oel + 2 * e]
+    for i in range(n):
+        f = A * P[ova + i] + beta * P[ovb + i]
+        df = dA * P[ova + i] + A * P[d + ova + i] + dbeta * P[ovb + i] + beta * P[d + ovb + i]
+        out[base + n + i] -= f * dfn + df * fn
 
 
 def full_rhs(t, y, out, P, I, ncol, sens=False, fric=False):

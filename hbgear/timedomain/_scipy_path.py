@@ -32,7 +32,7 @@ def _make_rhs(d, ncol, piece=None):
     slope_dz = np.abs(r).astype(float)
     fr = d.get("friction")
     if fr is not None:
-        fA, fbeta, fslope, ft0 = piece
+        fA, fbeta, fslope, ft0, fk = piece
         fmask = fr["mask"]
 
     def fun(t, y):
@@ -66,10 +66,17 @@ def _make_rhs(d, ncol, piece=None):
                 dT[n:] -= np.outer(fvec, dfn)
             if 0 <= sens_col < ncol:
                 if fr is not None:
+                    # d/dp of (A v_A + beta v_B) F_n at fixed t and state (the kernel's
+                    # friction_sensitivity); the phases do not move with p
                     ds, dfn_p = sens(t, q, m, g, dg)
-                    dT[n:, sens_col] += ds - fvec * dfn_p
+                    dfr = sens.friction
+                    dfn_p += dfr["d"] @ q[n:]
+                    dbeta = dfr["arms"][fk] + dfr["slopes"][fk] * (t - ft0) * omega / (2 * np.pi)
                     if d["domega"]:
-                        dT[n:, sens_col] -= fr["vb"] * (fslope * t / omega) * fn
+                        dbeta += fslope * t / omega
+                    dfvec = (dfr["signs"][fk] * fr["va"] + fA * dfr["va"] + dbeta * fr["vb"]
+                             + (fbeta + fslope * (t - ft0)) * dfr["vb"])
+                    dT[n:, sens_col] += ds - fvec * dfn_p - dfvec * fn
                 else:
                     dT[n:, sens_col] += sens(t, q, m, g, dg)
             out[n2:] = dT.T.ravel()
@@ -113,10 +120,11 @@ def _make_sensitivity(d, r, slope_dz):
         a = dm * g + m * (dg * (dd["W"] @ q[:n]) + dgap)
         out = acc - (m * g) @ dd["Bm"] - a @ d["Bm"]
         if fr is not None:
-            # d F_n / dp through the modulations; the caller adds the friction factor
+            # d F_n / dp through the elements; the caller adds the friction's own terms
             out = out, float(np.sum(a[fr["mask"]]))
         return out
 
+    sens.friction = dd["friction"]
     return sens
 
 
@@ -214,7 +222,7 @@ def _integrate(d, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
 
 
 def _friction_piece(d, t):
-    """``(end of the piece, (A, beta at its start, d beta/dt, its start))`` at ``t``
+    """``(end of the piece, (A, beta at its start, d beta/dt, its start, its index))`` at ``t``
     (the kernel's :func:`~hbgear.timedomain._dop853.friction_piece`), or ``(inf, None)``."""
     if d.get("friction") is None:
         return np.inf, None
@@ -225,7 +233,8 @@ def _friction_piece(d, t):
     n, ne = d["n"], d["kinds"].size
     o = int(I[_dop853.I_FRIC])
     osc = o + 2 + 3 * n + ne + 4 * int(P[o])
-    return t_end, (float(P[osc]), float(P[osc + 1]), float(P[osc + 2]), float(P[osc + 3]))
+    return t_end, (float(P[osc]), float(P[osc + 1]), float(P[osc + 2]), float(P[osc + 3]),
+                   int(P[osc + 5]))
 
 
 def _repair_regions(reg, y, sw_w, sw_gap, n):

@@ -69,7 +69,7 @@ def _compile():
 
     _invalidate_stale_cache()
     jit = numba.njit(cache=True, nogil=True)
-    names = ["friction_rhs", "friction_piece", "friction_omega_term",
+    names = ["friction_rhs", "friction_piece", "friction_omega_term", "friction_sensitivity",
              "sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
              "dense_coefficients", "dense_eval", "dense_dot", "hermite",
              "hermite_extremum_thetas", "_region_bounds", "initial_regions", "_first_exit",
@@ -226,9 +226,29 @@ SENS_FD_STEP = 1e-4   # relative step of the central difference of the packed ar
                       # the arrays linearly, O(h^2) ~ 1e-8 relative otherwise
 
 
-def _data_size(I):
-    """Length of the data blocks ``A .. fs`` at the start of ``P`` (they precede the scratch)."""
-    return int(I[_dop853.I_OWORK])
+FRICTION_PHASE_TOL = 1e-12   # a friction switching phase that moves by more than this with a
+                             # parameter moves the switching instants: no sensitivity
+
+
+def _data_size(P, I):
+    """Length of the part of ``P`` a sensitivity differentiates: the data blocks
+    ``A .. fs`` (they precede the scratch), and with friction everything up to the
+    end of the friction's pieces (the trig scratch and ``omega`` in between get zero
+    derivatives; the friction's scratch is left out)."""
+    k = _dop853
+    o = int(I[k.I_FRIC])
+    if o == 0:
+        return int(I[k.I_OWORK])
+    return o + 2 + 3 * int(I[k.I_N]) + int(I[k.I_NE]) + 4 * int(P[o])
+
+
+def _friction_phases(P, I):
+    """The friction's switching phases in a packed system (a view), or None."""
+    o = int(I[_dop853.I_FRIC])
+    if o == 0:
+        return None
+    opc = o + 2 + 3 * int(I[_dop853.I_N]) + int(I[_dop853.I_NE])
+    return P[opc:opc + 4 * int(P[o]):4]
 
 
 def omega_derivative(system, omega, P, I):
@@ -237,12 +257,13 @@ def omega_derivative(system, omega, P, I):
 
     Returns
     -------
-    ndarray, shape (I[I_OWORK],)
+    ndarray, shape (_data_size(P, I),)
+        Zero outside the forcing (the friction data do not depend on ``Omega``).
     """
     k = _dop853
     n = system.ndof
     Minv = np.linalg.inv(system.M)
-    dP = np.zeros(_data_size(I))
+    dP = np.zeros(_data_size(P, I))
     ofc, ofs = int(I[k.I_OFC]), int(I[k.I_OFS])
     for i, h in enumerate(system.harmonics):
         p = h.omega_power
@@ -259,27 +280,32 @@ def parameter_derivative(system, omega, name, P, I, rel_step=SENS_FD_STEP):
     derivative is the central difference of the packed arrays, or a one-sided
     difference when one side is not a valid parameter set.  The arrays are
     linear in most parameters (damping, stiffness ratios, loads, ``alpha``,
-    ``b``, ``delta``, ``eps``), for which the difference is exact up to
+    ``b``, ``delta``, ``eps``, ``mu``), for which the difference is exact up to
     rounding; the kernel then forms ``dF/dp`` analytically from them
-    (:func:`hbgear.timedomain._dop853.sensitivity_rhs`).
+    (:func:`hbgear.timedomain._dop853.sensitivity_rhs`).  With friction the
+    friction's data (``d``, ``mu M^-1 v_A``, ``mu M^-1 v_B`` and the pieces'
+    ``A``, ``beta``, slopes) are differentiated too, but not its switching
+    phases: those must not move with ``p``.
 
     Raises
     ------
     ValueError
         When ``name`` is not a real parameter, or the model's structure (number
-        of elements, harmonics or switching surfaces) changes with it.
+        of elements, harmonics or switching surfaces) changes with it, or it
+        moves the friction's switching phases (tooth numbers, pressure or shaft
+        angle: the switching instants would move with ``p``).
     """
-    if has_friction(I):
-        raise ValueError(f"a sensitivity to {name!r} is not available for a model with friction "
-                         "(only the Omega sensitivity is)")
     params = system.params
     if params is None or not hasattr(params, name):
         raise ValueError(f"parameter {name!r} is not a field of the model's parameters")
     p = getattr(params, name)
     if isinstance(p, bool) or not isinstance(p, (int, float)):
         raise ValueError(f"parameter {name!r} must be a real number, got {p!r}")
-    h = rel_step * max(1.0, abs(float(p)))
-    size = _data_size(I)
+    # relative to |p|: seed 003's dimensional fields are far from 1 (module 4e-3 m, a bearing
+    # clearance of 1e-4 m, which an absolute step of 1e-4 would close)
+    h = rel_step * (abs(float(p)) if p != 0 else 1.0)
+    size = _data_size(P, I)
+    phases = _friction_phases(P, I)
     side = {}
     for sign in (1.0, -1.0):
         try:
@@ -287,19 +313,37 @@ def parameter_derivative(system, omega, name, P, I, rel_step=SENS_FD_STEP):
         except ValueError:
             continue
         P2, I2, _, _ = pack(other, omega)
+        if phases is not None:
+            ph2 = _friction_phases(P2, I2)
+            if ph2 is None or ph2.shape != phases.shape or np.max(
+                    np.abs(ph2 - phases)) > FRICTION_PHASE_TOL:
+                raise ValueError(
+                    f"the friction's switching phases change with {name} near {p!r} (tooth "
+                    f"numbers, pressure or shaft angle set them): the switching instants would "
+                    f"move with {name}, a structural change: no sensitivity to {name!r}")
         if P2.shape != P.shape or I2.shape != I.shape or not np.array_equal(
                 np.delete(I2, _region_slots(I2)), np.delete(I, _region_slots(I))):
             raise ValueError(f"the model's structure changes with {name} near {p!r} "
                              f"(an element or a harmonic appears or vanishes): no sensitivity")
         side[sign] = P2[:size]
-    if 1.0 in side and -1.0 in side:
-        return (side[1.0] - side[-1.0]) / (2 * h)
     base = P[:size]
-    if 1.0 in side:
-        return (side[1.0] - base) / h
-    if -1.0 in side:
-        return (base - side[-1.0]) / h
-    raise ValueError(f"no valid parameter set near {name} = {p!r} for the sensitivity")
+    if 1.0 in side and -1.0 in side:
+        dP = (side[1.0] - side[-1.0]) / (2 * h)
+    elif 1.0 in side:
+        dP = (side[1.0] - base) / h
+    elif -1.0 in side:
+        dP = (base - side[-1.0]) / h
+    else:
+        raise ValueError(f"no valid parameter set near {name} = {p!r} for the sensitivity")
+    # the scratch between the data blocks and the friction block, and the phases (held
+    # fixed above: their difference is rounding), have no derivative
+    dP[int(I[_dop853.I_OWORK]):int(I[_dop853.I_OMEGA]) + 1] = 0.0
+    if phases is not None:
+        o = int(I[_dop853.I_FRIC])
+        opc = o + 2 + 3 * int(I[_dop853.I_N]) + int(I[_dop853.I_NE])
+        dP[o] = 0.0
+        dP[opc:size:4] = 0.0
+    return dP
 
 
 def _region_slots(I):
@@ -316,8 +360,8 @@ def with_sensitivity(P, I, dP, column, omega_phase):
     ----------
     P, I : ndarray
         From :func:`pack`.
-    dP : ndarray, shape (I[I_OWORK],)
-        Derivatives of the data blocks (:func:`omega_derivative`,
+    dP : ndarray, shape (_data_size(P, I),)
+        Derivatives of the data blocks, laid out as in ``P`` (:func:`omega_derivative`,
         :func:`parameter_derivative`).
     column : int
         Tangent column (0-based) that receives ``dF/dp``.
@@ -330,8 +374,9 @@ def with_sensitivity(P, I, dP, column, omega_phase):
     """
     k = _dop853
     dP = np.asarray(dP, dtype=float)
-    if dP.shape != (_data_size(I),):
-        raise ValueError(f"dP must have shape ({_data_size(I)},), got {dP.shape}")
+    size = _data_size(P, I)
+    if dP.shape != (size,):
+        raise ValueError(f"dP must have shape ({size},), got {dP.shape}")
     if int(column) != column or column < 0:
         raise ValueError(f"column must be an integer >= 0, got {column!r}")
     P2 = np.concatenate([P, dP])
@@ -344,13 +389,23 @@ def with_sensitivity(P, I, dP, column, omega_phase):
 
 def unpack_derivative(d):
     """The derivative blocks ``dA, dBm, dW, dgaps, dmmean, dmc, dms, dfmean, dfc, dfs``
-    of an unpacked system with a sensitivity (views into ``d["dP"]``), same shapes."""
+    of an unpacked system with a sensitivity (views into ``d["dP"]``), same shapes;
+    with friction also ``friction``: the derivatives of its ``d``, ``va``, ``vb``,
+    ``signs``, ``arms`` and ``slopes``."""
     dP = d["dP"]
     out, o = {}, 0
     for name in ("A", "Bm", "W", "gaps", "mmean", "mc", "ms", "fmean", "fc", "fs"):
         a = d[name]
         out[name] = dP[o:o + a.size].reshape(a.shape)
         o += a.size
+    out["friction"] = None
+    if d.get("friction") is not None:
+        n, ne = d["n"], d["kinds"].size
+        od = d["fric_offset"] + 2
+        pieces = dP[od + 3 * n + ne:].reshape(-1, 4)
+        out["friction"] = dict(d=dP[od:od + n], va=dP[od + n:od + 2 * n],
+                               vb=dP[od + 2 * n:od + 3 * n], signs=pieces[:, 1],
+                               arms=pieces[:, 2], slopes=pieces[:, 3])
     return out
 
 
@@ -384,8 +439,8 @@ def unpack(P, I):
         ford=iblock(k.I_FORD, nf, (nf,)), reg=iblock(k.I_REG, ns, (ns,)), n=n,
         acc=block(k.I_OACC, 3 * ns, (ns, 3)),
         sens_col=int(I[k.I_SENS]) - 1, domega=bool(I[k.I_DOMEGA]),
-        friction=_unpack_friction(P, I, n, ne),
-        dP=P[int(I[k.I_ODP]):int(I[k.I_ODP]) + int(I[k.I_OWORK])] if int(I[k.I_SENS]) else None)
+        friction=_unpack_friction(P, I, n, ne), fric_offset=int(I[k.I_FRIC]),
+        dP=P[int(I[k.I_ODP]):int(I[k.I_ODP]) + _data_size(P, I)] if int(I[k.I_SENS]) else None)
 
 
 def _unpack_friction(P, I, n, ne):
