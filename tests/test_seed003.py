@@ -333,9 +333,99 @@ def test_omega_sensitivity_across_friction_switches(be):
     assert np.max(np.abs(y1[-14:] - fd)) < 1e-6 * np.max(np.abs(fd))
 
 
-def test_parameter_sensitivity_with_friction_is_refused():
-    with pytest.raises(ValueError, match="friction"):
-        Flow(preset("seed003"), 0.9, ncol=15, sensitivity="zeta_m")
+def _sensitivity_end(system, omega, x0, name, opts, dP=None):
+    """``dx(T)/dp`` from the sensitivity column (``dP`` overrides the packed derivative)."""
+    T = 2 * np.pi / omega
+    flow = Flow(system, omega, opts, ncol=15, sensitivity=name)
+    if dP is not None:
+        P, I, _, _ = backend.pack(system, omega)
+        flow.P, flow.I = backend.with_sensitivity(P, I, dP, 14, False)
+        flow.regions = backend.regions_view(flow.I)
+    flow.reset(x0)
+    y1, _ = flow.advance(np.concatenate([x0, np.eye(14).ravel(), np.zeros(14)]), 0.0, T)
+    return y1[-14:]
+
+
+def _fd_end(name, value, omega, x0, opts, rel=1e-4):
+    """Central difference of the flow's end state in the design field ``name``."""
+    T = 2 * np.pi / omega
+    h = rel * abs(value)
+    out = []
+    for v in (value + h, value - h):
+        f = Flow(preset("seed003", **{name: v}), omega, opts)
+        f.reset(x0)
+        out.append(f.advance(x0, 0.0, T)[0])
+    return (out[0] - out[1]) / (2 * h)
+
+
+SENS_FD_RTOL = 1e-6   # measured 1e-9 to 5e-8 (both backends)
+# the reference's relative step: 1e-4 keeps the integration noise (~1e-13 / h) small; the
+# clearance moves the contact instants, where x(T) is curved enough to need 1e-5 (O(h^2))
+FD_REL = {"bearing_clearance": 1e-5}
+
+
+@pytest.mark.parametrize("be", ["numba", "scipy"])
+@pytest.mark.parametrize("name", ["zeta_m", "mu", "zeta_b", "k_b", "bearing_clearance"])
+def test_parameter_sensitivity_across_friction_and_clearance(name, be):
+    """dx(T)/dp of the sensitivity column equals central differences of the flow over
+    a period that crosses friction reversals and bearing-clearance boundaries: the
+    friction's data (d for zeta_m, mu v_A for mu) and its normal load through the
+    mesh elements, the bearing dead zones' stiffness, damping and gap."""
+    system = preset("seed003")
+    omega = 0.5
+    opts = IntegratorOptions(rtol=1e-12, atol=1e-14, backend=be)
+    x0 = _orbit(system, omega)
+    T = 2 * np.pi / omega
+    assert _events(system, omega, x0, T) >= 2
+    A = np.array(system.friction.coefficients(np.linspace(0, T, 1001), omega)[0])
+    assert np.any(np.diff(A) == 2.0)
+    s = _sensitivity_end(system, omega, x0, name, opts)
+    fd = _fd_end(name, getattr(system.params, name), omega, x0, opts, FD_REL.get(name, 1e-4))
+    assert np.max(np.abs(fd)) > 0
+    assert np.max(np.abs(s - fd)) < SENS_FD_RTOL * np.max(np.abs(fd))
+
+
+def test_parameter_sensitivity_needs_the_friction_terms():
+    """Without the derivative of the friction data (here d = 2 zeta_m e_lam) the same
+    comparison fails: the friction block of dP is not decorative."""
+    system = preset("seed003")
+    omega = 0.5
+    opts = IntegratorOptions(rtol=1e-12, atol=1e-14, backend="numba")
+    x0 = _orbit(system, omega)
+    P, I, _, _ = backend.pack(system, omega)
+    dP = backend.parameter_derivative(system, omega, "zeta_m", P, I)
+    o = int(I[backend._dop853.I_FRIC])
+    assert dP[o + 2 + 6] == pytest.approx(2.0, rel=1e-10)     # d lam-entry = 2 xi_h
+    good = _sensitivity_end(system, omega, x0, "zeta_m", opts)
+    np.testing.assert_allclose(good, _sensitivity_end(system, omega, x0, "zeta_m", opts, dP),
+                               rtol=0, atol=1e-15)
+    dP[o:] = 0.0
+    bad = _sensitivity_end(system, omega, x0, "zeta_m", opts, dP)
+    fd = _fd_end("zeta_m", system.params.zeta_m, omega, x0, opts)
+    assert np.max(np.abs(bad - fd)) > 1e-4 * np.max(np.abs(fd))
+
+
+@pytest.mark.parametrize("name", ["pressure_angle", "shaft_angle"])
+def test_sensitivity_to_a_schedule_parameter_is_refused(name):
+    """The pressure and shaft angles set the contact ratio, so the friction's
+    switching phases (and instants) move with them: refused, naming the parameter."""
+    with pytest.raises(ValueError, match=f"switching phases change with {name}"):
+        Flow(preset("seed003"), 0.6, ncol=15, sensitivity=name)
+    # the module scales the whole gear: the phases stay, the sensitivity is available
+    Flow(preset("seed003"), 0.6, ncol=15, sensitivity="module")
+
+
+def test_continuation_along_zeta_m_with_friction():
+    from hbgear.shooting import CPNFOptions, continue_orbit
+    br = continue_orbit(preset("seed003"), 0.07, 0.075, param="zeta_m", omega=0.6, period=1,
+                        options=CPNFOptions(ds=1e-3, ds_max=1e-3))
+    assert br.success and br.p[-1] == pytest.approx(0.075, abs=1e-12)
+    assert len(br) >= 5 and np.all(br.omega == 0.6)
+    i = len(br) // 2
+    assert 0.07 < br.p[i] < 0.075
+    res = periodic_orbit(preset("seed003", zeta_m=float(br.p[i])), 0.6, period=1)
+    np.testing.assert_allclose(res.x0, br.x[i], atol=1e-7)
+    assert np.max(np.abs(br.x[-1] - br.x[0])) > 1e3 * 1e-7     # the orbit does move
 
 
 @pytest.mark.parametrize("omega", [0.5, 0.7])
