@@ -358,10 +358,12 @@ def _fd_end(name, value, omega, x0, opts, rel=1e-4):
     return (out[0] - out[1]) / (2 * h)
 
 
-SENS_FD_RTOL = 1e-6   # measured 1e-9 to 5e-8 (both backends)
-# the reference's relative step: 1e-4 keeps the integration noise (~1e-13 / h) small; the
-# clearance moves the contact instants, where x(T) is curved enough to need 1e-5 (O(h^2))
-FD_REL = {"bearing_clearance": 1e-5}
+SENS_FD_RTOL = 1e-6   # measured 8e-10 to 3e-8 (both backends)
+# the reference's relative step: 1e-4 keeps the integration noise (~1e-13 / h) small for the
+# parameters the model is linear in (zeta_m, mu, zeta_b); x(T) is curved enough in k_b
+# (xi = zeta_b sqrt(kap)) and the clearance (it moves the contact instants) to need 1e-5
+# against the O(h^2) error (1e-4 leaves 9e-7 for k_b)
+FD_REL = {"k_b": 1e-5, "bearing_clearance": 1e-5}
 
 
 @pytest.mark.parametrize("be", ["numba", "scipy"])
