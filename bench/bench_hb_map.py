@@ -57,6 +57,8 @@ def main(argv=None):
     ap.add_argument("--sample", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-check", action="store_true", help="skip the fine-FRC comparison")
+    ap.add_argument("--no-per-row", action="store_true",
+                    help="skip the per-row timing in one process (for --rows 501)")
     args = ap.parse_args(argv)
     if args.omega < 2 or args.rows < 1 or args.workers < 1 or args.sample < 1:
         ap.error("need --omega >= 2 and --rows, --workers, --sample >= 1")
@@ -81,7 +83,7 @@ def main(argv=None):
 
     opts = MapOptions()
     per_row, notes = [], []
-    for i, v in enumerate(values):
+    for i, v in enumerate([] if args.no_per_row else values):
         task = RowTask(model.builder, model.params, "omega", tuple(omega), args.plane, float(v),
                        "hb", "up", opts, i)
         t = time.perf_counter()
@@ -90,9 +92,10 @@ def main(argv=None):
         if not bool(row["frc_success"]):
             notes.append(f"{args.plane} = {v:.4g}")
     per_row = np.array(per_row)
-    print(f"\none core, per row: median {np.median(per_row):.3f} s, mean {per_row.mean():.3f} s, "
-          f"slowest {per_row.max():.3f} s at {args.plane} = {values[int(np.argmax(per_row))]:.4g}; "
-          f"2-worker ideal for {FULL} rows: {FULL * per_row.mean() / 2:.1f} s")
+    if per_row.size:
+        print(f"\none core, per row: median {np.median(per_row):.3f} s, mean {per_row.mean():.3f} s, "
+              f"slowest {per_row.max():.3f} s at {args.plane} = {values[int(np.argmax(per_row))]:.4g}; "
+              f"2-worker ideal for {FULL} rows: {FULL * per_row.mean() / 2:.1f} s")
     if notes:
         print(f"rows whose FRC did not succeed (message in the store; cells outside "
               f"FRCResult.unresolved keep their labels): {', '.join(notes)}")

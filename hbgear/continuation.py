@@ -270,13 +270,20 @@ class Branch:
 
 def _checked(residual, n):
     """Wrap ``residual`` with shape checks: ``(R (n,), R_x (n, n), R_p (n,))``."""
+    shapes = ((n,), (n, n), (n,))
+
     def res(x, p):
         out = residual(x, p)
         if not (isinstance(out, tuple) and len(out) == 3):
             raise ValueError(f"residual(x, p) must return (R, dR/dx, dR/dp), got {type(out).__name__}")
+        R, Rx, Rp = out
+        if (type(R) is np.ndarray and type(Rx) is np.ndarray and type(Rp) is np.ndarray
+                and R.dtype == Rx.dtype == Rp.dtype == np.float64
+                and (R.shape, Rx.shape, Rp.shape) == shapes):
+            return out                          # the common case, checked in one go
         arrays = [a if isinstance(a, np.ndarray) and a.dtype == np.float64 else np.asarray(a, dtype=float)
                   for a in out]
-        for a, name, shape in zip(arrays, ("R", "dR/dx", "dR/dp"), ((n,), (n, n), (n,))):
+        for a, name, shape in zip(arrays, ("R", "dR/dx", "dR/dp"), shapes):
             if a.shape != shape:
                 raise ValueError(f"residual(x, p) returned {name} of shape {a.shape}, expected {shape}")
         return tuple(arrays)
@@ -376,10 +383,14 @@ class _Arc:
                 return None
             lu, piv, info = dgetrf(J)
             u = np.abs(np.diagonal(lu))
-            if info != 0 or not (u.max() > 0 and u.min() > PIVOT_RTOL * u.max()):
+            umax = u.max()
+            if info != 0 or not (umax > 0 and u.min() > PIVOT_RTOL * umax):
                 return None
             d = -dgetrs(lu, piv, F)[0]
-            if np.abs(d).max() <= opts.xtol * (1.0 + np.abs(y).max()):
+            # |d|_inf <= xtol (1 + |y|_inf) cannot hold while |d|_2 / sqrt(n) > xtol (1 + |y|_2)
+            # (two dot products screen the exact test of the costlier max-abs reductions)
+            if (math.sqrt(float(d @ d) / n1) <= opts.xtol * (1.0 + math.sqrt(float(y @ y)))
+                    and np.abs(d).max() <= opts.xtol * (1.0 + np.abs(y).max())):
                 Ft, Jt = bordered(y + d)
                 if math.isfinite(_rms(Ft)):
                     return y + d, Jt, nit

@@ -755,8 +755,12 @@ def _stability_function(model, problem, opts):
 def _state_at_zero(model, X, omega, nu):
     """``[q(0), q'(0)]`` of a harmonic-major solution vector."""
     Q = np.asarray(X).reshape(-1, model.ndof)      # [q0, qc1, qs1, ...] at theta = 0:
-    k = np.arange(1, (Q.shape[0] - 1) // 2 + 1)[:, None]
-    return np.concatenate([Q[0] + Q[1::2].sum(0), (omega / nu) * (k * Q[2::2]).sum(0)])
+    c = np.zeros(Q.shape[0])                       # q(0) = q0 + sum qc_k,
+    c[0] = 1.0                                     # q'(0) = w sum k qs_k
+    c[1::2] = 1.0
+    s = np.zeros(Q.shape[0])
+    s[2::2] = (omega / nu) * np.arange(1, (Q.shape[0] - 1) // 2 + 1)
+    return np.concatenate([c @ Q, s @ Q])
 
 
 def _monodromy_multipliers(model, X, omega, nu, base=None, split=None):

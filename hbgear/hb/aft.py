@@ -624,7 +624,12 @@ class HBProblem:
 
     def _dof_position(self, dof):
         if dof is None:
+            cached = self.__dict__.get("_default_position")
+            if cached is not None:
+                return cached
             dof = self.system.mesh.dof if self.system.mesh is not None else int(self.dofs[0])
+            self._default_position = self._dof_position(dof)
+            return self._default_position
         pos = np.flatnonzero(self.dofs == dof)
         if pos.size == 0:
             raise ValueError(f"dof must be one of {self.dofs.tolist()}, got {dof!r}")

@@ -40,6 +40,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dgeev
 
 from .aft import active_friction, friction_factors
 
@@ -67,6 +68,17 @@ class Reduction:
     BC: np.ndarray
     lti_exponents: np.ndarray
     r: int
+
+
+def eigvals(A):
+    """Eigenvalues of a small real square matrix, by LAPACK's ``dgeev`` directly (the
+    numpy wrapper costs more than the decomposition at these sizes); complex array."""
+    if A.size == 0:
+        return np.zeros(0, dtype=complex)
+    wr, wi, _, _, info = dgeev(A, compute_vl=0, compute_vr=0)
+    if info != 0:
+        return np.linalg.eigvals(A)            # its error handling, if LAPACK failed
+    return wr + 1j * wi
 
 
 def _orth(V, tol):
@@ -169,8 +181,7 @@ class InvariantSplit:
 
     def multipliers(self, phi_c, period):
         """All ``2n`` multipliers from ``phi_c = Q^T Phi Q`` (c, c) and the period."""
-        return np.concatenate([np.linalg.eigvals(phi_c) if phi_c.size else np.zeros(0, complex),
-                               np.exp(self.quotient_exponents * period)])
+        return np.concatenate([eigvals(phi_c), np.exp(self.quotient_exponents * period)])
 
 
 def invariant_split(system):
