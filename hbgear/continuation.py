@@ -98,6 +98,14 @@ CORNER_TRIGGER = 1e-2
 # CORNER_MIN_SINE of its distance (it is not the incoming leg retraced).
 CORNER_MAX_COS = 0.95
 CORNER_MIN_SINE = 0.3
+CORNER_LEG_POINTS = 4   # the incoming leg the corner step must not retrace: the last points
+# Angle control: a step whose tangent turns by more than acos(MIN_TURN_COS) (53 degrees) is
+# redone shorter, down to the corner trigger (a corner turns abruptly at any step).  A
+# bigger turn in one step can leave the new tangent oriented back along the branch (the
+# orientation keeps the sign of its product with the old one): on the hb preset at
+# alpha = 0.313 a 69-degree turn at a fold made the branch retrace itself (the steps that
+# stay below 53 degrees are the rest: 0.8, 37 degrees, cost the hb rows 10 % more steps).
+MIN_TURN_COS = 0.6
 
 
 def _finite(name, value):
@@ -478,13 +486,27 @@ def _locate_fold(arc, i, ya, ta, yb, tb, tol):
                               "corner": corner})
 
 
-def _corner_step(arc, y, t, ds_fail, ds_try):
+def _polyline_distance(V, z):
+    """Distance of the point ``z`` to the polyline through the rows of ``V``."""
+    if V.shape[0] == 1:
+        return float(np.linalg.norm(z - V[0]))
+    a, d = V[:-1], np.diff(V, axis=0)
+    t = np.clip(np.einsum("ij,ij->i", z - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300),
+                0.0, 1.0)
+    return float(np.min(np.linalg.norm(z - a - t[:, None] * d, axis=1)))
+
+
+def _corner_step(arc, y, t, ds_fail, ds_try, previous=None):
     """A step across a corner of the branch at ``y`` (see :data:`CORNER_TRIGGER`).
 
     The prediction ``y + ds_fail t`` of the failed step lies past the corner, so the null
     vector of the Jacobian there is the tangent of the outgoing leg.  It is tried in both
     orientations (first the one against ``t``: a turn of more than 90 degrees, the case
     the ordinary corrector cannot pass), with steps from ``ds_try`` down to ``ds_fail``.
+    The new point must leave by ``CORNER_MIN_SINE`` of its distance both the incoming
+    tangent line and the incoming leg as traced (``previous``: the last points, ``y``
+    last): on a bend the tangent line test alone lets a step that retraces the branch
+    backwards pass for a corner.
 
     Returns
     -------
@@ -504,7 +526,9 @@ def _corner_step(arc, y, t, ds_fail, ds_try):
             if out is not None:
                 d = out[0] - y
                 length = float(np.linalg.norm(d))
-                if length > 0 and np.linalg.norm(d - (d @ t) * t) >= CORNER_MIN_SINE * length:
+                if (length > 0 and np.linalg.norm(d - (d @ t) * t) >= CORNER_MIN_SINE * length
+                        and (previous is None
+                             or _polyline_distance(previous, out[0]) >= CORNER_MIN_SINE * length)):
                     return out, ds_c, float(c @ t)
             ds_c *= 0.25
     return None
@@ -686,7 +710,8 @@ def continuation(residual, x0, p0, p_end, *, options=None, step_hook=None, point
         corner = None
         if out is None and opts.corners and not corner_tried and ds <= CORNER_TRIGGER * opts.ds_max:
             corner_tried = True             # once per point: the step below keeps shrinking
-            found = _corner_step(arc, y, t, ds, dss[-1] if dss[-1] > 0 else opts.ds)
+            found = _corner_step(arc, y, t, ds, dss[-1] if dss[-1] > 0 else opts.ds,
+                                 np.array(ys[-CORNER_LEG_POINTS:]))
             if found is not None:
                 out, ds, corner = found
         if out is not None and (out[0][-1] - p_end) * sgn >= 0:  # passed p_end
@@ -700,6 +725,9 @@ def continuation(residual, x0, p0, p_end, *, options=None, step_hook=None, point
                        corner)
                 return finish(STOP_END_OF_RANGE, f"reached p_end={p_end!r} in {steps + 1} steps")
             out = None
+        if (out is not None and corner is None and ds > CORNER_TRIGGER * opts.ds_max
+                and float(out[1] @ t) < MIN_TURN_COS):
+            out = None          # the tangent turned too far in one step: shrink (angle control)
         if out is None:
             ds *= opts.shrink
             if ds < opts.ds_min:

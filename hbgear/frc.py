@@ -321,21 +321,54 @@ def _chord_distance(U, D):
     return out
 
 
+MERGE_SAG = 0.25         # a chord whose Hermite midpoint sags by more than this fraction of the
+MERGE_REFINE = 8         # duplicate tolerance from it is replaced by this many Hermite sub-chords
+
+
+def _polyline(br, tol):
+    """The points ``(x, p)`` of a branch as a polyline close to the curve: a long chord on
+    a bend (the continuation's steps reach 0.08 in scaled arclength, and a chord's sag
+    grows with the square of its length) is replaced by sub-chords of the cubic Hermite
+    through its ends and their tangents, so that a point of the other continuation on the
+    same curve is recognised within ``tol``."""
+    U = np.column_stack([br.x, br.p])
+    tangent = getattr(br, "tangent", None)
+    if U.shape[0] < 2 or tangent is None or tangent.shape != U.shape:
+        return U
+    sc = np.append(np.broadcast_to(br.scale, (U.shape[1] - 1,)), 1.0)
+    T = tangent * sc                                  # d(x, p)/ds, s the scaled arclength
+    L = np.linalg.norm(np.diff(U / sc, axis=0), axis=1)[:, None]
+    a, b, ta, tb = U[:-1], U[1:], L * T[:-1], L * T[1:]
+    sag = np.linalg.norm((ta - tb) / 8.0, axis=1)     # Hermite midpoint - chord midpoint
+    bent = np.flatnonzero(sag > MERGE_SAG * tol)
+    if bent.size == 0:
+        return U
+    s = np.arange(1, MERGE_REFINE)[:, None] / MERGE_REFINE
+    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+    pieces = np.split(U, bent + 1)
+    out = [pieces[0]]
+    for i, piece in zip(bent, pieces[1:]):
+        out.append(h00 * a[i] + h10 * ta[i] + h01 * b[i] + h11 * tb[i])
+        out.append(piece)
+    return np.vstack(out)
+
+
 def _merge(up, down, scale):
     """Mask of the points of ``down`` that are not on ``up`` (None if there are none).
 
     ``up`` may be one branch or a list of branches (the points must be on none of them).
     A point is on a branch when it lies within ``DUPLICATE_TOL * scale`` of the
     chord between two consecutive points (so the two continuations'
-    different step sequences along one curve do not count as new points).
+    different step sequences along one curve do not count as new points); on a bend
+    the chords follow the curve's Hermite interpolant (:func:`_polyline`).
     """
     if down is None or down.x.shape[0] == 0:
         return None
     D = np.column_stack([down.x, down.p])
     keep = np.ones(D.shape[0], dtype=bool)
     for br in (up if isinstance(up, list) else [up]):
-        U = np.column_stack([br.x, br.p])
-        keep &= _chord_distance(U, D) > DUPLICATE_TOL * scale * max(1.0, float(np.sqrt(U.shape[1])))
+        tol = DUPLICATE_TOL * scale * max(1.0, float(np.sqrt(D.shape[1])))
+        keep &= _chord_distance(_polyline(br, tol), D) > tol
     return keep if keep.any() else None
 
 

@@ -421,16 +421,23 @@ def test_spur_sweeps_jump_where_the_aft_folds_are(spur):
 def test_spur_band_impact_states(spur):
     # The issue says "the whole multi-valued band is single-sided impact".  What holds:
     # between the folds, the upper (resonant) branch and the unstable middle branch are
-    # single-sided impact (I = 1), while the lower branch there never separates (I = 0),
-    # so n/I = 2/1-0 inside the band; no point anywhere is double-sided.
+    # single-sided impact (I = 1), while the lower branch there stays in contact (I = 0)
+    # until it grazes just below its fold (DF 1.5e-3, AFT 3e-3 below it, in a band 0.05
+    # wide), so n/I = 2/1-0 inside the band; no point anywhere is double-sided.
     m, r = spur
     for method in ("df", "aft"):
         res = r[method]
         lo, hi = sorted(sp.p for sp in res.folds)
         before, middle, after = arc_parts(res)
         band = (res.omega > lo) & (res.omega < hi)
+        first_fold = min(sp.index for sp in res.folds)
+        graze = [sp.p for sp in res.special_points if sp.kind == "grazing" and sp.index < first_fold]
+        top = min(graze) if graze else hi
+        assert hi - top < 0.1 * (hi - lo), (method, top, hi)
         for part, state in ((before, 0), (middle, 1), (after, 1)):
             sel = part[band[part]]
+            if state == 0:
+                sel = sel[res.omega[sel] < top]       # the lower branch up to its grazing
             assert sel.size > 0 and np.all(res.impact_state[sel] == state), (method, state)
         assert not np.any(res.impact_state == 2)
         assert not res.stable[middle[1:-1]].any()
