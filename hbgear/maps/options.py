@@ -29,8 +29,9 @@ HB_LOCATE_STABILITY = 2e-3  # Omega to which the hb rows bisect stability and im
 HB_UNBOUNDED_RATIO = 10.0  # a branch whose |X| passes 10x its start's climbs an asymptote (a
                           # parametric-instability tongue of the full-contact system, alpha = 0.6);
                           # the largest ratio on the four planes' bounded curves is 2.7
-HB_MONODROMY_RTOL = 1e-6  # the hb rows' multipliers to about 1e-6: the same labels as at 1e-8 on
-                          # 12 rows of the four planes (6012 cells), 6 % faster
+HB_MONODROMY_RTOL = 1e-5  # the hb rows' multipliers to about 1e-5 (a stability boundary moves by
+                          # ~1e-4 in Omega, a fiftieth of a cell): the same labels as at 1e-8 on
+                          # 12 rows of the four planes (6012 cells), 8 % faster
 HB_CORRECTOR_TOL = 1e-9   # the hb rows' corrector (hbgear.frc: 1e-12): 10 % faster; 6 of those
                           # 6012 cells differ, each a stability boundary that moved within
                           # HB_LOCATE_STABILITY across a cell centre
