@@ -168,18 +168,11 @@ def rhs(t, y, out, P, I, ncol):
             if o > 0:
                 m += P[omc + e * lm + l] * P[ow + o] + P[oms + e * lm + l] * P[ow + L + 1 + o]
         kind = I[okind + e]
+        r, gap = 0, 0.0
         if kind == KIND_DEADZONE:
             sw = I[oesw + e]
-            r = I[oreg + sw]
-            gap = P[ogap + sw]
-            g = (u - gap) if r == 1 else ((u + gap) if r == -1 else 0.0)
-            dg = 1.0 if r != 0 else 0.0
-        elif kind == KIND_CUBIC:
-            g = u * u * u
-            dg = 3.0 * u * u
-        else:
-            g = u
-            dg = 1.0
+            r, gap = I[oreg + sw], P[ogap + sw]
+        g, dg = element_slope(kind, u, r, gap)
         mg = m * g
         for i in range(n):
             out[n + i] -= P[oB + e * n + i] * mg
@@ -195,6 +188,16 @@ def rhs(t, y, out, P, I, ncol):
                         du += P[oW + e * n + j] * y[base + j]
                 for i in range(n):
                     out[base + n + i] -= P[oB + e * n + i] * mdg * du
+
+
+def element_slope(kind, u, r, gap):
+    """``g(u)`` and ``g'(u)`` of an element; a dead zone (or unilateral contact) in the frozen
+    region ``r`` of its switching surface, half-gap ``gap`` (see the module docstring)."""
+    if kind == KIND_DEADZONE:
+        return ((u - gap) if r == 1 else ((u + gap) if r == -1 else 0.0)), (1.0 if r != 0 else 0.0)
+    if kind == KIND_CUBIC:
+        return u * u * u, 3.0 * u * u
+    return u, 1.0
 
 
 def friction_rhs(t, y, out, P, I, ncol):
@@ -241,18 +244,11 @@ def friction_rhs(t, y, out, P, I, ncol):
                 m += (P[I[I_OMC] + e * lm + l] * P[ow + k]
                       + P[I[I_OMS] + e * lm + l] * P[ow + L + 1 + k])
         kind = I[I[I_KINDS] + e]
+        r, gap = 0, 0.0
         if kind == KIND_DEADZONE:
             sw = I[I[I_ESW] + e]
-            r = I[oreg + sw]
-            gap = P[ogap + sw]
-            g = (u - gap) if r == 1 else ((u + gap) if r == -1 else 0.0)
-            dg = 1.0 if r != 0 else 0.0
-        elif kind == KIND_CUBIC:
-            g = u * u * u
-            dg = 3.0 * u * u
-        else:
-            g = u
-            dg = 1.0
+            r, gap = I[oreg + sw], P[ogap + sw]
+        g, dg = element_slope(kind, u, r, gap)
         P[oel + 2 * e] = m * g
         P[oel + 2 * e + 1] = m * dg
         fn += m * g
@@ -407,19 +403,12 @@ def sensitivity_rhs(t, y, out, P, I, base):
                     dm += o * t * (ms * c - mc * sn)
         kind = I[okind + e]
         dgap = 0.0
+        r, gap = 0, 0.0
         if kind == KIND_DEADZONE:
             sw = I[oesw + e]
-            r = I[oreg + sw]
-            gap = P[ogap + sw]
-            g = (u - gap) if r == 1 else ((u + gap) if r == -1 else 0.0)
-            dg = 1.0 if r != 0 else 0.0
+            r, gap = I[oreg + sw], P[ogap + sw]
             dgap = -P[d + ogap + sw] if r == 1 else (P[d + ogap + sw] if r == -1 else 0.0)
-        elif kind == KIND_CUBIC:
-            g = u * u * u
-            dg = 3.0 * u * u
-        else:
-            g = u
-            dg = 1.0
+        g, dg = element_slope(kind, u, r, gap)
         a = dm * g + m * (dg * duw + dgap)
         for i in range(n):
             out[base + n + i] -= P[d + oB + e * n + i] * m * g + P[oB + e * n + i] * a

@@ -69,8 +69,8 @@ def _compile():
 
     _invalidate_stale_cache()
     jit = numba.njit(cache=True, nogil=True)
-    names = ["friction_rhs", "friction_piece", "friction_omega_term", "friction_sensitivity",
-             "sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
+    names = ["element_slope", "friction_rhs", "friction_piece", "friction_omega_term",
+             "friction_sensitivity", "sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
              "dense_coefficients", "dense_eval", "dense_dot", "hermite",
              "hermite_extremum_thetas", "_region_bounds", "initial_regions", "_first_exit",
              "_locate", "_extremum", "_dense_comp", "_friction_omega_jump", "integrate"]
