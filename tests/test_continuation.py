@@ -324,3 +324,14 @@ def test_point_between_is_on_the_branch():
         point_between(cubic, br, 0, 1.0)
     with pytest.raises(ValueError, match="index"):
         point_between(cubic, br, len(br.p) - 1, 0.5)
+
+
+def test_angle_control_bounds_the_turn_per_step():
+    """A step whose tangent turns by more than acos(MIN_TURN_COS) is redone shorter (with
+    steps this long the cubic's folds turn the tangent by up to 77 degrees otherwise)."""
+    br = continuation(cubic, [-1.5], -1.875, 1.875,
+                      options=ContinuationOptions(ds=1.5, ds_max=1.5, ds_min=1e-6, corners=False))
+    assert br.success and br.stop_reason == STOP_END_OF_RANGE and len(br.folds) == 2
+    dots = np.einsum("ij,ij->i", br.tangent[1:], br.tangent[:-1])
+    assert dots.min() >= 0.6                            # MIN_TURN_COS: 53 degrees at most
+    assert np.all(np.diff(br.x[:, 0]) > 0)              # x runs one way along the S: no retrace

@@ -823,6 +823,27 @@ def test_chord_distance_in_chunks_equals_the_direct_formula(monkeypatch):
     np.testing.assert_allclose(frc._chord_distance(U, D), direct, rtol=1e-12, atol=1e-14)
 
 
+def test_merge_recognises_the_same_bent_curve_and_keeps_a_nearby_one():
+    """frc._merge: points of another continuation on the same circle, sampled 30 degrees
+    apart (chord sag 0.034 of the radius, twelve times the duplicate tolerance), are on the
+    branch; points on a circle 2 % larger are not."""
+    from types import SimpleNamespace
+    import hbgear.frc as frc
+    def arc(radius, phis):        # (x, p) on a circle, unit tangents in the direction of phi
+        return (radius * np.cos(phis)[:, None], radius * np.sin(phis),
+                np.column_stack([-np.sin(phis), np.cos(phis)]))
+    x, p, t = arc(1.0, np.radians(np.arange(0, 181, 30)))
+    up = SimpleNamespace(x=x, p=p, tangent=t, scale=np.ones(1))
+    for radius, on in ((1.0, True), (1.02, False)):
+        xd, pd, td = arc(radius, np.radians(np.arange(10, 171, 20)))
+        keep = frc._merge(up, SimpleNamespace(x=xd, p=pd, tangent=td, scale=np.ones(1)), 2.0)
+        assert (keep is None) if on else (keep is not None and keep.all())
+    # the chords alone (no tangents) would keep the points in the middle of each chord
+    flat = SimpleNamespace(x=x, p=p, tangent=None, scale=np.ones(1))
+    xd, pd, td = arc(1.0, np.radians(np.arange(15, 170, 30)))
+    assert frc._merge(flat, SimpleNamespace(x=xd, p=pd, tangent=td, scale=np.ones(1)), 2.0).all()
+
+
 def test_a_gap_is_resolved_only_when_the_seeded_branch_joins_the_stopped_ones():
     """frc._joined: a branch stopped by max steps leaves an arc that continues it; a branch
     seeded in the gap accounts for it only if it passes through the stop point."""

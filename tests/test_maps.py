@@ -322,3 +322,19 @@ def test_hb_map_at_20_random_cells_matches_independent_fine_frcs():
         if len(states) != sm.n[i, j]:
             mismatches.append((float(yg[i]), w, label, sm.label[i, j]))
     assert not mismatches, mismatches
+
+
+def test_hb_row_counts_each_solution_once():
+    """A 69-degree turn of the tangent in one step at a fold once made the branch of this
+    row retrace itself, so the map counted the one stable solution near Omega = 0.384
+    twice (2/0-0); an independent fine FRC finds one (continuation angle control)."""
+    alpha, omega = float(np.linspace(0.0, 0.6, 24)[12]), 0.384
+    sm = state_map(preset("hb"), ("omega", np.linspace(0.2, 2.5, 501)), ("alpha", [alpha]),
+                   method="hb")
+    j = int(np.argmin(np.abs(np.linspace(0.2, 2.5, 501) - omega)))
+    fine = frequency_response(preset("hb", alpha=alpha), (omega - 0.05, omega + 0.05),
+                              harmonics=15, throw=False,
+                              options=FRCOptions(stability="monodromy", continuation=ContinuationOptions(
+                                  ds=0.002, ds_min=1e-8, ds_max=0.01, max_steps=20000, tol=1e-10)))
+    assert fine.state_at(float(np.linspace(0.2, 2.5, 501)[j]))[0] == "1/0"
+    assert sm.label[0, j] == "1/0" and sm.n[0, j] == 1

@@ -12,6 +12,7 @@ from hbgear.shooting import (CPNFOptions, ShootingError, ShootingOptions, contin
                              lyapunov_exponent, periodic_orbit)
 from hbgear.shooting.cli import add_continue_parser, add_orbit_parser
 from hbgear.shooting.periodmap import ParameterFamily, PeriodMap
+from hbgear.timedomain import _dop853
 from hbgear.timedomain import Flow, IntegratorOptions, numba_available, static_state, sweep
 
 BACKENDS = ["numba", "scipy"] if numba_available() else ["scipy"]
@@ -135,6 +136,13 @@ def test_flow_retargeted_in_omega_equals_a_fresh_flow():
         y = np.zeros(a.size)
         y[:14] = x
         assert np.array_equal(a.advance(y, 0, a.period)[0], b.advance(y, 0, b.period)[0])
+        # in place: the same arrays and the same integration, after the flow was used elsewhere
+        c = Flow(system, 1.5, TIGHT, ncol=ncol, sensitivity=sens)
+        c.advance(y, 0, c.period)
+        assert c.retarget(1.37) is c
+        fresh = Flow(system, 1.37, TIGHT, ncol=ncol, sensitivity=sens)
+        assert np.array_equal(c.P[:c.I[_dop853.I_OWORK]], fresh.P[:fresh.I[_dop853.I_OWORK]])
+        assert np.array_equal(c.advance(y, 0, c.period)[0], fresh.advance(y, 0, fresh.period)[0])
 
 
 # A state next to grazing (lam dips 1.5e-5 below b right after a switch) found by a Newton
