@@ -29,8 +29,8 @@ step adapts to the corrector's iteration count :math:`N_k` (Seydel 4.6.1):
 with :math:`N^*` = ``target_iter`` and :math:`h` the optional ``step_hook``.
 A failed corrector multiplies the step by ``shrink`` and retries, and so does a step
 whose tangent turns by more than 53 degrees (angle control, :data:`MIN_TURN_COS`):
-a larger turn in one step can leave the new
-tangent oriented back along the branch, which then retraces itself.
+a larger turn in one step can leave the new tangent oriented back along the branch,
+which then retraces itself.
 
 A fold is a sign change of :math:`dp/ds = t_{n+1}` between consecutive points.
 It is located by the Illinois method on :math:`\\sigma \\mapsto t_{n+1}(\\sigma)`,
