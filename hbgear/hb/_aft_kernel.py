@@ -45,9 +45,8 @@ def condensed(xq, omega, nu, E, Einv, dft, idx1, idx2, weight, group_dir, group_
     (N, e); ``W`` (e, ns); ``Vp`` (e, n); ``K`` (n, n), ``kC``, ``k2M`` (H+1, n, n); the modal
     inverse ``lam`` (2l,), ``Pm`` (l, 2l), ``Qm`` (2l, l); the excitation ``Fmean`` (H+1, n)
     and ``Fterms`` (p, H+1, n) complex with ``Omega`` powers ``powers`` (p,); ``perm`` (n,)
-    the permutation.  Everything
-    indexed by DOF is in the permuted order (retained DOFs first), except ``Xfull``:
-    its column ``perm[i]`` holds permuted DOF ``i``.
+    the permutation.  Everything indexed by DOF is in the permuted order (retained DOFs
+    first), except ``Xfull``: its column ``perm[i]`` holds permuted DOF ``i``.
     """
     size2, ns = xq.shape
     H1 = (size2 + 1) // 2
