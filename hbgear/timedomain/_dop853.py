@@ -200,6 +200,21 @@ def element_slope(kind, u, r, gap):
     return u, 1.0
 
 
+def friction_layout(P, I):
+    """Offsets in ``P`` of the friction block's parts (layout at ``I_FRIC``): ``d``,
+    ``v_A``, ``v_B``, the element mask, the pieces, the piece scratch and the elements'
+    ``m g``, ``m g'``."""
+    n = I[I_N]
+    o = I[I_FRIC]
+    od = o + 2
+    ova = od + n
+    ovb = ova + n
+    omask = ovb + n
+    opc = omask + I[I_NE]
+    osc = opc + 4 * int(P[o])
+    return od, ova, ovb, omask, opc, osc, osc + FR_SCRATCH
+
+
 def friction_rhs(t, y, out, P, I, ncol):
     """Subtract ``(A v_A + beta v_B) F_n`` (``v`` premultiplied by ``mu M^-1``) from the
     velocity rows, and its linearisation from the tangent columns.  ``F_n`` is
@@ -211,14 +226,7 @@ def friction_rhs(t, y, out, P, I, ncol):
     n2 = 2 * n
     L = I[I_L]
     lm = I[I_LM]
-    o = I[I_FRIC]
-    npc = int(P[o])
-    od = o + 2
-    ova = od + n
-    ovb = ova + n
-    omask = ovb + n
-    osc = omask + ne + 4 * npc
-    oel = osc + FR_SCRATCH
+    od, ova, ovb, omask, _, osc, oel = friction_layout(P, I)
     oW = I[I_OW]
     ow = I[I_OWORK]
     omord = I[I_MORD]
@@ -273,12 +281,8 @@ def friction_rhs(t, y, out, P, I, ncol):
 def friction_piece(t, P, I):
     """Freeze the friction piece that starts at or contains ``t`` (an instant within
     ``BREAK_TOL`` of a switching instant counts as on it) and return where it ends."""
-    o = I[I_FRIC]
-    n = I[I_N]
-    ne = I[I_NE]
-    npc = int(P[o])
-    opc = o + 2 + 3 * n + ne
-    osc = opc + 4 * npc
+    npc = int(P[I[I_FRIC]])
+    _, _, _, _, opc, osc, _ = friction_layout(P, I)
     omega = P[I[I_OMEGA]]
     T = 2.0 * math.pi / omega
     x = t / T
@@ -310,12 +314,8 @@ def friction_piece(t, P, I):
 def friction_omega_term(t, P, I):
     """``d beta / d Omega`` at fixed ``t`` on the current piece, divided into the
     ``v_B`` direction by the caller: ``beta = beta_k + s (Omega t / 2 pi - c - phi_k)``."""
-    o = I[I_FRIC]
-    n = I[I_N]
-    ne = I[I_NE]
-    osc = o + 2 + 3 * n + ne + 4 * int(P[o])
-    omega = P[I[I_OMEGA]]
-    return P[osc + 2] * t / omega
+    osc = friction_layout(P, I)[5]
+    return P[osc + 2] * t / P[I[I_OMEGA]]
 
 
 def sensitivity_rhs(t, y, out, P, I, base):
@@ -440,15 +440,7 @@ def friction_sensitivity(t, y, out, P, I, base, dfn):
     n = I[I_N]
     ne = I[I_NE]
     d = I[I_ODP]
-    o = I[I_FRIC]
-    npc = int(P[o])
-    od = o + 2
-    ova = od + n
-    ovb = ova + n
-    omask = ovb + n
-    opc = omask + ne
-    osc = opc + 4 * npc
-    oel = osc + FR_SCRATCH
+    od, ova, ovb, omask, opc, osc, oel = friction_layout(P, I)
     A = P[osc]
     dt = t - P[osc + 3]
     beta = P[osc + 1] + P[osc + 2] * dt

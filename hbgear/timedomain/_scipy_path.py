@@ -230,9 +230,7 @@ def _friction_piece(d, t):
 
     P, I = d["packed"]
     t_end = _dop853.friction_piece(float(t), P, I)
-    n, ne = d["n"], d["kinds"].size
-    o = int(I[_dop853.I_FRIC])
-    osc = o + 2 + 3 * n + ne + 4 * int(P[o])
+    osc = int(_dop853.friction_layout(P, I)[5])
     return t_end, (float(P[osc]), float(P[osc + 1]), float(P[osc + 2]), float(P[osc + 3]),
                    int(P[osc + 5]))
 

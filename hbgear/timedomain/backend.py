@@ -69,7 +69,7 @@ def _compile():
 
     _invalidate_stale_cache()
     jit = numba.njit(cache=True, nogil=True)
-    names = ["element_slope", "friction_rhs", "friction_piece", "friction_omega_term",
+    names = ["element_slope", "friction_layout", "friction_rhs", "friction_piece", "friction_omega_term",
              "friction_sensitivity", "sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
              "dense_coefficients", "dense_eval", "dense_dot", "hermite",
              "hermite_extremum_thetas", "_region_bounds", "initial_regions", "_first_exit",
