@@ -95,8 +95,10 @@ def main():
     fam = ParameterFamily(system, "omega", w0, 1, sh.integrator)
     ev = Evaluator(fam)
     t = time.perf_counter()
-    xs, ps, nits, reason, msg = _natural(ev, first.x0, w0, w_end, opts)
-    ev.value(xs[-1], ps[-1], 2)     # the last point's monodromy, as every other point's
+    xs, ps, nits, reason, msg, values = _natural(ev, first.x0, w0, w_end, opts)
+    for k in range(1, len(ps)):     # every point's monodromy (a Newton fallback leaves none)
+        if values[k] is None:
+            ev.value(xs[k], ps[k], 2, state=False)
     t_step = (time.perf_counter() - t) / (len(ps) - 1)
     assert reason == cont.STOP_END_OF_RANGE, msg
 

@@ -7,7 +7,7 @@ costs one continuation step at the cell's parameter value:
 1. predict the orbit by extrapolating the last (up to three) cells of the
    track, quadratically in the parameter;
 2. correct it by quasi-Newton on :math:`G(X) = X - \\Phi_{PT}(X)`
-   (:func:`hbgear.shooting.cpnf._quasi_newton`: the inverse of
+   (:meth:`hbgear.shooting.periodmap.PeriodMap.correct`: the inverse of
    :math:`G_X = I - M` from the previous cell, good-Broyden updates,
    state-only integrations), falling back to Newton;
 3. integrate the monodromy once at the converged orbit: the Floquet
@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..shooting.cpnf import _hermite_extrapolation, _quasi_newton, trace
+from ..shooting.cpnf import _hermite_extrapolation, trace
 from ..shooting.bifurcations import detect_special_points
 from ..shooting.lyapunov import estimate_exponent
 from ..shooting.orbit import CONVERGED, LOOSE_PERIOD_RTOL, NewtonOutcome, newton, orbit_result
@@ -228,12 +228,14 @@ def _step(task, track, xv, shooting):
     template = track.pmap if track.pmap is not None and track.pmap.param == task.xname else None
     pm = _period_map(task, xv, track.period, shooting, template, sensitivity=True)
     x_pred = track.predict(xv)
-    out = _quasi_newton(pm, x_pred, track.H, shooting.tol) if track.H is not None else None
+    try:
+        # the corrector's residual is integrated accurately; the tangent run gives M, dPhi/dp
+        out = pm.correct(x_pred, track.H, shooting.tol, 2) if track.H is not None else None
+    except IntegrationError:
+        out = None
     try:
         if out is not None:
-            x, nit = out
-            # the corrector's residual was integrated accurately; the tangent run gives M, dPhi/dp
-            v = pm(x, 2, state=False)
+            x, nit, v = out.x, out.nit, out.value
         if out is None:
             found = _plain_newton(pm, x_pred, shooting.tol)
             if found is None:

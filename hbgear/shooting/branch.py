@@ -176,12 +176,17 @@ class PointData:
     dlc: float = float("nan")
 
 
-def point_data(ev, x, p, shooting):
-    """Multipliers, stability, extremes and (gears) metrics of the orbit at ``(x, p)``."""
+def point_data(ev, x, p, shooting, value=None):
+    """Multipliers, stability, extremes and (gears) metrics of the orbit at ``(x, p)``;
+    ``value``: the map's :class:`~hbgear.shooting.periodmap.MapValue` there with its
+    monodromy, when the continuation has it already."""
     fam = ev.family
     mesh = fam.at(p).system.mesh
     # the metrics integrate the orbit again, so the extremes of a looser tangent run will do
-    v = ev.value(x, p, 1, state=not (mesh is not None and shooting.metrics))
+    state = not (mesh is not None and shooting.metrics)
+    v = value
+    if v is None or v.monodromy is None or not (v.exact or not state):
+        v = ev.value(x, p, 1, state=state)
     mu = floquet(v.monodromy)
     d = PointData(mu, is_stable(mu, shooting.stability_tol), v.lam_min, v.lam_max)
     system = fam.at(p).system

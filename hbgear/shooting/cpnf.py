@@ -40,11 +40,9 @@ from .. import continuation as _cont
 from ..timedomain import IntegrationError
 from .branch import Evaluator, OrbitBranch, assemble, empty_branch, point_data
 from .orbit import CONVERGED, ShootingError, ShootingOptions, newton, periodic_orbit
-from .periodmap import OMEGA, ParameterFamily
+from .periodmap import MAX_QN_ITER, OMEGA, ParameterFamily, inverse_jacobian
 
 METHODS = ("natural", "arclength")
-MAX_QN_ITER = 8       # quasi-Newton corrector iterations before falling back to Newton
-QN_STALL = 0.5        # an iteration that shrinks |G| by less than this has stalled
 MAX_CORRECTOR_ITER = 10  # Newton iterations of the natural corrector
 STEP_EXPONENT = 0.5      # step ratio = (target / iterations)^(1/2) (Seydel 2010, 4.6.1)
 GROW, SHRINK = 2.0, 0.5  # step factor limits
@@ -123,42 +121,6 @@ def _norm(v):
     return float(np.max(np.abs(v)))
 
 
-def _quasi_newton(pm, x, H, tol):
-    """Quasi-Newton corrector from the inverse Jacobian ``H`` of the last point.
-
-    ``x <- x - H G(x)`` with good-Broyden rank-one updates of ``H`` (Kelley
-    1995, 7.3), state-only integrations. The iterations must contract by at
-    least ``QN_STALL`` each (else they are abandoned), so once a correction
-    is below ``tol (1 + |x|)`` the corrected point is accepted without
-    another integration (the caller evaluates the map there anyway).
-    Returns ``(x, iterations)`` or None when they stall."""
-    g_old = np.inf
-    H = H.copy()
-    G_old = d = None
-    for it in range(1, MAX_QN_ITER + 1):
-        try:
-            G = x - pm(x, 0).x1
-        except IntegrationError:
-            return None
-        g = _norm(G)
-        if not math.isfinite(g) or g > QN_STALL * g_old:
-            return None
-        if g <= tol * (1.0 + _norm(x)):
-            return x, it
-        if G_old is not None:   # H y = s with s = -d, y = G - G_old
-            y = G - G_old
-            Hy = H @ y
-            den = -d @ Hy
-            if abs(den) > 1e-14 * np.linalg.norm(d) * np.linalg.norm(Hy):
-                H += np.outer(-d - Hy, -d @ H) / den
-        d = H @ G
-        x = x - d
-        if _norm(d) <= tol * (1.0 + _norm(x)):
-            return x, it
-        g_old, G_old = g, G
-    return None
-
-
 def _hermite_extrapolation(ps, xs, ts, p):
     """The Hermite polynomial through the states ``xs`` and tangents ``ts = dX/dp`` at the
     parameters ``ps`` (m points: degree 2m - 1), evaluated at ``p``.  Its weights solve the
@@ -178,24 +140,30 @@ def _hermite_extrapolation(ps, xs, ts, p):
 
 def _natural(ev, x0, p0, p_end, opts):
     """Natural-parameter CPNF: tangent predictor, quasi-Newton corrector, adaptive step.
-    Returns ``(xs, ps, nits, stop_reason, message)``."""
+    Returns ``(xs, ps, nits, stop_reason, message, values)``, ``values[i]`` the
+    :class:`~hbgear.shooting.periodmap.MapValue` of point ``i`` with its monodromy
+    (from the tangent run; None where the step fell back to Newton and the run was not
+    needed)."""
     sh = opts.shooting
     sgn = 1.0 if p_end > p0 else -1.0
     xs, ps, nits = [np.asarray(x0, float)], [float(p0)], [0]
-    tangents, inverses = [], []
+    tangents, inverses, values = [], [], [None]
     dp = opts.ds
-    n2 = xs[0].size
     steps = 0
+
+    def stop(reason, msg):
+        return xs, ps, nits, reason, msg, values
+
     while True:
         if steps >= opts.max_steps:
-            return xs, ps, nits, _cont.STOP_MAX_STEPS, f"{steps} steps, last p={ps[-1]:.6g}"
+            return stop(_cont.STOP_MAX_STEPS, f"{steps} steps, last p={ps[-1]:.6g}")
         x, p = xs[-1], ps[-1]
         if len(tangents) < len(xs):
             v = ev.value(x, p, 2, state=False)    # the corrector converged on x already
-            try:
-                H = np.linalg.inv(np.eye(n2) - v.monodromy)
-            except np.linalg.LinAlgError:
-                return xs, ps, nits, _cont.STOP_STEP_TOO_SMALL, f"I - M singular at p={p:.6g}"
+            values[-1] = v
+            H = inverse_jacobian(v.monodromy)
+            if H is None:
+                return stop(_cont.STOP_STEP_TOO_SMALL, f"I - M singular at p={p:.6g}")
             tangents.append(H @ v.dphi_dp)   # dX/dp = -G_X^{-1} G_p
             inverses.append(H)
         tangent, H = tangents[-1], inverses[-1]
@@ -206,10 +174,13 @@ def _natural(ev, x0, p0, p_end, opts):
         if len(xs) > 1:   # the Hermite polynomial through the last (up to) three points and tangents
             q = min(len(xs), PREDICTOR_POINTS)
             x_pred = _hermite_extrapolation(ps[-q:], xs[-q:], tangents[-q:], p_new)
-        out = _quasi_newton(ev.family.at(p_new), x_pred, H, sh.tol)
+        try:   # quasi-Newton, then the monodromy and dPhi/dp at the corrected orbit
+            out = ev.family.at(p_new).correct(x_pred, H, sh.tol, 2)
+        except IntegrationError:
+            out = None
         nit = None
         if out is not None:
-            x_new, nit = out
+            x_new, nit = out.x, out.nit
         else:
             res = newton(ev.family.at(p_new), x + tangent * step, sh.tol, MAX_CORRECTOR_ITER)
             if res.status == CONVERGED and _norm(res.x - x_pred) <= 10 * (1 + _norm(x_pred)) * dp:
@@ -217,14 +188,19 @@ def _natural(ev, x0, p0, p_end, opts):
         if nit is None:
             dp *= SHRINK
             if dp < opts.ds_min:
-                return (xs, ps, nits, _cont.STOP_STEP_TOO_SMALL,
-                        f"corrector failed with dp < ds_min={opts.ds_min!r} at p={p:.6g} "
-                        "(a fold? use method='arclength')")
+                return stop(_cont.STOP_STEP_TOO_SMALL,
+                            f"corrector failed with dp < ds_min={opts.ds_min!r} at p={p:.6g} "
+                            "(a fold? use method='arclength')")
             continue
         xs.append(x_new), ps.append(p_new), nits.append(nit)
+        values.append(None)
+        if out is not None and out.H is not None:
+            values[-1] = out.value
+            tangents.append(out.H @ out.value.dphi_dp)
+            inverses.append(out.H)
         steps += 1
         if last:
-            return xs, ps, nits, _cont.STOP_END_OF_RANGE, f"reached p_end={p_end!r} in {steps} steps"
+            return stop(_cont.STOP_END_OF_RANGE, f"reached p_end={p_end!r} in {steps} steps")
         factor = min(max((opts.target_iter / max(nit, 1)) ** STEP_EXPONENT, SHRINK), GROW)
         dp = min(max(dp * factor, opts.ds_min), opts.ds_max)
 
@@ -314,7 +290,7 @@ def trace(family, x0, p0, p_end, opts, detect=None, switch=None):
     ev = Evaluator(family)
     fold_points = []
     if opts.method == "natural":
-        xs, ps, nits, reason, msg = _natural(ev, x0, p0, p_end, opts)
+        xs, ps, nits, reason, msg, values = _natural(ev, x0, p0, p_end, opts)
         xs, ps = np.array(xs), np.array(ps)
         status = STATUS[reason]
         nits = np.array(nits, dtype=int)
@@ -322,13 +298,14 @@ def trace(family, x0, p0, p_end, opts, detect=None, switch=None):
     else:
         br = _arclength(ev, x0, p0, p_end, opts)
         xs, ps, nits, reason, msg, status = br.x, br.p, br.nit, br.stop_reason, br.message, br.status
+        values = [None] * len(ps)
         fold_points = br.folds
         scale = br.scale
     data = []
     keep = len(ps)
     for i in range(len(ps)):
         try:
-            data.append(point_data(ev, xs[i], ps[i], opts.shooting))
+            data.append(point_data(ev, xs[i], ps[i], opts.shooting, values[i]))
         except IntegrationError:
             keep = i
             reason, status = _cont.STOP_STEP_TOO_SMALL, _cont.STEP_TOO_SMALL

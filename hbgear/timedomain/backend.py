@@ -25,7 +25,7 @@ def numba_available():
     return True
 
 
-KERNEL_SOURCES = ("_dop853.py", "_propagator.py")
+KERNEL_SOURCES = ("_dop853.py", "_propagator.py", "_corrector.py")
 CACHE_STAMP = "hbgear_kernel.sha256"   # hash of the kernel sources the numba cache was built from
 
 
@@ -81,6 +81,9 @@ def _compile():
     from . import _propagator
     for name in ("propagate", "build"):
         setattr(_propagator, name, jit(getattr(_propagator, name)))
+    from . import _corrector
+    for name in ("_max_abs", "_state_map", "invert", "quasi_newton", "tangent_run", "correct"):
+        setattr(_corrector, name, jit(getattr(_corrector, name)))
     return _dop853
 
 
@@ -89,6 +92,13 @@ def propagator():
     kernel()
     from . import _propagator
     return _propagator
+
+
+def corrector():
+    """The compiled continuation-step module (:mod:`hbgear.timedomain._corrector`)."""
+    kernel()
+    from . import _corrector
+    return _corrector
 
 
 def get_backend():
