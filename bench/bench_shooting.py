@@ -85,14 +85,15 @@ def main():
     sh = ShootingOptions(tol=args.tol * 1e-2)
     w0 = args.start
     first = periodic_orbit(system, w0, 1, options=sh)
+    jac = sh.jacobian_integrator()     # the tangent runs' tolerance, as continue_orbit has it
     w_end = w0 + args.steps * args.dp
 
     # 1. natural CPNF steps of exactly dp (the first call compiles nothing new: warm up once)
     opts = CPNFOptions(method="natural", ds=args.dp, ds_min=args.dp, ds_max=args.dp,
                        shooting=sh, detect=())
-    fam = ParameterFamily(system, "omega", w0, 1, sh.integrator)
+    fam = ParameterFamily(system, "omega", w0, 1, sh.integrator, jac)
     _natural(Evaluator(fam), first.x0, w0, w0 + 2 * args.dp, opts)
-    fam = ParameterFamily(system, "omega", w0, 1, sh.integrator)
+    fam = ParameterFamily(system, "omega", w0, 1, sh.integrator, jac)
     ev = Evaluator(fam)
     t = time.perf_counter()
     xs, ps, nits, reason, msg, values = _natural(ev, first.x0, w0, w_end, opts)
@@ -119,7 +120,7 @@ def main():
     scale = max(1.0, np.max(np.abs(first.x0)))
     ds = float(np.mean(np.hypot(np.linalg.norm(np.diff(X, axis=0) / scale, axis=1), np.diff(Pn))))
     aopts = CPNFOptions(method="arclength", ds=ds, ds_min=1e-6, ds_max=ds, shooting=sh, detect=())
-    fam = ParameterFamily(system, "omega", w0, 1, sh.integrator)
+    fam = ParameterFamily(system, "omega", w0, 1, sh.integrator, jac)
     ev = Evaluator(fam)
     t = time.perf_counter()
     br = _arclength(ev, first.x0, w0, w_end, aopts)
@@ -129,7 +130,6 @@ def main():
     n2 = 2 * system.ndof
     y_mono = np.concatenate([first.x0, np.eye(n2).ravel()])
     y_sens = np.concatenate([y_mono, np.zeros(n2)])
-    jac = sh.jacobian_integrator()
     t_mono = per_period(Flow(system, w0, kern, ncol=n2), y_mono, 50)
     t_sens = per_period(Flow(system, w0, kern, ncol=n2 + 1, sensitivity="omega"), y_sens, 50)
     t_mono_j = per_period(Flow(system, w0, jac, ncol=n2), y_mono, 50)

@@ -242,10 +242,20 @@ class ObservableSplit:
         lam, V, Vi = self._eig
         return ((V * np.exp(lam * t)) @ Vi).real
 
+    def null_part(self, t):
+        """:math:`Q_n e^{A_{nn} t} Q_n^T` (2n, 2n), the flow on the unobservable subspace."""
+        if self._eig is None:
+            Qn = self.null_basis
+            return (Qn @ self.exp_null(t)) @ Qn.T
+        lam, V, Vi = self._eig
+        if "_WZ" not in self.__dict__:      # Qn V and V^-1 Qn^T, once
+            object.__setattr__(self, "_WZ", (self.null_basis @ V, Vi @ self.null_basis.T))
+        W, Z = self._WZ
+        return ((W * np.exp(lam * t)) @ Z).real
+
     def monodromy(self, cols, t):
         """The full ``Phi(t)`` (2n, 2n) from ``cols = Phi(t) Qo`` (2n, o)."""
-        Qn = self.null_basis
-        return cols @ self.basis.T + (Qn @ self.exp_null(t)) @ Qn.T
+        return cols @ self.basis.T + self.null_part(t)
 
 
 def observable_split(system):

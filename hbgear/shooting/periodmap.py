@@ -38,6 +38,7 @@ OMEGA = "omega"
 FLOW_CACHE = 6   # period maps kept per parameter value (a continuation step touches 2 or 3)
 MAX_QN_ITER = 8  # quasi-Newton corrector iterations before the caller falls back to Newton
 QN_STALL = 0.5   # an iteration that shrinks |G| by less than this has stalled
+CERTIFY_STEP = 1e-6  # a correction below this (1 + |x|): the linear model at the new point decides
 
 
 @dataclass
@@ -102,20 +103,27 @@ def inverse_jacobian(M):
     return H if np.all(np.isfinite(H)) else None
 
 
-def quasi_newton(pm, x, H, tol):
-    """Quasi-Newton corrector of the period map ``pm`` from the inverse Jacobian ``H`` of a
-    nearby orbit.
+def quasi_newton(pm, x, H, tol, order=2):
+    """The corrector of :meth:`PeriodMap.correct`, in numpy (the reference of the compiled
+    :func:`hbgear.timedomain._corrector.correct`, which takes the same steps).
 
-    ``x <- x - H G(x)`` with good-Broyden rank-one updates of ``H`` (Kelley
-    1995, 7.3), state-only integrations. The iterations must contract by at
-    least ``QN_STALL`` each (else they are abandoned), so once a correction
-    is below ``tol (1 + |x|)`` the corrected point is accepted without
-    another integration (the caller evaluates the map there anyway).
-    Returns ``(x, iterations)`` or None when they stall.  This is the reference of the
-    compiled :func:`hbgear.timedomain._corrector.quasi_newton`."""
+    Quasi-Newton ``x <- x - H G(x)`` from the inverse Jacobian ``H`` of a nearby orbit,
+    with good-Broyden rank-one updates of ``H`` (Kelley 1995, 7.3) and state-only
+    integrations.  The iterations must contract by at least ``QN_STALL`` each (else they
+    are abandoned).  A correction ``d`` below ``tol (1 + |x|)`` is accepted without
+    another integration.  Once ``d`` is below ``CERTIFY_STEP (1 + |x|)``, the tangent run
+    the caller needs anyway is made at the corrected point ``x - d``: its monodromy gives
+    the residual there by the linear model, :math:`G(x - d) = G - (I - M) d + O(|d|^2)`,
+    and the point is accepted when that is below ``tol (1 + |x|)`` (it is, after one
+    iteration from a good predictor: the integration it saves is a third of a
+    continuation step).  Otherwise ``H`` restarts from :math:`(I - M)^{-1}`.
+
+    Returns a :class:`Correction` or None when the iterations stall.
+    """
     g_old = np.inf
     H = H.copy()
-    G_old = d = None
+    G_old = d = v = None
+    tried = False
     for it in range(1, MAX_QN_ITER + 1):
         if not np.all(np.isfinite(x)):
             return None
@@ -127,7 +135,7 @@ def quasi_newton(pm, x, H, tol):
         if not math.isfinite(g) or g > QN_STALL * g_old:
             return None
         if g <= tol * (1.0 + _norm(x)):
-            return x, it
+            break
         if G_old is not None:   # H y = s with s = -d, y = G - G_old
             y = G - G_old
             Hy = H @ y
@@ -136,10 +144,22 @@ def quasi_newton(pm, x, H, tol):
                 H += np.outer(-d - Hy, -d @ H) / den
         d = H @ G
         x = x - d
-        if _norm(d) <= tol * (1.0 + _norm(x)):
-            return x, it
+        scale = 1.0 + _norm(x)
+        if _norm(d) <= tol * scale:
+            break
+        if not tried and _norm(d) <= CERTIFY_STEP * scale:
+            tried = True
+            v = pm(x, order, state=False)
+            if _norm(G - d + v.monodromy @ d) <= tol * scale:
+                return Correction(x, it, v, inverse_jacobian(v.monodromy))
+            Hn = inverse_jacobian(v.monodromy)
+            H = H if Hn is None else Hn
+            v = None
         g_old, G_old = g, G
-    return None
+    else:
+        return None
+    v = pm(x, order, state=False)
+    return Correction(x, it, v, inverse_jacobian(v.monodromy))
 
 
 class PeriodMap:
@@ -276,7 +296,7 @@ class PeriodMap:
         """Correct the predicted orbit ``x`` and linearise the map at the result.
 
         :func:`quasi_newton` from ``x`` with the inverse Jacobian ``H`` of a nearby orbit,
-        then one tangent run at the corrected orbit: its monodromy, with ``order = 2`` its
+        and one tangent run at the corrected orbit: its monodromy, with ``order = 2`` its
         ``dPhi/dp``, and the new inverse Jacobian.  On the compiled backend (models
         without tooth friction, switching kernel) all of it is one call of
         :func:`hbgear.timedomain._corrector.correct`, which takes the same steps.
@@ -303,11 +323,7 @@ class PeriodMap:
         flow = self.flow(self.n2 + 1 if order == 2 else self.n2)
         state = self.flow(0)
         if not self._compiled(state, flow):
-            out = quasi_newton(self, x, H, tol)
-            if out is None:
-                return None
-            v = self(out[0], order, state=False)
-            return Correction(out[0], out[1], v, inverse_jacobian(v.monodromy))
+            return quasi_newton(self, x, H, tol, order)
         return self._correct_compiled(x, H, tol, order, state, flow)
 
     def _compiled(self, state, flow):
@@ -322,8 +338,7 @@ class PeriodMap:
             if obs is None:
                 self._null = (np.zeros((self.n2, self.n2)), np.eye(self.n2))
             else:
-                Qn = obs.null_basis
-                self._null = (np.ascontiguousarray((Qn @ obs.exp_null(self.span)) @ Qn.T),
+                self._null = (np.ascontiguousarray(obs.null_part(self.span)),
                               np.ascontiguousarray(obs.basis))
         return self._null
 
@@ -337,13 +352,14 @@ class PeriodMap:
         ext = np.array([np.inf, -np.inf])
         x1, dphi = np.empty(n2), np.zeros(n2)
         M, Hn = np.empty((n2, n2)), np.empty((n2, n2))
-        status = np.zeros(2, dtype=np.int64)
+        status = np.zeros(3, dtype=np.int64)
         max_steps = int(MAX_STEPS_PER_PERIOD * self.period)
         omega_term = self.span / self.omega if (order == 2 and self.param == OMEGA) else 0.0
         nit = kern.correct(state.P, state.I, flow.P, flow.I, state.sw_w, state.sw_gap, x, H,
                            self.span, state.options.rtol, state.options.atol, flow.options.rtol,
                            flow.options.atol, hbox, hmax, max_steps, state.counters,
-                           flow.counters, float(tol), MAX_QN_ITER, QN_STALL, basis.shape[1],
+                           flow.counters, float(tol), MAX_QN_ITER, QN_STALL, CERTIFY_STEP,
+                           basis.shape[1],
                            order == 2, basis, N, flow.obs, ext, x1, M, dphi, omega_term, Hn,
                            status)
         state.h, flow.h = float(hbox[0]), float(hbox[1])

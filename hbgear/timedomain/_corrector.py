@@ -91,12 +91,21 @@ def invert(A, out, work):
     return True
 
 
-def quasi_newton(P, I, sw_w, sw_gap, x, H, span, rtol, atol, hbox, hmax, max_steps, counters,
-                 tol, max_iter, stall, status):
-    """The quasi-Newton corrector of :func:`hbgear.shooting.periodmap.quasi_newton`, in
-    place: ``x`` becomes the corrected orbit and ``H`` its updated inverse Jacobian.
-    Returns the iterations (>= 1), or ``STALLED`` (the integrator's status, if one
-    failed, in ``status[0]``)."""
+def quasi_newton(P, I, Pt, It, sw_w, sw_gap, x, H, span, rtol, atol, jrtol, jatol, hbox, hmax,
+                 max_steps, counters, tcounters, tol, max_iter, stall, certify, ntan, sens, basis,
+                 N, obs, ext, x1, M, dphi, omega_term, status):
+    """The corrector of :meth:`hbgear.shooting.periodmap.PeriodMap.correct`, in place:
+    ``x`` becomes the corrected orbit and ``H`` its updated inverse Jacobian.
+
+    Quasi-Newton ``x <- x - H G(x)`` with good-Broyden updates of ``H``, state-only
+    integrations.  Once a correction ``d`` is below ``certify (1 + |x|)`` the tangent
+    run is made at the corrected point (:func:`tangent_run`, into ``x1, M, dphi, ext``):
+    its monodromy gives the residual there to second order in ``d``,
+    ``G(x - d) = G - (I - M) d + O(|d|^2)``, and when that is below ``tol (1 + |x|)``
+    the point is accepted without another integration (``status[2] = 1``).  Otherwise
+    ``H`` restarts from ``(I - M)^{-1}`` and the iterations go on.
+    Returns the state-only integrations (>= 1), ``STALLED`` (the integrator's status,
+    if one failed, in ``status[0]``) or ``TANGENT_FAILED``."""
     m = x.shape[0]
     y = np.empty(m)
     G = np.empty(m)
@@ -104,16 +113,20 @@ def quasi_newton(P, I, sw_w, sw_gap, x, H, span, rtol, atol, hbox, hmax, max_ste
     d = np.empty(m)
     Hy = np.empty(m)
     dH = np.empty(m)
+    J = np.empty((m, m))
+    work = np.empty((m, m))
+    Hn = np.empty((m, m))
     t_out = np.zeros(0)
     y_out = np.zeros((0, m))
-    ext = np.empty(2)
+    sext = np.empty(2)
     g_old = np.inf
     have_old = False
+    tried = False
     for it in range(1, max_iter + 1):
         if not math.isfinite(_max_abs(x, m)):
             return STALLED
         st = _state_map(P, I, sw_w, sw_gap, x, y, span, rtol, atol, hbox, 0, hmax, max_steps,
-                        counters, t_out, y_out, ext)
+                        counters, t_out, y_out, sext)
         if st != _k.STATUS_OK:
             status[0] = st
             return STALLED
@@ -153,8 +166,35 @@ def quasi_newton(P, I, sw_w, sw_gap, x, H, span, rtol, atol, hbox, hmax, max_ste
             d[i] = acc
         for i in range(m):
             x[i] -= d[i]
-        if _max_abs(d, m) <= tol * (1.0 + _max_abs(x, m)):
+        scale = 1.0 + _max_abs(x, m)
+        dn = _max_abs(d, m)
+        if dn <= tol * scale:
             return it
+        if not tried and dn <= certify * scale:
+            tried = True
+            st = tangent_run(Pt, It, sw_w, sw_gap, x, span, ntan, sens, basis, N, jrtol, jatol,
+                             hbox, hmax, max_steps, tcounters, obs, ext, x1, M, dphi, omega_term)
+            if st != _k.STATUS_OK:
+                status[0] = st
+                return TANGENT_FAILED
+            r = 0.0      # the residual at x by the linear model: G - (I - M) d
+            for i in range(m):
+                acc = G[i] - d[i]
+                for j in range(m):
+                    acc += M[i, j] * d[j]
+                r = max(r, abs(acc))
+            if r <= tol * scale:
+                status[2] = 1
+                return it
+            for i in range(m):
+                for j in range(m):
+                    J[i, j] = (1.0 if i == j else 0.0) - M[i, j]
+            if invert(J, Hn, work):     # Newton's own inverse from here on
+                for i in range(m):
+                    for j in range(m):
+                        H[i, j] = Hn[i, j]
+            ext[0] = np.inf
+            ext[1] = -np.inf
         g_old = g
         for i in range(m):
             G_old[i] = G[i]
@@ -214,21 +254,24 @@ def tangent_run(Pt, It, sw_w, sw_gap, x, span, ntan, sens, basis, N, jrtol, jato
 
 
 def correct(P, I, Pt, It, sw_w, sw_gap, x, H, span, rtol, atol, jrtol, jatol, hbox, hmax,
-            max_steps, counters, tcounters, tol, max_iter, stall, ntan, sens, basis, N, obs, ext,
-            x1, M, dphi, omega_term, Hnew, status):
+            max_steps, counters, tcounters, tol, max_iter, stall, certify, ntan, sens, basis, N,
+            obs, ext, x1, M, dphi, omega_term, Hnew, status):
     """:func:`quasi_newton` from ``x`` (in place) with the inverse Jacobian ``H`` (updated
-    in place), then :func:`tangent_run` at the corrected orbit and ``Hnew = (I - M)^{-1}``
-    (``status[1] = 1`` where ``I - M`` is singular).  Returns the corrector's iterations
-    (>= 1), ``STALLED`` or ``TANGENT_FAILED``."""
-    nit = quasi_newton(P, I, sw_w, sw_gap, x, H, span, rtol, atol, hbox, hmax, max_steps,
-                       counters, tol, max_iter, stall, status)
-    if nit == STALLED:
-        return STALLED
-    st = tangent_run(Pt, It, sw_w, sw_gap, x, span, ntan, sens, basis, N, jrtol, jatol, hbox, hmax,
-                     max_steps, tcounters, obs, ext, x1, M, dphi, omega_term)
-    if st != _k.STATUS_OK:
-        status[0] = st
-        return TANGENT_FAILED
+    in place), the tangent run at the corrected orbit (unless the corrector made it
+    already) and ``Hnew = (I - M)^{-1}`` (``status[1] = 1`` where ``I - M`` is singular).
+    Returns the corrector's state-only integrations (>= 1), ``STALLED`` or
+    ``TANGENT_FAILED``."""
+    nit = quasi_newton(P, I, Pt, It, sw_w, sw_gap, x, H, span, rtol, atol, jrtol, jatol, hbox,
+                       hmax, max_steps, counters, tcounters, tol, max_iter, stall, certify, ntan,
+                       sens, basis, N, obs, ext, x1, M, dphi, omega_term, status)
+    if nit <= STALLED:
+        return nit
+    if status[2] == 0:
+        st = tangent_run(Pt, It, sw_w, sw_gap, x, span, ntan, sens, basis, N, jrtol, jatol, hbox,
+                         hmax, max_steps, tcounters, obs, ext, x1, M, dphi, omega_term)
+        if st != _k.STATUS_OK:
+            status[0] = st
+            return TANGENT_FAILED
     m = x.shape[0]
     J = np.empty((m, m))
     for i in range(m):

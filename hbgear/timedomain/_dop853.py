@@ -90,7 +90,14 @@ I_FRIC = 27
 # accepted steps (cut at the located switching instants): exact duty coefficients for the
 # metrics of SPEC 2 (:meth:`hbgear.timedomain.Flow.region_times`).
 I_OACC = 28
-I_HEADER = 29
+# Zero blocks of a sensitivity's ``dP`` (bits of ``I[I_DSKIP]``, set by
+# :func:`hbgear.timedomain.backend.with_sensitivity`): ``DSKIP_LINEAR``, ``dA`` and the
+# mean force's derivative vanish; ``DSKIP_ELEMENTS``, the elements' data (``B``, ``W``,
+# gaps, modulations) do.  ``F_p`` then skips their terms: for ``Omega`` only the forcing
+# and the phases remain.
+I_DSKIP = 29
+DSKIP_LINEAR, DSKIP_ELEMENTS = 1, 2
+I_HEADER = 30
 FR_SCRATCH = 6        # current piece: A, beta at its start, d beta / dt, its start, its end, its index
 BREAK_TOL = 8.0 * 2.2e-16  # an instant this close (relative) to a switching instant is on it
 
@@ -349,17 +356,19 @@ def sensitivity_rhs(t, y, out, P, I, base):
     n2 = 2 * n
     d = I[I_ODP]
     dom = I[I_DOMEGA] != 0
+    skip = I[I_DSKIP]
     oA = I[I_OA]
     oB = I[I_OB]
     oW = I[I_OW]
     ow = I[I_OWORK]
     ofm = I[I_OFMEAN]
-    for i in range(n):
-        acc = P[d + ofm + i]
-        row = oA + i * n2
-        for j in range(n2):
-            acc += P[d + row + j] * y[j]
-        out[base + n + i] += acc
+    if skip & DSKIP_LINEAR == 0:
+        for i in range(n):
+            acc = P[d + ofm + i]
+            row = oA + i * n2
+            for j in range(n2):
+                acc += P[d + row + j] * y[j]
+            out[base + n + i] += acc
     ofc = I[I_OFC]
     ofs = I[I_OFS]
     oford = I[I_FORD]
@@ -382,6 +391,12 @@ def sensitivity_rhs(t, y, out, P, I, base):
     oms = I[I_OMS]
     ofr = I[I_FRIC]
     dfn = 0.0
+    if skip & DSKIP_ELEMENTS != 0:     # only the phases of the modulations move
+        if dom:
+            dfn = _phase_sensitivity(t, y, out, P, I, base)
+        if ofr > 0:
+            friction_sensitivity(t, y, out, P, I, base, dfn)
+        return
     for e in range(ne):
         u = 0.0
         duw = 0.0
@@ -416,6 +431,56 @@ def sensitivity_rhs(t, y, out, P, I, base):
             dfn += a
     if ofr > 0:
         friction_sensitivity(t, y, out, P, I, base, dfn)
+
+
+def _phase_sensitivity(t, y, out, P, I, base):
+    """The elements' part of ``F_p`` for ``p = Omega`` when their data do not depend on it:
+    ``- B_e g_e dm_e`` with ``dm_e = sum_l l t (ms c_l - mc s_l)``.  Returns the sum of
+    ``g_e dm_e`` over the friction-loaded elements (for :func:`friction_sensitivity`)."""
+    n = I[I_N]
+    ne = I[I_NE]
+    L = I[I_L]
+    lm = I[I_LM]
+    oB = I[I_OB]
+    oW = I[I_OW]
+    ow = I[I_OWORK]
+    okind = I[I_KINDS]
+    oesw = I[I_ESW]
+    omord = I[I_MORD]
+    oreg = I[I_REG]
+    ogap = I[I_OGAP]
+    omc = I[I_OMC]
+    oms = I[I_OMS]
+    ounit = I[I_UNIT]
+    ofr = I[I_FRIC]
+    dfn = 0.0
+    for e in range(ne):
+        dm = 0.0
+        for l in range(lm):
+            o = I[omord + e * lm + l]
+            if o > 0:
+                dm += o * t * (P[oms + e * lm + l] * P[ow + o] - P[omc + e * lm + l] * P[ow + L + 1 + o])
+        if dm == 0.0:
+            continue
+        k = I[ounit + e]
+        if k >= 0:
+            u = y[k]
+        else:
+            u = 0.0
+            for j in range(n):
+                u += P[oW + e * n + j] * y[j]
+        kind = I[okind + e]
+        r, gap = 0, 0.0
+        if kind == KIND_DEADZONE:
+            sw = I[oesw + e]
+            r, gap = I[oreg + sw], P[ogap + sw]
+        g, _ = element_slope(kind, u, r, gap)
+        a = dm * g
+        for i in range(n):
+            out[base + n + i] -= P[oB + e * n + i] * a
+        if ofr > 0 and P[ofr + 2 + 3 * n + e] != 0.0:
+            dfn += a
+    return dfn
 
 
 def friction_sensitivity(t, y, out, P, I, base, dfn):

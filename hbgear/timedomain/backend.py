@@ -70,7 +70,7 @@ def _compile():
     _invalidate_stale_cache()
     jit = numba.njit(cache=True, nogil=True)
     names = ["element_slope", "friction_layout", "friction_rhs", "friction_piece", "friction_omega_term",
-             "friction_sensitivity", "sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
+             "_phase_sensitivity", "friction_sensitivity", "sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
              "dense_coefficients", "dense_eval", "dense_dot", "hermite",
              "hermite_extremum_thetas", "_region_bounds", "initial_regions", "_first_exit",
              "_locate", "_extremum", "_dense_comp", "_friction_omega_jump", "integrate"]
@@ -394,6 +394,18 @@ def with_sensitivity(P, I, dP, column, omega_phase):
     I2[k.I_SENS] = int(column) + 1
     I2[k.I_ODP] = P.size
     I2[k.I_DOMEGA] = 1 if omega_phase else 0
+
+    def zero(*blocks):
+        return all(not np.any(dP[int(I[j]):int(I[j]) + size]) for j, size in blocks)
+
+    n, ne, ns, lm = (int(I[j]) for j in (k.I_N, k.I_NE, k.I_NS, k.I_LM))
+    skip = 0
+    if zero((k.I_OA, 2 * n * n), (k.I_OFMEAN, n)):
+        skip |= k.DSKIP_LINEAR
+    if zero((k.I_OB, ne * n), (k.I_OW, ne * n), (k.I_OGAP, ns), (k.I_OMMEAN, ne),
+            (k.I_OMC, ne * lm), (k.I_OMS, ne * lm)):
+        skip |= k.DSKIP_ELEMENTS
+    I2[k.I_DSKIP] = skip
     return P2, I2
 
 
