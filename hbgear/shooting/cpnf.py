@@ -38,6 +38,7 @@ from scipy.linalg.lapack import dgesv
 
 from .. import continuation as _cont
 from ..timedomain import IntegrationError
+from ..timedomain.backend import corrector, get_backend
 from .branch import Evaluator, OrbitBranch, assemble, empty_branch, point_data
 from .orbit import CONVERGED, ShootingError, ShootingOptions, newton, periodic_orbit
 from .periodmap import MAX_QN_ITER, OMEGA, ParameterFamily, inverse_jacobian
@@ -50,6 +51,7 @@ END_TOL = 1e-9           # a step ending this close (relative) to p_end ends the
 KINDS = ("sn", "pd", "ns", "grazing")
 DEFAULT_DS = 0.01        # first step
 PREDICTOR_POINTS = 3     # points (with their tangents) of the natural predictor: quintic Hermite
+H_EXTRAPOLATION_MAX = 0.25  # the inverse Jacobian is extrapolated while a step changes it less
 STATUS = {_cont.STOP_END_OF_RANGE: _cont.END_OF_RANGE, _cont.STOP_STEP_TOO_SMALL: _cont.STEP_TOO_SMALL,
           _cont.STOP_MAX_STEPS: _cont.MAX_STEPS}   # the stops of the natural method
 
@@ -124,7 +126,13 @@ def _norm(v):
 def _hermite_extrapolation(ps, xs, ts, p):
     """The Hermite polynomial through the states ``xs`` and tangents ``ts = dX/dp`` at the
     parameters ``ps`` (m points: degree 2m - 1), evaluated at ``p``.  Its weights solve the
-    confluent Vandermonde system in ``(p - ps[-1]) / h``; the error is O(h^(2m))."""
+    confluent Vandermonde system in ``(p - ps[-1]) / h``; the error is O(h^(2m)).
+    (Compiled on the numba backend: :func:`hbgear.timedomain._corrector.hermite_predict`.)"""
+    if get_backend() == "numba":
+        out = np.empty(np.size(xs[-1]))
+        if corrector().hermite_predict(np.asarray(ps, dtype=float), np.asarray(xs, dtype=float),
+                                       np.asarray(ts, dtype=float), float(p), out):
+            return out
     m = len(ps)
     h = ps[-1] - ps[-2]
     z = (np.asarray(ps, dtype=float) - ps[-1]) / h
@@ -136,6 +144,18 @@ def _hermite_extrapolation(ps, xs, ts, p):
     e = ((p - ps[-1]) / h) ** k
     w = dgesv(V.T.copy(), e)[2]                               # LAPACK: no wrapper cost
     return w[:m] @ np.asarray(xs) + h * (w[m:] @ np.asarray(ts))
+
+
+def _extrapolate_inverse(H_prev, H, ratio):
+    """The inverse Jacobian at the next point, extrapolated linearly from the last two
+    (``ratio``: the next step over the last one): the quasi-Newton corrector's first
+    correction is then off by O(dp^2) instead of O(dp), so that the linear model
+    certifies it after one iteration (:func:`hbgear.shooting.periodmap.quasi_newton`).
+    Where the inverse changes fast (near a fold) the last one is kept."""
+    dH = H - H_prev
+    if not np.max(np.abs(dH)) <= H_EXTRAPOLATION_MAX * np.max(np.abs(H)):
+        return H
+    return H + ratio * dH
 
 
 def _natural(ev, x0, p0, p_end, opts):
@@ -174,6 +194,8 @@ def _natural(ev, x0, p0, p_end, opts):
         if len(xs) > 1:   # the Hermite polynomial through the last (up to) three points and tangents
             q = min(len(xs), PREDICTOR_POINTS)
             x_pred = _hermite_extrapolation(ps[-q:], xs[-q:], tangents[-q:], p_new)
+        if len(inverses) > 1 and len(inverses) == len(xs):
+            H = _extrapolate_inverse(inverses[-2], H, step / (p - ps[-2]))
         try:   # quasi-Newton, then the monodromy and dPhi/dp at the corrected orbit
             out = ev.family.at(p_new).correct(x_pred, H, sh.tol, 2)
         except IntegrationError:

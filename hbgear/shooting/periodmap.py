@@ -38,7 +38,7 @@ OMEGA = "omega"
 FLOW_CACHE = 6   # period maps kept per parameter value (a continuation step touches 2 or 3)
 MAX_QN_ITER = 8  # quasi-Newton corrector iterations before the caller falls back to Newton
 QN_STALL = 0.5   # an iteration that shrinks |G| by less than this has stalled
-CERTIFY_STEP = 1e-6  # a correction below this (1 + |x|): the linear model at the new point decides
+CERTIFY_STEP = 1e-7  # a correction below this (1 + |x|): the linear model at the new point decides
 
 
 @dataclass
@@ -113,10 +113,12 @@ def quasi_newton(pm, x, H, tol, order=2):
     are abandoned).  A correction ``d`` below ``tol (1 + |x|)`` is accepted without
     another integration.  Once ``d`` is below ``CERTIFY_STEP (1 + |x|)``, the tangent run
     the caller needs anyway is made at the corrected point ``x - d``: its monodromy gives
-    the residual there by the linear model, :math:`G(x - d) = G - (I - M) d + O(|d|^2)`,
-    and the point is accepted when that is below ``tol (1 + |x|)`` (it is, after one
-    iteration from a good predictor: the integration it saves is a third of a
-    continuation step).  Otherwise ``H`` restarts from :math:`(I - M)^{-1}`.
+    the residual there by the linear model, :math:`G(x - d) = G - (I - M) d + O(|d|^2)`
+    (the remainder, about 1e-14 at that size, is far below ``tol`` and below the
+    integration's own noise in ``G``), and the point is accepted when that is below
+    ``tol (1 + |x|)``.  It is, after one iteration from a good predictor and ``H``: the
+    integration it saves is a third of a continuation step.  Otherwise ``H`` restarts
+    from :math:`(I - M)^{-1}`.
 
     Returns a :class:`Correction` or None when the iterations stall.
     """

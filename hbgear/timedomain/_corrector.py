@@ -91,6 +91,49 @@ def invert(A, out, work):
     return True
 
 
+def hermite_predict(ps, X, T, p, out):
+    """``out <-`` the Hermite polynomial through the states ``X[i]`` and tangents
+    ``T[i] = dX/dp`` at the parameters ``ps[i]`` (m points: degree 2m - 1), at ``p``
+    (:func:`hbgear.shooting.cpnf._hermite_extrapolation`, compiled).  Returns False when
+    the confluent Vandermonde system is singular (repeated parameters)."""
+    m = ps.shape[0]
+    h = ps[m - 1] - ps[m - 2]
+    q = 2 * m
+    A = np.zeros((q, q))      # A[k, i] = z_i^k, A[k, m + i] = k z_i^(k - 1): A w = e
+    e = np.empty(q)
+    ez = (p - ps[m - 1]) / h
+    for i in range(m):
+        z = (ps[i] - ps[m - 1]) / h
+        zk = 1.0
+        for k in range(q):
+            A[k, i] = zk
+            if k + 1 < q:
+                A[k + 1, m + i] = (k + 1) * zk
+            zk *= z
+    zk = 1.0
+    for k in range(q):
+        e[k] = zk
+        zk *= ez
+    Ai = np.empty((q, q))
+    if not invert(A, Ai, np.empty((q, q))):
+        return False
+    n = X.shape[1]
+    for j in range(n):
+        out[j] = 0.0
+    for c in range(q):
+        w = 0.0
+        for k in range(q):
+            w += Ai[c, k] * e[k]
+        if c < m:
+            for j in range(n):
+                out[j] += w * X[c, j]
+        else:
+            w *= h
+            for j in range(n):
+                out[j] += w * T[c - m, j]
+    return True
+
+
 def quasi_newton(P, I, Pt, It, sw_w, sw_gap, x, H, span, rtol, atol, jrtol, jatol, hbox, hmax,
                  max_steps, counters, tcounters, tol, max_iter, stall, certify, ntan, sens, basis,
                  N, obs, ext, x1, M, dphi, omega_term, status):

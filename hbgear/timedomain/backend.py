@@ -82,7 +82,8 @@ def _compile():
     for name in ("propagate", "build"):
         setattr(_propagator, name, jit(getattr(_propagator, name)))
     from . import _corrector
-    for name in ("_max_abs", "_state_map", "invert", "quasi_newton", "tangent_run", "correct"):
+    for name in ("_max_abs", "_state_map", "invert", "hermite_predict", "quasi_newton",
+                 "tangent_run", "correct"):
         setattr(_corrector, name, jit(getattr(_corrector, name)))
     return _dop853
 

@@ -199,9 +199,8 @@ class Flow:
         other = object.__new__(Flow)
         other.__dict__.update(self.__dict__)
         other.P, other.I = self.P.copy(), self.I.copy()
-        other.regions = backend.regions_view(other.I)
+        other.regions = other.I[self._region_slice]
         other.counters = np.zeros(4, dtype=np.int64)
-        other._gridbox = [None]
         return other.retarget(omega)
 
     def retarget(self, omega):
@@ -209,30 +208,42 @@ class Flow:
         copying the packed arrays: for a flow used at one frequency after another).
         Returns the flow."""
         omega = check_omega(omega)
-        k = _dop853
-        other = self
-        other.omega, other.period = omega, 2 * math.pi / omega
-        other.dt = other.period / GRID_STEPS
-        other.h = other.period / 50
-        other._fresh, other._gridbox = True, [None]
-        n = self.n
-        ofc, ofs = int(self.I[k.I_OFC]), int(self.I[k.I_OFS])
-        odp = int(self.I[k.I_ODP]) if self.sensitivity == "omega" else -1
-        for i, (pw, c, sn) in enumerate(self._forcing_base()):
-            other.P[ofc + i * n:ofc + (i + 1) * n] = omega ** pw * c
-            other.P[ofs + i * n:ofs + (i + 1) * n] = omega ** pw * sn
-            if odp >= 0:
-                d = pw * omega ** (pw - 1) if pw else 0.0
-                other.P[odp + ofc + i * n:odp + ofc + (i + 1) * n] = d * c
-                other.P[odp + ofs + i * n:odp + ofs + (i + 1) * n] = d * sn
-        other.P[int(self.I[k.I_OMEGA])] = omega
-        return other
+        self.omega, self.period = omega, 2 * math.pi / omega
+        self.dt = self.period / GRID_STEPS
+        self.h = self.period / 50
+        self._fresh, self._gridbox = True, [None]
+        index, power, value, dindex, dpower, dvalue = self._forcing_base()
+        self.P[index] = omega ** power * value
+        if dindex is not None:
+            self.P[dindex] = omega ** dpower * dvalue
+        self.P[self._omega_slot] = omega
+        return self
 
     def _forcing_base(self):
-        """``(Omega power, M^-1 cos, M^-1 sin)`` of every forcing harmonic (cached)."""
+        """The forcing's slots in ``P`` with their ``Omega`` powers and their values at
+        ``Omega = 1`` (``M^-1 cos`` and ``M^-1 sin`` of every harmonic), the slots of
+        their derivatives for an ``"omega"`` sensitivity (or None), and the derivatives'
+        powers and values at ``Omega = 1``; cached."""
         if "_fbase" not in self.__dict__:
+            k = _dop853
+            n = self.n
             Minv = np.linalg.inv(self.system.M)
-            self._fbase = [(h.omega_power, Minv @ h.cos, Minv @ h.sin) for h in self.system.harmonics]
+            ofc, ofs = int(self.I[k.I_OFC]), int(self.I[k.I_OFS])
+            index, power, value = [], [], []
+            for i, h in enumerate(self.system.harmonics):
+                for o, v in ((ofc, Minv @ h.cos), (ofs, Minv @ h.sin)):
+                    index.append(np.arange(o + i * n, o + (i + 1) * n))
+                    power.append(np.full(n, float(h.omega_power)))
+                    value.append(v)
+            index = np.concatenate(index) if index else np.zeros(0, dtype=np.int64)
+            power = np.concatenate(power) if power else np.zeros(0)
+            value = np.concatenate(value) if value else np.zeros(0)
+            dindex = index + int(self.I[k.I_ODP]) if self.sensitivity == "omega" else None
+            # d(Omega^k v)/dOmega = k Omega^(k - 1) v (zero for k = 0)
+            self._fbase = (index, power, value, dindex, np.maximum(power - 1, 0), power * value)
+            o = int(self.I[k.I_REG])
+            self._region_slice = slice(o, o + int(self.I[k.I_NS]))
+            self._omega_slot = int(self.I[k.I_OMEGA])
         return self._fbase
 
     def field(self, t, x):
