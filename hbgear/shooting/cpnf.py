@@ -41,7 +41,7 @@ from ..timedomain import IntegrationError
 from ..timedomain.backend import corrector, get_backend
 from .branch import Evaluator, OrbitBranch, assemble, empty_branch, point_data
 from .orbit import CONVERGED, ShootingError, ShootingOptions, newton, periodic_orbit
-from .periodmap import MAX_QN_ITER, OMEGA, ParameterFamily, inverse_jacobian
+from .periodmap import MAX_QN_ITER, OMEGA, ParameterFamily, PeriodMap, inverse_jacobian
 
 METHODS = ("natural", "arclength")
 MAX_CORRECTOR_ITER = 10  # Newton iterations of the natural corrector
@@ -153,7 +153,7 @@ def _extrapolate_inverse(H_prev, H, ratio):
     certifies it after one iteration (:func:`hbgear.shooting.periodmap.quasi_newton`).
     Where the inverse changes fast (near a fold) the last one is kept."""
     dH = H - H_prev
-    if not np.max(np.abs(dH)) <= H_EXTRAPOLATION_MAX * np.max(np.abs(H)):
+    if not np.abs(dH).max() <= H_EXTRAPOLATION_MAX * np.abs(H).max():
         return H
     return H + ratio * dH
 
@@ -173,6 +173,17 @@ def _natural(ev, x0, p0, p_end, opts):
 
     def stop(reason, msg):
         return xs, ps, nits, reason, msg, values
+
+    fam = ev.family
+    own = []     # in Omega, one period map of our own moves along (no packing per step)
+
+    def _moving_map(p_new):
+        if fam.param != OMEGA:
+            return fam.at(p_new)
+        if not own:
+            own.append(PeriodMap(fam.system, p_new, fam.period, fam.integrator, fam.param,
+                                 template=fam.at(p0), jacobian=fam.jacobian))
+        return own[0].retarget(p_new)
 
     while True:
         if steps >= opts.max_steps:
@@ -197,7 +208,7 @@ def _natural(ev, x0, p0, p_end, opts):
         if len(inverses) > 1 and len(inverses) == len(xs):
             H = _extrapolate_inverse(inverses[-2], H, step / (p - ps[-2]))
         try:   # quasi-Newton, then the monodromy and dPhi/dp at the corrected orbit
-            out = ev.family.at(p_new).correct(x_pred, H, sh.tol, 2)
+            out = _moving_map(p_new).correct(x_pred, H, sh.tol, 2)
         except IntegrationError:
             out = None
         nit = None

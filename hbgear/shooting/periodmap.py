@@ -294,6 +294,23 @@ class PeriodMap:
         return MapValue(x1, M, dp, float(ext[0]), float(ext[1]), exact)
 
 
+    def retarget(self, omega):
+        """Move this map to another excitation frequency in place (``param == "omega"``):
+        its flows are re-targeted (:meth:`hbgear.timedomain.Flow.retarget`), keeping their
+        step sizes.  For a caller that owns the map and steps it along ``Omega`` (the
+        natural CPNF); a map shared through :meth:`ParameterFamily.at` must not move.
+        Returns the map."""
+        if self.param != OMEGA:
+            raise ValueError(f"only a map continued in omega can be re-targeted, not {self.param!r}")
+        self.omega = check_omega(omega)
+        for f in self._flows.values():     # (flows not made yet follow self.omega when they are)
+            h = f.h
+            f.retarget(self.omega)
+            f.h = h
+        self.span = self.period * 2 * math.pi / self.omega
+        self.__dict__.pop("_null", None)
+        return self
+
     def correct(self, x, H, tol, order=2):
         """Correct the predicted orbit ``x`` and linearise the map at the result.
 

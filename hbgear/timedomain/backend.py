@@ -11,7 +11,7 @@ import os
 
 import numpy as np
 
-from . import _dop853
+from . import _corrector, _dop853
 
 _STATE = {"backend": None, "kernel": None}
 BACKENDS = ("numba", "scipy")
@@ -81,7 +81,6 @@ def _compile():
     from . import _propagator
     for name in ("propagate", "build"):
         setattr(_propagator, name, jit(getattr(_propagator, name)))
-    from . import _corrector
     for name in ("_max_abs", "_state_map", "invert", "hermite_predict", "quasi_newton",
                  "tangent_run", "correct"):
         setattr(_corrector, name, jit(getattr(_corrector, name)))
@@ -97,8 +96,8 @@ def propagator():
 
 def corrector():
     """The compiled continuation-step module (:mod:`hbgear.timedomain._corrector`)."""
-    kernel()
-    from . import _corrector
+    if _STATE["kernel"] is None:
+        _STATE["kernel"] = _compile()
     return _corrector
 
 
