@@ -82,12 +82,16 @@ class Correction:
         tangent run (``value.x1`` and the extremes to the tangent tolerance).
     H : ndarray, shape (2n, 2n) or None
         :math:`(I - M)^{-1}`; None where ``I - M`` is singular.
+    certified : bool
+        The last correction was accepted by the linear model at ``x`` (see
+        :func:`quasi_newton`), not by an integration there.
     """
 
     x: np.ndarray
     nit: int
     value: MapValue
     H: np.ndarray | None
+    certified: bool = False
 
 
 def _norm(v):
@@ -114,8 +118,8 @@ def quasi_newton(pm, x, H, tol, order=2):
     another integration.  Once ``d`` is below ``CERTIFY_STEP (1 + |x|)``, the tangent run
     the caller needs anyway is made at the corrected point ``x - d``: its monodromy gives
     the residual there by the linear model, :math:`G(x - d) = G - (I - M) d + O(|d|^2)`
-    (the remainder, about 1e-14 at that size, is far below ``tol`` and below the
-    integration's own noise in ``G``), and the point is accepted when that is below
+    (the remainder, about 1e-14 at that size on the gear, is far below ``tol`` and below
+    the integration's own noise in ``G``), and the point is accepted when that is below
     ``tol (1 + |x|)``.  It is, after one iteration from a good predictor and ``H``: the
     integration it saves is a third of a continuation step.  Otherwise ``H`` restarts
     from :math:`(I - M)^{-1}`.
@@ -153,7 +157,7 @@ def quasi_newton(pm, x, H, tol, order=2):
             tried = True
             v = pm(x, order, state=False)
             if _norm(G - d + v.monodromy @ d) <= tol * scale:
-                return Correction(x, it, v, inverse_jacobian(v.monodromy))
+                return Correction(x, it, v, inverse_jacobian(v.monodromy), True)
             Hn = inverse_jacobian(v.monodromy)
             H = H if Hn is None else Hn
             v = None
@@ -390,7 +394,7 @@ class PeriodMap:
         self.nfev += nit + 1
         v = MapValue(x1, M, dphi if order == 2 else None, float(ext[0]), float(ext[1]),
                      not self.split)
-        return Correction(x, int(nit), v, None if status[1] else Hn)
+        return Correction(x, int(nit), v, None if status[1] else Hn, bool(status[2]))
 
 
 class ParameterFamily:
