@@ -291,13 +291,13 @@ def _continue(problem, X0, p0, p_end, options, b):
         x0 = max(float(np.max(np.abs(X0))), np.finfo(float).tiny)
         copts = dataclasses.replace(copts, max_norm=options.unbounded_ratio * x0,
                                     large_norm=min(LARGE_RATIO, options.unbounded_ratio) * x0)
-    point_hook = None
-    if getattr(problem, "full", problem) is not problem:
-        def point_hook(x, p):
-            """The full vector, recovered right after the corrector's last residual (cached)."""
-            return {"X_full": problem.expand(x, p)}
+    def expand_hook(x, p):
+        """The full vector, recovered right after the corrector's last residual (cached)."""
+        return {"X_full": problem.expand(x, p)}
+
+    condensed = getattr(problem, "full", problem) is not problem
     return continuation(residual, X0, p0, p_end, options=copts, step_hook=step_hook,
-                        point_hook=point_hook)
+                        point_hook=expand_hook if condensed else None)
 
 
 MERGE_CHUNK = 2_000_000  # elements of the point-to-chord array formed at once (16 MB)

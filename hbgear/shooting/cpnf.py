@@ -13,10 +13,13 @@ orbits solve :math:`G(X_0, p) = X_0 - \\Phi_{PT}(X_0; p) = 0`, with
 
     (from the second step on, the Hermite extrapolation of the last three
     points and their tangents), then a quasi-Newton corrector at fixed
-    :math:`p_{k+1}`: the inverse of :math:`G_X` at the last point with good
-    Broyden updates, state-only integrations (full Newton if it stalls). The
-    monodromy and the sensitivity are integrated once per point, at the
-    converged orbit. The step adapts to the corrector's iterations; the
+    :math:`p_{k+1}`: the inverse of :math:`G_X` extrapolated from the last
+    two points, good Broyden updates, state-only integrations (full Newton if
+    it stalls). The monodromy and the sensitivity are integrated once per
+    point, at the corrected orbit, and certify its last correction by the
+    linear model (:meth:`~hbgear.shooting.periodmap.PeriodMap.correct`, one
+    compiled call): from a good predictor a step costs one state run and one
+    tangent run. The step adapts to the corrector's iterations; the
     method stops at a fold, where :math:`G_X` is singular.
 ``"arclength"`` (default)
     Pseudo-arclength continuation of :math:`G = 0` by
