@@ -7,7 +7,9 @@ import pytest
 from hbgear.model import preset
 from hbgear.shooting import CPNFOptions, ShootingOptions, continue_orbit, periodic_orbit
 from hbgear.shooting.cpnf import _hermite_extrapolation
-from hbgear.shooting.periodmap import PeriodMap, inverse_jacobian
+from hbgear.shooting import corrector
+from hbgear.shooting.corrector import inverse_jacobian
+from hbgear.shooting.periodmap import PeriodMap
 from hbgear.timedomain import Flow, IntegratorOptions, _dop853, backend, numba_available
 
 SH = ShootingOptions()
@@ -36,7 +38,7 @@ def _maps(system, omega, template, param="omega"):
 
 def _python(monkeypatch, pm, *args):
     with monkeypatch.context() as m:
-        m.setattr(PeriodMap, "_compiled", lambda self, state, flow: False)
+        m.setattr(corrector, "_compiled", lambda state, flow: False)
         return pm.correct(*args)
 
 

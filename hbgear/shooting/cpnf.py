@@ -44,7 +44,8 @@ from ..timedomain import IntegrationError
 from ..timedomain.backend import corrector, get_backend
 from .branch import Evaluator, OrbitBranch, assemble, empty_branch, point_data
 from .orbit import CONVERGED, ShootingError, ShootingOptions, newton, periodic_orbit
-from .periodmap import MAX_QN_ITER, OMEGA, ParameterFamily, PeriodMap, inverse_jacobian
+from .corrector import MAX_QN_ITER, inverse_jacobian
+from .periodmap import OMEGA, ParameterFamily, PeriodMap
 
 METHODS = ("natural", "arclength")
 MAX_CORRECTOR_ITER = 10  # Newton iterations of the natural corrector
@@ -153,7 +154,7 @@ def _extrapolate_inverse(H_prev, H, ratio):
     """The inverse Jacobian at the next point, extrapolated linearly from the last two
     (``ratio``: the next step over the last one): the quasi-Newton corrector's first
     correction is then off by O(dp^2) instead of O(dp), so that the linear model
-    certifies it after one iteration (:func:`hbgear.shooting.periodmap.quasi_newton`).
+    certifies it after one iteration (:func:`hbgear.shooting.corrector.quasi_newton`).
     Where the inverse changes fast (near a fold) the last one is kept."""
     dH = H - H_prev
     if not np.abs(dH).max() <= H_EXTRAPOLATION_MAX * np.abs(H).max():

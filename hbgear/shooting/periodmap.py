@@ -31,14 +31,10 @@ import numpy as np
 
 from ..hb.reduction import observable_split
 from ..model.params import check_omega
-from ..timedomain import Flow, IntegrationError, backend
-from ..timedomain.integrate import MAX_STEPS_PER_PERIOD
+from ..timedomain import Flow
 
 OMEGA = "omega"
 FLOW_CACHE = 6   # period maps kept per parameter value (a continuation step touches 2 or 3)
-MAX_QN_ITER = 8  # quasi-Newton corrector iterations before the caller falls back to Newton
-QN_STALL = 0.5   # an iteration that shrinks |G| by less than this has stalled
-CERTIFY_STEP = 1e-7  # a correction below this (1 + |x|): the linear model at the new point decides
 
 
 @dataclass
@@ -65,107 +61,6 @@ class MapValue:
     lam_min: float
     lam_max: float
     exact: bool = True
-
-
-@dataclass
-class Correction:
-    """A corrected orbit (:meth:`PeriodMap.correct`).
-
-    Attributes
-    ----------
-    x : ndarray, shape (2n,)
-        The orbit's initial state, :math:`|G(x)| \\le tol\\,(1 + |x|)`.
-    nit : int
-        Corrector iterations (state-only integrations).
-    value : MapValue
-        The map at ``x`` with its monodromy (and ``dphi_dp`` for ``order = 2``), from the
-        tangent run (``value.x1`` and the extremes to the tangent tolerance).
-    H : ndarray, shape (2n, 2n) or None
-        :math:`(I - M)^{-1}`; None where ``I - M`` is singular.
-    certified : bool
-        The last correction was accepted by the linear model at ``x`` (see
-        :func:`quasi_newton`), not by an integration there.
-    """
-
-    x: np.ndarray
-    nit: int
-    value: MapValue
-    H: np.ndarray | None
-    certified: bool = False
-
-
-def _norm(v):
-    return float(np.max(np.abs(v)))
-
-
-def inverse_jacobian(M):
-    """:math:`(I - M)^{-1}`, or None where it is singular or not finite."""
-    try:
-        H = np.linalg.inv(np.eye(M.shape[0]) - M)
-    except np.linalg.LinAlgError:
-        return None
-    return H if np.all(np.isfinite(H)) else None
-
-
-def quasi_newton(pm, x, H, tol, order=2):
-    """The corrector of :meth:`PeriodMap.correct`, in numpy (the reference of the compiled
-    :func:`hbgear.timedomain._corrector.correct`, which takes the same steps).
-
-    Quasi-Newton ``x <- x - H G(x)`` from the inverse Jacobian ``H`` of a nearby orbit,
-    with good-Broyden rank-one updates of ``H`` (Kelley 1995, 7.3) and state-only
-    integrations.  The iterations must contract by at least ``QN_STALL`` each (else they
-    are abandoned).  A correction ``d`` below ``tol (1 + |x|)`` is accepted without
-    another integration.  Once ``d`` is below ``CERTIFY_STEP (1 + |x|)``, the tangent run
-    the caller needs anyway is made at the corrected point ``x - d``: its monodromy gives
-    the residual there by the linear model, :math:`G(x - d) = G - (I - M) d + O(|d|^2)`
-    (the remainder, about 1e-14 at that size on the gear, is far below ``tol`` and below
-    the integration's own noise in ``G``), and the point is accepted when that is below
-    ``tol (1 + |x|)``.  It is, after one iteration from a good predictor and ``H``: the
-    integration it saves is a third of a continuation step.  Otherwise ``H`` restarts
-    from :math:`(I - M)^{-1}`.
-
-    Returns a :class:`Correction` or None when the iterations stall.
-    """
-    g_old = np.inf
-    H = H.copy()
-    G_old = d = v = None
-    tried = False
-    for it in range(1, MAX_QN_ITER + 1):
-        if not np.all(np.isfinite(x)):
-            return None
-        try:
-            G = x - pm(x, 0).x1
-        except IntegrationError:
-            return None
-        g = _norm(G)
-        if not math.isfinite(g) or g > QN_STALL * g_old:
-            return None
-        if g <= tol * (1.0 + _norm(x)):
-            break
-        if G_old is not None:   # H y = s with s = -d, y = G - G_old
-            y = G - G_old
-            Hy = H @ y
-            den = -d @ Hy
-            if abs(den) > 1e-14 * np.linalg.norm(d) * np.linalg.norm(Hy):
-                H += np.outer(-d - Hy, -d @ H) / den
-        d = H @ G
-        x = x - d
-        scale = 1.0 + _norm(x)
-        if _norm(d) <= tol * scale:
-            break
-        if not tried and _norm(d) <= CERTIFY_STEP * scale:
-            tried = True
-            v = pm(x, order, state=False)
-            if _norm(G - d + v.monodromy @ d) <= tol * scale:
-                return Correction(x, it, v, inverse_jacobian(v.monodromy), True)
-            Hn = inverse_jacobian(v.monodromy)
-            H = H if Hn is None else Hn
-            v = None
-        g_old, G_old = g, G
-    else:
-        return None
-    v = pm(x, order, state=False)
-    return Correction(x, it, v, inverse_jacobian(v.monodromy))
 
 
 class PeriodMap:
@@ -316,42 +211,16 @@ class PeriodMap:
         return self
 
     def correct(self, x, H, tol, order=2):
-        """Correct the predicted orbit ``x`` and linearise the map at the result.
-
-        :func:`quasi_newton` from ``x`` with the inverse Jacobian ``H`` of a nearby orbit,
-        and one tangent run at the corrected orbit: its monodromy, with ``order = 2`` its
-        ``dPhi/dp``, and the new inverse Jacobian.  On the compiled backend (models
-        without tooth friction, switching kernel) all of it is one call of
-        :func:`hbgear.timedomain._corrector.correct`, which takes the same steps.
+        """Correct the predicted orbit ``x`` from the inverse Jacobian ``H`` of a nearby
+        orbit and linearise the map at the result: :func:`hbgear.shooting.corrector.correct`.
 
         Returns
         -------
         Correction or None
             None when the corrector stalls (the caller falls back to Newton).
-
-        Raises
-        ------
-        hbgear.timedomain.IntegrationError
-            When the tangent run fails.
         """
-        if order not in (1, 2):
-            raise ValueError(f"order must be 1 or 2, got {order!r}")
-        if order == 2 and self.param is None:
-            raise ValueError("this period map was built without a parameter sensitivity")
-        x = np.array(x, dtype=float)
-        H = np.array(H, dtype=float)
-        if x.shape != (self.n2,) or H.shape != (self.n2, self.n2):
-            raise ValueError(f"x and H must have shapes ({self.n2},) and ({self.n2}, {self.n2}), "
-                             f"got {x.shape} and {H.shape}")
-        flow = self.flow(self.n2 + 1 if order == 2 else self.n2)
-        state = self.flow(0)
-        if not self._compiled(state, flow):
-            return quasi_newton(self, x, H, tol, order)
-        return self._correct_compiled(x, H, tol, order, state, flow)
-
-    def _compiled(self, state, flow):
-        return (state.backend == "numba" and flow.backend == "numba" and not state._grid_ok
-                and not flow._grid_ok and not backend.has_friction(flow.I))
+        from .corrector import correct
+        return correct(self, x, H, tol, order)
 
     def _null_part(self):
         """The monodromy's exact part on the unobservable subspace, ``Qn e^{A_nn PT} Qn^T``,
@@ -364,37 +233,6 @@ class PeriodMap:
                 self._null = (np.ascontiguousarray(obs.null_part(self.span)),
                               np.ascontiguousarray(obs.basis))
         return self._null
-
-    def _correct_compiled(self, x, H, tol, order, state, flow):
-        kern = backend.corrector()
-        n2 = self.n2
-        N, basis = self._null_part()
-        hbox = np.array([state.h, flow.h])
-        hmax = np.array([state.options.max_step_fraction * state.period,
-                         flow.options.max_step_fraction * flow.period])
-        ext = np.array([np.inf, -np.inf])
-        x1, dphi = np.empty(n2), np.zeros(n2)
-        M, Hn = np.empty((n2, n2)), np.empty((n2, n2))
-        status = np.zeros(3, dtype=np.int64)
-        max_steps = int(MAX_STEPS_PER_PERIOD * self.period)
-        omega_term = self.span / self.omega if (order == 2 and self.param == OMEGA) else 0.0
-        nit = kern.correct(state.P, state.I, flow.P, flow.I, state.sw_w, state.sw_gap, x, H,
-                           self.span, state.options.rtol, state.options.atol, flow.options.rtol,
-                           flow.options.atol, hbox, hmax, max_steps, state.counters,
-                           flow.counters, float(tol), MAX_QN_ITER, QN_STALL, CERTIFY_STEP,
-                           basis.shape[1],
-                           order == 2, basis, N, flow.obs, ext, x1, M, dphi, omega_term, Hn,
-                           status)
-        state.h, flow.h = float(hbox[0]), float(hbox[1])
-        state._fresh = flow._fresh = False
-        if nit == kern.STALLED:
-            return None
-        if nit == kern.TANGENT_FAILED:
-            raise IntegrationError(int(status[0]), 0.0)
-        self.nfev += nit + 1
-        v = MapValue(x1, M, dphi if order == 2 else None, float(ext[0]), float(ext[1]),
-                     not self.split)
-        return Correction(x, int(nit), v, None if status[1] else Hn, bool(status[2]))
 
 
 class ParameterFamily:

@@ -1,14 +1,14 @@
 """One continuation step of a periodic orbit, compiled: the quasi-Newton corrector on
 :math:`G(X) = X - \\Phi_{PT}(X)` and the tangent run at the converged orbit.
 
-This is :meth:`hbgear.shooting.periodmap.PeriodMap.correct` without the Python in between:
+This is :func:`hbgear.shooting.corrector.correct` without the Python in between:
 the state-only integrations of the corrector, the good-Broyden updates of the inverse
 Jacobian, the integration of the tangent columns (the monodromy along the observed
 directions, and the parameter sensitivity), the assembly of the monodromy
 :math:`M = Y_o Q_o^T + N` (``N`` the exact part on the unobservable subspace,
 :class:`hbgear.hb.reduction.ObservableSplit`), :math:`d\\Phi/dp` and the new inverse
 Jacobian :math:`(I - M)^{-1}` all run in one call.  The reference is the Python
-corrector :func:`hbgear.shooting.periodmap.quasi_newton`; both take the same steps.
+corrector :func:`hbgear.shooting.corrector.quasi_newton`; both take the same steps.
 
 Written for numba (jitted in :mod:`hbgear.timedomain.backend`, after the kernel
 :mod:`hbgear.timedomain._dop853` whose ``integrate`` it calls).
@@ -137,7 +137,7 @@ def hermite_predict(ps, X, T, p, out):
 def quasi_newton(P, I, Pt, It, sw_w, sw_gap, x, H, span, rtol, atol, jrtol, jatol, hbox, hmax,
                  max_steps, counters, tcounters, tol, max_iter, stall, certify, ntan, sens, basis,
                  N, obs, ext, x1, M, dphi, omega_term, status):
-    """The corrector of :meth:`hbgear.shooting.periodmap.PeriodMap.correct`, in place:
+    """The corrector of :func:`hbgear.shooting.corrector.correct`, in place:
     ``x`` becomes the corrected orbit and ``H`` its updated inverse Jacobian.
 
     Quasi-Newton ``x <- x - H G(x)`` with good-Broyden updates of ``H``, state-only
