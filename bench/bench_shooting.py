@@ -2,9 +2,10 @@
 
 1. One converged CPNF continuation step in Omega (Hermite predictor from the
    last three orbits and their tangents, the sensitivity equation's, a
-   quasi-Newton corrector on state-only integrations, then the monodromy and
-   the sensitivity at the new orbit, at ``jacobian_rtol``, for its multipliers
-   and the next predictor),
+   quasi-Newton corrector on state-only integrations from the extrapolated
+   inverse Jacobian, then the monodromy and the sensitivity at the new orbit,
+   at ``jacobian_rtol``, for its multipliers, the next predictor and the
+   certification of the last correction: :func:`hbgear.shooting.corrector.correct`),
    against reaching the same orbit, to the same accuracy, by transient
    integration from the previous orbit (the fastest path: grid propagators,
    their build at the new frequency included), and by the switching kernel
@@ -151,7 +152,7 @@ def main():
           f"{args.tol:g} (relative); one core")
     rows = [
         (f"natural CPNF step, dOmega = {args.dp:g} (predictor, quasi-Newton corrector, "
-         f"monodromy + sensitivity; {np.mean(nits[1:]):.1f} corrector iterations)", t_step),
+         f"monodromy + sensitivity; {np.mean(nits[1:]):.1f} state runs)", t_step),
         (f"pseudo-arclength step ({len(br.p) - 1} steps, mean dOmega = {dp_arc:.2g})", t_arc),
         (f"transient from the previous orbit, grid propagators ({np.mean(periods):.0f} periods "
          f"on average, {min(periods)} to {max(periods)})", t_transient),
