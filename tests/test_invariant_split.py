@@ -3,6 +3,8 @@ import numpy as np
 import pytest
 
 from hbgear import frc as F
+from hbgear.frc_points import _monodromy_multipliers, _state_at_zero
+from hbgear.solve import solve
 from hbgear.hb import HBProblem
 from hbgear.hb.reduction import invariant_split
 from hbgear.model import preset
@@ -31,13 +33,13 @@ def test_split_multipliers_equal_the_full_monodromy(name, alpha):
     p = HBProblem(system, 9)
     for omega, amp in ((0.5, 1.3), (1.45, 2.0), (2.0, 1.0)):
         X = amp * p.linear_solution(omega)     # an impacting trajectory (amp > 1: lam leaves +-b)
-        a = F._monodromy_multipliers(system, X, omega, 1, full)
-        b = F._monodromy_multipliers(system, X, omega, 1, red, split)
+        a = _monodromy_multipliers(system, X, omega, 1, full)
+        b = _monodromy_multipliers(system, X, omega, 1, red, split)
         assert np.max(np.abs(a)) == pytest.approx(np.max(np.abs(b)), abs=1e-8)
         same_spectrum(a, b, 1e-6)
         # the subspace is invariant: the propagated columns stay in it
         flow = red.at_omega(omega)
-        y0 = np.concatenate([F._state_at_zero(system, X, omega, 1), split.basis.T.ravel()])
+        y0 = np.concatenate([_state_at_zero(system, X, omega, 1), split.basis.T.ravel()])
         cols = flow.advance(y0, 0.0, flow.period)[0][14:].reshape(c, 14).T
         assert np.abs(cols - split.basis @ (split.basis.T @ cols)).max() < 1e-8
 
@@ -57,9 +59,9 @@ def test_monodromy_stability_uses_the_split_on_the_gear():
                 ncol=14)
     for i in (0, len(res.omega) // 2, len(res.omega) - 1):
         w = float(res.omega[i])
-        sol = F.solve(lambda x: prob.residual(x, w)[:2], prob.linear_solution(w), jac=True)
+        sol = solve(lambda x: prob.residual(x, w)[:2], prob.linear_solution(w), jac=True)
         assert sol.success and prob.lam_min(sol.x) == pytest.approx(res.lam_min[i], abs=1e-8)
-        mu = F._monodromy_multipliers(system, prob.expand(sol.x, w), w, 1, full)
+        mu = _monodromy_multipliers(system, prob.expand(sol.x, w), w, 1, full)
         same_spectrum(res.multipliers[i], mu, 1e-6)
 
 

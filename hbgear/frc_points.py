@@ -1,0 +1,315 @@
+"""The points of a frequency-response curve: their stability (Hill's method or the
+monodromy from the HB state), the bisection of stability and impact-state changes on
+the branch, the SN/PD/NS and grazing points between points, the assembled
+:class:`~hbgear.frc_result.FRCResult`, and the cross-check by shooting
+(:func:`hbgear.frc.frequency_response` with ``verify="shooting"``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import metrics as _metrics
+from .continuation import SpecialPoint, point_between
+from .frc_result import FRCResult
+from .hb import hill
+from .hb.hill import STABILITY_TOL
+from .hb.reduction import invariant_split
+
+MONODROMY_RTOL = 1e-8    # the monodromy of stability="monodromy" (from the HB state, itself off
+                         # the true orbit by the truncation): multipliers to ~1e-8 (BENCHMARKS.md,
+                         # shooting), as ShootingOptions.jacobian_rtol
+
+
+def _full(problem, X, omega):
+    return problem.expand(X, omega) if hasattr(problem, "expand") else np.asarray(X, float)
+
+
+def _lam_extremes(problem, X):
+    """Sampled ``(lam_min, lam_max)`` of one solution (no Newton polish: the grazing
+    step hook needs them to about 1e-5 of ``b``; the result's come from :func:`_all_extremes`)."""
+    lo, hi = problem.extrema(X, refine=False)
+    return float(lo), float(hi)
+
+
+def _all_extremes(problem, Xs):
+    """``(lam_min, lam_max)`` of every solution, arrays of shape (m,), in one batched call."""
+    lo, hi = problem.extrema(np.asarray(Xs, dtype=float).reshape(len(Xs), -1))
+    return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+
+
+def verify_by_shooting(model, result, every=1):
+    """Re-solve points of an FRC by shooting from the HB state; the disagreement.
+
+    Returns
+    -------
+    dict
+        ``index``, ``omega``, ``converged``, ``stable_hb``, ``stable_shooting``,
+        ``d_lam_min``, ``d_lam_max`` (HB minus shooting), ``max_abs_mu_hb``,
+        ``max_abs_mu_shooting`` (lists, one entry per checked point), plus the
+        summary ``stability_mismatches`` and ``max_d_lam``.
+    """
+    from .shooting import periodic_orbit
+    nu = result.subharmonic
+    out = {k: [] for k in ("index", "omega", "converged", "stable_hb", "stable_shooting",
+                           "d_lam_min", "d_lam_max", "max_abs_mu_hb", "max_abs_mu_shooting")}
+    for i in range(0, result.omega.size, every):
+        w = float(result.omega[i])
+        orb = periodic_orbit(model, w, period=nu, guess=_state_at_zero(model, result.X[i], w, nu),
+                             throw=False)
+        out["index"].append(i)
+        out["omega"].append(w)
+        out["converged"].append(bool(orb.success))
+        out["stable_hb"].append(bool(result.stable[i]))
+        out["stable_shooting"].append(bool(orb.stable) if orb.success else None)
+        ok = orb.success and orb.lam_min is not None
+        out["d_lam_min"].append(float(result.lam_min[i] - orb.lam_min) if ok else float("nan"))
+        out["d_lam_max"].append(float(result.lam_max[i] - orb.lam_max) if ok else float("nan"))
+        out["max_abs_mu_hb"].append(float(np.max(np.abs(result.multipliers[i]))))
+        out["max_abs_mu_shooting"].append(float(np.max(np.abs(orb.multipliers))) if orb.success
+                                          else float("nan"))
+    checked = [j for j, c in enumerate(out["converged"]) if c]
+    out["stability_mismatches"] = int(sum(out["stable_hb"][j] != out["stable_shooting"][j]
+                                          for j in checked))
+    d = [max(abs(out["d_lam_min"][j]), abs(out["d_lam_max"][j])) for j in checked]
+    out["max_d_lam"] = float(max(d)) if d else float("nan")
+    out["not_converged"] = len(out["converged"]) - len(checked)
+    return out
+
+
+def _assemble(model, problem, method, segments, opts, b):
+    omegas, Xs, Xfull, branch, specials, mults, stabs = [], [], [], [], [], [], []
+    stability = _stability_function(model, problem, opts)
+    n2 = 2 * model.ndof
+    no_mult = np.full(n2, np.nan + 0j)
+    offset = 0
+    for k, (br, keep) in enumerate(segments):
+        idx = np.flatnonzero(keep)
+        pts = []
+        for i in idx:
+            d = br.data[i] if i < len(br.data) else {}
+            xf = d["X_full"] if "X_full" in d else _full(problem, br.x[i], br.p[i])
+            mu, st = stability(br.x[i], xf, float(br.p[i])) if stability else (no_mult, False)
+            pts.append(_Pt(br.x[i], float(br.p[i]), br.tangent[i], xf, mu, st, int(i)))
+        if stability and opts.locate_stability is not None:
+            pts = _refine(problem, br, pts, opts, b, stability)
+        remap = {}
+        for j, pt in enumerate(pts):
+            omegas.append(pt.p)
+            Xs.append(pt.x)
+            Xfull.append(pt.xf)
+            mults.append(pt.mu)
+            stabs.append(pt.stable)
+            branch.append(k)
+            if pt.orig is not None:
+                remap[pt.orig] = offset + j
+        for sp in br.special_points:
+            if sp.index in remap:
+                specials.append(SpecialPoint(kind=sp.kind, p=sp.p, index=remap[sp.index],
+                                             x=sp.x, bracket=sp.bracket, data=sp.data))
+        offset += len(pts)
+    omegas = np.array(omegas)
+    m = omegas.size
+    lam_min, lam_max = _all_extremes(problem, Xs)
+    mult = np.array(mults).reshape(m, n2)
+    stable = np.array(stabs, dtype=bool).reshape(m)
+    impact = np.array([int(_metrics.impact_state(v, b)[0]) if b is not None else -1 for v in lam_min])
+    branch = np.array(branch)
+    fold_idx = {sp.index for sp in specials if sp.kind == "fold"}
+    specials += [sp for sp in _stability_changes(omegas, branch, stable, mult, opts.stability)
+                 if not (sp.kind == "sn" and fold_idx & {sp.index - 1, sp.index, sp.index + 1})]
+    specials += _grazing_points(omegas, branch, lam_min, lam_max, b)
+    specials.sort(key=lambda s: (s.index, s.p))
+    success = all(br.success for br, _ in segments)
+    messages = "; ".join(f"branch {k}: {br.stop_reason}" for k, (br, _) in enumerate(segments))
+    return FRCResult(omega=omegas, X=np.array(Xfull), lam_min=lam_min, lam_max=lam_max,
+                     stable=stable, multipliers=mult, impact_state=impact, branch=branch,
+                     special_points=specials, method=method,
+                     harmonics=getattr(getattr(problem, "fourier", None), "H", 1),
+                     subharmonic=getattr(getattr(problem, "fourier", None), "nu", 1),
+                     dof_names=tuple(model.dof_names), b=b, success=success, message=messages,
+                     system_name=model.name)
+
+
+@dataclass
+class _Pt:
+    """One point of a segment being assembled (``orig``: its index on the branch, None if
+    inserted by :func:`_refine`)."""
+
+    x: np.ndarray
+    p: float
+    t: np.ndarray
+    xf: np.ndarray
+    mu: np.ndarray
+    stable: bool
+    orig: int | None
+
+
+MAX_BISECTIONS = 12     # per stability or impact-state change: 2^-12 of a segment
+
+
+def _refine(problem, br, pts, opts, b, stability):
+    """Bisect every pair of consecutive branch points whose stability or impact state
+    differ until they are at most ``opts.locate_stability`` apart in Omega.
+
+    ``state_at`` interpolates between the points, and where a pair of multipliers
+    collides on the real axis and leaves the unit circle, ``max |mu|`` grows like a square
+    root: linear interpolation across a long segment puts the change far off (0.03 in
+    Omega on the hb preset at alpha = 0.2).  Inserted points are corrected on the branch
+    (:func:`hbgear.continuation.point_between`)."""
+    tol = float(opts.locate_stability)
+    residual = problem.residual
+
+    def key(pt):
+        lo = _lam_extremes(problem, pt.x)[0]
+        return pt.stable, (_metrics.impact_state(lo, b)[0] if b is not None else None)
+
+    out = [pts[0]] if pts else []
+    keys = [key(pts[0])] if pts else []
+    for nxt in pts[1:]:
+        a, ka = out[-1], keys[-1]
+        kc = key(nxt)
+        adjacent = a.orig is not None and nxt.orig == a.orig + 1
+        inserted = []
+        c, kcur = nxt, kc
+        for _ in range(MAX_BISECTIONS if adjacent else 0):
+            if ka == kcur or abs(c.p - a.p) <= tol:
+                break
+            pair = _Pair(np.array([a.x, c.x]), np.array([a.p, c.p]), np.array([a.t, c.t]), br.scale)
+            got = point_between(residual, pair, 0, 0.5, opts.continuation)
+            if got is None:
+                break
+            x, p, t = got
+            xf = _full(problem, x, p)
+            mu, st = stability(x, xf, p)
+            mid = _Pt(x, p, t, xf, mu, st, None)
+            km = key(mid)
+            inserted.append(mid)
+            if km != ka:
+                c, kcur = mid, km
+            else:
+                a, ka = mid, km
+        if inserted:
+            y0 = np.append(out[-1].x / br.scale, out[-1].p)
+            t0 = out[-1].t
+            inserted.sort(key=lambda q: float(t0 @ (np.append(q.x / br.scale, q.p) - y0)))
+            for q in inserted:
+                out.append(q)
+                keys.append(key(q))
+        out.append(nxt)
+        keys.append(kc)
+    return out
+
+
+@dataclass
+class _Pair:
+    """Two consecutive points in the form :func:`~hbgear.continuation.point_between` reads."""
+
+    x: np.ndarray
+    p: np.ndarray
+    tangent: np.ndarray
+    scale: np.ndarray
+
+
+def _stability_function(model, problem, opts):
+    """``f(X, X_full, omega) -> (multipliers, stable)`` of one point (see
+    FRCOptions.stability), or None without stability."""
+    if not opts.stability:
+        return None
+    nu = getattr(getattr(problem, "fourier", None), "nu", 1)
+    if opts.stability == "monodromy":
+        from .timedomain import Flow, IntegratorOptions
+        split = invariant_split(model)
+        try:
+            # one packed model for the whole curve, re-targeted to each frequency (at_omega)
+            base = Flow(model, 1.0, IntegratorOptions(rtol=opts.monodromy_rtol,
+                                                      atol=opts.monodromy_rtol * 1e-2),
+                        ncol=2 * model.ndof if split is None else split.basis.shape[1])
+        except ValueError:          # an element the time integrator does not support
+            pass
+        else:
+            def monodromy(X, Xf, omega):
+                mu = _monodromy_multipliers(model, Xf, float(omega), nu, base, split)
+                return mu, bool(np.max(np.abs(mu)) < 1 + STABILITY_TOL)
+            return monodromy
+
+    def by_hill(X, Xf, omega):
+        hr = hill(problem, X, omega, harmonics=opts.hill_harmonics)
+        return hr.multipliers, hr.stable
+    return by_hill
+
+
+def _state_at_zero(model, X, omega, nu):
+    """``[q(0), q'(0)]`` of a harmonic-major solution vector."""
+    Q = np.asarray(X).reshape(-1, model.ndof)      # [q0, qc1, qs1, ...] at theta = 0:
+    c = np.zeros(Q.shape[0])                       # q(0) = q0 + sum qc_k,
+    c[0] = 1.0                                     # q'(0) = w sum k qs_k
+    c[1::2] = 1.0
+    s = np.zeros(Q.shape[0])
+    s[2::2] = (omega / nu) * np.arange(1, (Q.shape[0] - 1) // 2 + 1)
+    return np.concatenate([c @ Q, s @ Q])
+
+
+def _monodromy_multipliers(model, X, omega, nu, base=None, split=None):
+    """Eigenvalues of the monodromy of the period ``nu T`` from the HB state, sorted by
+    modulus.  ``base``: a flow of the model to re-target, with 2n tangent columns, or with
+    one per basis vector of ``split`` (:func:`hbgear.hb.reduction.invariant_split`: the
+    columns then start along the invariant subspace, and the other multipliers are
+    those of the time-invariant quotient)."""
+    n2 = 2 * model.ndof
+    if base is None:
+        from .timedomain import Flow, IntegratorOptions
+        base = Flow(model, 1.0, IntegratorOptions(rtol=MONODROMY_RTOL, atol=MONODROMY_RTOL * 1e-2),
+                    ncol=n2 if split is None else split.basis.shape[1])
+    flow = base.retarget(omega)            # the curve's one flow, moved in place
+    start = np.eye(n2) if split is None else split.basis.T          # one column per row
+    y0 = np.concatenate([_state_at_zero(model, X, omega, nu), start.ravel()])
+    y1, _ = flow.advance(y0, 0.0, nu * flow.period)
+    cols = y1[n2:].reshape(start.shape[0], n2).T                     # Phi @ start.T
+    mu = np.linalg.eigvals(cols) if split is None else \
+        split.multipliers(split.basis.T @ cols, nu * flow.period)
+    return mu[np.argsort(-np.abs(mu), kind="stable")]
+
+
+def _stability_changes(omega, branch, stable, mult, computed):
+    """Stability changes between consecutive points, classified by the multiplier
+    that crosses the unit circle: real > 0 (SN / fold), real < 0 (PD), complex (NS)."""
+    if not computed:
+        return []
+    out = []
+    for i in range(omega.size - 1):
+        if branch[i] != branch[i + 1] or stable[i] == stable[i + 1]:
+            continue
+        j = i + 1 if stable[i] else i       # the unstable side holds the crossing multiplier
+        mu = mult[j][np.argmax(np.abs(mult[j]))]
+        if abs(mu.imag) > 1e-6 * max(1.0, abs(mu)):
+            kind = "ns"
+        elif mu.real < 0:
+            kind = "pd"
+        else:
+            kind = "sn"
+        out.append(SpecialPoint(kind=kind, p=0.5 * (omega[i] + omega[i + 1]), index=i, x=None,
+                                bracket=(float(omega[i]), float(omega[i + 1])),
+                                data={"multiplier": [float(mu.real), float(mu.imag)]}))
+    return out
+
+
+def _grazing_points(omega, branch, lam_min, lam_max, b):
+    """``lam_min`` or ``lam_max`` crossing ``+-b`` between consecutive points (linear interpolation)."""
+    if b is None:
+        return []
+    out = []
+    for i in range(omega.size - 1):
+        if branch[i] != branch[i + 1]:
+            continue
+        for name, v in (("lam_min", lam_min), ("lam_max", lam_max)):
+            for level in (b, -b):
+                a, c = v[i] - level, v[i + 1] - level
+                if a == 0 or a * c < 0:
+                    t = a / (a - c) if a != c else 0.0
+                    w = omega[i] + t * (omega[i + 1] - omega[i])
+                    out.append(SpecialPoint(kind="grazing", p=float(w), index=i, x=None,
+                                            bracket=(float(omega[i]), float(omega[i + 1])),
+                                            data={"extreme": name, "level": float(level)}))
+    return out
