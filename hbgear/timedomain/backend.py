@@ -7,6 +7,7 @@ forces the fallback; both give the same answers to the tolerance asked for.
 """
 from __future__ import annotations
 
+import importlib
 import os
 
 import numpy as np
@@ -19,7 +20,7 @@ BACKENDS = ("numba", "scipy")
 
 def numba_available():
     try:
-        import numba  # noqa: F401
+        importlib.import_module("numba")
     except ImportError:
         return False
     return True
