@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..shooting.corrector import inverse_jacobian
 from ..shooting.cpnf import _hermite_extrapolation, trace
 from ..shooting.bifurcations import detect_special_points
 from ..shooting.lyapunov import estimate_exponent
@@ -103,7 +104,7 @@ class Track:
         self.cell = cell
         self.ps.append(p), self.xs.append(orbit.x0), self.ts.append(tangent)
         del self.ps[:-3], self.xs[:-3], self.ts[:-3]
-        self.H = _inverse_jacobian(orbit.monodromy)
+        self.H = inverse_jacobian(orbit.monodromy)
         self.mu, self.lam_min, self.impact = orbit.multipliers, orbit.lam_min, orbit.impact_state
         self.pmap = pmap
 
@@ -117,14 +118,6 @@ class RowState:
     special: list = field(default_factory=list)     # (kind, p, period, lo, hi, from cell)
     counts: dict = field(default_factory=lambda: dict(steps=0, tracks=0, switches=0,
                                                       transients=0, lyapunov=0))
-
-
-def _inverse_jacobian(M):
-    try:
-        H = np.linalg.inv(np.eye(M.shape[0]) - M)
-    except np.linalg.LinAlgError:
-        return None
-    return H if np.all(np.isfinite(H)) else None
 
 
 def _norm(v):
@@ -248,7 +241,7 @@ def _step(task, track, xv, shooting):
         return None, pm, None
     tangent = None
     if pm2 is pm and v.dphi_dp is not None:
-        H = _inverse_jacobian(v.monodromy)
+        H = inverse_jacobian(v.monodromy)
         tangent = H @ v.dphi_dp if H is not None else None
     return orbit, pm2, tangent
 
