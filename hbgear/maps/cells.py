@@ -241,7 +241,7 @@ def _step(task, track, xv, shooting):
         return None, pm, None
     tangent = None
     if pm2 is pm and v.dphi_dp is not None:
-        H = inverse_jacobian(v.monodromy)
+        H = out.H if out is not None else inverse_jacobian(v.monodromy)
         tangent = H @ v.dphi_dp if H is not None else None
     return orbit, pm2, tangent
 
