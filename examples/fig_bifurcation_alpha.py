@@ -17,15 +17,18 @@ each 101-point sweep takes 10 to 40 s.
 """
 from __future__ import annotations
 
-import argparse
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from hbgear import plots
-from hbgear.model import preset
-from hbgear.timedomain import sweep
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from example_args import sweep_parser, sweep_points  # noqa: E402
+
+from hbgear import plots  # noqa: E402
+from hbgear.model import preset  # noqa: E402
+from hbgear.timedomain import sweep  # noqa: E402
 
 ALPHAS = (0.2, 0.4)          # the two slices of seed 000, section 4.3
 OMEGA_RANGE = (1.2, 1.7)     # the Omega range of the cpnf plane (SPEC 1.1)
@@ -56,16 +59,9 @@ def runs(result):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--points", type=int, default=DEFAULT_POINTS,
-                        help=f"frequencies per sweep (default {DEFAULT_POINTS})")
-    parser.add_argument("--full", action="store_true",
-                        help=f"full resolution, {FULL_POINTS} points (overrides --points)")
-    parser.add_argument("--out", type=Path, default=OUT, help=f"output folder (default {OUT})")
+    parser = sweep_parser(__doc__, DEFAULT_POINTS, FULL_POINTS, OUT, "full resolution")
     args = parser.parse_args(argv)
-    n = FULL_POINTS if args.full else args.points
-    if n < 2:
-        parser.error(f"--points must be >= 2, got {n}")
+    n = sweep_points(parser, args, FULL_POINTS)
     omegas = np.linspace(*OMEGA_RANGE, n)
     for alpha in ALPHAS:
         system = preset("cpnf", alpha=alpha)

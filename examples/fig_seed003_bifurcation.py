@@ -23,7 +23,6 @@ seed's resolution, and 2000-period Lyapunov estimates) several minutes.
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -31,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from example_args import sweep_parser, sweep_points  # noqa: E402
 from seed003_common import OMEGA_RANGE, initial_state, jumps, label_runs, study  # noqa: E402
 
 from hbgear import plots  # noqa: E402
@@ -47,17 +47,10 @@ OUT = Path(__file__).resolve().parent / "out"
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--points", type=int, default=DEFAULT_POINTS,
-                        help=f"frequencies per sweep (default {DEFAULT_POINTS})")
-    parser.add_argument("--full", action="store_true",
-                        help=f"the seed's resolution, {FULL_POINTS} points (overrides --points)")
+    parser = sweep_parser(__doc__, DEFAULT_POINTS, FULL_POINTS, OUT, "the seed's resolution")
     parser.add_argument("--zeta", type=float, default=0.07, help="mesh damping ratio (default 0.07)")
-    parser.add_argument("--out", type=Path, default=OUT, help=f"output folder (default {OUT})")
     args = parser.parse_args(argv)
-    n = FULL_POINTS if args.full else args.points
-    if n < 2:
-        parser.error(f"--points must be >= 2, got {n}")
+    n = sweep_points(parser, args, FULL_POINTS)
     import matplotlib.pyplot as plt
 
     system = preset("seed003", zeta_m=args.zeta)

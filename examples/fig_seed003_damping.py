@@ -14,7 +14,6 @@ the default (81 points) takes about a minute and a half, ``--full`` (241 points 
 """
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -23,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from example_args import sweep_parser, sweep_points  # noqa: E402
 from seed003_common import OMEGA_RANGE, label_runs, non_periodic_fraction, study  # noqa: E402
 
 from hbgear import plots  # noqa: E402
@@ -35,16 +35,9 @@ OUT = Path(__file__).resolve().parent / "out"
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--points", type=int, default=DEFAULT_POINTS,
-                        help=f"frequencies per sweep (default {DEFAULT_POINTS})")
-    parser.add_argument("--full", action="store_true",
-                        help=f"the seed's resolution, {FULL_POINTS} points (overrides --points)")
-    parser.add_argument("--out", type=Path, default=OUT, help=f"output folder (default {OUT})")
+    parser = sweep_parser(__doc__, DEFAULT_POINTS, FULL_POINTS, OUT, "the seed's resolution")
     args = parser.parse_args(argv)
-    n = FULL_POINTS if args.full else args.points
-    if n < 2:
-        parser.error(f"--points must be >= 2, got {n}")
+    n = sweep_points(parser, args, FULL_POINTS)
     import matplotlib.pyplot as plt
 
     omegas = np.linspace(*OMEGA_RANGE, n)
