@@ -30,7 +30,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from hbgear import continuation as cont  # noqa: E402
 from hbgear.model import preset  # noqa: E402
 from hbgear.shooting import CPNFOptions, ShootingOptions, periodic_orbit  # noqa: E402
-from hbgear.shooting.cpnf import Evaluator, _arclength, _natural  # noqa: E402
+from hbgear.shooting.tracer import Evaluator, _arclength, _natural  # noqa: E402
 from hbgear.shooting.periodmap import ParameterFamily, PeriodMap  # noqa: E402
 from hbgear.timedomain import Flow, IntegratorOptions  # noqa: E402
 

@@ -16,8 +16,7 @@ __version__ = "0.1.0"
 from .model import (DuffingParams, GearParams, MathieuParams, Spur1DofParams, System,  # noqa: E402
                     gear_system, preset)
 from .timedomain import phase_portrait, simulate, sweep  # noqa: E402
-from .frc import FRCOptions, frequency_response  # noqa: E402
-from .frc_result import FRCResult  # noqa: E402
+from .frc import FRCOptions, FRCResult, frequency_response  # noqa: E402
 from .shooting import continue_orbit, lyapunov_exponent, periodic_orbit  # noqa: E402
 from .maps import MapOptions, StateMap, load_map, state_map  # noqa: E402
 

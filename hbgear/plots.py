@@ -517,6 +517,42 @@ def metric_map(statemap, field="nmdc", ax=None, *, title=None, boundaries=True, 
     return ax
 
 
+def chart(statemap, fields=("label", "nmdc", "dlc"), *, title=None, figsize=None):
+    """A design chart: the label map and metric maps of ``statemap`` side by side.
+
+    Parameters
+    ----------
+    statemap : StateMap
+    fields : sequence of str
+        ``"label"`` (drawn by :func:`label_map`, with the bifurcation points) or a
+        metric of :data:`MAP_FIELDS` (drawn by :func:`metric_map`), one panel each.
+    title : str, optional
+        The figure's title.
+    figsize : (float, float), optional
+        Default: 6.3 by 5.2 inches per panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    _check_statemap(statemap)
+    fields = tuple(fields)
+    if not fields or any(f != "label" and f not in MAP_FIELDS for f in fields):
+        raise ValueError(f"fields must name 'label' or fields of {list(MAP_FIELDS)}, got {fields!r}")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(fields), figsize=figsize or (6.3 * len(fields), 5.2),
+                             constrained_layout=True, squeeze=False)
+    ny, nx = np.shape(statemap.label)
+    for ax, f in zip(axes[0], fields):
+        if f == "label":
+            label_map(statemap, ax, title=f"I/P map ({nx} x {ny} cells)")
+        else:
+            metric_map(statemap, f, ax, boundaries=False)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
 def map_slice(statemap, y_value, ax=None, *, fields=("nmdc", "bmdc", "dlc"), title=None,
               boundaries=True):
     """The metrics against the first parameter (``Omega``) along the row nearest ``y_value``.

@@ -5,7 +5,7 @@ import pytest
 from hbgear.hb.aft import HBProblem
 from hbgear.model import preset
 from hbgear.model.system import Element, Harmonic, Modulation, System
-from hbgear.timedomain import backend
+from hbgear import _backend as backend
 
 pytestmark = pytest.mark.skipif(not backend.numba_available(), reason="needs numba (extra 'fast')")
 

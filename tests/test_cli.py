@@ -6,7 +6,8 @@ import sys
 
 import pytest
 
-from hbgear.cli import main, parse_range, parse_sets
+from hbgear.cli import main
+from hbgear.cli.common import parse_range, parse_sets
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SWEEP_KEYS = {"omega", "period", "impact_state", "lam_min", "lam_max", "poincare"}

@@ -6,11 +6,12 @@ import pytest
 
 from hbgear.model import preset
 from hbgear.shooting import CPNFOptions, ShootingOptions, continue_orbit, periodic_orbit
-from hbgear.shooting.cpnf import _hermite_extrapolation
+from hbgear.shooting.tracer import _hermite_extrapolation
 from hbgear.shooting import corrector
 from hbgear.shooting.corrector import inverse_jacobian
 from hbgear.shooting.periodmap import PeriodMap
-from hbgear.timedomain import Flow, IntegratorOptions, _dop853, backend, numba_available
+from hbgear import _backend as backend
+from hbgear.timedomain import Flow, IntegratorOptions, _dop853, numba_available
 
 SH = ShootingOptions()
 needs_numba = pytest.mark.skipif(not numba_available(), reason="numba not installed")

@@ -811,7 +811,7 @@ def test_alpha_06_row_crosses_a_corner_and_stops_unbounded_branches():
 
 
 def test_chord_distance_in_chunks_equals_the_direct_formula(monkeypatch):
-    import hbgear.frc_branches as frc
+    import hbgear.frc.branches as frc
     rng = np.random.default_rng(3)
     U, D = rng.normal(size=(40, 5)), rng.normal(size=(70, 5))
     a, d = U[:-1], U[1:] - U[:-1]
@@ -824,11 +824,11 @@ def test_chord_distance_in_chunks_equals_the_direct_formula(monkeypatch):
 
 
 def test_merge_recognises_the_same_bent_curve_and_keeps_a_nearby_one():
-    """frc_branches._merge: points of another continuation on the same circle, sampled 30
+    """frc.branches._merge: points of another continuation on the same circle, sampled 30
     degrees apart (chord sag 0.034 of the radius, twelve times the duplicate tolerance), are
     on the branch; points on a circle 2 % larger are not."""
     from types import SimpleNamespace
-    import hbgear.frc_branches as frc
+    import hbgear.frc.branches as frc
     def arc(radius, phis):        # (x, p) on a circle, unit tangents in the direction of phi
         return (radius * np.cos(phis)[:, None], radius * np.sin(phis),
                 np.column_stack([-np.sin(phis), np.cos(phis)]))
@@ -845,9 +845,9 @@ def test_merge_recognises_the_same_bent_curve_and_keeps_a_nearby_one():
 
 
 def test_a_gap_is_resolved_only_when_the_seeded_branch_joins_the_stopped_ones():
-    """frc_branches._joined: a branch stopped by max steps leaves an arc that continues it;
+    """frc.branches._joined: a branch stopped by max steps leaves an arc that continues it;
     a branch seeded in the gap accounts for it only if it passes through the stop point."""
-    from hbgear.frc_branches import _joined
+    from hbgear.frc.branches import _joined
 
     def line(c):
         return lambda x, p: (x - p - c, np.eye(1), -np.ones(1))

@@ -12,7 +12,7 @@ import pytest
 
 import hbgear
 from hbgear import frequency_response
-from hbgear.frc import _time_domain_guess
+from hbgear.frc.driver import _time_domain_guess
 from hbgear.hb import HBProblem, hill
 from hbgear.hb.aft import cell_averages
 from hbgear.hb.hill import hill_matrices

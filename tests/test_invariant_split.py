@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from hbgear import frc as F
-from hbgear.frc_points import _monodromy_multipliers, _state_at_zero
+from hbgear.frc.points import _monodromy_multipliers, _state_at_zero
 from hbgear.solve import solve
 from hbgear.hb import HBProblem
 from hbgear.hb.reduction import invariant_split

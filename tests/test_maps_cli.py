@@ -1,4 +1,4 @@
-"""The ``map`` and ``plot`` sub-commands (hbgear.maps.cli) and the map plots of hbgear.plots."""
+"""The ``map`` and ``plot`` sub-commands (hbgear.cli.maps) and the map plots of hbgear.plots."""
 import json
 import sys
 
@@ -11,7 +11,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from hbgear import plots  # noqa: E402
 from hbgear.maps import StateMap  # noqa: E402
-from hbgear.maps.cli import add_map_parser, add_plot_parser, main, make_parser  # noqa: E402
+from hbgear.cli import main, make_parser  # noqa: E402
+from hbgear.cli.maps import add_map_parser, add_plot_parser  # noqa: E402
 
 GRID = "1.3:1.6:3,0.1:0.3:2"          # 3 x 2 cells of the cpnf plane
 KEYS = {"omega", "alpha", "label", "period", "impact_state", "nmdc", "bmdc", "dlc"}

@@ -10,7 +10,7 @@ from scipy.integrate import solve_ivp
 from hbgear.model import Element, Harmonic, System, preset
 from hbgear.shooting import (CPNFOptions, ShootingError, ShootingOptions, continue_orbit,
                              lyapunov_exponent, periodic_orbit)
-from hbgear.shooting.cli import add_continue_parser, add_orbit_parser
+from hbgear.cli.shooting import add_continue_parser, add_orbit_parser
 from hbgear.shooting.periodmap import ParameterFamily, PeriodMap
 from hbgear.timedomain import _dop853
 from hbgear.timedomain import Flow, IntegratorOptions, numba_available, static_state, sweep
@@ -474,7 +474,7 @@ def test_cli_errors():
 
 
 def test_hermite_predictor_is_exact_for_polynomials_of_its_degree():
-    from hbgear.shooting.cpnf import _hermite_extrapolation
+    from hbgear.shooting.tracer import _hermite_extrapolation
     # X(p) = p^5 - 2 p^3 + p (degree 5 = 2 * 3 - 1): three points with tangents give it exactly
     X = lambda p: np.array([p ** 5 - 2 * p ** 3 + p, 3.0 * p])
     dX = lambda p: np.array([5 * p ** 4 - 6 * p ** 2 + 1, 3.0])

@@ -295,27 +295,29 @@ def test_unilateral_contact_integrates_like_its_dead_zone_equivalent(backend_nam
 
 
 def test_stale_numba_cache_of_the_kernel_is_dropped(tmp_path):
-    # numba keys its cache on a function's own file: the hash of both kernel sources decides
+    # numba keys its cache on a function's own file: the hash of every source the kernel
+    # module inlines decides (here the propagator, which calls the integrator's functions)
     import shutil
-    from hbgear.timedomain import backend
-    src = os.path.dirname(backend.__file__)
-    for name in backend.KERNEL_SOURCES:
-        shutil.copy(os.path.join(src, name), tmp_path / name)
+    from hbgear import _backend
+    from hbgear.timedomain import _dop853, _propagator
+    for mod in (_dop853, _propagator):
+        shutil.copy(mod.__file__, tmp_path / os.path.basename(mod.__file__))
+    own, dep = tmp_path / "_propagator.py", tmp_path / "_dop853.py"
     cache = tmp_path / "__pycache__"
     cache.mkdir()
-    stale = [cache / "_propagator.propagate-30.py311.nbi", cache / "_dop853.rhs-75.py311.1.nbc"]
-    keep = cache / "other.f-1.py311.nbi"
-    for f in stale + [keep]:
+    stale = [cache / "_propagator.propagate-30.py311.nbi", cache / "_propagator.build-75.py311.1.nbc"]
+    keep = [cache / "other.f-1.py311.nbi", cache / "_dop853.rhs-75.py311.1.nbc"]
+    for f in stale + keep:
         f.write_text("x")
-    backend._invalidate_stale_cache(str(tmp_path))
-    assert not any(f.exists() for f in stale) and keep.exists()
-    stamp = (cache / backend.CACHE_STAMP).read_text()
+    assert _backend.invalidate_stale_cache(str(own), [str(own), str(dep)])
+    assert not any(f.exists() for f in stale) and all(f.exists() for f in keep)
+    stamp = (cache / ("_propagator" + _backend.STAMP_SUFFIX)).read_text()
     for f in stale:
         f.write_text("x")
-    backend._invalidate_stale_cache(str(tmp_path))          # unchanged sources: kept
+    assert not _backend.invalidate_stale_cache(str(own), [str(own), str(dep)])  # unchanged: kept
     assert all(f.exists() for f in stale)
-    with open(tmp_path / "_dop853.py", "a") as fh:
+    with open(dep, "a") as fh:
         fh.write("\n# changed\n")
-    backend._invalidate_stale_cache(str(tmp_path))          # a changed kernel: dropped
+    assert _backend.invalidate_stale_cache(str(own), [str(own), str(dep)])      # a changed callee
     assert not any(f.exists() for f in stale)
-    assert (cache / backend.CACHE_STAMP).read_text() != stamp
+    assert (cache / ("_propagator" + _backend.STAMP_SUFFIX)).read_text() != stamp

@@ -255,9 +255,9 @@ def _compiled_condensed(problem):
     :mod:`hbgear.timedomain.backend` selected), without the modal inverse of the linear
     DOFs, with an element kind the kernel does not know, or with friction (the kernel
     has no friction term)."""
-    from ..timedomain import backend
+    from .._backend import get_backend
     from . import _aft_kernel
-    if problem._modal is None or backend.get_backend() != "numba" or problem._fric is not None:
+    if problem._modal is None or get_backend() != "numba" or problem._fric is not None:
         return None
     if any(e.kind not in _aft_kernel.KIND_CODES for e in problem.system.elements):
         return None

@@ -33,7 +33,7 @@ by linear interpolation between the cells: of the critical multiplier's
 modulus for ``pd``, ``sn`` and ``ns``, of ``lam_min`` for ``grazing``
 (a change of the impact state).  With ``MapOptions(locate=True)`` each is
 located instead to ``CPNFOptions.locate_tol`` by a short pseudo-arclength
-continuation over its bracket (:func:`hbgear.shooting.cpnf.trace`).
+continuation over its bracket (:func:`hbgear.shooting.tracer.trace`).
 """
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..shooting.corrector import inverse_jacobian
-from ..shooting.cpnf import _hermite_extrapolation, trace
+from ..shooting.tracer import _hermite_extrapolation, trace
 from ..shooting.bifurcations import detect_special_points
 from ..shooting.lyapunov import estimate_exponent
 from ..shooting.orbit import CONVERGED, LOOSE_PERIOD_RTOL, NewtonOutcome, newton, orbit_result
@@ -80,7 +80,7 @@ class Track:
 
     def predict(self, p):
         """The orbit at ``p`` extrapolated from the last (up to three) cells: the Hermite
-        polynomial of their states and tangents (:func:`hbgear.shooting.cpnf._hermite_extrapolation`)
+        polynomial of their states and tangents (:func:`hbgear.shooting.tracer._hermite_extrapolation`)
         where the tangents are known, else the Lagrange polynomial of the states."""
         k = 0
         while k < len(self.ts) and self.ts[-1 - k] is not None:

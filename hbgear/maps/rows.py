@@ -12,7 +12,7 @@ A row is an independent task (:func:`compute_row`): a picklable
     is ``"up|down"`` (e.g. ``"0/1|1/1"``) and its metrics are the up sweep's.
 ``hb`` rows (seed 004)
     One frequency response (AFT) over the row; each cell's ``n/I`` label is
-    :meth:`~hbgear.frc_result.FRCResult.states_at` (all cells at once).  Cells in an
+    :meth:`~hbgear.frc.FRCResult.states_at` (all cells at once).  Cells in an
     Omega interval the curve does not cover (``FRCResult.unresolved``: a branch that
     stopped early, e.g. climbing an asymptote) are labelled ``"unknown"`` with ``n = -1``.
 """

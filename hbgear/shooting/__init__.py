@@ -8,7 +8,8 @@
 - :func:`lyapunov_exponent` -- the largest Lyapunov exponent, ``QP`` or ``C``.
 """
 from .bifurcations import psi_pd, psi_sn, switch_at_pd, unstable_count
-from .cpnf import CPNFOptions, OrbitBranch, continue_orbit
+from .branch import OrbitBranch
+from .cpnf import CPNFOptions, continue_orbit
 from .lyapunov import LyapunovResult, lyapunov_exponent
 from .orbit import OrbitResult, ShootingError, ShootingOptions, floquet, periodic_orbit
 from .periodmap import ParameterFamily, PeriodMap

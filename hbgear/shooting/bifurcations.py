@@ -42,6 +42,7 @@ from ..continuation import SpecialPoint
 from ..timedomain import IntegrationError
 from .orbit import floquet
 from .periodmap import OMEGA
+from .tracer import trace
 
 SEGMENT_MAX_ITER = 12      # Newton iterations of a point on a segment (a short one: 2-3 suffice)
 BISECTION_MAX_ITER = 60    # halvings of the NS bracket (2^-60 of a step)
@@ -403,7 +404,6 @@ def switch_branches(ev, branch, p_end, opts):
     when it lies past the point in the branch direction, towards the start
     of ``branch`` otherwise.  Cascades continue while ``2P <= pmax``.
     """
-    from .cpnf import trace   # cpnf imports this module: import at call time
 
     if 2 * ev.family.period > opts.pmax:
         return []

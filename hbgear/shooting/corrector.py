@@ -7,7 +7,7 @@ natural CPNF (:mod:`hbgear.shooting.cpnf`) and the cells of the state maps
 (:mod:`hbgear.maps.cells`) take one such step per point.  Two implementations take the
 same steps: :func:`quasi_newton` in numpy on the period map's integrations (the
 reference, and the path for the scipy backend, tooth friction and the grid
-propagators), and one compiled call of :func:`hbgear.timedomain._corrector.correct`
+propagators), and one compiled call of :func:`hbgear.shooting._corrector.correct`
 (numba), which leaves out the Python between the integrations.
 """
 from __future__ import annotations
@@ -17,9 +17,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._backend import jit_functions
 from ..timedomain import IntegrationError, backend
 from ..timedomain.integrate import MAX_STEPS_PER_PERIOD
-from .periodmap import OMEGA, MapValue
+from .values import OMEGA, MapValue
+
+COMPILED_FUNCTIONS = ("_max_abs", "_state_map", "invert", "hermite_predict", "quasi_newton",
+                      "tangent_run", "correct")
+_COMPILED = []
+
+
+def compiled_kernel():
+    """The compiled continuation step (:mod:`hbgear.shooting._corrector`), jitted on first
+    use after the integrator's kernel whose functions it calls."""
+    if not _COMPILED:
+        k = backend.kernel()
+        from . import _corrector
+        jit_functions(_corrector, COMPILED_FUNCTIONS, sources=[k.__file__])
+        _COMPILED.append(_corrector)
+    return _COMPILED[0]
 
 MAX_QN_ITER = 8  # quasi-Newton corrector iterations before the caller falls back to Newton
 QN_STALL = 0.5   # an iteration that shrinks |G| by less than this has stalled
@@ -68,7 +84,7 @@ def inverse_jacobian(M):
 
 def quasi_newton(pm, x, H, tol, order=2):
     """The corrector of :func:`correct`, in numpy (the reference of the compiled
-    :func:`hbgear.timedomain._corrector.correct`, which takes the same steps).
+    :func:`hbgear.shooting._corrector.correct`, which takes the same steps).
 
     Quasi-Newton ``x <- x - H G(x)`` from the inverse Jacobian ``H`` of a nearby orbit,
     with good-Broyden rank-one updates of ``H`` (Kelley 1995, 7.3) and state-only
@@ -135,7 +151,7 @@ def correct(pm, x, H, tol, order=2):
     and one tangent run at the corrected orbit: its monodromy, with ``order = 2`` its
     ``dPhi/dp``, and the new inverse Jacobian.  On the compiled backend (models
     without tooth friction, switching kernel) all of it is one call of
-    :func:`hbgear.timedomain._corrector.correct`, which takes the same steps.
+    :func:`hbgear.shooting._corrector.correct`, which takes the same steps.
 
     Returns
     -------
@@ -171,7 +187,7 @@ def _compiled(state, flow):
 
 
 def _correct_compiled(pm, x, H, tol, order, state, flow):
-    kern = backend.corrector()
+    kern = compiled_kernel()
     n2 = pm.n2
     N, basis = pm._null_part()
     hbox = np.array([state.h, flow.h])

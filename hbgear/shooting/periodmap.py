@@ -25,42 +25,16 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..hb.reduction import observable_split
 from ..model.params import check_omega
 from ..timedomain import Flow
+from .corrector import correct as _correct
+from .values import OMEGA, MapValue
 
-OMEGA = "omega"
 FLOW_CACHE = 6   # period maps kept per parameter value (a continuation step touches 2 or 3)
-
-
-@dataclass
-class MapValue:
-    """The period map at one state.
-
-    Attributes
-    ----------
-    x1 : ndarray, shape (2n,)
-        :math:`\\Phi(X_0)`.
-    monodromy : ndarray, shape (2n, 2n) or None
-    dphi_dp : ndarray, shape (2n,) or None
-        :math:`d\\Phi/dp` at fixed :math:`X_0`.
-    lam_min, lam_max : float
-        Extremes of the observed coordinate (``lam`` for a gear) over ``[0, PT]``.
-    exact : bool
-        Whether ``x1`` and the extremes have the state integrator's accuracy
-        (False: they come from the looser tangent run).
-    """
-
-    x1: np.ndarray
-    monodromy: np.ndarray | None
-    dphi_dp: np.ndarray | None
-    lam_min: float
-    lam_max: float
-    exact: bool = True
 
 
 class PeriodMap:
@@ -219,8 +193,7 @@ class PeriodMap:
         Correction or None
             None when the corrector stalls (the caller falls back to Newton).
         """
-        from .corrector import correct
-        return correct(self, x, H, tol, order)
+        return _correct(self, x, H, tol, order)
 
     def _null_part(self):
         """The monodromy's exact part on the unobservable subspace, ``Qn e^{A_nn PT} Qn^T``,

@@ -1,5 +1,5 @@
 """Time-domain simulation: the switching DOP853 integrator and the brute-force sweep."""
-from .backend import get_backend, numba_available, set_backend
+from .._backend import get_backend, numba_available, set_backend
 from .integrate import (Flow, IntegrationError, IntegratorOptions, Trajectory, simulate,
                         static_state)
 

@@ -1,90 +1,32 @@
-"""Choice of the integration path: the numba-compiled DOP853 kernel, or the
-scipy fallback.
+"""The time integrator's data: a :class:`~hbgear.model.System` packed into the flat
+arrays the DOP853 kernel reads, their parameter derivatives (for the sensitivity
+equations), and the compiled kernel itself (loaded on first use).
 
-The compiled path needs the optional extra ``fast`` (numba).  Setting the
-environment variable ``HBGEAR_NO_NUMBA=1`` (or calling :func:`set_backend`)
-forces the fallback; both give the same answers to the tolerance asked for.
+Whether the kernel runs compiled is :func:`hbgear._backend.get_backend`'s choice.
 """
 from __future__ import annotations
 
-import importlib
-import os
-
 import numpy as np
 
-from . import _corrector, _dop853
+from .._backend import jit_functions
+from . import _dop853
 
-_STATE = {"backend": None, "kernel": None}
-BACKENDS = ("numba", "scipy")
-
-
-def numba_available():
-    try:
-        importlib.import_module("numba")
-    except ImportError:
-        return False
-    return True
-
-
-KERNEL_SOURCES = ("_dop853.py", "_propagator.py", "_corrector.py")
-CACHE_STAMP = "hbgear_kernel.sha256"   # hash of the kernel sources the numba cache was built from
-
-
-def _invalidate_stale_cache(here=None):
-    """Drop numba's on-disk cache of the kernel when its sources changed.
-
-    numba keys a cached function on its own file only, so ``_propagator``'s cache (which
-    inlines ``_dop853``'s functions) would survive a change of ``_dop853.py``: after an
-    update in place the old machine code would run.  A hash of both sources kept next to
-    the cache decides.
-    """
-    import glob
-    import hashlib
-    here = os.path.dirname(os.path.abspath(__file__)) if here is None else here
-    h = hashlib.sha256()
-    for name in KERNEL_SOURCES:
-        with open(os.path.join(here, name), "rb") as fh:
-            h.update(fh.read())
-    digest = h.hexdigest()
-    cache = os.path.join(here, "__pycache__")
-    stamp = os.path.join(cache, CACHE_STAMP)
-    try:
-        with open(stamp) as fh:
-            if fh.read().strip() == digest:
-                return
-    except OSError:
-        pass
-    try:
-        for name in KERNEL_SOURCES:
-            for f in glob.glob(os.path.join(cache, os.path.splitext(name)[0] + ".*.nb[ic]")):
-                os.remove(f)
-        os.makedirs(cache, exist_ok=True)
-        with open(stamp, "w") as fh:
-            fh.write(digest)
-    except OSError:      # a read-only install: numba then compiles in memory or its own dir
-        pass
+_STATE = {"kernel": None}
+KERNEL_FUNCTIONS = ("element_slope", "friction_layout", "friction_rhs", "friction_piece",
+                    "friction_omega_term", "_phase_sensitivity", "friction_sensitivity",
+                    "sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
+                    "dense_coefficients", "dense_eval", "dense_dot", "hermite",
+                    "hermite_extremum_thetas", "_region_bounds", "initial_regions", "_first_exit",
+                    "_locate", "_extremum", "_dense_comp", "_friction_omega_jump", "integrate")
+PROPAGATOR_FUNCTIONS = ("propagate", "build")
 
 
 def _compile():
-    import numba
-
-    _invalidate_stale_cache()
-    jit = numba.njit(cache=True, nogil=True)
-    names = ["element_slope", "friction_layout", "friction_rhs", "friction_piece", "friction_omega_term",
-             "_phase_sensitivity", "friction_sensitivity", "sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
-             "dense_coefficients", "dense_eval", "dense_dot", "hermite",
-             "hermite_extremum_thetas", "_region_bounds", "initial_regions", "_first_exit",
-             "_locate", "_extremum", "_dense_comp", "_friction_omega_jump", "integrate"]
-    # numba resolves globals at compile time, so the jitted versions must
-    # replace the Python ones in the module namespace before `integrate` compiles.
-    for name in names:
-        setattr(_dop853, name, jit(getattr(_dop853, name)))
+    # numba resolves globals at compile time, so the jitted versions must replace the
+    # Python ones in the module namespace before `integrate` compiles
+    jit_functions(_dop853, KERNEL_FUNCTIONS)
     from . import _propagator
-    for name in ("propagate", "build"):
-        setattr(_propagator, name, jit(getattr(_propagator, name)))
-    for name in ("_max_abs", "_state_map", "invert", "hermite_predict", "quasi_newton",
-                 "tangent_run", "correct"):
-        setattr(_corrector, name, jit(getattr(_corrector, name)))
+    jit_functions(_propagator, PROPAGATOR_FUNCTIONS, sources=[_dop853.__file__])
     return _dop853
 
 
@@ -95,36 +37,9 @@ def propagator():
     return _propagator
 
 
-def corrector():
-    """The compiled continuation-step module (:mod:`hbgear.timedomain._corrector`)."""
-    if _STATE["kernel"] is None:
-        _STATE["kernel"] = _compile()
-    return _corrector
-
-
-def get_backend():
-    """The active backend name, ``"numba"`` or ``"scipy"``."""
-    if _STATE["backend"] is None:
-        wanted = "scipy" if os.environ.get("HBGEAR_NO_NUMBA", "") not in ("", "0") else "numba"
-        set_backend(wanted if numba_available() else "scipy")
-    return _STATE["backend"]
-
-
-def set_backend(name):
-    """Select ``"numba"`` (compiled) or ``"scipy"`` (fallback)."""
-    if name not in BACKENDS:
-        raise ValueError(f"backend must be one of {BACKENDS}, got {name!r}")
-    if name == "numba":
-        if not numba_available():
-            raise ValueError("backend 'numba' needs the optional extra: pip install 'hbgear[fast]'")
-        if _STATE["kernel"] is None:
-            _STATE["kernel"] = _compile()
-    _STATE["backend"] = name
-    return name
-
-
 def kernel():
-    """The compiled kernel module (compiling it on first use)."""
+    """The compiled kernel module (compiling it, or loading it from numba's cache, on
+    first use)."""
     if _STATE["kernel"] is None:
         _STATE["kernel"] = _compile()
     return _STATE["kernel"]

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model.params import check_int, check_omega
+from .. import _backend
 from . import _dop853, _scipy_path, backend
 from ._dop853 import (STATUS_CHATTER, STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK,
                       STATUS_STEP_TOO_SMALL)
@@ -59,7 +60,7 @@ class IntegratorOptions:
     max_step_fraction : float
         Largest step as a fraction of the excitation period.
     backend : {"numba", "scipy"} or None
-        ``None`` takes the active backend (:func:`hbgear.timedomain.backend.get_backend`).
+        ``None`` takes the active backend (:func:`hbgear._backend.get_backend`).
     propagator : bool
         On the compiled path, advance piecewise-linear systems with one dead
         zone by precomputed grid propagators (:mod:`hbgear.timedomain._propagator`)
@@ -79,8 +80,8 @@ class IntegratorOptions:
                 raise ValueError(f"{name} must be finite and > 0, got {v!r}")
         if self.rtol < 1e-14:
             raise ValueError(f"rtol must be >= 1e-14 (below machine resolution), got {self.rtol!r}")
-        if self.backend is not None and self.backend not in backend.BACKENDS:
-            raise ValueError(f"backend must be one of {backend.BACKENDS} or None, got {self.backend!r}")
+        if self.backend is not None and self.backend not in _backend.BACKENDS:
+            raise ValueError(f"backend must be one of {_backend.BACKENDS} or None, got {self.backend!r}")
 
 
 class Flow:
@@ -133,7 +134,7 @@ class Flow:
             self.P, self.I = backend.with_sensitivity(self.P, self.I, dP, self.ncol - 1,
                                                       sensitivity == "omega")
         self.regions = backend.regions_view(self.I)
-        self.backend = self.options.backend or backend.get_backend()
+        self.backend = self.options.backend or _backend.get_backend()
         if self.backend == "numba":
             self._integrate = backend.kernel().integrate
         else:

@@ -10,14 +10,14 @@ directions, and the parameter sensitivity), the assembly of the monodromy
 Jacobian :math:`(I - M)^{-1}` all run in one call.  The reference is the Python
 corrector :func:`hbgear.shooting.corrector.quasi_newton`; both take the same steps.
 
-Written for numba (jitted in :mod:`hbgear.timedomain.backend`, after the kernel
-:mod:`hbgear.timedomain._dop853` whose ``integrate`` it calls).
+Written for numba (jitted by :func:`hbgear.shooting.corrector.compiled_kernel`, after the
+kernel :mod:`hbgear.timedomain._dop853` whose ``integrate`` it calls).
 """
 import math
 
 import numpy as np
 
-from . import _dop853 as _k
+from ..timedomain import _dop853 as _k
 
 # return codes of correct() below 1 (1 and more: the corrector's iterations)
 STALLED = 0          # the corrector stalled or an integration of it failed: fall back
@@ -94,7 +94,7 @@ def invert(A, out, work):
 def hermite_predict(ps, X, T, p, out):
     """``out <-`` the Hermite polynomial through the states ``X[i]`` and tangents
     ``T[i] = dX/dp`` at the parameters ``ps[i]`` (m points: degree 2m - 1), at ``p``
-    (:func:`hbgear.shooting.cpnf._hermite_extrapolation`, compiled).  Returns False when
+    (:func:`hbgear.shooting.tracer._hermite_extrapolation`, compiled).  Returns False when
     the confluent Vandermonde system is singular (repeated parameters)."""
     m = ps.shape[0]
     h = ps[m - 1] - ps[m - 2]

@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import math
 
-from ..cli import CliError, _common, _print_json, _save, build_model, parse_range
+from ..shooting.cpnf import METHODS, CPNFOptions, continue_orbit
+from ..shooting.orbit import PMAX, TRANSIENT, ShootingOptions, periodic_orbit
 from ..timedomain import IntegratorOptions
-from .cpnf import METHODS, CPNFOptions, continue_orbit
-from .orbit import PMAX, TRANSIENT, ShootingOptions, periodic_orbit
+from .common import CliError, add_common, build_model, parse_range, print_json, save
 
 
 def _shooting_options(args):
@@ -41,11 +41,11 @@ def cmd_orbit(args):
             names = list(system.dof_names) + [d + "'" for d in system.dof_names]
             rows = [dict(tau=float(t), **{k: float(v) for k, v in zip(names, x)})
                     for t, x in zip(res.tau, res.x)]
-            _save(None, args.out, rows)
+            save(None, args.out, rows)
         else:
-            _save(out, args.out)
+            save(out, args.out)
     if args.json:
-        _print_json(out)
+        print_json(out)
     else:
         if not res.success:
             print(f"{system.name} at Omega = {omega:g}: no periodic orbit ({res.message})")
@@ -84,9 +84,9 @@ def cmd_continue(args):
     out = branch.to_dict()
     out["preset"] = args.preset
     if args.out:
-        _save(out, args.out)
+        save(out, args.out)
     if args.json:
-        _print_json(out)
+        print_json(out)
     else:
         print(f"{system.name}: {param} from {start:g} to {end:g}, period {branch.period}: "
               f"{len(branch)} points, {branch.message}")
@@ -101,7 +101,7 @@ def add_orbit_parser(sub):
     """Register ``hbgear orbit`` on the argparse sub-parsers ``sub``."""
     p = sub.add_parser("orbit", help="one periodic orbit by shooting: Floquet multipliers, "
                                      "stability and metrics")
-    _common(p)
+    add_common(p)
     p.add_argument("--period", type=int, default=None,
                    help="period P in excitation periods (default: detected after a transient)")
     p.add_argument("--transient", type=int, default=TRANSIENT,
@@ -115,7 +115,7 @@ def add_continue_parser(sub):
     """Register ``hbgear continue`` on the argparse sub-parsers ``sub``."""
     p = sub.add_parser("continue", help="CPNF continuation of a periodic orbit along a parameter, "
                                         "with SN, PD, NS and grazing points")
-    _common(p)
+    add_common(p)
     p.add_argument("--omega", metavar="LO:HI", help="range of omega (continuation in omega)")
     p.add_argument("--param", default="omega",
                    help="parameter continued: omega (default) or a field of the preset")

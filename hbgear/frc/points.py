@@ -1,8 +1,7 @@
 """The points of a frequency-response curve: their stability (Hill's method or the
 monodromy from the HB state), the bisection of stability and impact-state changes on
 the branch, the SN/PD/NS and grazing points between points, the assembled
-:class:`~hbgear.frc_result.FRCResult`, and the cross-check by shooting
-(:func:`hbgear.frc.frequency_response` with ``verify="shooting"``).
+:class:`~hbgear.frc.FRCResult`.
 """
 from __future__ import annotations
 
@@ -10,16 +9,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import metrics as _metrics
-from .continuation import SpecialPoint, point_between
-from .frc_result import FRCResult
-from .hb import hill
-from .hb.hill import STABILITY_TOL
-from .hb.reduction import invariant_split
+from .. import metrics as _metrics
+from ..continuation import SpecialPoint, point_between
+from ..hb import hill
+from ..hb.hill import STABILITY_TOL
+from ..hb.reduction import invariant_split
+from ..timedomain import Flow, IntegratorOptions
+from .options import MONODROMY_RTOL
+from .result import FRCResult
 
-MONODROMY_RTOL = 1e-8    # the monodromy of stability="monodromy" (from the HB state, itself off
-                         # the true orbit by the truncation): multipliers to ~1e-8 (BENCHMARKS.md,
-                         # shooting), as ShootingOptions.jacobian_rtol
 
 
 def _full(problem, X, omega):
@@ -37,45 +35,6 @@ def _all_extremes(problem, Xs):
     """``(lam_min, lam_max)`` of every solution, arrays of shape (m,), in one batched call."""
     lo, hi = problem.extrema(np.asarray(Xs, dtype=float).reshape(len(Xs), -1))
     return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-
-
-def verify_by_shooting(model, result, every=1):
-    """Re-solve points of an FRC by shooting from the HB state; the disagreement.
-
-    Returns
-    -------
-    dict
-        ``index``, ``omega``, ``converged``, ``stable_hb``, ``stable_shooting``,
-        ``d_lam_min``, ``d_lam_max`` (HB minus shooting), ``max_abs_mu_hb``,
-        ``max_abs_mu_shooting`` (lists, one entry per checked point), plus the
-        summary ``stability_mismatches`` and ``max_d_lam``.
-    """
-    from .shooting import periodic_orbit
-    nu = result.subharmonic
-    out = {k: [] for k in ("index", "omega", "converged", "stable_hb", "stable_shooting",
-                           "d_lam_min", "d_lam_max", "max_abs_mu_hb", "max_abs_mu_shooting")}
-    for i in range(0, result.omega.size, every):
-        w = float(result.omega[i])
-        orb = periodic_orbit(model, w, period=nu, guess=_state_at_zero(model, result.X[i], w, nu),
-                             throw=False)
-        out["index"].append(i)
-        out["omega"].append(w)
-        out["converged"].append(bool(orb.success))
-        out["stable_hb"].append(bool(result.stable[i]))
-        out["stable_shooting"].append(bool(orb.stable) if orb.success else None)
-        ok = orb.success and orb.lam_min is not None
-        out["d_lam_min"].append(float(result.lam_min[i] - orb.lam_min) if ok else float("nan"))
-        out["d_lam_max"].append(float(result.lam_max[i] - orb.lam_max) if ok else float("nan"))
-        out["max_abs_mu_hb"].append(float(np.max(np.abs(result.multipliers[i]))))
-        out["max_abs_mu_shooting"].append(float(np.max(np.abs(orb.multipliers))) if orb.success
-                                          else float("nan"))
-    checked = [j for j, c in enumerate(out["converged"]) if c]
-    out["stability_mismatches"] = int(sum(out["stable_hb"][j] != out["stable_shooting"][j]
-                                          for j in checked))
-    d = [max(abs(out["d_lam_min"][j]), abs(out["d_lam_max"][j])) for j in checked]
-    out["max_d_lam"] = float(max(d)) if d else float("nan")
-    out["not_converged"] = len(out["converged"]) - len(checked)
-    return out
 
 
 def _assemble(model, problem, method, segments, opts, b):
@@ -219,7 +178,6 @@ def _stability_function(model, problem, opts):
         return None
     nu = getattr(getattr(problem, "fourier", None), "nu", 1)
     if opts.stability == "monodromy":
-        from .timedomain import Flow, IntegratorOptions
         split = invariant_split(model)
         try:
             # one packed model for the whole curve, re-targeted to each frequency (at_omega)
@@ -259,7 +217,6 @@ def _monodromy_multipliers(model, X, omega, nu, base=None, split=None):
     those of the time-invariant quotient)."""
     n2 = 2 * model.ndof
     if base is None:
-        from .timedomain import Flow, IntegratorOptions
         base = Flow(model, 1.0, IntegratorOptions(rtol=MONODROMY_RTOL, atol=MONODROMY_RTOL * 1e-2),
                     ncol=n2 if split is None else split.basis.shape[1])
     flow = base.retarget(omega)            # the curve's one flow, moved in place

@@ -24,7 +24,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .continuation import SpecialPoint
+from ..continuation import SpecialPoint
+from ..metrics import GRAZING_TOL, impact_state
 
 UNKNOWN = "unknown"     # n/I label where the curve does not cover Omega (FRCResult.unresolved)
 FORMAT = "hbgear-frc"
@@ -131,7 +132,6 @@ class FRCResult:
             :data:`UNKNOWN` inside an interval of :attr:`unresolved`.
         states : list of int, or None where unknown
         """
-        from .metrics import impact_state
         if any(a <= omega <= c for a, c in self.unresolved):
             return UNKNOWN, None
         states = []
@@ -262,7 +262,7 @@ class FRCResult:
                 "special_points": [{"kind": s.kind, "omega": float(s.p)} for s in self.special_points]}
 
     def plot(self, ax=None, **kwargs):
-        from .plots import frc as _frc
+        from ..plots import frc as _frc
         return _frc(self, ax=ax, **kwargs)
 
 
@@ -292,7 +292,6 @@ def _stable_at(stable, multipliers, i, t):
 def _impact_states(lam_min, b):
     """:func:`hbgear.metrics.impact_state` of many minima as ints (grazing ``0*``/``1*``
     count as 0 and 1, as in :meth:`FRCResult.state_at`)."""
-    from .metrics import GRAZING_TOL
     m = np.asarray(lam_min, dtype=float)
     if not np.all(np.isfinite(m)):
         raise ValueError(f"lam_min must be finite, got {m[~np.isfinite(m)][:3].tolist()}")

@@ -1,4 +1,4 @@
-"""The ``map`` and ``plot`` sub-commands of the ``hbgear`` command line (issue 5).
+"""The ``map`` and ``plot`` sub-commands of the ``hbgear`` command line.
 
 ::
 
@@ -14,7 +14,7 @@ run resumes with ``--resume``); ``--json`` prints the cells
 A progress line per finished row (rows done, ETA) goes to stderr.
 
 ``hbgear.cli`` registers them with :func:`add_map_parser` and
-:func:`add_plot_parser`; :func:`main` runs them on their own.
+:func:`add_plot_parser`.
 """
 from __future__ import annotations
 
@@ -25,9 +25,9 @@ import os
 import sys
 import time
 
-from ..cli import CliError, _common, _print_json, build_model, parse_range
-from .options import DIRECTIONS, MAX_CELLS, METHODS, MapOptions, parameter_names
-from .store import MANIFEST
+from ..maps.options import DIRECTIONS, MAX_CELLS, METHODS, MapOptions, parameter_names
+from ..maps.store import MANIFEST
+from .common import CliError, add_common, build_model, parse_range, print_json
 
 PLOT_FIELDS = ("label", "nmdc", "bmdc", "dlc")
 DEFAULT_RTOL = 1e-10     # the --rtol default of hbgear.cli._common: keep the map's own options
@@ -144,7 +144,7 @@ def _client(address):
 
 def cmd_map(args):
     """A state map on a parameter plane (:func:`hbgear.maps.state_map`)."""
-    from . import state_map
+    from ..maps import state_map
 
     system, omega = build_model(args)
     xname, yname = parse_plane(args.plane, system)
@@ -184,7 +184,7 @@ def cmd_map(args):
             client.close()
     elapsed = time.perf_counter() - t0
     if args.json:
-        _print_json(sm.to_json_cells())
+        print_json(sm.to_json_cells())
         return 0
     ny, nx = sm.shape
     print(f"{system.name}: {args.method} map of {xname} x {yname}, {nx} x {ny} cells "
@@ -200,7 +200,7 @@ def cmd_map(args):
 def cmd_plot(args):
     """A figure of a finished map store (:func:`hbgear.maps.load_map`)."""
     from .. import plots
-    from . import load_map
+    from ..maps import load_map
 
     if not os.path.isfile(os.path.join(args.store, MANIFEST)):
         raise CliError(f"STORE {args.store!r} is not a map store (no {MANIFEST})")
@@ -219,7 +219,7 @@ def cmd_plot(args):
         ax = plots.metric_map(sm, args.field, title=args.title)
     path = plots.save(ax, args.out)
     if args.json:
-        _print_json({"store": args.store, "field": args.field, "figure": path,
+        print_json({"store": args.store, "field": args.field, "figure": path,
                      "shape": list(sm.shape), "labels": sm.labels()})
     else:
         print(f"figure: {path}")
@@ -239,7 +239,7 @@ def _positive_int(text):
 def add_map_parser(sub):
     """Register ``hbgear map`` on the argparse sub-parsers ``sub``."""
     p = sub.add_parser("map", help="state map (I/P cells by CPNF, n/I by HB) on a parameter plane")
-    _common(p)
+    add_common(p)
     for action in p._actions:                         # --out is the store directory here
         if action.dest == "out":
             action.metavar = "STORE"
@@ -277,20 +277,3 @@ def add_plot_parser(sub):
     p.set_defaults(func=cmd_plot)
     return p
 
-
-def make_parser():
-    """A parser with only ``map`` and ``plot`` (tests, ``python -m hbgear.maps.cli``)."""
-    parser = argparse.ArgumentParser(prog="hbgear")
-    sub = parser.add_subparsers(dest="command", required=True)
-    add_map_parser(sub)
-    add_plot_parser(sub)
-    return parser
-
-
-def main(argv=None):
-    from ..cli import run
-    return run(make_parser(), argv)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,0 +1,116 @@
+"""The numerical backend: numba-compiled kernels, or the numpy/scipy fallback.
+
+Every compiled path in hbgear (the switching DOP853 integrator and its grid
+propagators, the compiled continuation step, the condensed AFT residual) asks
+:func:`get_backend` whether to run compiled.  The answer is ``"numba"`` when numba
+imports and ``"scipy"`` otherwise; the environment variable ``HBGEAR_NO_NUMBA=1``, or
+:func:`set_backend`, forces the fallback.  Both paths give the same answers to the
+tolerance asked for (the tests hold each kernel equal to its numpy reference).
+
+Kernels are plain Python that numba compiles on first use (:func:`jit_functions`),
+with numba's on-disk cache, so ``import hbgear`` compiles nothing.  numba keys a
+cached function on its own source file only; a kernel that calls another module's
+functions inlines them, so :func:`invalidate_stale_cache` drops a module's cache when
+any of the sources it depends on changed.
+"""
+from __future__ import annotations
+
+import glob
+import hashlib
+import importlib.util
+import os
+
+BACKENDS = ("numba", "scipy")
+_STATE = {"backend": None}
+STAMP_SUFFIX = ".sha256"   # <module>.sha256 in the module's __pycache__: hash of its sources
+
+
+def numba_available():
+    """Whether numba can be imported (without importing it)."""
+    return importlib.util.find_spec("numba") is not None
+
+
+def get_backend():
+    """The active backend name, ``"numba"`` or ``"scipy"``."""
+    if _STATE["backend"] is None:
+        wanted = "scipy" if os.environ.get("HBGEAR_NO_NUMBA", "") not in ("", "0") else "numba"
+        _STATE["backend"] = wanted if numba_available() else "scipy"
+    return _STATE["backend"]
+
+
+def set_backend(name):
+    """Select ``"numba"`` (compiled kernels) or ``"scipy"`` (the numpy/scipy fallback).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name, or ``"numba"`` where numba cannot be imported.
+    """
+    if name not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {name!r}")
+    if name == "numba" and not numba_available():
+        raise ValueError("backend 'numba' needs numba, which is not installed "
+                         "(pip install numba)")
+    _STATE["backend"] = name
+    return name
+
+
+def source_digest(paths):
+    """SHA-256 of the files ``paths``, in order."""
+    h = hashlib.sha256()
+    for path in paths:
+        with open(path, "rb") as fh:
+            h.update(fh.read())
+    return h.hexdigest()
+
+
+def invalidate_stale_cache(module_file, sources):
+    """Drop numba's on-disk cache of the kernel module ``module_file`` when any of
+    ``sources`` (its own file and every file whose functions it inlines) changed.
+
+    The hash of ``sources`` is kept next to the cache, in
+    ``__pycache__/<module>.sha256``; a read-only install is left alone (numba then
+    compiles in memory).
+    """
+    here = os.path.dirname(os.path.abspath(module_file))
+    name = os.path.splitext(os.path.basename(module_file))[0]
+    digest = source_digest(sources)
+    cache = os.path.join(here, "__pycache__")
+    stamp = os.path.join(cache, name + STAMP_SUFFIX)
+    try:
+        with open(stamp) as fh:
+            if fh.read().strip() == digest:
+                return False
+    except OSError:
+        pass
+    try:
+        for f in glob.glob(os.path.join(cache, name + ".*.nb[ic]")):
+            os.remove(f)
+        os.makedirs(cache, exist_ok=True)
+        with open(stamp, "w") as fh:
+            fh.write(digest)
+    except OSError:
+        pass
+    return True
+
+
+def jit_functions(module, names, sources=()):
+    """Compile the functions ``names`` of ``module`` with numba, in place.
+
+    numba resolves globals when a function compiles, so a kernel's helpers must be
+    replaced by their jitted versions in the module namespace before the kernel that
+    calls them compiles: ``names`` are jitted in order, and a module whose kernels
+    call another module's must be jitted after it.  ``sources`` are the files the
+    module's cache depends on besides its own.
+    """
+    import numba
+
+    invalidate_stale_cache(module.__file__, [module.__file__, *sources])
+    jit = numba.njit(cache=True, nogil=True)
+    for name in names:
+        setattr(module, name, jit(getattr(module, name)))
+    return module
+
+
+__all__ = ["BACKENDS", "get_backend", "invalidate_stale_cache", "jit_functions",
+           "numba_available", "set_backend"]

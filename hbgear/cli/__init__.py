@@ -1,0 +1,63 @@
+"""The ``hbgear`` command line.
+
+Sub-commands::
+
+    hbgear demo                                   # the flagship chart on the cpnf preset
+    hbgear simulate --preset cpnf --set omega=1.5 --periods 100 --json
+    hbgear sweep --preset cpnf --set alpha=0.2 --omega 1.2:1.7:26 --json
+    hbgear sweep --preset seed003 --set zeta_m=0.08 --omega 0.1:2.5:241 --json   # dimensional fields
+    hbgear frc --preset cpnf --set alpha=0.1 --omega 1.2:1.7 --method aft --harmonics 15 --json
+    hbgear orbit --preset cpnf --set omega=1.5 --set alpha=0.2 --period 1 --json
+    hbgear continue --preset cpnf --set alpha=0.2 --omega 1.2:1.7 --period 1 --json
+    hbgear map --preset cpnf --plane omega:alpha --grid 1.2:1.7:21,0.05:0.55:21 --workers 2 --out STORE
+    hbgear plot STORE --field label --out map.png
+
+Parameters come from ``--preset NAME`` and repeatable ``--set key=value``
+(the field names of the preset's parameter dataclass, plus ``omega``).
+``--json`` prints one machine-readable result on stdout and nothing else;
+``--out FILE`` saves it (JSON, or CSV for a ``.csv`` name).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .. import __version__
+from . import demo, frc, maps, shooting, timedomain
+
+
+def make_parser():
+    parser = argparse.ArgumentParser(prog="hbgear", description=__doc__.split("\n")[0])
+    parser.add_argument("--version", action="version", version=f"hbgear {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    demo.add_demo_parser(sub)
+    timedomain.add_simulate_parser(sub)
+    frc.add_frc_parser(sub)
+    shooting.add_orbit_parser(sub)
+    shooting.add_continue_parser(sub)
+    maps.add_map_parser(sub)
+    maps.add_plot_parser(sub)
+    timedomain.add_sweep_parser(sub)
+    return parser
+
+
+def run(parser, argv=None):
+    """Parse ``argv`` and run the chosen sub-command; a ValueError (a CliError or a
+    model's validation error) becomes ``hbgear: error: ...`` with exit code 2."""
+    args = parser.parse_args(argv)
+    if getattr(args, "points", 2) < 2:
+        parser.error(f"--points must be >= 2, got {args.points}")
+    try:
+        return args.func(args)
+    except ValueError as err:
+        parser.error(str(err))
+    return 2
+
+
+def main(argv=None):
+    return run(make_parser(), argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,106 @@
+"""What every ``hbgear`` sub-command shares: the model from ``--preset``/``--set``, the
+ranges, the common options, and the JSON/CSV output."""
+from __future__ import annotations
+
+import csv
+import json
+import sys
+
+import numpy as np
+
+from ..model import PRESETS, preset_params
+from ..model.params import check_omega
+
+
+class CliError(ValueError):
+    """A bad command-line value; reported as ``hbgear: error: ...`` with exit code 2."""
+
+
+def parse_value(text):
+    """``--set`` values: JSON literals (numbers, lists, true/false) or plain strings."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
+def parse_sets(items):
+    """``["alpha=0.2", "b=1"]`` -> ``{"alpha": 0.2, "b": 1.0}``."""
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise CliError(f"--set expects key=value, got {item!r}")
+        key, value = item.split("=", 1)
+        key = key.strip()
+        if not key:
+            raise CliError(f"--set expects key=value, got {item!r}")
+        value = parse_value(value.strip())
+        if isinstance(value, list):
+            value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
+        elif isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        out[key] = value
+    return out
+
+
+def parse_range(text, name="--omega", need_count=True):
+    """``lo:hi:n`` (inclusive, n points) -> array; ``lo:hi`` when ``need_count`` is False."""
+    parts = text.split(":")
+    try:
+        if need_count:
+            if len(parts) != 3:
+                raise ValueError
+            lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+        else:
+            if len(parts) != 2:
+                raise ValueError
+            lo, hi, n = float(parts[0]), float(parts[1]), 2
+    except ValueError:
+        form = "lo:hi:n" if need_count else "lo:hi"
+        raise CliError(f"{name} must be written {form}, got {text!r}") from None
+    if not np.isfinite(lo) or not np.isfinite(hi):
+        raise CliError(f"{name} bounds must be finite, got {text!r}")
+    if n < 1 or (n > 1 and not hi > lo):
+        raise CliError(f"{name} must have lo < hi and n >= 1, got {text!r}")
+    if n == 1 and hi != lo:
+        raise CliError(f"{name} with n = 1 needs lo == hi, got {text!r}")
+    if need_count:
+        return np.linspace(lo, hi, n)
+    return lo, hi
+
+
+def build_model(args):
+    """The System and the frequency ``omega`` (or None) from ``--preset``/``--set``."""
+    sets = parse_sets(args.set)
+    omega = sets.pop("omega", None)
+    if omega is not None:
+        omega = check_omega(omega)
+    builder, _ = PRESETS[args.preset]
+    params = preset_params(args.preset).replace(**sets)
+    return builder(params), omega
+
+
+def print_json(obj):
+    sys.stdout.write(json.dumps(obj, indent=None if isinstance(obj, list) else 1) + "\n")
+
+
+def save(obj, path, rows=None):
+    if path.endswith(".csv") and rows:
+        with open(path, "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            writer.writeheader()
+            for row in rows:
+                writer.writerow({k: (json.dumps(v) if isinstance(v, list) else v) for k, v in row.items()})
+    else:
+        with open(path, "w") as fh:
+            json.dump(obj, fh, indent=1)
+
+
+def add_common(parser):
+    parser.add_argument("--preset", default="cpnf", choices=sorted(PRESETS),
+                        help="parameter preset (default: cpnf)")
+    parser.add_argument("--set", action="append", metavar="KEY=VALUE",
+                        help="override a parameter (repeatable); keys are the preset's field names and omega")
+    parser.add_argument("--json", action="store_true", help="print a JSON result on stdout and nothing else")
+    parser.add_argument("--out", metavar="FILE", help="save the result (JSON, or CSV for .csv)")
+    parser.add_argument("--rtol", type=float, default=1e-10, help="integrator relative tolerance")
