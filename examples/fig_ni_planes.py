@@ -3,14 +3,14 @@
 The ``hb`` preset over ``Omega`` in [0.2, 2.5] against each of its four
 design parameters (SPEC 1.1's table):
 
-==========  ============  ===============
+===========  ============  ===============
 plane        parameter     range
-==========  ============  ===============
+===========  ============  ===============
 Omega x b    b (backlash)  [0.1, 1.5]
 Omega x a    alpha         [0, 0.6]
 Omega x f_e  f_e           [0, 0.5]
 Omega x f_m  f_m           [0.1, 1.0]
-==========  ============  ===============
+===========  ============  ===============
 
 Each row of a plane is one AFT frequency response (:func:`hbgear.frequency_response`,
 monodromy stability, stability changes bisected, unbounded branches stopped), and
