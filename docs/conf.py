@@ -42,6 +42,6 @@ numpydoc_xref_param_type = False
 numpydoc_validation_checks = set()
 nitpicky = False
 
-# Keep the build quiet about the docstrings' informal notation only where it is
-# harmless; everything else is an error under -W.
-suppress_warnings = []
+# The docstrings write command-line options as ``--out`` in plain text too: keep
+# "--" as two hyphens rather than an en dash.
+smartquotes = False
