@@ -44,7 +44,8 @@ import numpy as np
 
 from ..shooting.corrector import inverse_jacobian
 from ..shooting.tracer import _hermite_extrapolation, trace
-from ..shooting.bifurcations import detect_special_points
+from ..shooting.bifurcations import (CELL_SWITCH_RUNGS, PERIOD_SEPARATION, SWITCH_AMPLITUDES,
+                                      critical_kind, detect_special_points, pd_eigenvector)
 from ..shooting.lyapunov import estimate_exponent
 from ..shooting.orbit import CONVERGED, LOOSE_PERIOD_RTOL, NewtonOutcome, newton, orbit_result
 from ..shooting.periodmap import OMEGA, ParameterFamily, PeriodMap
@@ -52,9 +53,6 @@ from ..timedomain import Flow, IntegrationError, IntegratorOptions, detect_perio
 
 LOCATE_MAX_STEPS = 40       # steps of a locating continuation over one cell's bracket
 LOCATE_DS_FRACTION = 0.02   # its largest (scaled arclength) step
-SWITCH_AMPLITUDES = (0.01, 0.03, 0.1, 0.3)  # of (1 + |X|): starts of the 2P orbit along v at a PD
-PERIOD_SEPARATION = 1e-6    # |X - Phi_P(X)| above this (1 + |X|): a genuine period-2P orbit
-REAL_TOL = 1e-8             # a multiplier with |Im| below this (times |mu|) is real
 GRID_PERIOD = 4             # orbits of this period and longer take the grid-propagator monodromy
 SEED_NEWTON_ITER = 10       # Newton from a transient's section point: more means a loose guess
 STEP_NEWTON_ITER = 5        # Newton fallback of a step: from a close predictor it converges in 2-3;
@@ -181,39 +179,10 @@ def _finish(pm, out, shooting):
 def _solve(task, xv, period, guess, shooting):
     """Newton at ``period`` from ``guess``: ``(orbit, pmap)``, orbit None if it fails."""
     pm = _period_map(task, xv, period, shooting)
-    try:
-        found = _plain_newton(pm, np.asarray(guess, dtype=float), shooting.tol, SEED_NEWTON_ITER)
-    except IntegrationError:
+    res = newton(pm, guess, shooting.tol, SEED_NEWTON_ITER, line_search=False)
+    if not res.success:
         return None, pm
-    if found is None:
-        return None, pm
-    x, v, nit = found
-    g = _norm(x - v.x1)
-    return _finish(pm, NewtonOutcome(x, v, True, CONVERGED, f"converged: |G| = {g:.3g}", nit, g),
-                   shooting)
-
-
-def _plain_newton(pm, x, tol, max_iter=None):
-    """Undamped Newton from a close guess: ``(x, value, iterations)`` or None as soon as
-    ``|G|`` stops shrinking (no line search: each trial would cost a monodromy, and a
-    guess that needs one is better replaced by a transient)."""
-    max_iter = STEP_NEWTON_ITER if max_iter is None else max_iter
-    v = pm(x, 1)
-    g_old = np.inf
-    for it in range(max_iter + 1):
-        G = x - v.x1
-        g = _norm(G)
-        if g <= tol * (1.0 + _norm(x)):
-            return x, v, it
-        if not np.isfinite(g) or g >= g_old or it == max_iter:
-            return None
-        try:
-            x = x + np.linalg.solve(np.eye(x.size) - v.monodromy, -G)
-        except np.linalg.LinAlgError:
-            return None
-        g_old = g
-        v = pm(x, 1)
-    return None
+    return _finish(pm, res, shooting)
 
 
 def _step(task, track, xv, shooting):
@@ -230,10 +199,10 @@ def _step(task, track, xv, shooting):
         if out is not None:
             x, nit, v = out.x, out.nit, out.value
         if out is None:
-            found = _plain_newton(pm, x_pred, shooting.tol)
-            if found is None:
+            found = newton(pm, x_pred, shooting.tol, STEP_NEWTON_ITER, line_search=False)
+            if not found.success:
                 return None, pm, None
-            x, v, nit = found
+            x, v, nit = found.x, found.value, found.nit
         res = NewtonOutcome(x, v, True, CONVERGED, f"converged by continuation in {nit} "
                             "iterations", nit, float("nan"))
         orbit, pm2 = _finish(pm, res, shooting)
@@ -249,31 +218,22 @@ def _step(task, track, xv, shooting):
 def _critical(mu_old, mu_new):
     """``(kind, position fraction)`` of the multiplier that left the unit circle."""
     mu = np.asarray(mu_new)
-    out = np.abs(mu) > 1.0
-    real = np.abs(mu.imag) <= REAL_TOL * np.abs(mu)
-    if np.any(out & real & (mu.real < 0)):
-        kind = "pd"
-    elif np.any(out & real):
-        kind = "sn"
-    else:
-        kind = "ns"
     r_new = float(np.max(np.abs(mu)))
     r_old = float(np.max(np.abs(mu_old))) if np.size(mu_old) else 0.0
     frac = (1.0 - r_old) / (r_new - r_old) if r_new > r_old else 0.5
-    return kind, min(max(frac, 0.0), 1.0)
+    return critical_kind(mu), min(max(frac, 0.0), 1.0)
 
 
 def _doubled(task, xv, orbit, shooting):
-    """The stable period-2P orbit next to the period-P orbit just past a PD, or None."""
-    M = orbit.monodromy
-    w, V = np.linalg.eig(M)
-    j = int(np.argmin(np.abs(w + 1.0) + (np.abs(w.imag) > REAL_TOL * np.abs(w)) * 1e9))
-    if not (w[j].real < -1.0):
+    """The stable period-2P orbit next to the period-P orbit just past a PD, or None: the
+    rungs :data:`~hbgear.shooting.bifurcations.CELL_SWITCH_RUNGS` of the PD-switching
+    ladder along the -1 eigenvector, both signs."""
+    _, v = pd_eigenvector(orbit.monodromy, real_only=True)
+    if v is None:
         return None, None
-    v = V[:, j].real
     v /= _norm(v)
     scale = 1.0 + _norm(orbit.x0)
-    for amp in SWITCH_AMPLITUDES:
+    for amp in SWITCH_AMPLITUDES[CELL_SWITCH_RUNGS]:
         for sign in (1.0, -1.0):
             found, pm2 = _solve(task, xv, 2 * orbit.period, orbit.x0 + sign * amp * scale * v,
                                 shooting)

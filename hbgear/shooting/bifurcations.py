@@ -46,8 +46,13 @@ from .tracer import trace
 
 SEGMENT_MAX_ITER = 12      # Newton iterations of a point on a segment (a short one: 2-3 suffice)
 BISECTION_MAX_ITER = 60    # halvings of the NS bracket (2^-60 of a step)
-SWITCH_AMPLITUDES = tuple(1e-3 * 2.0 ** np.arange(11))  # amplitudes along the -1 eigenvector,
-                           # relative to 1 + |X0|, 1e-3 to 1 (smooth: |p - p*| ~ h^2)
+SWITCH_AMPLITUDES = tuple(1e-3 * 2.0 ** np.arange(11))  # the one PD-switching ladder: starts
+                           # of the period-2P orbit along the -1 eigenvector, relative to
+                           # 1 + |X0|, 1e-3 to 1 (smooth: |p - p*| ~ h^2); the maps' cells,
+                           # past the PD at fixed p, climb its rungs CELL_SWITCH_RUNGS
+CELL_SWITCH_RUNGS = slice(3, 9)  # 0.008 to 0.256: a cell lies a finite step past the PD, where
+                           # the doubled orbit already has a finite amplitude
+REAL_TOL = 1e-8            # a multiplier with |Im mu| <= REAL_TOL |mu| is real
 SWITCH_MIN_OFFSET = 1e-5   # the first orbit of the new branch is at least this far (times
                            # 1 + |p|) from the PD point, so its side and tangent are clear ...
 SWITCH_MAX_OFFSET = 5e-3   # ... and at most this far (bisecting the amplitude)
@@ -110,22 +115,48 @@ class _Segment:
         return min(1e-3, locate_tol / dp) if dp > 0 else 1e-10
 
 
+def is_real(mu):
+    """Whether each multiplier is real (:data:`REAL_TOL`)."""
+    mu = np.asarray(mu)
+    return np.abs(mu.imag) <= REAL_TOL * np.abs(mu)
+
+
+def critical_kind(mu):
+    """The kind of the stability loss that the multipliers ``mu`` outside the unit circle
+    show: ``"pd"`` if one is real and below -1, else ``"sn"`` if one is real (above +1),
+    else ``"ns"`` (a complex pair)."""
+    mu = np.asarray(mu)
+    out = np.abs(mu) > 1.0
+    real = is_real(mu)
+    if np.any(out & real & (mu.real < 0)):
+        return "pd"
+    if np.any(out & real):
+        return "sn"
+    return "ns"
+
+
 def _critical(mu, target):
-    """The multiplier nearest ``target`` (+1, -1) or nearest the unit circle (None)."""
+    """The multiplier nearest ``target`` (+1, -1) or, for None, the complex one nearest
+    the unit circle."""
     mu = np.asarray(mu)
     if target is None:
-        cand = mu[np.abs(mu.imag) > 1e-8 * np.abs(mu)]
+        cand = mu[~is_real(mu)]
         if cand.size == 0:
             cand = mu
         return cand[np.argmin(np.abs(np.abs(cand) - 1.0))]
     return mu[np.argmin(np.abs(mu - target))]
 
 
-def _eigenvector(M, target):
+def pd_eigenvector(M, real_only=False):
+    """``(mu, v)``: the multiplier of ``M`` nearest -1 and its (real part of the)
+    eigenvector, of unit 2-norm; with ``real_only`` among the real multipliers, and
+    ``(mu, None)`` unless that multiplier is below -1 (past the period doubling)."""
     w, V = np.linalg.eig(M)
-    j = int(np.argmin(np.abs(w - target)))
+    j = int(np.argmin(np.abs(w + 1.0) + (~is_real(w)) * 1e9 if real_only else np.abs(w + 1.0)))
+    if real_only and not w[j].real < -1.0:
+        return w[j], None
     v = V[:, j].real
-    return v / np.linalg.norm(v)
+    return w[j], v / np.linalg.norm(v)
 
 
 def _make_point(ev, kind, seg, i, x, p, located, extra):
@@ -139,7 +170,7 @@ def _make_point(ev, kind, seg, i, x, p, located, extra):
     data = dict(multipliers=mu, omega=fam.omega_at(p), period=fam.period, located=located)
     data.update(extra)
     if kind == "pd" and M is not None:
-        data["eigenvector"] = _eigenvector(M, -1.0)
+        data["eigenvector"] = pd_eigenvector(M)[1]
         data["mu"] = complex(_critical(mu, -1.0))
     elif kind == "sn" and mu.size:
         data["mu"] = complex(_critical(mu, 1.0))

@@ -241,8 +241,8 @@ def _norm(v):
     return float(np.max(np.abs(v)))
 
 
-def newton(pmap, x0, tol=NEWTON_TOL, max_iter=MAX_NEWTON_ITER):
-    """Solve :math:`X - \\Phi(X) = 0` by Newton's method with backtracking.
+def newton(pmap, x0, tol=NEWTON_TOL, max_iter=MAX_NEWTON_ITER, *, line_search=True):
+    """Solve :math:`X - \\Phi(X) = 0` by Newton's method, with backtracking or undamped.
 
     Parameters
     ----------
@@ -250,6 +250,13 @@ def newton(pmap, x0, tol=NEWTON_TOL, max_iter=MAX_NEWTON_ITER):
     x0 : ndarray, shape (2n,)
     tol : float
     max_iter : int
+    line_search : bool
+        Backtrack along the Newton step until :math:`|G|` decreases (Armijo), for a
+        guess from afar (the default).  Without it the steps are undamped and the
+        iteration gives up as soon as :math:`|G|` stops shrinking: for a close guess
+        (a continuation predictor, a transient's section point), where each trial of a
+        line search would cost a monodromy and a guess that needs one is better
+        replaced by a transient.
 
     Returns
     -------
@@ -257,6 +264,8 @@ def newton(pmap, x0, tol=NEWTON_TOL, max_iter=MAX_NEWTON_ITER):
         Never raises for non-convergence; ``value`` holds the map (with the
         monodromy) at the returned ``x``.
     """
+    if not line_search:
+        return _undamped_newton(pmap, x0, tol, max_iter)
     x = np.array(x0, dtype=float)
     n2 = x.size
     try:
@@ -300,6 +309,37 @@ def newton(pmap, x0, tol=NEWTON_TOL, max_iter=MAX_NEWTON_ITER):
                              "iterations", max_iter, g)
     return NewtonOutcome(x, v, False, NOT_CONVERGED, f"not converged after max_iter={max_iter} "
                          f"iterations: |G| = {g:.3g} > tol {tol:g} (1 + |x0|)", max_iter, g)
+
+
+def _undamped_newton(pmap, x0, tol, max_iter):
+    """:func:`newton` without the line search: stops when :math:`|G|` stops shrinking."""
+    x = np.array(x0, dtype=float)
+    try:
+        v = pmap(x, 1)
+    except IntegrationError as err:
+        return NewtonOutcome(x, None, False, INTEGRATION_FAILED, f"at the initial guess: {err}", 0,
+                             float("nan"))
+    g_old = np.inf
+    for it in range(max_iter + 1):
+        G = x - v.x1
+        g = _norm(G)
+        if g <= tol * (1.0 + _norm(x)):
+            return NewtonOutcome(x, v, True, CONVERGED, f"converged: |G| = {g:.3g} after {it} "
+                                 "iterations", it, g)
+        if not np.isfinite(g) or g >= g_old or it == max_iter:
+            return NewtonOutcome(x, v, False, NOT_CONVERGED, f"|G| = {g:.3g} stopped shrinking "
+                                 f"at iteration {it} (undamped Newton)", it, g)
+        try:
+            x = x + np.linalg.solve(np.eye(x.size) - v.monodromy, -G)
+        except np.linalg.LinAlgError:
+            return NewtonOutcome(x, v, False, SINGULAR, f"I - M is singular at iteration {it}", it, g)
+        g_old = g
+        try:
+            v = pmap(x, 1)
+        except IntegrationError as err:
+            return NewtonOutcome(x, None, False, INTEGRATION_FAILED, f"at iteration {it + 1}: {err}",
+                                 it + 1, g)
+    return NewtonOutcome(x, v, False, NOT_CONVERGED, "not converged", max_iter, g_old)
 
 
 def _check_period(period):
