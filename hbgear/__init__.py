@@ -10,15 +10,60 @@ row by row, resumable) ->
 :mod:`hbgear.timedomain` (time integration with exact switching, brute-force
 sweeps) -> :mod:`hbgear.metrics` (impact state, duty coefficients, dynamic
 load) -> :mod:`hbgear.plots`.
+
+The public names load on first access (PEP 562), so ``import hbgear`` costs little
+and a command that needs only the model never imports the engines.
 """
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
 __version__ = "0.1.0"
 
-from .model import (DuffingParams, GearParams, MathieuParams, Spur1DofParams, System,  # noqa: E402
-                    gear_system, preset)
-from .timedomain import phase_portrait, simulate, sweep  # noqa: E402
-from .frc import FRCOptions, FRCResult, frequency_response  # noqa: E402
-from .shooting import continue_orbit, lyapunov_exponent, periodic_orbit  # noqa: E402
-from .maps import MapOptions, StateMap, load_map, state_map  # noqa: E402
+# where each public name lives: it is imported from there on first access
+_LAZY = {
+    "DuffingParams": "hbgear.model", "GearParams": "hbgear.model",
+    "MathieuParams": "hbgear.model", "Spur1DofParams": "hbgear.model",
+    "System": "hbgear.model", "gear_system": "hbgear.model", "preset": "hbgear.model",
+    "phase_portrait": "hbgear.timedomain", "simulate": "hbgear.timedomain",
+    "sweep": "hbgear.timedomain",
+    "FRCOptions": "hbgear.frc", "FRCResult": "hbgear.frc", "frequency_response": "hbgear.frc",
+    "continue_orbit": "hbgear.shooting", "lyapunov_exponent": "hbgear.shooting",
+    "periodic_orbit": "hbgear.shooting",
+    "MapOptions": "hbgear.maps", "StateMap": "hbgear.maps", "load_map": "hbgear.maps",
+    "state_map": "hbgear.maps",
+}
+
+# the subpackages and modules, also imported on first access (``hbgear.model.preset``
+# after a bare ``import hbgear``, as when the package imported them all)
+_SUBMODULES = ("cli", "continuation", "frc", "hb", "maps", "metrics", "model", "plots",
+               "shooting", "solve", "timedomain")
+
+if TYPE_CHECKING:   # the same names, imported eagerly, for type checkers and tests/test_layers.py
+    from .frc import FRCOptions, FRCResult, frequency_response
+    from .maps import MapOptions, StateMap, load_map, state_map
+    from .model import (DuffingParams, GearParams, MathieuParams, Spur1DofParams, System,
+                        gear_system, preset)
+    from .shooting import continue_orbit, lyapunov_exponent, periodic_orbit
+    from .timedomain import phase_portrait, simulate, sweep
+
+
+def __getattr__(name):
+    """Import the public name or submodule ``name`` on first access (PEP 562)."""
+    if name in _SUBMODULES:
+        return importlib.import_module(f"hbgear.{name}")
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'hbgear' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = ["DuffingParams", "FRCOptions", "FRCResult", "GearParams", "MathieuParams",
            "Spur1DofParams", "System", "__version__", "frequency_response", "gear_system",

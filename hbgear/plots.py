@@ -4,10 +4,11 @@ The figures of seed 000, section 4.3 (SPEC 3, "Brute-force validation"):
 Poincaré points :math:`\\lambda(\\tau = nT)` against :math:`\\Omega`, swept up and
 down, and phase portraits :math:`(\\lambda, \\lambda')` with their Poincaré points.
 
-This is the only module of hbgear that imports matplotlib (STYLE habit 9); the
-import happens here, not in :mod:`hbgear`, so the core runs without it. When no
-backend was chosen and there is no display, the non-interactive "Agg" backend
-is selected.
+This is the only module of hbgear that imports matplotlib, and it does so only
+when a figure is drawn (:func:`_pyplot` and the imports inside the functions), so
+``import hbgear.plots`` and the command line's start-up load none of it, and the
+core runs without it.  When no backend was chosen and there is no display, the
+non-interactive "Agg" backend is selected on that first import.
 
 Artists carry a ``gid`` naming what they show (``"poincare"``, ``"lam_min"``,
 ``"lam_max"``, ``"backlash"``, ``"trajectory"``), so tests and users can find them.
@@ -17,13 +18,6 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
-
-import matplotlib
-
-if (sys.platform.startswith("linux") and "matplotlib.pyplot" not in sys.modules
-        and not os.environ.get("MPLBACKEND")
-        and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))):
-    matplotlib.use("Agg")  # headless: no GUI backend could start anyway
 
 import numpy as np
 
@@ -46,11 +40,24 @@ DPI = 150
 BACKLASH_STYLE = dict(color="k", linestyle="--", linewidth=0.8, gid="backlash")
 
 
+def _pyplot():
+    """``matplotlib.pyplot``, imported on first use; on a headless Linux machine with
+    no backend chosen, the non-interactive "Agg" backend is selected first."""
+    if "matplotlib.pyplot" not in sys.modules:
+        import matplotlib
+
+        if (sys.platform.startswith("linux") and not os.environ.get("MPLBACKEND")
+                and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))):
+            matplotlib.use("Agg")  # headless: no GUI backend could start anyway
+    import matplotlib.pyplot as plt
+    return plt
+
+
 def _axes(ax):
     """``ax``, or the axes of a new figure of size :data:`FIGSIZE`."""
     if ax is not None:
         return ax
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
     _, ax = plt.subplots(figsize=FIGSIZE, constrained_layout=True)
     return ax
 
@@ -361,7 +368,7 @@ def label_colors(statemap):
     ``n/I`` take the colours of the ``tab20`` palette in order.
     """
     _check_statemap(statemap)
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
     labels = statemap.labels()
     colors = {lab: MAP_FIXED_COLORS[lab] for lab in labels if lab in MAP_FIXED_COLORS}
     rest = [lab for lab in labels if lab not in colors]
@@ -495,7 +502,7 @@ def metric_map(statemap, field="nmdc", ax=None, *, title=None, boundaries=True, 
     _check_statemap(statemap)
     if field not in MAP_FIELDS:
         raise ValueError(f"field must be one of {list(MAP_FIELDS)}, got {field!r}")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
     ax = _axes(ax)
     values = np.ma.masked_invalid(np.asarray(getattr(statemap, field), dtype=float))
     cm = plt.get_cmap(cmap).with_extremes(bad=MAP_BAD_COLOR)
@@ -539,7 +546,7 @@ def chart(statemap, fields=("label", "nmdc", "dlc"), *, title=None, figsize=None
     fields = tuple(fields)
     if not fields or any(f != "label" and f not in MAP_FIELDS for f in fields):
         raise ValueError(f"fields must name 'label' or fields of {list(MAP_FIELDS)}, got {fields!r}")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
     fig, axes = plt.subplots(1, len(fields), figsize=figsize or (6.3 * len(fields), 5.2),
                              constrained_layout=True, squeeze=False)
     ny, nx = np.shape(statemap.label)

@@ -146,8 +146,9 @@ def test_label_map_legend_has_the_labels_present(tmp_path):
     assert set(sm.labels()) <= set(texts)
     assert not {"2/3", "P", "failed"} & set(texts)      # only the labels present
     colors = plots.label_colors(sm)
-    assert len({tuple(np.round(plots.matplotlib.colors.to_rgb(c), 3)) for c in colors.values()}) == 5
-    assert plots.matplotlib.colors.to_hex(colors["C"]) != plots.matplotlib.colors.to_hex(colors["QP"])
+    import matplotlib.colors as mcolors
+    assert len({tuple(np.round(mcolors.to_rgb(c), 3)) for c in colors.values()}) == 5
+    assert mcolors.to_hex(colors["C"]) != mcolors.to_hex(colors["QP"])
     gids = {a.get_gid() for a in ax.get_children()}
     assert {"label_map", "special_sn", "special_pd", "special_ns", "special_grazing"} <= gids
     assert plots.save(ax, tmp_path / "lab.png").endswith("lab.png")

@@ -2,6 +2,7 @@
 continuation."""
 from __future__ import annotations
 
+from ..defaults import FRC_HARMONICS, FRC_METHODS, FRC_SUBHARMONIC
 from .common import CliError, add_common, build_model, parse_range, print_json
 
 
@@ -35,9 +36,11 @@ def add_frc_parser(sub):
     p = sub.add_parser("frc", help="frequency-response curve by harmonic balance and continuation")
     add_common(p)
     p.add_argument("--omega", required=True, metavar="LO:HI", help="the frequency range")
-    p.add_argument("--method", default="aft", choices=["df", "aft"])
-    p.add_argument("--harmonics", type=int, default=15, help="harmonics H for aft (default 15)")
-    p.add_argument("--subharmonic", type=int, default=1, help="nu: harmonics of Omega/nu (default 1)")
+    p.add_argument("--method", default="aft", choices=list(FRC_METHODS))
+    p.add_argument("--harmonics", type=int, default=FRC_HARMONICS,
+                   help=f"harmonics H for aft (default {FRC_HARMONICS})")
+    p.add_argument("--subharmonic", type=int, default=FRC_SUBHARMONIC,
+                   help=f"nu: harmonics of Omega/nu (default {FRC_SUBHARMONIC})")
     p.add_argument("--samples", type=int, default=None, help="AFT time samples N >= 4H+1")
     p.add_argument("--plot", metavar="FILE.png", help="draw the curve")
     p.set_defaults(func=cmd_frc)

@@ -25,8 +25,7 @@ import os
 import sys
 import time
 
-from ..maps.options import DIRECTIONS, MAX_CELLS, METHODS, MapOptions, parameter_names
-from ..maps.store import MANIFEST
+from ..defaults import MAP_DIRECTIONS, MAP_METHODS, MAX_CELLS
 from .common import CliError, add_common, build_model, parse_range, print_json
 
 PLOT_FIELDS = ("label", "nmdc", "bmdc", "dlc")
@@ -35,6 +34,8 @@ DEFAULT_RTOL = 1e-10     # the --rtol default of hbgear.cli._common: keep the ma
 
 def parse_plane(text, model):
     """``"omega:alpha"`` -> ``("omega", "alpha")``, both known parameters of ``model``."""
+    from ..maps.options import parameter_names
+
     parts = [p.strip() for p in str(text).split(":")]
     if len(parts) != 2 or not all(parts):
         raise CliError(f"--plane must be written x:y (e.g. omega:alpha), got {text!r}")
@@ -74,6 +75,8 @@ def parse_grid(text):
 
 def _options(args):
     """MapOptions, with the cell solves' tolerance changed only by an explicit ``--rtol``."""
+    from ..maps import MapOptions
+
     opts = MapOptions()
     if args.rtol == DEFAULT_RTOL:
         return opts
@@ -145,6 +148,7 @@ def _client(address):
 def cmd_map(args):
     """A state map on a parameter plane (:func:`hbgear.maps.state_map`)."""
     from ..maps import state_map
+    from ..maps.store import MANIFEST
 
     system, omega = build_model(args)
     xname, yname = parse_plane(args.plane, system)
@@ -201,6 +205,7 @@ def cmd_plot(args):
     """A figure of a finished map store (:func:`hbgear.maps.load_map`)."""
     from .. import plots
     from ..maps import load_map
+    from ..maps.store import MANIFEST
 
     if not os.path.isfile(os.path.join(args.store, MANIFEST)):
         raise CliError(f"STORE {args.store!r} is not a map store (no {MANIFEST})")
@@ -248,8 +253,8 @@ def add_map_parser(sub):
                    help="the two parameters (default omega:alpha)")
     p.add_argument("--grid", required=True, metavar="XLO:XHI:NX,YLO:YHI:NY",
                    help="inclusive grids of the two parameters")
-    p.add_argument("--method", default="cpnf", choices=list(METHODS))
-    p.add_argument("--direction", default="up", choices=list(DIRECTIONS),
+    p.add_argument("--method", default="cpnf", choices=list(MAP_METHODS))
+    p.add_argument("--direction", default="up", choices=list(MAP_DIRECTIONS),
                    help="sweep direction of the cpnf rows (default up)")
     p.add_argument("--workers", type=_positive_int, default=1,
                    help="processes (default 1: in-process)")

@@ -13,13 +13,14 @@ from __future__ import annotations
 
 import math
 
-from ..shooting.cpnf import METHODS, CPNFOptions, continue_orbit
-from ..shooting.orbit import PMAX, TRANSIENT, ShootingOptions, periodic_orbit
-from ..timedomain import IntegratorOptions
+from ..defaults import CPNF_METHODS, PMAX, TRANSIENT
 from .common import CliError, add_common, build_model, parse_range, print_json, save
 
 
 def _shooting_options(args):
+    from ..shooting import ShootingOptions
+    from ..timedomain import IntegratorOptions
+
     rtol = args.rtol
     return ShootingOptions(transient=args.transient, pmax=args.pmax,
                            integrator=IntegratorOptions(rtol=rtol, atol=rtol * 1e-2, propagator=False))
@@ -27,6 +28,8 @@ def _shooting_options(args):
 
 def cmd_orbit(args):
     """One periodic orbit by shooting: multipliers, stability, SPEC 2 metrics."""
+    from ..shooting import periodic_orbit
+
     system, omega = build_model(args)
     if omega is None:
         raise CliError("orbit needs the frequency: --set omega=VALUE")
@@ -61,6 +64,8 @@ def cmd_orbit(args):
 
 def cmd_continue(args):
     """CPNF continuation along a parameter, with the special points."""
+    from ..shooting import CPNFOptions, continue_orbit
+
     system, omega = build_model(args)
     param = args.param
     text = args.range if args.range is not None else args.omega
@@ -124,7 +129,7 @@ def add_continue_parser(sub):
                    help="start at LO (up, default) or at HI (down)")
     p.add_argument("--period", type=int, default=None,
                    help="period P (default: detected after a transient at the start)")
-    p.add_argument("--method", default="arclength", choices=list(METHODS))
+    p.add_argument("--method", default="arclength", choices=list(CPNF_METHODS))
     p.add_argument("--ds", type=float, default=0.01, help="first step (default 0.01)")
     p.add_argument("--ds-max", type=float, default=0.05, help="largest step (default 0.05)")
     p.add_argument("--switch", action="store_true",

@@ -2,6 +2,7 @@
 bifurcation diagrams over Omega."""
 from __future__ import annotations
 
+from ..defaults import PMAX, TRANSIENT, TRANSIENT_NEXT
 from ..model.params import check_omega
 from .common import CliError, add_common, build_model, parse_range, print_json, save
 
@@ -88,9 +89,10 @@ def add_simulate_parser(sub):
     """Register ``hbgear simulate``."""
     p = sub.add_parser("simulate", help="one operating point: transient, period, metrics")
     add_common(p)
-    p.add_argument("--transient", type=int, default=600, help="periods discarded (default 600)")
+    p.add_argument("--transient", type=int, default=TRANSIENT,
+                   help=f"periods discarded (default {TRANSIENT})")
     p.add_argument("--periods", type=int, default=20, help="periods written by --out FILE.csv")
-    p.add_argument("--pmax", type=int, default=32, help="largest period detected (default 32)")
+    p.add_argument("--pmax", type=int, default=PMAX, help=f"largest period detected (default {PMAX})")
     p.set_defaults(func=cmd_simulate)
     return p
 
@@ -101,9 +103,11 @@ def add_sweep_parser(sub):
     add_common(p)
     p.add_argument("--omega", required=True, metavar="LO:HI:N", help="frequencies, inclusive")
     p.add_argument("--direction", default="up", choices=["up", "down", "both"])
-    p.add_argument("--transient", type=int, default=600, help="periods discarded at the first point")
-    p.add_argument("--transient-next", type=int, default=300, help="periods discarded at later points")
-    p.add_argument("--pmax", type=int, default=32, help="largest period detected (default 32)")
+    p.add_argument("--transient", type=int, default=TRANSIENT,
+                   help=f"periods discarded at the first point (default {TRANSIENT})")
+    p.add_argument("--transient-next", type=int, default=TRANSIENT_NEXT,
+                   help=f"periods discarded at later points (default {TRANSIENT_NEXT})")
+    p.add_argument("--pmax", type=int, default=PMAX, help=f"largest period detected (default {PMAX})")
     p.add_argument("--plot", metavar="FILE.png", help="draw the bifurcation diagram")
     p.set_defaults(func=cmd_sweep)
     return p

@@ -23,6 +23,7 @@ import dataclasses
 import numpy as np
 
 from ..continuation import continuation
+from ..defaults import FRC_HARMONICS, FRC_SUBHARMONIC
 from ..hb import DFProblem, HBProblem
 from ..solve import solve
 from ..timedomain import Flow, IntegrationError, static_state
@@ -32,7 +33,8 @@ from .points import _assemble, _lam_extremes
 from .result import FRCResult
 from .verify import verify_by_shooting
 
-def make_problem(model, method="aft", harmonics=15, subharmonic=1, samples=None, condense=None):
+def make_problem(model, method="aft", harmonics=FRC_HARMONICS, subharmonic=FRC_SUBHARMONIC,
+                 samples=None, condense=None):
     """The HB problem for ``model``: DF (mean + first harmonic) or AFT.
 
     A model with tooth friction (``mu > 0``) needs ``method="aft"``; its default
@@ -163,7 +165,8 @@ def _continue(problem, X0, p0, p_end, options, b):
                         point_hook=expand_hook if condensed else None)
 
 
-def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=15, subharmonic=1,
+def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=FRC_HARMONICS,
+                       subharmonic=FRC_SUBHARMONIC,
                        samples=None, condense=None, start=None, options=None, throw=True,
                        verify=None, verify_every=1):
     """Frequency-response curve of ``model`` over ``omega = (lo, hi)``.

@@ -5,6 +5,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..continuation import ContinuationOptions
+from ..defaults import FRC_METHODS
 from ..model.params import check_omega
 from ..solve import SolverOptions
 
@@ -16,7 +17,7 @@ LARGE_RATIO = 3.0       # with unbounded_ratio: above 3x the start's |X| the ste
 MONODROMY_RTOL = 1e-8    # the monodromy of stability="monodromy" (from the HB state, itself off
                          # the true orbit by the truncation): multipliers to ~1e-8 (BENCHMARKS.md,
                          # shooting), as ShootingOptions.jacobian_rtol
-METHODS = ("df", "aft")
+METHODS = FRC_METHODS
 STABILITY_METHODS = ("hill", "monodromy", True, False, None)
 CORRECTOR_TOL = 1e-12   # RMS residual of the corrector: near a resonance (|A^-1| ~ 1/(2 zeta))
                         # 1e-9 left points 2e-8 off the exact linear FRF

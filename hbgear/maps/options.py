@@ -12,13 +12,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..defaults import MAP_DIRECTIONS, MAP_METHODS
+from ..defaults import MAX_CELLS as _MAX_CELLS
 from ..frc import FRCOptions
 from ..shooting import CPNFOptions
 
 OMEGA = "omega"
-METHODS = ("cpnf", "hb")
-DIRECTIONS = ("up", "down", "both")
-MAX_CELLS = 10_000_000    # larger maps need force=True (issue 5: "more than 10^7 cells")
+METHODS = MAP_METHODS
+DIRECTIONS = MAP_DIRECTIONS
+MAX_CELLS = _MAX_CELLS    # larger maps need force=True
 HB_HARMONICS = 9          # AFT harmonics of the hb rows: with fine steps the n/I labels of the
                           # gear presets at H = 9 differ from H = 15 in 2 of 2505 cells (alpha 0
                           # to 0.4, 501 Omega cells; H = 7: more), so the error is the steps'

@@ -36,7 +36,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..continuation import SpecialPoint
 from ..timedomain import IntegrationError
@@ -156,6 +155,8 @@ def _make_point(ev, kind, seg, i, x, p, located, extra):
 
 def _locate_root(seg, f, fa, fb, xtol):
     """Brent on ``sigma -> f(point(sigma))``; returns ``(x, p, located)``."""
+    from scipy.optimize import brentq   # here: scipy.optimize is slow to import
+
     cache = {}
 
     def g(s):

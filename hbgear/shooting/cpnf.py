@@ -38,13 +38,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..defaults import CPNF_METHODS
 from .bifurcations import detect_special_points, switch_branches
 from .branch import empty_branch
 from .orbit import ShootingError, ShootingOptions, periodic_orbit
 from .periodmap import OMEGA, ParameterFamily
 from .tracer import trace
 
-METHODS = ("natural", "arclength")
+METHODS = CPNF_METHODS
 KINDS = ("sn", "pd", "ns", "grazing")
 DEFAULT_DS = 0.01        # first step
 

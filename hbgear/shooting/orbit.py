@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import defaults as _defaults
 from .. import metrics as _metrics
 from ..model.params import check_omega
 from ..timedomain import (Flow, IntegrationError, IntegratorOptions, detect_period,
@@ -35,8 +36,8 @@ MAX_NEWTON_ITER = 25     # Newton converges quadratically: more means a bad gues
 MAX_BACKTRACK = 8        # line-search halvings (down to a step of 1/256)
 ARMIJO_C = 1e-4          # sufficient decrease |G(x + a d)| <= (1 - c a) |G(x)| (Dennis-Schnabel 6.3)
 STABILITY_TOL = 1e-6     # |mu| <= 1 + tol counts as stable: absorbs round-off on the unit circle
-TRANSIENT = 600          # periods before detecting the period (as the brute-force sweep)
-PMAX = 32                # largest period looked for (seed 000)
+TRANSIENT = _defaults.TRANSIENT   # periods before detecting the period (as the brute-force sweep)
+PMAX = _defaults.PMAX             # largest period looked for
 PERIOD_RTOL = 1e-6       # repetition tolerance of the Poincare section
 LOOSE_PERIOD_RTOL = 1e-3  # second try: a section still converging but clearly periodic
 SAMPLES_PER_PERIOD = 256  # dense samples of the orbit for the metrics

@@ -3,7 +3,8 @@
 Written in the subset of Python that numba compiles; :mod:`hbgear.timedomain.backend`
 jits it.  The method is Dormand and Prince's 8(5,3) pair with its 7th-order
 dense output (Hairer, Norsett and Wanner, *Solving ODEs I*, II.5; coefficients
-from ``scipy.integrate._ivp.dop853_coefficients``), with the step control of
+from ``scipy.integrate._ivp.dop853_coefficients``, copied in
+:mod:`hbgear.timedomain._dop853_coefficients`), with the step control of
 ``scipy.integrate.DOP853``.
 
 Switching.  Every dead zone is integrated with its region *frozen*
@@ -34,7 +35,8 @@ of an instant ``t_s`` that scales with ``1 / Omega``.
 import math
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _coef
+
+from . import _dop853_coefficients as _coef
 
 N_STAGES = _coef.N_STAGES                      # 12 stages of the 8th-order step
 RK_A = np.ascontiguousarray(_coef.A[:N_STAGES, :N_STAGES])

@@ -10,7 +10,6 @@ tests compare the kernel against.
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from . import _dop853
 from ._dop853 import (EDGE_TOL, KIND_CUBIC, KIND_DEADZONE, STATUS_MAX_STEPS, STATUS_NONFINITE,
@@ -147,6 +146,8 @@ def integrate(P, I, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
 
 def _integrate(d, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
                obs, ext, sw_w, sw_gap, max_steps, counters):
+    from scipy.integrate import solve_ivp   # here: scipy.integrate takes a second to import
+
     n = d["n"]
     reg = d["reg"]
     t = t0

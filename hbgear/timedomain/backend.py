@@ -24,9 +24,10 @@ PROPAGATOR_FUNCTIONS = ("propagate", "build")
 def _compile():
     # numba resolves globals at compile time, so the jitted versions must replace the
     # Python ones in the module namespace before `integrate` compiles
-    jit_functions(_dop853, KERNEL_FUNCTIONS)
+    jit_functions(_dop853, KERNEL_FUNCTIONS, sources=[_dop853._coef.__file__])
     from . import _propagator
-    jit_functions(_propagator, PROPAGATOR_FUNCTIONS, sources=[_dop853.__file__])
+    jit_functions(_propagator, PROPAGATOR_FUNCTIONS,
+                  sources=[_dop853.__file__, _dop853._coef.__file__])
     return _dop853
 
 

@@ -1,0 +1,28 @@
+"""The defaults the library and the command line share, in a module that imports
+nothing: the ``hbgear`` parser reads them without loading an engine.
+
+The engines re-export them where they are used (:data:`hbgear.shooting.orbit.PMAX`,
+:class:`hbgear.timedomain.SweepOptions`' fields, :func:`hbgear.frequency_response`'s
+``harmonics``, ...), so a change here changes both.
+"""
+
+TRANSIENT = 600          # periods before the first point (brute-force sweep and shooting):
+                         # the bearing modes (xi = 0.01) decay by e^{-0.01 tau}, ~1e-11 after
+                         # 600 T at Omega = 1.5
+TRANSIENT_NEXT = 300     # periods after a small change of Omega from a settled state: what is
+                         # left of a unit disturbance is e^{-0.01 * 300 T}, ~3e-6 at Omega = 1.5
+PMAX = 32                # largest period looked for (the bifurcation diagrams report up to 32)
+
+FRC_METHODS = ("df", "aft")   # describing function, or multi-harmonic AFT
+FRC_HARMONICS = 15       # AFT harmonics of an FRC: the lam extremes of the gear presets
+                         # converge to plotting accuracy at H = 15
+FRC_SUBHARMONIC = 1      # nu: harmonics of Omega / nu
+
+CPNF_METHODS = ("natural", "arclength")   # the predictor of the CPNF continuation
+
+MAP_METHODS = ("cpnf", "hb")              # I/P maps by shooting, n/I maps by HB
+MAP_DIRECTIONS = ("up", "down", "both")   # the sweep direction of a map's rows
+MAX_CELLS = 10_000_000   # larger maps need force=True: a guard against a typo in a grid
+
+__all__ = ["CPNF_METHODS", "FRC_HARMONICS", "FRC_METHODS", "FRC_SUBHARMONIC", "MAP_DIRECTIONS",
+           "MAP_METHODS", "MAX_CELLS", "PMAX", "TRANSIENT", "TRANSIENT_NEXT"]
