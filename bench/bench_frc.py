@@ -46,7 +46,6 @@ _blas_threads_from_argv(sys.argv[1:])
 
 import numpy as np  # noqa: E402
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from hbgear import FRCOptions, frequency_response  # noqa: E402
 from hbgear.model import preset  # noqa: E402

@@ -19,12 +19,10 @@
 """
 import argparse
 import os
-import sys
 import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from hbgear import FRCOptions, frequency_response  # noqa: E402
 from hbgear.continuation import ContinuationOptions  # noqa: E402

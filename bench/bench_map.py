@@ -26,7 +26,6 @@ import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from hbgear.maps import state_map  # noqa: E402
 from hbgear.model import preset  # noqa: E402

@@ -74,7 +74,6 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, REPO)
 
 from hbgear.continuation import ContinuationOptions, continuation  # noqa: E402
 from hbgear.frc import FRCOptions, frequency_response, make_problem  # noqa: E402

@@ -19,18 +19,27 @@ periodic point.
     python bench/bench_seed003.py [--points 241] [--sample 3] [--baseline-periods 60]
 """
 import argparse
+import importlib.util
 import os
-import sys
 import time
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
-sys.path.insert(0, ROOT)
-sys.path.insert(0, os.path.join(ROOT, "examples"))
 
-from seed003_common import OMEGA_RANGE, classify, initial_state  # noqa: E402
+
+def _example_module(name):
+    """The module ``examples/<name>.py``, loaded from its file: the examples are scripts,
+    not a package on the path."""
+    spec = importlib.util.spec_from_file_location(name, os.path.join(ROOT, "examples", name + ".py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+_common = _example_module("seed003_common")
+OMEGA_RANGE, classify, initial_state = _common.OMEGA_RANGE, _common.classify, _common.initial_state
 
 from hbgear.model import preset  # noqa: E402
 from hbgear.timedomain import Flow, IntegratorOptions, SweepOptions, sweep  # noqa: E402

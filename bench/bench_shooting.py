@@ -20,12 +20,10 @@
 """
 import argparse
 import os
-import sys
 import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from hbgear import continuation as cont  # noqa: E402
 from hbgear.model import preset  # noqa: E402

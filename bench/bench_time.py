@@ -16,13 +16,11 @@ a tight reference (the kernel at rtol 1e-13).
 import argparse
 import math
 import os
-import sys
 import time
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from hbgear.model import preset  # noqa: E402
 from hbgear.timedomain import Flow, IntegratorOptions, static_state  # noqa: E402

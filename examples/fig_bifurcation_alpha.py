@@ -17,13 +17,11 @@ each 101-point sweep takes 10 to 40 s.
 """
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 from example_args import sweep_parser, sweep_points  # noqa: E402
 
 from hbgear import plots  # noqa: E402

@@ -23,13 +23,11 @@ seed's resolution, and 2000-period Lyapunov estimates) several minutes.
 """
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 from example_args import sweep_parser, sweep_points  # noqa: E402
 from seed003_common import OMEGA_RANGE, initial_state, jumps, label_runs, study  # noqa: E402
 

@@ -15,13 +15,11 @@ the default (81 points) takes about a minute and a half, ``--full`` (241 points 
 from __future__ import annotations
 
 import json
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 from example_args import sweep_parser, sweep_points  # noqa: E402
 from seed003_common import OMEGA_RANGE, label_runs, non_periodic_fraction, study  # noqa: E402
 
