@@ -1,0 +1,94 @@
+"""Start-up cost: ``import hbgear`` and the cold command line against their references.
+
+In one run, each in fresh subprocesses, ``--repeats`` times (the minimum is reported,
+the least disturbed by other load on the machine):
+
+1. ``import numpy, scipy.linalg`` -- the floor any hbgear process pays;
+2. ``import hbgear``;
+3. the cold CLI: ``python -m hbgear frc --preset hb --omega 0.2:2.5 --method aft
+   --harmonics 15 --json`` (interpreter start, imports, model build, numba's cache
+   load of the AFT kernel, the FRC);
+4. the same FRC in a warm process: one warm-up call, then the second call timed.
+
+It prints both ratios and whether the targets hold: ``import hbgear`` at most
+:data:`IMPORT_TARGET` times the floor, the cold CLI at most :data:`CLI_TARGET` times
+the warm FRC.  Run it with hbgear importable (``pip install -e .``, or ``PYTHONPATH``)
+and numba's cache built (run the command once first)::
+
+    OPENBLAS_NUM_THREADS=1 python bench/bench_startup.py --repeats 5
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+IMPORT_TARGET = 1.5     # import hbgear costs at most 1.5x numpy + scipy.linalg
+CLI_TARGET = 3.0        # the cold CLI costs at most 3x the same FRC in a warm process
+FRC_ARGS = ["frc", "--preset", "hb", "--omega", "0.2:2.5", "--method", "aft",
+            "--harmonics", "15", "--json"]
+WARM_CODE = """
+import json, time
+import hbgear
+def once():
+    t0 = time.perf_counter()
+    hbgear.frequency_response(hbgear.preset("hb"), (0.2, 2.5), method="aft", harmonics=15,
+                              throw=False)
+    return time.perf_counter() - t0
+once()                      # warm-up: imports, numba's cache load, first allocations
+print(json.dumps(once()))
+"""
+
+
+def wall(cmd):
+    """Wall-clock seconds of the subprocess ``cmd`` (its output discarded)."""
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def measure(repeats):
+    """``{name: [seconds, ...]}`` for the four measurements, interleaved repeat by repeat
+    so that a change of the machine's load touches all of them alike."""
+    py = sys.executable
+    out = {"numpy_scipy_linalg": [], "import_hbgear": [], "cli_cold": [], "frc_warm": []}
+    for _ in range(repeats):
+        out["numpy_scipy_linalg"].append(wall([py, "-c", "import numpy, scipy.linalg"]))
+        out["import_hbgear"].append(wall([py, "-c", "import hbgear"]))
+        out["cli_cold"].append(wall([py, "-m", "hbgear", *FRC_ARGS]))
+        res = subprocess.run([py, "-c", WARM_CODE], check=True, capture_output=True, text=True)
+        out["frc_warm"].append(json.loads(res.stdout.strip().splitlines()[-1]))
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeats", type=int, default=5, help="fresh subprocesses per measurement")
+    ap.add_argument("--json", action="store_true", help="print the figures as JSON")
+    args = ap.parse_args(argv)
+    times = measure(args.repeats)
+    best = {k: min(v) for k, v in times.items()}
+    median = {k: sorted(v)[len(v) // 2] for k, v in times.items()}
+    r_import = best["import_hbgear"] / best["numpy_scipy_linalg"]
+    r_cli = best["cli_cold"] / best["frc_warm"]
+    if args.json:
+        print(json.dumps(dict(times=times, min=best, median=median, import_ratio=r_import,
+                              cli_ratio=r_cli), indent=1))
+        return 0
+    print(f"{'':28}{'min':>8}{'median':>9}   (s, {args.repeats} fresh subprocesses each; "
+          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')})")
+    for key, label in (("numpy_scipy_linalg", "import numpy, scipy.linalg"),
+                       ("import_hbgear", "import hbgear"),
+                       ("cli_cold", "cold CLI frc (hb, aft, H=15)"),
+                       ("frc_warm", "same FRC, warm process")):
+        print(f"{label:28}{best[key]:8.3f}{median[key]:9.3f}")
+    print(f"import hbgear / numpy+scipy.linalg = {r_import:.2f} (target <= {IMPORT_TARGET}: "
+          f"{'holds' if r_import <= IMPORT_TARGET else 'MISSED'})")
+    print(f"cold CLI / warm FRC              = {r_cli:.2f} (target <= {CLI_TARGET}: "
+          f"{'holds' if r_cli <= CLI_TARGET else 'MISSED'})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
