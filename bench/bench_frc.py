@@ -1,6 +1,6 @@
 """Frequency-response throughput: one FRC of the 7-DOF gear against a brute-force sweep.
 
-Issue 3, "Benchmarks": the ``hb`` preset at alpha = 0.2, Omega in [0.2, 2.5]:
+The benchmark: the ``miter7`` preset at alpha = 0.2, Omega in [0.2, 2.5]:
 
 - the DF FRC (mean + first harmonic), target under 0.3 s;
 - the AFT FRC with H = 15, Hill stability included, target under 1 s;
@@ -55,8 +55,8 @@ from hbgear.timedomain import get_backend, sweep  # noqa: E402
 ALPHA = 0.2
 OMEGA_RANGE = (0.2, 2.5)
 HARMONICS = 15
-TARGET_DF = 0.3          # s, issue 3
-TARGET_AFT = 1.0         # s, issue 3, stability included
+TARGET_DF = 0.3          # s, target
+TARGET_AFT = 1.0         # s, target, stability included
 PROFILE_ROWS = 18
 # the functions whose cumulative time the profile summary lists, by (file suffix, name)
 KEY_FUNCTIONS = [
@@ -125,7 +125,7 @@ def main():
     g.add_argument("--no-profile", dest="profile", action="store_false")
     args = ap.parse_args()
 
-    system = preset("hb", alpha=ALPHA)
+    system = preset("miter7", alpha=ALPHA)
     df_run = lambda: frequency_response(system, OMEGA_RANGE, method="df")              # noqa: E731
     aft_run = lambda: frequency_response(system, OMEGA_RANGE, method="aft", harmonics=HARMONICS)  # noqa: E731
     aft_nostab = lambda: frequency_response(system, OMEGA_RANGE, method="aft",              # noqa: E731
@@ -150,7 +150,7 @@ def main():
     how = ("all of them" if sub.size == grid.size
            else f"{sub.size} of them, time scaled x{grid.size / sub.size:.2f}")
 
-    print(f"hbgear FRC benchmark: hb preset, alpha = {ALPHA}, Omega in {list(OMEGA_RANGE)}; "
+    print(f"hbgear FRC benchmark: miter7 preset, alpha = {ALPHA}, Omega in {list(OMEGA_RANGE)}; "
           f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}, "
           f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}, "
           f"time-domain backend {get_backend()}")

@@ -1,7 +1,9 @@
-"""Throughput of the ``hb`` ``n/I`` planes (issue 5: 501 x 501 in at most 60 s, 2 workers).
+"""Throughput of the harmonic-balance ``n/I`` planes (target: 501 x 501 in at most 60 s,
+2 workers).
 
-1. ``state_map(preset("hb"), ("omega", grid), (param, values), method="hb")`` of one
-   of the four planes of SPEC 1.1 (``--plane``, default ``alpha``) with ``--omega``
+1. ``state_map(preset("miter7"), ("omega", grid), (param, values),
+   method="harmonic_balance")`` of one
+   of the four ``n/I`` planes (``--plane``, default ``alpha``) with ``--omega``
    Omega cells over [0.2, 2.5] (default 501) and ``--rows`` values of the second
    parameter spread over its range (default 24), with ``--workers`` processes
    (default 2).  The wall time includes starting the pool.  Rows/s and the
@@ -62,14 +64,15 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.omega < 2 or args.rows < 1 or args.workers < 1 or args.sample < 1:
         ap.error("need --omega >= 2 and --rows, --workers, --sample >= 1")
-    model = preset("hb")
+    model = preset("miter7")
     omega = np.linspace(*OMEGA_RANGE, args.omega)
     values = np.linspace(*PLANES[args.plane], args.rows)
-    print(f"hb preset, Omega x {args.plane}: {args.omega} x {args.rows} cells, "
+    print(f"miter7 preset, Omega x {args.plane}: {args.omega} x {args.rows} cells, "
           f"{args.workers} workers, {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}")
 
     t = time.perf_counter()
-    sm = state_map(model, ("omega", omega), (args.plane, values), method="hb", workers=args.workers)
+    sm = state_map(model, ("omega", omega), (args.plane, values), method="harmonic_balance",
+                   workers=args.workers)
     wall = time.perf_counter() - t
     rate = args.rows / wall
     print(f"\nstate_map wall time {wall:.2f} s: {rate:.2f} rows/s, "
@@ -85,7 +88,7 @@ def main(argv=None):
     per_row, notes = [], []
     for i, v in enumerate([] if args.no_per_row else values):
         task = RowTask(model.builder, model.params, "omega", tuple(omega), args.plane, float(v),
-                       "hb", "up", opts, i)
+                       "harmonic_balance", "up", opts, i)
         t = time.perf_counter()
         row = hb_row(task)
         per_row.append(time.perf_counter() - t)
@@ -110,7 +113,7 @@ def main(argv=None):
         i, j = divmod(int(c), omega.size)
         w = float(omega[j])
         lo, hi = max(w - FINE_HALF_WIDTH, 0.01), w + FINE_HALF_WIDTH
-        ref = frequency_response(preset("hb", **{args.plane: float(values[i])}), (lo, hi),
+        ref = frequency_response(preset("miter7", **{args.plane: float(values[i])}), (lo, hi),
                                  method="aft", harmonics=FINE_HARMONICS, options=FINE, throw=False)
         label, states = ref.state_at(w)
         if states is None:      # the fine local FRC does not cover Omega (an asymptote nearby)

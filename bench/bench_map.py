@@ -1,6 +1,6 @@
-"""State-map throughput: the ``cpnf`` ``(Omega, alpha)`` map against brute force (issue 5).
+"""State-map throughput: the shooting ``(Omega, alpha)`` map against brute force.
 
-1. The ``cpnf`` map of the ``cpnf`` preset on ``[1.2, 1.7] x [0.05, 0.55]``
+1. The ``shooting`` map of the ``miter7`` preset on ``[1.2, 1.7] x [0.05, 0.55]``
    with ``--workers`` processes (default 2, the issue's 2-core target) at
    ``--n`` x ``--n`` cells (default 21; ``--n 101`` is the issue's target of
    at most 60 s).
@@ -59,11 +59,12 @@ def main(argv=None):
         ap.error("--n must be >= 2, --workers and --sample >= 1")
     omega = np.linspace(*OMEGA_RANGE, args.n)
     alpha = np.linspace(*ALPHA_RANGE, args.n)
-    model = preset("cpnf")
+    model = preset("miter7")
     cells = args.n * args.n
 
     t = time.perf_counter()
-    sm = state_map(model, ("omega", omega), ("alpha", alpha), method="cpnf", workers=args.workers)
+    sm = state_map(model, ("omega", omega), ("alpha", alpha), method="shooting",
+                   workers=args.workers)
     t_map = time.perf_counter() - t
     row_cpu = float(np.sum(sm.seconds))
 
@@ -73,7 +74,7 @@ def main(argv=None):
     t_cells, agree = [], 0
     for k in picks:
         i, j = divmod(int(k), args.n)
-        system = preset("cpnf", alpha=float(alpha[i]))
+        system = preset("miter7", alpha=float(alpha[i]))
         t = time.perf_counter()
         res = sweep(system, [float(omega[j])], options=opts)
         t_cells.append(time.perf_counter() - t)
@@ -84,7 +85,7 @@ def main(argv=None):
     rate_brute = args.workers / t_cell
 
     labels = {lab: int((sm.label == lab).sum()) for lab in sm.labels()}
-    print(f"cpnf (Omega, alpha) map, {args.n} x {args.n} = {cells} cells, "
+    print(f"miter7 (Omega, alpha) map, {args.n} x {args.n} = {cells} cells, "
           f"{args.workers} workers, Omega {OMEGA_RANGE}, alpha {ALPHA_RANGE}")
     print(f"{'':<38}{'seconds':>10}{'cells/s':>10}")
     print(f"{'map (wall)':<38}{t_map:>10.2f}{rate_map:>10.2f}")

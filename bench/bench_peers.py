@@ -1,4 +1,4 @@
-"""hbgear against a peer harmonic-balance tool, side by side in one run (issue 3).
+"""hbgear against a peer harmonic-balance tool, side by side in one run.
 
 Two problems, both continued with H = 7 harmonics:
 

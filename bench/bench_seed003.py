@@ -1,6 +1,7 @@
-"""Seed 003's damping study: wall time of hbgear against ``solve_ivp``.
+"""The damping study of the dimensional miter pair (``bevel_dimensional``): wall time of
+hbgear against ``solve_ivp``.
 
-The study is the brute-force sweeps of the ``seed003`` preset (tooth
+The study is the brute-force sweeps of the ``bevel_dimensional`` preset (tooth
 friction, bearing clearances) over Omega in [0.1, 2.5] at ``--points``
 frequencies, up and down, for zeta_m = 0.06, 0.07 and 0.08, with the
 default :class:`~hbgear.timedomain.SweepOptions` (600 transient periods at the
@@ -75,7 +76,7 @@ def main():
     omegas = np.linspace(*OMEGA_RANGE, args.points)
     opts = SweepOptions()
 
-    system = preset("seed003")
+    system = preset("bevel_dimensional")
     Flow(system, 1.0).advance(initial_state(system), 0.0, 1.0)       # compile
     # accuracy at a periodic point
     x0 = initial_state(system)
@@ -92,7 +93,7 @@ def main():
 
     total_sweep, total_lyap, nonper, periods = 0.0, 0.0, 0, 0
     for zeta in ZETAS:
-        system = preset("seed003", zeta_m=zeta)
+        system = preset("bevel_dimensional", zeta_m=zeta)
         for direction in ("up", "down"):
             t0 = time.perf_counter()
             res = sweep(system, omegas, direction=direction, x0=initial_state(system), options=opts)
@@ -106,7 +107,7 @@ def main():
             total_lyap += time.perf_counter() - t0
         print(f"zeta_m = {zeta}: done, {total_sweep:.0f} s of sweeps so far", flush=True)
 
-    system = preset("seed003")
+    system = preset("bevel_dimensional")
     sample = np.linspace(*OMEGA_RANGE, args.sample + 2)[1:-1]
     t_base, nfev = 0.0, 0
     for w in sample:
@@ -117,7 +118,7 @@ def main():
         nfev += ne
     per_period = t_base / (args.sample * args.baseline_periods)
     est = per_period * periods
-    print(f"\nseed003 damping study: {len(ZETAS)} damping ratios x {args.points} frequencies x "
+    print(f"\nbevel_dimensional damping: {len(ZETAS)} damping ratios x {args.points} frequencies x "
           f"up/down = {periods} periods")
     print(f"  hbgear sweeps           {total_sweep:8.1f} s   ({periods / total_sweep:8.0f} periods/s)")
     print(f"  + Lyapunov ({nonper:3d} points, {args.lyapunov_periods} periods each) {total_lyap:6.1f} s")

@@ -1,4 +1,4 @@
-"""Shooting costs on the 7-DOF gear (``cpnf`` preset, alpha = 0.2), measured in one run.
+"""Shooting costs on the 7-DOF gear (``miter7`` preset, alpha = 0.2), measured in one run.
 
 1. One converged CPNF continuation step in Omega (Hermite predictor from the
    last three orbits and their tangents, the sensitivity equation's, a
@@ -9,7 +9,7 @@
    against reaching the same orbit, to the same accuracy, by transient
    integration from the previous orbit (the fastest path: grid propagators,
    their build at the new frequency included), and by the switching kernel
-   alone. Target (issue 4): >= 20x cheaper.
+   alone. Target: >= 20x cheaper.
 2. The same for a pseudo-arclength step (bordered Newton with the monodromy
    at every iteration).
 3. The monodromy (14 tangent columns) per period against plain integration
@@ -82,7 +82,7 @@ def main():
                     help="accuracy of both the orbit and the transient (relative)")
     args = ap.parse_args()
 
-    system = preset("cpnf", alpha=0.2)
+    system = preset("miter7", alpha=0.2)
     sh = ShootingOptions(tol=args.tol * 1e-2)
     w0 = args.start
     first = periodic_orbit(system, w0, 1, options=sh)
@@ -148,7 +148,7 @@ def main():
     t_grid = (time.perf_counter() - tg) / 4000
 
     dp_arc = abs(br.p[-1] - br.p[0]) / max(len(br.p) - 1, 1)
-    print(f"cpnf preset, alpha = 0.2, Omega {w0:g} to {w_end:g}; orbits and transients to "
+    print(f"miter7 preset, alpha = 0.2, Omega {w0:g} to {w_end:g}; orbits and transients to "
           f"{args.tol:g} (relative); one core")
     rows = [
         (f"natural CPNF step, dOmega = {args.dp:g} (predictor, quasi-Newton corrector, "

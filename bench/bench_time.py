@@ -7,7 +7,7 @@ Compares, in one run on one core:
 - the baseline ``scipy.integrate.solve_ivp(method="DOP853", rtol=1e-10)``
   with the dead zone written as a plain numpy right-hand side (no events),
 
-on the ``cpnf`` preset at alpha = 0.2, Omega = 1.5 (teeth separate every period).
+on the ``miter7`` preset at alpha = 0.2, Omega = 1.5 (teeth separate every period).
 Each path's accuracy is its largest state error after ``--check`` periods against
 a tight reference (the kernel at rtol 1e-13).
 
@@ -56,7 +56,7 @@ def main():
     ap.add_argument("--check", type=int, default=50, help="periods of the accuracy check")
     args = ap.parse_args()
 
-    system = preset("cpnf", alpha=0.2)
+    system = preset("miter7", alpha=0.2)
     omega = 1.5
     T = 2 * math.pi / omega
     x0 = static_state(system)
@@ -83,7 +83,7 @@ def main():
                  np.max(np.abs(sol_c.y[:, -1] - x_ref))))
     del sol
 
-    print(f"cpnf preset, alpha = 0.2, Omega = 1.5, one core; accuracy = max state error after "
+    print(f"miter7 preset, alpha = 0.2, Omega = 1.5, one core; accuracy = max state error after "
           f"{args.check} periods vs the kernel at rtol 1e-13")
     print(f"{'path':<48} {'periods/s':>11} {'x baseline':>11} {'error':>10}")
     for label, rate, err in rows:

@@ -1,7 +1,8 @@
-"""The ``(Omega, alpha)`` design chart of seed 000: the ``I/P`` map and its NMDC, BMDC
-and DLC companions (issue 5; SPEC 4).
+"""The ``(Omega, alpha)`` design chart: the ``I/P`` map and its NMDC, BMDC and DLC
+companions, as in *Parametric Solution Domain Structures for Bifurcation and Non-Meshing Dynamic
+Characteristics of Miter Gear Systems*.
 
-The ``cpnf`` preset on ``Omega`` in [1.2, 1.7] and ``alpha`` in [0.05, 0.55],
+The ``miter7`` preset on ``Omega`` in [1.2, 1.7] and ``alpha`` in [0.05, 0.55],
 mapped by CPNF cell mapping (:func:`hbgear.maps.state_map`, swept up in
 ``Omega`` row by row) on two worker processes. Writes next to this script::
 
@@ -14,14 +15,14 @@ mapped by CPNF cell mapping (:func:`hbgear.maps.state_map`, swept up in
 
 The store is resumed, so a rerun (or a run after an interruption) only
 computes the missing rows. The summary printed (dominant labels, the largest
-NMDC, BMDC and DLC and where) compares with seed 000's claims: NMDC ~0.55 near
+NMDC, BMDC and DLC and where) compares with the paper's findings: NMDC ~0.55 near
 grazing in the 1/1 regions, BMDC ~0.38 in the 2/1 regions, DLC ~2.8 in the
 2/N regions.
 
     python examples/fig_alpha_omega_map.py [--points N | --full] [--workers 2] [--out DIR]
 
 The default 101 x 101 takes one to two minutes on 2 cores; ``--full`` is the
-seed's 501 x 501 (BENCHMARKS.md gives the time on 2 cores; a cluster runs it
+paper's 501 x 501 (BENCHMARKS.md gives the time on 2 cores; a cluster runs it
 through ``hbgear map --scheduler``).
 """
 from __future__ import annotations
@@ -58,12 +59,12 @@ def summary(sm):
             lines.append(f"max {field.upper()}: no periodic cell")
             continue
         if np.nanmax(v) == 0:
-            lines.append(f"max {field.upper()} = 0 in every periodic cell; seed 000: {CLAIMS[field]}")
+            lines.append(f"max {field.upper()} = 0 in every periodic cell; paper: {CLAIMS[field]}")
             continue
         i, j = np.unravel_index(np.nanargmax(v), v.shape)
         lines.append(f"max {field.upper()} = {v[i, j]:.3f} at Omega = {sm.x[j]:.4f}, "
-                     f"alpha = {sm.y[i]:.4f} (label {sm.label[i, j]}); seed 000: {CLAIMS[field]}")
-    # the largest value inside the regions the seed names (I/P from the cells' arrays)
+                     f"alpha = {sm.y[i]:.4f} (label {sm.label[i, j]}); paper: {CLAIMS[field]}")
+    # the largest value inside the regions the paper names (I/P from the cells' arrays)
     regions = {"nmdc": ("1/1", (sm.impact == 1) & (sm.period == 1)),
                "bmdc": ("2/1", (sm.impact == 2) & (sm.period == 1)),
                "dlc": ("2/N", sm.impact == 2)}
@@ -81,7 +82,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     g = ap.add_mutually_exclusive_group()
     g.add_argument("--points", type=int, default=DEFAULT_POINTS, help=f"cells per axis (default {DEFAULT_POINTS})")
-    g.add_argument("--full", action="store_true", help=f"the seed's {FULL_POINTS} x {FULL_POINTS}")
+    g.add_argument("--full", action="store_true", help=f"the paper's {FULL_POINTS} x {FULL_POINTS}")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=OUT)
     args = ap.parse_args(argv)
@@ -96,13 +97,13 @@ def main(argv=None):
         print(f"\r  rows {done}/{total}", end="", flush=True)
 
     t = time.perf_counter()
-    sm = state_map(preset("cpnf"), ("omega", omega), ("alpha", alpha), method="cpnf",
+    sm = state_map(preset("miter7"), ("omega", omega), ("alpha", alpha), method="shooting",
                    workers=args.workers, store=store, resume=True, progress=progress)
     print()
     elapsed = time.perf_counter() - t
-    print(f"cpnf (Omega, alpha) map, {n} x {n} cells in {elapsed:.1f} s "
+    print(f"miter7 (Omega, alpha) map, {n} x {n} cells in {elapsed:.1f} s "
           f"({args.workers} workers; store {store})")
-    title = f"cpnf preset: I/P map, {n} x {n} cells"
+    title = f"miter7 preset: I/P map, {n} x {n} cells"
     paths = [plots.save(plots.label_map(sm, title=title), args.out / "alpha_omega_label.png")]
     for field in ("nmdc", "bmdc", "dlc"):
         paths.append(plots.save(plots.metric_map(sm, field), args.out / f"alpha_omega_{field}.png"))

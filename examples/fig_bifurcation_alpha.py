@@ -1,13 +1,14 @@
-"""Brute-force bifurcation diagrams of the ``cpnf`` gear at alpha = 0.2 and 0.4.
+"""Brute-force bifurcation diagrams of the 7-DOF miter gear at alpha = 0.2 and 0.4.
 
-Reproduces the validation slices of seed 000, section 4.3 (SPEC 3,
-"Brute-force validation"): Runge-Kutta Poincaré points ``lam(tau = nT)``
-against ``Omega`` in [1.2, 1.7], swept up and down, for the ``cpnf`` preset
+Reproduces the brute-force validation slices (section 4.3) of
+*Parametric Solution Domain Structures for Bifurcation and Non-Meshing Dynamic
+Characteristics of Miter Gear Systems*: Runge-Kutta Poincaré points ``lam(tau = nT)``
+against ``Omega`` in [1.2, 1.7], swept up and down, for the ``miter7`` preset
 with mesh-stiffness modulation ``alpha = 0.2`` and ``alpha = 0.4``. Writes
 ``out/bifurcation_alpha_0.2.png`` and ``out/bifurcation_alpha_0.4.png`` next
 to this script and prints, per sweep, the runs of ``I/P`` labels in Omega
 order (``P = -``: not periodic up to 32 periods, i.e. quasi-periodic or
-chaotic), to compare with the sequences seed 000 reports:
+chaotic), to compare with the sequences the paper reports:
 
 - alpha = 0.2: 1/1 -> 2/3 -> QP -> chaos -> 1/1
 - alpha = 0.4: 0/1 -> 2/1 -> 2/3 -> 2/9 -> 2/18 -> chaos
@@ -30,11 +31,11 @@ from hbgear import plots  # noqa: E402
 from hbgear.model import preset  # noqa: E402
 from hbgear.timedomain import sweep  # noqa: E402
 
-ALPHAS = (0.2, 0.4)          # the two slices of seed 000, section 4.3
-OMEGA_RANGE = (1.2, 1.7)     # the Omega range of the cpnf plane (SPEC 1.1)
+ALPHAS = (0.2, 0.4)          # the paper's two slices (its section 4.3)
+OMEGA_RANGE = (1.2, 1.7)     # the Omega range of the I/P map plane
 DEFAULT_POINTS = 101
 FULL_POINTS = 401
-B = 1.0                      # half-backlash of the cpnf preset
+B = 1.0                      # half-backlash of the miter7 preset
 OUT = Path(__file__).resolve().parent / "out"
 
 
@@ -64,7 +65,7 @@ def main(argv=None):
     n = sweep_points(parser, args, FULL_POINTS)
     omegas = np.linspace(*OMEGA_RANGE, n)
     for alpha in ALPHAS:
-        system = preset("cpnf", alpha=alpha)
+        system = preset("miter7", alpha=alpha)
         results = []
         for direction in ("up", "down"):
             t0 = time.perf_counter()
@@ -73,7 +74,7 @@ def main(argv=None):
             print(f"alpha = {alpha}, sweep {direction} ({n} points, "
                   f"{time.perf_counter() - t0:.0f} s):\n  {runs(res)}")
         ax = plots.bifurcation_diagram(
-            results, b=B, title=rf"cpnf, $\alpha$ = {alpha}: brute-force sweeps up ($\blacktriangle$) "
+            results, b=B, title=rf"miter7, $\alpha$ = {alpha}: brute-force sweeps up ($\blacktriangle$) "
                                 rf"and down ($\blacktriangledown$)")
         path = plots.save(ax, args.out / f"bifurcation_alpha_{alpha}.png")
         print(f"  wrote {path}")

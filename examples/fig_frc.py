@@ -1,9 +1,11 @@
-"""Frequency-response curves of the 7-DOF miter gear, ``hb`` preset, alpha = 0.2.
+"""Frequency-response curves of the 7-DOF miter gear, ``miter7`` preset, alpha = 0.2.
 
-The curves seed 004 reads its ``n/I`` design planes from: the extremes
+The curves the ``n/I`` design planes of
+*Solution Domain Boundary Structure for Dynamic Characteristic Analysis of Miter
+Gear Systems* are read from: the extremes
 ``lam_max`` and ``lam_min`` of the dynamic transmission error against
-``Omega`` in [0.2, 2.5] (SPEC 1.1, preset ``hb``, ``k = 1 + 0.2 cos(Omega tau)``),
-by the describing function (mean + first harmonic, SPEC 3) and by AFT
+``Omega`` in [0.2, 2.5] (preset ``miter7``, ``k = 1 + 0.2 cos(Omega tau)``),
+by the describing function (mean + first harmonic) and by AFT
 harmonic balance with H = 15, overlaid on one Axes. Stable parts are solid,
 unstable parts dashed, the colour is the impact state (green: no impact,
 blue: single-sided); folds and bifurcations are marked. The DF curve is drawn
@@ -24,7 +26,7 @@ from hbgear import frequency_response, plots
 from hbgear.model import preset
 
 ALPHA = 0.2                  # mesh-stiffness modulation of the figure
-OMEGA_RANGE = (0.2, 2.5)     # the Omega range of the hb preset's planes (SPEC 1.1)
+OMEGA_RANGE = (0.2, 2.5)     # the Omega range of the n/I planes
 HARMONICS = 15               # AFT truncation
 OUT = Path(__file__).resolve().parent / "out"
 DF_STYLE = dict(alpha=0.35, linewidth=4.0)   # the DF curve: a pale band under the AFT one
@@ -42,7 +44,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=OUT, help=f"output folder (default {OUT})")
     args = parser.parse_args(argv)
-    system = preset("hb", alpha=ALPHA)
+    system = preset("miter7", alpha=ALPHA)
     runs = {}
     methods = (("DF", dict(method="df")), (f"AFT H={HARMONICS}", dict(method="aft", harmonics=HARMONICS)))
     for name, kw in methods:
@@ -53,7 +55,8 @@ def main(argv=None):
     for k, (name, (result, _)) in enumerate(runs.items()):
         before = len(ax.lines) if ax is not None else 0
         ax = plots.frc(result, ax=ax, quantity="both", label=name,
-                       title=rf"hb preset, $\alpha$ = {ALPHA}: DF (wide, pale) and AFT, H = {HARMONICS}")
+                       title=rf"miter7 preset, $\alpha$ = {ALPHA}: DF (wide, pale) and AFT, "
+                             rf"H = {HARMONICS}")
         if k == 0:
             for line in ax.lines[before:]:
                 if line.get_gid() == "frc":

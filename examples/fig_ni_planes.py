@@ -1,7 +1,8 @@
-"""The four ``n/I`` design planes of seed 004 by harmonic balance (issue 5; SPEC 1.1, 4).
+"""The four ``n/I`` design planes of *Solution Domain Boundary Structure for Dynamic
+Characteristic Analysis of Miter Gear Systems* by harmonic balance.
 
-The ``hb`` preset over ``Omega`` in [0.2, 2.5] against each of its four
-design parameters (SPEC 1.1's table):
+The ``miter7`` preset over ``Omega`` in [0.2, 2.5] against each of the paper's four
+design parameters:
 
 ==========  ============  ===============
 plane        parameter     range
@@ -87,10 +88,10 @@ def main(argv=None):
             print(f"\r  {name}: rows {done}/{total}", end="", flush=True)
 
         t = time.perf_counter()
-        sm = state_map(preset("hb"), ("omega", omega), (name, values), method="hb",
+        sm = state_map(preset("miter7"), ("omega", omega), (name, values), method="harmonic_balance",
                        workers=args.workers, store=store, resume=True, progress=progress)
         print()
-        path = plots.save(plots.label_map(sm, title=f"hb preset: n/I on Omega x {name}, "
+        path = plots.save(plots.label_map(sm, title=f"miter7 preset: n/I on Omega x {name}, "
                                                     f"{nw} x {ny} cells"),
                           args.out / f"ni_{name}.png")
         print(f"Omega x {name}: {nw} x {ny} cells in {time.perf_counter() - t:.1f} s; "

@@ -1,7 +1,8 @@
-"""Phase portraits and Poincaré maps of the ``cpnf`` gear at chosen points.
+"""Phase portraits and Poincaré maps of the 7-DOF miter gear (``miter7``) at chosen points.
 
-Reproduces the phase portraits and Poincaré maps of seed 000, section 4.3
-(SPEC 3, "Brute-force validation"), which go with the bifurcation diagrams of
+Reproduces the phase portraits and Poincaré maps of the brute-force validation
+(section 4.3) of *Parametric Solution Domain Structures for Bifurcation and Non-Meshing Dynamic
+Characteristics of Miter Gear Systems*, which go with the bifurcation diagrams of
 ``fig_bifurcation_alpha.py``: the trajectory ``(lam, lam')`` after a transient,
 with the Poincaré points ``tau = nT`` on top, at
 
@@ -43,7 +44,7 @@ def main(argv=None):
     nrows = (len(POINTS) + ncols - 1) // ncols
     fig, axes = plt.subplots(nrows, ncols, figsize=(13, 4.2 * nrows), constrained_layout=True)
     for ax, (alpha, omega) in zip(axes.flat, POINTS):
-        pp = phase_portrait(preset("cpnf", alpha=alpha), omega, transient=args.transient,
+        pp = phase_portrait(preset("miter7", alpha=alpha), omega, transient=args.transient,
                             periods=args.periods)
         period = pp.period if pp.period else "-"
         plots.phase_portrait(pp, ax, title=rf"$\alpha$ = {alpha}, $\Omega$ = {omega}: P = {period}")

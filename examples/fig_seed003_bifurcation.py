@@ -1,7 +1,9 @@
-"""Seed 003, section 3.1: bifurcation diagram of the miter pair at zeta_m = 0.07,
-with phase portraits and Poincaré maps at chosen frequencies.
+"""Bifurcation diagram of the dimensional miter pair with tooth friction and bearing
+clearance at zeta_m = 0.07 (section 3.1 of the paper on a miter gear pair with tooth
+friction, backlash and bearing clearance built from physical data), with phase
+portraits and Poincaré maps at chosen frequencies.
 
-The model is the ``seed003`` preset (dimensional data of seed 003's table,
+The model is the ``bevel_dimensional`` preset (the paper's dimensional data,
 tooth friction mu = 0.05, bearing clearance b_j / b_c = 1). Runge-Kutta
 (DOP853) Poincaré points of the relative mesh displacement ``lam(tau = nT)``
 against the frequency ratio Omega in [0.1, 2.5], swept up and down; points
@@ -14,12 +16,12 @@ Lyapunov exponent (QP or C). Writes into ``examples/out/``:
 
 and prints the label runs of each sweep, the jumps of ``max lam``, and the
 special points of the period-1 branch continued by shooting (CPNF) from
-Omega = 0.75 to 0.95, to compare with seed 003: a jump near 0.57, period
+Omega = 0.75 to 0.95, to compare with the paper: a jump near 0.57, period
 doubling from about 0.87 into chaos.
 
 Run ``python examples/fig_seed003_bifurcation.py [--points N | --full] [--out DIR]``;
 the default (81 points) takes about a minute, ``--full`` (241 points, the
-seed's resolution, and 2000-period Lyapunov estimates) several minutes.
+paper's resolution, and 2000-period Lyapunov estimates) several minutes.
 """
 from __future__ import annotations
 
@@ -39,7 +41,7 @@ from hbgear.shooting import continue_orbit, periodic_orbit  # noqa: E402
 from hbgear.timedomain import phase_portrait  # noqa: E402
 
 DEFAULT_POINTS = 81
-FULL_POINTS = 241             # the seed's Omega grid 0.1:0.01:2.5
+FULL_POINTS = 241             # the paper's Omega grid 0.1:0.01:2.5
 PORTRAIT_OMEGAS = (0.5, 0.85, 1.0, 1.2)
 JUMP = 0.05                   # a change of max lam larger than this between neighbours is a jump
 BRANCH = (0.75, 0.95)         # the P1 branch continued across the first jump into chaos
@@ -47,17 +49,17 @@ OUT = Path(__file__).resolve().parent / "out"
 
 
 def main(argv=None):
-    parser = sweep_parser(__doc__, DEFAULT_POINTS, FULL_POINTS, OUT, "the seed's resolution")
+    parser = sweep_parser(__doc__, DEFAULT_POINTS, FULL_POINTS, OUT, "the paper's resolution")
     parser.add_argument("--zeta", type=float, default=0.07, help="mesh damping ratio (default 0.07)")
     args = parser.parse_args(argv)
     n = sweep_points(parser, args, FULL_POINTS)
     import matplotlib.pyplot as plt
 
-    system = preset("seed003", zeta_m=args.zeta)
+    system = preset("bevel_dimensional", zeta_m=args.zeta)
     omegas = np.linspace(*OMEGA_RANGE, n)
     t0 = time.perf_counter()
     results, labels = study(system, omegas, lyap_periods=2000 if args.full else 400)
-    print(f"seed003, zeta_m = {args.zeta}: {n} points up and down in "
+    print(f"bevel_dimensional, zeta_m = {args.zeta}: {n} points up and down in "
           f"{time.perf_counter() - t0:.0f} s")
     for res, lab in zip(results, labels):
         print(f"  {res.direction}: {label_runs(res, lab)}")
@@ -69,7 +71,8 @@ def main(argv=None):
           + ", ".join(f"{sp.kind} at {sp.p:.4f}" for sp in branch.special_points))
     ax = plots.bifurcation_diagram(
         results, b=system.mesh.b,
-        title=rf"seed003, $\zeta_m$ = {args.zeta}: Poincaré points of $\lambda$, swept up and down")
+        title=rf"bevel_dimensional, $\zeta_m$ = {args.zeta}: Poincaré points of $\lambda$, "
+              "swept up and down")
     ax.set_xlabel(r"frequency ratio $\Omega = \omega_m / \omega_n$")
     print(f"  wrote {plots.save(ax, args.out / 'seed003_bifurcation.png')}")
     plt.close(ax.figure)

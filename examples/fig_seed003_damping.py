@@ -1,12 +1,14 @@
-"""Seed 003, section 3.2: the effect of the mesh damping ratio on the extent of chaos.
+"""The effect of the mesh damping ratio on the extent of chaos in the dimensional miter
+pair (section 3.2 of the paper on a miter gear pair with tooth friction, backlash and
+bearing clearance built from physical data).
 
-Bifurcation diagrams of the ``seed003`` preset for zeta_m = 0.06, 0.07 and
+Bifurcation diagrams of the ``bevel_dimensional`` preset for zeta_m = 0.06, 0.07 and
 0.08 (Omega in [0.1, 2.5], swept up and down), and a bar chart of the
 fraction of the sweep points that are not periodic, split into
 quasi-periodic (QP, largest Lyapunov exponent zero) and chaotic (C,
 positive). Writes ``examples/out/seed003_damping.png`` and
 ``examples/out/seed003_nonperiodic.png`` and prints the fractions, to compare
-with seed 003: more damping shrinks the chaotic ranges.
+with the paper: more damping shrinks the chaotic ranges.
 
 Run ``python examples/fig_seed003_damping.py [--points N | --full] [--out DIR]``;
 the default (81 points) takes about a minute and a half, ``--full`` (241 points and
@@ -28,14 +30,14 @@ from seed003_common import OMEGA_RANGE, label_runs, non_periodic_fraction, study
 from hbgear import plots  # noqa: E402
 from hbgear.model import preset  # noqa: E402
 
-ZETAS = (0.06, 0.07, 0.08)    # seed 003, section 3.2
+ZETAS = (0.06, 0.07, 0.08)    # the paper's three damping ratios
 DEFAULT_POINTS = 81
 FULL_POINTS = 241
 OUT = Path(__file__).resolve().parent / "out"
 
 
 def main(argv=None):
-    parser = sweep_parser(__doc__, DEFAULT_POINTS, FULL_POINTS, OUT, "the seed's resolution")
+    parser = sweep_parser(__doc__, DEFAULT_POINTS, FULL_POINTS, OUT, "the paper's resolution")
     args = parser.parse_args(argv)
     n = sweep_points(parser, args, FULL_POINTS)
     import matplotlib.pyplot as plt
@@ -44,7 +46,7 @@ def main(argv=None):
     fig, axes = plt.subplots(len(ZETAS), 1, figsize=(9, 3.2 * len(ZETAS)), sharex=True)
     fractions = {}
     for ax, zeta in zip(axes, ZETAS):
-        system = preset("seed003", zeta_m=zeta)
+        system = preset("bevel_dimensional", zeta_m=zeta)
         t0 = time.perf_counter()
         results, labels = study(system, omegas, lyap_periods=2000 if args.full else 400)
         fractions[zeta] = non_periodic_fraction(labels)
@@ -53,7 +55,7 @@ def main(argv=None):
         for res, lab in zip(results, labels):
             print(f"  {res.direction}: {label_runs(res, lab)}")
         plots.bifurcation_diagram(results, ax=ax, b=system.mesh.b,
-                                  title=rf"seed003, $\zeta_m$ = {zeta}")
+                                  title=rf"bevel_dimensional, $\zeta_m$ = {zeta}")
     axes[-1].set_xlabel(r"frequency ratio $\Omega = \omega_m / \omega_n$")
     fig.tight_layout()
     print(f"wrote {plots.save(fig, args.out / 'seed003_damping.png')}")

@@ -1,5 +1,5 @@
-"""Shared pieces of the seed 003 studies (imported by the ``fig_seed003_*`` scripts
-and by ``bench/bench_seed003.py``).
+"""Shared pieces of the studies of the ``bevel_dimensional`` preset (imported by the
+``fig_seed003_*`` scripts and by ``bench/bench_seed003.py``).
 
 - :func:`initial_state`: the static equilibrium plus a tiny asymmetric
   perturbation. The miter pair is mirror-symmetric (``x1 = -x2``, ...), the
@@ -20,7 +20,7 @@ from hbgear.shooting import lyapunov_exponent
 from hbgear.timedomain import SweepOptions, sweep
 from hbgear.timedomain.integrate import static_state
 
-OMEGA_RANGE = (0.1, 2.5)       # seed 003, section 3
+OMEGA_RANGE = (0.1, 2.5)       # the frequency range of the friction-and-clearance paper
 PERTURBATION = 1e-6            # size of the symmetry-breaking start disturbance (in b_c)
 NON_PERIODIC = ("QP", "C")
 

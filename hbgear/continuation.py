@@ -1,7 +1,6 @@
 """Pseudo-arclength continuation of :math:`R(x, p) = 0`, :math:`x \\in \\mathbb{R}^n`.
 
-Generic: the residual is any smooth map returning its Jacobians (SPEC section 3,
-"Pseudo-arclength continuation"; Allgower & Georg 1990, "Numerical
+Generic: the residual is any smooth map returning its Jacobians (Allgower & Georg 1990, "Numerical
 Continuation Methods", chapters 2 and 6; Seydel 2010, "Practical Bifurcation
 and Stability Analysis", section 4.6). The unknowns are scaled,
 :math:`x = S x_s` with :math:`S = \\mathrm{diag}(\\text{scale})`, and a branch
@@ -91,7 +90,7 @@ FOLD_CORNER_P_TOL = 1e-5
 # zone: its Jacobian jumps where a sample crosses the backlash) can turn so sharply that
 # the hyperplane orthogonal to the incoming tangent never meets the outgoing leg: every
 # step longer than the distance to the corner fails, the accepted points pile up on the
-# corner and the step shrinks below ds_min (the hb preset at alpha = 0.6, Omega = 0.4509:
+# corner and the step shrinks below ds_min (the miter7 preset at alpha = 0.6, Omega = 0.4509:
 # a 92-degree turn).  Once a failed step is below CORNER_TRIGGER * ds_max, the tangent of
 # the leg beyond the corner (the null vector at the failed prediction, which lies past it)
 # is tried as the new direction.
@@ -105,7 +104,7 @@ CORNER_LEG_POINTS = 4   # the incoming leg the corner step must not retrace: the
 # Angle control: a step whose tangent turns by more than acos(MIN_TURN_COS) (53 degrees) is
 # redone shorter, down to the corner trigger (a corner turns abruptly at any step).  A
 # bigger turn in one step can leave the new tangent oriented back along the branch (the
-# orientation keeps the sign of its product with the old one): on the hb preset at
+# orientation keeps the sign of its product with the old one): on the miter7 preset at
 # alpha = 0.313 a 69-degree turn at a fold made the branch retrace itself (the steps that
 # stay below 53 degrees are the rest: 0.8, 37 degrees, cost the hb rows 10 % more steps).
 MIN_TURN_COS = 0.6

@@ -2,7 +2,7 @@
 
 For a periodic solution :math:`\\lambda(\\tau)` sampled over one whole period
 :math:`P T`, :math:`T = 2\\pi/\\omega`, with half-backlash :math:`b > 0`
-(SPEC section 2):
+(docs: Theory, maps and metrics):
 
 .. math::
 

@@ -1,10 +1,11 @@
 """Plots of brute-force results: bifurcation diagrams and phase portraits.
 
-The figures of seed 000, section 4.3 (SPEC 3, "Brute-force validation"):
-Poincaré points :math:`\\lambda(\\tau = nT)` against :math:`\\Omega`, swept up and
-down, and phase portraits :math:`(\\lambda, \\lambda')` with their Poincaré points.
+The brute-force validation figures of section 4.3 of *Parametric Solution Domain Structures
+for Bifurcation and Non-Meshing Dynamic Characteristics of Miter Gear Systems*: Poincaré
+points :math:`\\lambda(\\tau = nT)` against :math:`\\Omega`, swept up and down, and phase
+portraits :math:`(\\lambda, \\lambda')` with their Poincaré points.
 
-This is the only module of hbgear that imports matplotlib (STYLE habit 9); the
+This is the only module of hbgear that imports matplotlib; the
 import happens here, not in :mod:`hbgear`, so the core runs without it. When no
 backend was chosen and there is no display, the non-interactive "Agg" backend
 is selected.
@@ -27,7 +28,7 @@ if (sys.platform.startswith("linux") and "matplotlib.pyplot" not in sys.modules
 
 import numpy as np
 
-# Colour of each impact state (SPEC 2), fixed so that figures compare at a glance:
+# Colour of each impact state I (0, 1, 2: hbgear.metrics), fixed so figures compare at a glance:
 # green = teeth stay in mesh, blue = single-sided impact, red = back flanks touch;
 # grey = no impact state (failed integration, model without backlash).
 IMPACT_COLORS = {0: "#2ca02c", 1: "#1f77b4", 2: "#d62728", -1: "#7f7f7f"}
@@ -308,7 +309,12 @@ __all__ = ["DIRECTION_MARKERS", "IMPACT_COLORS", "IMPACT_LABELS", "bifurcation_d
            "phase_portrait", "save"]
 
 
-# --- state maps (issue 5): categorical label maps, metric maps, 1-D slices -------------
+def _is_hb(statemap):
+    """Whether a map's cells are ``n/I`` labels (method ``harmonic_balance``, alias ``hb``)."""
+    return getattr(statemap, "method", "shooting") in ("harmonic_balance", "hb")
+
+
+# --- state maps: categorical label maps, metric maps, 1-D slices -------------
 
 # Labels with a fixed colour: quasi-periodic light grey, chaos black, periodic above pmax
 # (or unsolved) purple, failed cells white.
@@ -355,9 +361,9 @@ def _shade(color, k, n):
 def label_colors(statemap):
     """``{label: colour}`` for the labels present in ``statemap``.
 
-    ``cpnf`` labels ``I/P`` take the hue of their impact state
+    ``shooting`` labels ``I/P`` take the hue of their impact state
     (:data:`IMPACT_COLORS`), one shade per period; ``QP``, ``C``, ``P`` and
-    ``failed`` have fixed colours (:data:`MAP_FIXED_COLORS`); ``hb`` labels
+    ``failed`` have fixed colours (:data:`MAP_FIXED_COLORS`); ``harmonic_balance`` labels
     ``n/I`` take the colours of the ``tab20`` palette in order.
     """
     _check_statemap(statemap)
@@ -365,7 +371,7 @@ def label_colors(statemap):
     labels = statemap.labels()
     colors = {lab: MAP_FIXED_COLORS[lab] for lab in labels if lab in MAP_FIXED_COLORS}
     rest = [lab for lab in labels if lab not in colors]
-    if getattr(statemap, "method", "cpnf") == "hb":
+    if _is_hb(statemap):
         palette = plt.get_cmap("tab20").colors
         for k, lab in enumerate(rest):
             colors[lab] = palette[k % len(palette)]
@@ -430,7 +436,8 @@ def _special_overlay(ax, statemap, handles=None):
 
 
 def label_map(statemap, ax=None, *, title=None, boundaries=True):
-    """Categorical map of the cells' labels (``I/P`` for ``cpnf``, ``n/I`` for ``hb``).
+    """Categorical map of the cells' labels (``I/P`` for ``shooting``, ``n/I`` for
+    ``harmonic_balance``).
 
     One colour per label present (:func:`label_colors`), a legend of the
     labels present (and of the bifurcation kinds drawn), and with
@@ -472,12 +479,12 @@ def label_map(statemap, ax=None, *, title=None, boundaries=True):
     ax.set_xlabel(_axis_name(statemap.x_name))
     ax.set_ylabel(_axis_name(statemap.y_name))
     leg = ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small",
-                    title="I/P" if getattr(statemap, "method", "cpnf") == "cpnf" else "n/I",
+                    title="n/I" if _is_hb(statemap) else "I/P",
                     framealpha=0.9)
     leg.set_gid("label_legend")
     if title is None:
         ny, nx = statemap.label.shape
-        title = f"{'I/P' if getattr(statemap, 'method', 'cpnf') == 'cpnf' else 'n/I'} map " \
+        title = f"{'n/I' if _is_hb(statemap) else 'I/P'} map " \
                 f"({nx} x {ny} cells)"
     ax.set_title(title)
     return ax

@@ -1,7 +1,7 @@
 """Quasi-Newton (good Broyden) and Newton solver for a square system ``r(x) = 0``.
 
 The solver knows nothing about harmonic balance: ``fun`` is any residual
-:math:`r : \\mathbb{R}^n \\to \\mathbb{R}^n` (SPEC section 3, "Broyden solver").
+:math:`r : \\mathbb{R}^n \\to \\mathbb{R}^n`.
 
 Each iteration takes the quasi-Newton direction :math:`d_k = -H_k r_k`,
 :math:`H_k \\approx J(x_k)^{-1}`, then a backtracking line search on the norm

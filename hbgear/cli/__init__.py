@@ -2,18 +2,21 @@
 
 Sub-commands::
 
-    hbgear demo                                   # the flagship chart on the cpnf preset
-    hbgear simulate --preset cpnf --set omega=1.5 --periods 100 --json
-    hbgear sweep --preset cpnf --set alpha=0.2 --omega 1.2:1.7:26 --json
-    hbgear sweep --preset seed003 --set zeta_m=0.08 --omega 0.1:2.5:241 --json   # dimensional fields
-    hbgear frc --preset cpnf --set alpha=0.1 --omega 1.2:1.7 --method aft --harmonics 15 --json
-    hbgear orbit --preset cpnf --set omega=1.5 --set alpha=0.2 --period 1 --json
-    hbgear continue --preset cpnf --set alpha=0.2 --omega 1.2:1.7 --period 1 --json
-    hbgear map --preset cpnf --plane omega:alpha --grid 1.2:1.7:21,0.05:0.55:21 --workers 2 --out STORE
+    hbgear demo                                   # the flagship chart on the miter7 preset
+    hbgear simulate --preset miter7 --set omega=1.5 --periods 100 --json
+    hbgear sweep --preset miter7 --set alpha=0.2 --omega 1.2:1.7:26 --json
+    hbgear sweep --preset bevel_dimensional --set zeta_m=0.08 --omega 0.1:2.5:241 --json
+    hbgear frc --preset miter7 --set alpha=0.1 --omega 1.2:1.7 --method aft --harmonics 15 --json
+    hbgear orbit --preset miter7 --set omega=1.5 --set alpha=0.2 --period 1 --json
+    hbgear continue --preset miter7 --set alpha=0.2 --omega 1.2:1.7 --period 1 --json
+    hbgear map --preset miter7 --plane omega:alpha --grid 1.2:1.7:21,0.05:0.55:21 \\
+        --workers 2 --out STORE
     hbgear plot STORE --field label --out map.png
 
 Parameters come from ``--preset NAME`` and repeatable ``--set key=value``
 (the field names of the preset's parameter dataclass, plus ``omega``).
+The old preset names ``cpnf``, ``hb`` (both ``miter7``) and ``seed003``
+(``bevel_dimensional``) are accepted as aliases.
 ``--json`` prints one machine-readable result on stdout and nothing else;
 ``--out FILE`` saves it (JSON, or CSV for a ``.csv`` name).
 """

@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 
-from ..model import PRESETS, preset_params
+from ..model import DEFAULT_PRESET, PRESET_ALIASES, PRESETS, preset_name, preset_params
 from ..model.params import check_omega
 
 
@@ -75,7 +75,7 @@ def build_model(args):
     omega = sets.pop("omega", None)
     if omega is not None:
         omega = check_omega(omega)
-    builder, _ = PRESETS[args.preset]
+    builder, _ = PRESETS[preset_name(args.preset)]
     params = preset_params(args.preset).replace(**sets)
     return builder(params), omega
 
@@ -97,8 +97,12 @@ def save(obj, path, rows=None):
 
 
 def add_common(parser):
-    parser.add_argument("--preset", default="cpnf", choices=sorted(PRESETS),
-                        help="parameter preset (default: cpnf)")
+    names = [n for n in PRESETS if n not in PRESET_ALIASES]
+    aliases = ", ".join(f"{old} = {new}" for old, new in PRESET_ALIASES.items())
+    parser.add_argument("--preset", default=DEFAULT_PRESET, choices=names + list(PRESET_ALIASES),
+                        metavar="{" + ",".join(names) + "}",
+                        help=f"parameter preset (default: {DEFAULT_PRESET}); the old names are "
+                             f"aliases: {aliases}")
     parser.add_argument("--set", action="append", metavar="KEY=VALUE",
                         help="override a parameter (repeatable); keys are the preset's field names and omega")
     parser.add_argument("--json", action="store_true", help="print a JSON result on stdout and nothing else")

@@ -14,17 +14,18 @@ FALLBACK_DEMO_POINTS = 6    # demo frequencies on the (slow) scipy fallback
 DEMO_POINTS = 41            # cells per axis of the demo map: about a minute on 2 cores
 
 
-DEMO_OMEGA = (1.2, 1.7)     # seed 000's plane
+DEMO_OMEGA = (1.2, 1.7)     # the plane of the miter gear cell-mapping paper
 
 
 DEMO_ALPHA = (0.05, 0.55)
 
 
 def cmd_demo(args):
-    """The flagship chart: the ``(Omega, alpha)`` I/P map of the cpnf preset (seed 000's
-    plane) with its NMDC and DLC companions, by CPNF cell mapping on ``--workers``
-    processes.  Without numba every period costs ~1000x more, so the demo falls back,
-    and says so, to a coarse brute-force bifurcation diagram at alpha = 0.2."""
+    """The flagship chart: the ``(Omega, alpha)`` I/P map of the miter7 preset (the plane of
+    the miter gear cell-mapping paper) with its NMDC and DLC companions, by CPNF cell
+    mapping on ``--workers`` processes.  Without numba every period costs ~1000x more, so
+    the demo falls back, and says so, to a coarse brute-force bifurcation diagram at
+    alpha = 0.2."""
     from ..timedomain import get_backend
 
     if get_backend() == "scipy":
@@ -39,14 +40,14 @@ def cmd_demo(args):
     t0 = time.perf_counter()
     omega = np.linspace(*DEMO_OMEGA, args.points)
     alpha = np.linspace(*DEMO_ALPHA, args.points)
-    sm = state_map(preset("cpnf"), ("omega", omega), ("alpha", alpha), method="cpnf",
+    sm = state_map(preset("miter7"), ("omega", omega), ("alpha", alpha), method="shooting",
                    workers=args.workers)
     elapsed = time.perf_counter() - t0
     fig = plots.chart(sm, ("label", "nmdc", "dlc"),
-                      title="hbgear demo: cpnf preset, CPNF cell mapping swept up in Omega")
+                      title="hbgear demo: miter7 preset, CPNF cell mapping swept up in Omega")
     path = plots.save(fig, args.out)
     labels = {lab: int((sm.label == lab).sum()) for lab in sm.labels()}
-    summary = {"preset": "cpnf", "omega": list(DEMO_OMEGA), "alpha": list(DEMO_ALPHA),
+    summary = {"preset": "miter7", "omega": list(DEMO_OMEGA), "alpha": list(DEMO_ALPHA),
                "points": int(args.points), "cells": int(sm.label.size),
                "workers": int(args.workers), "seconds": round(elapsed, 2), "figure": path,
                "labels": dict(sorted(labels.items(), key=lambda kv: -kv[1])),
@@ -54,7 +55,7 @@ def cmd_demo(args):
     if args.json:
         print_json(summary)
         return 0
-    print(f"hbgear demo: cpnf preset, (Omega, alpha) in {list(DEMO_OMEGA)} x {list(DEMO_ALPHA)}, "
+    print(f"hbgear demo: miter7 preset, (Omega, alpha) in {list(DEMO_OMEGA)} x {list(DEMO_ALPHA)}, "
           f"{sm.label.size} cells on {args.workers} workers in {elapsed:.1f} s")
     print("  labels: " + ", ".join(f"{lab} {c}" for lab, c in summary["labels"].items()))
     for f, m in summary["max"].items():
@@ -81,7 +82,7 @@ def _demo_fallback(args):
     from ..timedomain import SweepOptions, sweep
 
     t0 = time.perf_counter()
-    system = preset("cpnf", alpha=0.2)
+    system = preset("miter7", alpha=0.2)
     points = min(args.points, FALLBACK_DEMO_POINTS)
     opts = SweepOptions(transient=400, transient_next=200, pmax=8, period_rtol=1e-5)
     print("note: numba is not installed, so the demo runs a coarse bifurcation diagram "
@@ -92,9 +93,9 @@ def _demo_fallback(args):
     results = [sweep(system, grid, direction="up", options=opts)]
     elapsed = time.perf_counter() - t0
     path = plots.save(plots.bifurcation_diagram(
-        results, b=system.params.b, title="cpnf preset, alpha = 0.2: Poincaré sections"),
+        results, b=system.params.b, title="miter7 preset, alpha = 0.2: Poincaré sections"),
         args.out)
-    summary = {"preset": "cpnf", "alpha": 0.2, "omega": list(DEMO_OMEGA), "points": points,
+    summary = {"preset": "miter7", "alpha": 0.2, "omega": list(DEMO_OMEGA), "points": points,
                "seconds": round(elapsed, 2), "figure": path, "fallback": True,
                "runs": {r.direction: _runs(r) for r in results}}
     if args.json:
@@ -123,7 +124,7 @@ def _runs(result):
 def add_demo_parser(sub):
     """Register ``hbgear demo``."""
     p = sub.add_parser("demo", help="the flagship chart: the (Omega, alpha) I/P, NMDC and DLC "
-                                    "maps of the cpnf preset")
+                                    "maps of the miter7 preset")
     p.add_argument("--points", type=int, default=DEMO_POINTS,
                    help=f"cells per axis (default {DEMO_POINTS})")
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")

@@ -2,8 +2,8 @@
 
 ::
 
-    hbgear map --preset cpnf --plane omega:alpha --grid 1.2:1.7:101,0.05:0.55:101 \\
-        --method cpnf --workers 2 --out STORE [--resume | --overwrite] [--force] \\
+    hbgear map --preset miter7 --plane omega:alpha --grid 1.2:1.7:101,0.05:0.55:101 \\
+        --method shooting --workers 2 --out STORE [--resume | --overwrite] [--force] \\
         [--scheduler tcp://host:8786] [--json]
     hbgear plot STORE --field label|nmdc|bmdc|dlc --out FIG.png [--slice ALPHA]
 
@@ -25,7 +25,8 @@ import os
 import sys
 import time
 
-from ..maps.options import DIRECTIONS, MAX_CELLS, METHODS, MapOptions, parameter_names
+from ..maps.options import (DIRECTIONS, MAX_CELLS, METHOD_ALIASES, METHODS, MapOptions,
+                            parameter_names)
 from ..maps.store import MANIFEST
 from .common import CliError, add_common, build_model, parse_range, print_json
 
@@ -248,9 +249,14 @@ def add_map_parser(sub):
                    help="the two parameters (default omega:alpha)")
     p.add_argument("--grid", required=True, metavar="XLO:XHI:NX,YLO:YHI:NY",
                    help="inclusive grids of the two parameters")
-    p.add_argument("--method", default="cpnf", choices=list(METHODS))
+    p.add_argument("--method", default="shooting", choices=list(METHODS) + list(METHOD_ALIASES),
+                   metavar="{" + ",".join(METHODS) + "}",
+                   help="shooting: I/P cells, each one CPNF step along the stable orbit; "
+                        "harmonic_balance: the n/I labels of one AFT frequency response per row "
+                        "(default shooting; the old names are aliases: "
+                        + ", ".join(f"{a} = {m}" for a, m in METHOD_ALIASES.items()) + ")")
     p.add_argument("--direction", default="up", choices=list(DIRECTIONS),
-                   help="sweep direction of the cpnf rows (default up)")
+                   help="sweep direction of the shooting rows (default up)")
     p.add_argument("--workers", type=_positive_int, default=1,
                    help="processes (default 1: in-process)")
     p.add_argument("--scheduler", metavar="ADDRESS",

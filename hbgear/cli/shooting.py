@@ -2,9 +2,9 @@
 
 ::
 
-    hbgear orbit --preset cpnf --set omega=1.5 --set alpha=0.2 --period 1 --json
-    hbgear continue --preset cpnf --set alpha=0.2 --omega 1.2:1.7 --period 1 --json
-    hbgear continue --preset cpnf --set omega=1.5 --param alpha --range 0.1:0.3 --json
+    hbgear orbit --preset miter7 --set omega=1.5 --set alpha=0.2 --period 1 --json
+    hbgear continue --preset miter7 --set alpha=0.2 --omega 1.2:1.7 --period 1 --json
+    hbgear continue --preset miter7 --set omega=1.5 --param alpha --range 0.1:0.3 --json
 
 ``hbgear.cli`` registers them with :func:`add_orbit_parser` and
 :func:`add_continue_parser`.
@@ -26,7 +26,7 @@ def _shooting_options(args):
 
 
 def cmd_orbit(args):
-    """One periodic orbit by shooting: multipliers, stability, SPEC 2 metrics."""
+    """One periodic orbit by shooting: multipliers, stability, impact and duty metrics."""
     system, omega = build_model(args)
     if omega is None:
         raise CliError("orbit needs the frequency: --set omega=VALUE")

@@ -9,7 +9,7 @@ from ..model.params import check_omega
 from ..solve import SolverOptions
 
 GRAZING_BAND = 0.02     # relative distance of lam_min/lam_max to +-b within which steps shrink
-GRAZING_FACTOR = 0.35   # step factor inside the band (the DF is only C1 there, SPEC 3)
+GRAZING_FACTOR = 0.35   # step factor inside the band (the DF is only C1 at grazing)
 LARGE_RATIO = 3.0       # with unbounded_ratio: above 3x the start's |X| the step cap grows with
                         # |X| (ContinuationOptions.large_norm); the bounded curves of the hb
                         # planes stay below 2.7x

@@ -115,7 +115,7 @@ def _refine(problem, br, pts, opts, b, stability):
     ``state_at`` interpolates between the points, and where a pair of multipliers
     collides on the real axis and leaves the unit circle, ``max |mu|`` grows like a square
     root: linear interpolation across a long segment puts the change far off (0.03 in
-    Omega on the hb preset at alpha = 0.2).  Inserted points are corrected on the branch
+    Omega on the miter7 preset at alpha = 0.2).  Inserted points are corrected on the branch
     (:func:`hbgear.continuation.point_between`)."""
     tol = float(opts.locate_stability)
     residual = problem.residual

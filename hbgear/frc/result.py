@@ -48,7 +48,7 @@ class FRCResult:
     multipliers : ndarray of complex, shape (m, 2n)
         Hill's Floquet multipliers (NaN when stability was not computed).
     impact_state : ndarray of int, shape (m,)
-        0, 1 or 2 (SPEC 2); -1 for models without a mesh.
+        0, 1 or 2 (no impact, single-sided, double-sided); -1 for models without a mesh.
     branch : ndarray of int, shape (m,)
         0 for the curve continued up from ``lo``; 1 for the points only the
         continuation down from ``hi`` found; 2, 3, ... for the branches seeded inside
@@ -117,7 +117,7 @@ class FRCResult:
         return [s for s in self.special_points if s.kind == "fold"]
 
     def state_at(self, omega, tol=0.0):
-        """``n/I`` at one ``Omega`` (SPEC 2): the stable solutions there and their impact states.
+        """``n/I`` at one ``Omega``: the stable solutions there and their impact states.
 
         Every branch segment whose end points bracket ``omega`` contributes one
         solution if it is stable there: both ends stable, or, across a change of

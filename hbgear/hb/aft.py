@@ -1,4 +1,5 @@
-"""Multi-harmonic balance with alternating frequency-time (AFT), SPEC 3.
+"""Multi-harmonic balance with alternating frequency-time (AFT; Cameron & Griffin 1989):
+docs, Theory, AFT.
 
 For :math:`M q'' + C q' + K q + \\sum_e n_e m_e(\\tau) g_e(w_e\\cdot q) = F(\\tau)`
 and the truncation of :mod:`hbgear.hb.fourier` (``H`` harmonics of
@@ -44,12 +45,13 @@ Jacobian is the constant matrix ``w sum_a (G_a D) (x) v_a d^T`` and whose
 ``A`` jumps (at the pitch point and where a pair enters or leaves), so the friction
 force is discontinuous in time: its harmonics decay like ``1/k`` and the truncation
 converges slowly in ``H`` (Gibbs; ``lam``, two integrations away, converges faster:
-on seed 003 at ``Omega = 0.3`` its extremes are off the shooting orbit by 8e-5 at
-``H = 5``, 1e-5 at 10, 4e-6 at 15, 1e-6 at 20, ``tests/test_hb_friction.py``).  Point
-samples would place each jump only to within a cell, an ``O(1/N)`` error (4e-5 at
-``H = 15, N = 512``, 1.5e-5 at 2048); the samples of ``A`` and ``beta`` are therefore cell
-averages (:func:`cell_averages`), ``O(1/N^2)``, and the friction then needs no more
-samples than the dead zone's kink: the default ``N`` (:func:`default_samples`) stays.
+on the ``bevel_dimensional`` preset at ``Omega = 0.3`` its extremes are off the shooting
+orbit by 8e-5 at ``H = 5``, 1e-5 at 10, 4e-6 at 15, 1e-6 at 20,
+``tests/test_hb_friction.py``).  Point samples would place each jump only to within a cell,
+an ``O(1/N)`` error (4e-5 at ``H = 15, N = 512``, 1.5e-5 at 2048); the samples of ``A`` and
+``beta`` are therefore cell averages (:func:`cell_averages`), ``O(1/N^2)``, and the friction
+then needs no more samples than the dead zone's kink: the default ``N``
+(:func:`default_samples`) stays.
 
 **Condensation** (``condense=True``).  The nonlinear elements read only the DOFs
 ``S`` in the support of their directions (the gear: ``lam``; the friction adds the

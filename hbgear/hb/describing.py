@@ -1,4 +1,5 @@
-"""Describing-function harmonic balance (mean + first harmonic), SPEC 3.
+"""Describing-function harmonic balance (mean + first harmonic)
+(docs: Theory, the describing function).
 
 Every DOF is ``q = q0 + qc cos(Omega tau) + qs sin(Omega tau)``; the unknown is
 ``X = [q0 (n), qc (n), qs (n)]``, the layout of :mod:`hbgear.hb.fourier` with
@@ -17,7 +18,8 @@ modulation harmonics with those of :math:`g_e` is kept: with
 equation and the feed-through :math:`\\alpha f_{c2}/2` of the second harmonic into
 the first.  Harmonics of the dead zone above the second are neglected.
 
-**Dead zone** (seed 004, checked in ``derivations/02_describing_function.ipynb``).
+**Dead zone** (the formula of *Solution Domain Boundary Structure for Dynamic Characteristic
+Analysis of Miter Gear Systems*, checked in ``derivations/02_describing_function.ipynb``).
 With :math:`u = m + a\\cos\\varphi` and :math:`\\mu_\\pm = (\\pm b - m)/a`,
 
 .. math::
@@ -31,7 +33,7 @@ With :math:`u = m + a\\cos\\varphi` and :math:`\\mu_\\pm = (\\pm b - m)/a`,
     J = \\tfrac{4}{3\\pi}(1-\\mu^2)^{3/2}
 
 for :math:`|\\mu| \\le 1`, and :math:`G = |\\mu|`, :math:`\\mathcal H = \\operatorname{sign}\\mu`,
-:math:`J = 0` outside.  SPEC 3's forms are correct (derivation and quadrature agree).
+:math:`J = 0` outside.  These forms are correct (derivation and quadrature agree).
 The first harmonic lies along :math:`(c, s)`, the second along the doubled phase:
 in complex form :math:`F_1 z/a` and :math:`F_2 z^2/a^2` with :math:`z = c - i s`.
 

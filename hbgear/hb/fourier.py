@@ -7,7 +7,7 @@ A periodic signal of the phase :math:`\\theta = (\\Omega/\\nu)\\tau` is truncate
     q(\\theta) = q_0 + \\sum_{k=1}^{H} q_{c,k} \\cos k\\theta + q_{s,k} \\sin k\\theta ,
 
 so that ``nu`` > 1 admits sub-harmonic solutions of period :math:`\\nu T`,
-:math:`T = 2\\pi/\\Omega` (SPEC 3, multi-harmonic HB).
+:math:`T = 2\\pi/\\Omega` (multi-harmonic HB).
 
 **Unknown layout (harmonic-major).**  The coefficients of one scalar signal are
 ordered ``[q0, qc1, qs1, ..., qcH, qsH]`` (``2H+1`` entries).  For ``n`` DOFs the
@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-AFT_OVERSAMPLING = 4   # N >= 4H + 1: exact for cubic terms (H + 3H < N), SPEC 3
+AFT_OVERSAMPLING = 4   # N >= 4H + 1: exact for cubic terms (H + 3H < N)
 FINE_SAMPLES = 1024    # samples of the fine reconstruction behind extrema()
 REFINE_ITER = 3        # Newton steps on q'(theta) = 0 to polish a sampled extremum: from a
                        # sample within pi/1024 of it, 3 quadratic steps reach round-off

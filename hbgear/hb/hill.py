@@ -1,4 +1,5 @@
-"""Floquet stability of harmonic-balance solutions by Hill's method (SPEC 3).
+"""Floquet stability of harmonic-balance solutions by Hill's method
+(Lazarus & Thomas 2010; docs: Theory, Hill's method).
 
 A perturbation :math:`p = e^{\\lambda\\tau}\\phi(\\tau)` of a periodic solution, with
 :math:`\\phi` periodic in the base period :math:`\\nu T` and expanded in the same

@@ -1,4 +1,6 @@
-"""Cell-stepping CPNF rows: one continuation step per cell (seed 000, section 3.4).
+"""Cell-stepping CPNF (continuation, Poincaré map, Newton-Raphson, Floquet) rows: one
+continuation step per cell, the cell mapping of section 3.4 of *Parametric Solution Domain
+Structures for Bifurcation and Non-Meshing Dynamic Characteristics of Miter Gear Systems*.
 
 The cells of a row are visited in the sweep direction.  While a stable
 periodic orbit is being followed (a *track*, period ``P``), the next cell
@@ -12,7 +14,7 @@ costs one continuation step at the cell's parameter value:
    state-only integrations), falling back to Newton;
 3. integrate the monodromy once at the converged orbit: the Floquet
    multipliers, the stability and the inverse Jacobian for the next cell;
-4. the metrics of SPEC 2 from dense samples of the orbit.
+4. the metrics (I, NMDC, BMDC, DLC) from dense samples of the orbit.
 
 The cell's label and metrics are then those of a converged shooting solve,
 exactly as :func:`~hbgear.shooting.periodic_orbit` gives them.
@@ -354,7 +356,7 @@ def _grazing(gap, track, xv, orbit, lo, hi):
 
 
 def sweep_row(task, order):
-    """One sweep of a ``cpnf`` row over the cells ``order``; returns a :class:`RowState`."""
+    """One sweep of a ``shooting`` row over the cells ``order``; returns a :class:`RowState`."""
     opts = task.options
     shooting = opts.cpnf.shooting
     grid = np.asarray(task.xgrid, dtype=float)

@@ -16,23 +16,25 @@ from ..frc import FRCOptions
 from ..shooting import CPNFOptions
 
 OMEGA = "omega"
-METHODS = ("cpnf", "hb")
+METHODS = ("shooting", "harmonic_balance")
+# the old method names, kept: "cpnf" (the CPNF shooting cell mapping) and "hb"
+METHOD_ALIASES = {"cpnf": "shooting", "hb": "harmonic_balance"}
 DIRECTIONS = ("up", "down", "both")
-MAX_CELLS = 10_000_000    # larger maps need force=True (issue 5: "more than 10^7 cells")
-HB_HARMONICS = 9          # AFT harmonics of the hb rows: with fine steps the n/I labels of the
+MAX_CELLS = 10_000_000    # larger maps need force=True (a guard against a mistyped grid)
+HB_HARMONICS = 9          # AFT harmonics of the HB rows: with fine steps the n/I labels of the
                           # gear presets at H = 9 differ from H = 15 in 2 of 2505 cells (alpha 0
                           # to 0.4, 501 Omega cells; H = 7: more), so the error is the steps'
-HB_LOCATE_STABILITY = 2e-3  # Omega to which the hb rows bisect stability and impact-state changes:
+HB_LOCATE_STABILITY = 2e-3  # Omega to which the HB rows bisect stability and impact-state changes:
                           # under half the 501-cell spacing of [0.2, 2.5] (4.6e-3); cuts the label
                           # differences from a fine H = 15 FRC from 70 to 8 of 5511 cells for
                           # +18 % time (11 rows at the extremes of the four planes)
 HB_UNBOUNDED_RATIO = 10.0  # a branch whose |X| passes 10x its start's climbs an asymptote (a
                           # parametric-instability tongue of the full-contact system, alpha = 0.6);
                           # the largest ratio on the four planes' bounded curves is 2.7
-HB_MONODROMY_RTOL = 1e-5  # the hb rows' multipliers to about 1e-5 (a stability boundary moves by
+HB_MONODROMY_RTOL = 1e-5  # the HB rows' multipliers to about 1e-5 (a stability boundary moves by
                           # ~1e-4 in Omega, a fiftieth of a cell): the same labels as at 1e-8 on
                           # 12 rows of the four planes (6012 cells), 8 % faster
-HB_CORRECTOR_TOL = 1e-9   # the hb rows' corrector (hbgear.frc: 1e-12): 10 % faster; 6 of those
+HB_CORRECTOR_TOL = 1e-9   # the HB rows' corrector (hbgear.frc: 1e-12): 10 % faster; 6 of those
                           # 6012 cells differ, each a stability boundary that moved within
                           # HB_LOCATE_STABILITY across a cell centre
 LYAPUNOV_PERIODS = 1000   # longest run of the QP/C classification (hbgear.shooting.lyapunov):
@@ -43,7 +45,7 @@ CARRY_TRANSIENT = 50      # periods of transient between consecutive non-periodi
 
 
 def _default_cpnf():
-    # switch at PD so the period-doubled successors are followed (seed 000, 3.4)
+    # switch at PD so the period-doubled successors are followed, as the I/P cell maps do
     return CPNFOptions(switch=True)
 
 
@@ -63,7 +65,7 @@ class MapOptions:
     Parameters
     ----------
     cpnf : CPNFOptions
-        Continuation of the ``cpnf`` rows (branch switching at PD on by
+        Continuation of the ``shooting`` rows (branch switching at PD on by
         default); its ``shooting`` options serve the cell solves and the
         transient seeds (``transient``, ``pmax``).
     lyapunov_periods, lyapunov_min_periods : int
@@ -77,9 +79,9 @@ class MapOptions:
         short continuation; default: linear interpolation between the cells
         (:mod:`hbgear.maps.cells`).
     harmonics : int
-        AFT harmonics of the ``hb`` rows.
+        AFT harmonics of the ``harmonic_balance`` rows.
     frc : FRCOptions
-        Options of the ``hb`` rows' frequency responses.
+        Options of the ``harmonic_balance`` rows' frequency responses.
     omega : float or None
         The fixed excitation frequency when neither axis is ``"omega"``.
     """
@@ -153,10 +155,20 @@ def check_axis(arg, value, model):
     return name, g
 
 
+def method_name(method):
+    """The canonical name of a map method: ``"shooting"`` or ``"harmonic_balance"``; the
+    aliases ``"cpnf"`` and ``"hb"`` (the names of stored maps before) map onto them."""
+    if isinstance(method, str) and method in METHOD_ALIASES:
+        return METHOD_ALIASES[method]
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS} (aliases: "
+                         f"{sorted(METHOD_ALIASES)}), got {method!r}")
+    return method
+
+
 def check_plane(model, x, y, method, direction, options, force):
     """Validate all the arguments of a map; returns ``(xname, xgrid, yname, ygrid, options)``."""
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    method = method_name(method)
     if direction not in DIRECTIONS:
         raise ValueError(f"direction must be one of {DIRECTIONS}, got {direction!r}")
     if getattr(model, "params", None) is None or getattr(model, "builder", None) is None:
@@ -169,10 +181,12 @@ def check_plane(model, x, y, method, direction, options, force):
     yname, yg = check_axis("y", y, model)
     if xname == yname:
         raise ValueError(f"x and y must be different parameters, got {xname!r} twice")
-    if method == "hb" and xname != OMEGA:
-        raise ValueError(f"method 'hb' needs x = 'omega' (the FRC runs along omega), got {xname!r}")
-    if method == "hb" and xg.size < 2:
-        raise ValueError(f"method 'hb' needs at least 2 omega values, got {xg.tolist()}")
+    if method == "harmonic_balance" and xname != OMEGA:
+        raise ValueError(f"method 'harmonic_balance' needs x = 'omega' (the FRC runs along "
+                         f"omega), got {xname!r}")
+    if method == "harmonic_balance" and xg.size < 2:
+        raise ValueError(f"method 'harmonic_balance' needs at least 2 omega values, got "
+                         f"{xg.tolist()}")
     if OMEGA not in (xname, yname) and opts.omega is None:
         raise ValueError("neither axis is 'omega': set MapOptions(omega=...)")
     cells = xg.size * yg.size

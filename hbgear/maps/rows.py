@@ -4,13 +4,13 @@ A row is an independent task (:func:`compute_row`): a picklable
 :class:`RowTask` in, a dict of arrays out, so any
 :class:`concurrent.futures.Executor` (a process pool, a dask client) runs it.
 
-``cpnf`` rows (seed 000, section 3.4)
+``shooting`` rows (alias ``cpnf``; the cell mapping of the ``I/P`` maps)
     One continuation step per cell along a stable orbit, seeded by transients
     where it is lost, PD switching, Lyapunov QP/C labels
     (:mod:`hbgear.maps.cells`).  ``direction="both"`` sweeps the row up and
     down; where the two sweeps land on different attractors the cell's label
     is ``"up|down"`` (e.g. ``"0/1|1/1"``) and its metrics are the up sweep's.
-``hb`` rows (seed 004)
+``harmonic_balance`` rows (alias ``hb``; the harmonic-balance ``n/I`` planes)
     One frequency response (AFT) over the row; each cell's ``n/I`` label is
     :meth:`~hbgear.frc.FRCResult.states_at` (all cells at once).  Cells in an
     Omega interval the curve does not cover (``FRCResult.unresolved``: a branch that
@@ -25,7 +25,7 @@ import numpy as np
 
 from ..frc import frequency_response
 from .cells import sweep_row
-from .options import OMEGA
+from .options import OMEGA, method_name
 
 LABEL_WIDTH = 24         # characters of a stored label ("2/1-0", "1*/2", "QP")
 NAN = float("nan")
@@ -47,7 +47,7 @@ class RowTask:
     yname : str
     y : float
         The row's value of the second parameter.
-    method : {"cpnf", "hb"}
+    method : {"shooting", "harmonic_balance"} (or the aliases "cpnf", "hb")
     direction : {"up", "down"}
     options : MapOptions
     index : int
@@ -146,7 +146,7 @@ def _merge(row, up, down):
 
 
 def cpnf_row(task):
-    """The cells of one ``cpnf`` row (:mod:`hbgear.maps.cells`)."""
+    """The cells of one ``shooting`` row (:mod:`hbgear.maps.cells`)."""
     grid = np.asarray(task.xgrid, dtype=float)
     row = _empty_row(grid.size, 2 * task.system().ndof)
     up, down = np.arange(grid.size), np.arange(grid.size)[::-1]
@@ -170,7 +170,7 @@ def cpnf_row(task):
 
 
 def hb_row(task):
-    """The ``n/I`` cells of one ``hb`` row from one frequency response."""
+    """The ``n/I`` cells of one ``harmonic_balance`` row from one frequency response."""
     opts = task.options
     grid = np.asarray(task.xgrid, dtype=float)
     system = task.system()
@@ -217,7 +217,7 @@ def compute_row(task):
         row's range, ``index``, ``y`` and ``seconds`` (the wall time).
     """
     t0 = time.perf_counter()
-    row = cpnf_row(task) if task.method == "cpnf" else hb_row(task)
+    row = cpnf_row(task) if method_name(task.method) == "shooting" else hb_row(task)
     row["index"] = np.array(task.index)
     row["y"] = np.array(float(task.y))
     row["seconds"] = np.array(time.perf_counter() - t0)

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .options import check_plane
+from .options import check_plane, method_name
 from .rows import RowTask, compute_row
 from .store import RowStore, manifest
 
@@ -32,28 +32,31 @@ class StateMap:
     x_name, y_name : str
     x : ndarray, shape (nx,)
     y : ndarray, shape (ny,)
-    method : {"cpnf", "hb"}
+    method : {"shooting", "harmonic_balance"}
+        How the cells were computed (a map stored under the old names ``"cpnf"``
+        and ``"hb"`` loads with the new ones).
     direction : {"up", "down"}
     label : ndarray of str, shape (ny, nx)
         ``I/P`` (e.g. ``"1/1"``, ``"0*/2"`` at grazing), ``QP``, ``C``, ``P``
-        (periodic above ``pmax``) for ``cpnf``; ``n/I`` (e.g. ``"2/1-0"``)
-        for ``hb``.
+        (periodic above ``pmax``) for ``shooting``; ``n/I`` (e.g. ``"2/1-0"``)
+        for ``harmonic_balance``.
     period : ndarray of int, shape (ny, nx)
         ``P`` (0 for QP, C and cells with no stable solution).
     impact : ndarray of int, shape (ny, nx)
-        Impact state ``I`` (-1 when none; for ``hb`` the largest of the cell's).
+        Impact state ``I`` (-1 when none; for ``harmonic_balance`` the largest of the cell's).
     n : ndarray of int, shape (ny, nx)
-        Stable solutions found at the cell (``cpnf``: 1 or 0).
+        Stable solutions found at the cell (``shooting``: 1 or 0).
     nmdc, bmdc, dlc, lam_min, lam_max : ndarray, shape (ny, nx)
-        SPEC 2 metrics of the cell's orbit (NaN for QP/C and for ``hb``).
+        Duty and load metrics of the cell's orbit (NaN for QP/C and for
+        ``harmonic_balance``).
     state : ndarray, shape (ny, nx, 2n)
         The orbit's state ``[q, q']`` at phase 0 (NaN when none).
     special_points : list of list of dict
         Per row, the bifurcation points in the row's range:
-        ``{"kind", x_name: position, "period"}``, and for ``cpnf`` the
+        ``{"kind", x_name: position, "period"}``, and for ``shooting`` the
         ``"bracket"`` of the two cells they lie between.
     counts : dict of ndarray, shape (ny,)
-        Per row work counters (``cpnf``: steps, tracks, switches, transients,
+        Per row work counters (``shooting``: steps, tracks, switches, transients,
         lyapunov).
     seconds : ndarray, shape (ny,)
         Wall time of each row (where it was computed).
@@ -90,7 +93,7 @@ class StateMap:
     def to_json_cells(self):
         """The cells as JSON-ready dicts (``hbgear map --json``): ``omega`` (the x
         axis), the second parameter, ``label``, ``period``, ``impact_state``,
-        ``nmdc``, ``bmdc``, ``dlc`` (None for NaN); ``hb`` cells add ``n``."""
+        ``nmdc``, ``bmdc``, ``dlc`` (None for NaN); ``harmonic_balance`` cells add ``n``."""
         def num(v):
             v = float(v)
             return v if math.isfinite(v) else None
@@ -101,7 +104,7 @@ class StateMap:
                      "label": str(self.label[i, j]), "period": int(self.period[i, j]),
                      "impact_state": int(self.impact[i, j]), "nmdc": num(self.nmdc[i, j]),
                      "bmdc": num(self.bmdc[i, j]), "dlc": num(self.dlc[i, j])}
-                if self.method == "hb":
+                if self.method == "harmonic_balance":
                     d["n"] = int(self.n[i, j])
                 cells.append(d)
         return cells
@@ -168,7 +171,7 @@ def _finished(futures):
         yield from futures
 
 
-def state_map(model, x=("omega", None), y=("alpha", None), *, method="cpnf", direction="up",
+def state_map(model, x=("omega", None), y=("alpha", None), *, method="shooting", direction="up",
               executor=None, workers=1, store=None, resume=False, overwrite=False,
               options=None, force=False, progress=None):
     """The state of every cell of the plane ``x`` by ``y``.
@@ -180,11 +183,14 @@ def state_map(model, x=("omega", None), y=("alpha", None), *, method="cpnf", dir
         rebuilt from ``model.builder`` and ``model.params`` with ``y`` set.
     x, y : (str, array_like)
         ``(name, grid)``: ``name`` is ``"omega"`` or a field of ``model.params``,
-        ``grid`` strictly increasing. ``method="hb"`` needs ``x`` = omega.
-    method : {"cpnf", "hb"}
-        Shooting cell mapping or harmonic balance (:mod:`hbgear.maps.rows`).
+        ``grid`` strictly increasing. ``method="harmonic_balance"`` needs ``x`` = omega.
+    method : {"shooting", "harmonic_balance"}
+        ``"shooting"``: the ``I/P`` cell mapping, each cell one CPNF step along the
+        stable orbit; ``"harmonic_balance"``: the ``n/I`` labels from one AFT
+        frequency response per row (:mod:`hbgear.maps.rows`). The old names
+        ``"cpnf"`` and ``"hb"`` are aliases of these two.
     direction : {"up", "down", "both"}
-        Sweep direction of the ``cpnf`` rows (which attractor a cell reports
+        Sweep direction of the ``shooting`` rows (which attractor a cell reports
         where several coexist); ``"both"`` sweeps each row both ways and
         labels a cell with coexisting attractors ``"up|down"``.
     executor : Executor, optional
@@ -214,6 +220,7 @@ def state_map(model, x=("omega", None), y=("alpha", None), *, method="cpnf", dir
         Bad grids or names, too many cells, an existing store without
         ``resume``/``overwrite``, or a store made for another map.
     """
+    method = method_name(method)
     xname, xg, yname, yg, opts = check_plane(model, x, y, method, direction, options, force)
     if (resume or overwrite) and store is None:
         raise ValueError("resume and overwrite need a store, got store=None")
@@ -266,7 +273,8 @@ def load_map(store):
     if missing:
         raise ValueError(f"store {store!r} misses rows {missing}: resume it")
     rows = {i: st.read(i) for i in range(ny)}
-    return _assemble(xname, np.array(xv), yname, np.array(yv), m["method"], m["direction"], rows)
+    return _assemble(xname, np.array(xv), yname, np.array(yv), method_name(m["method"]),
+                     m["direction"], rows)
 
 
 __all__ = ["StateMap", "load_map", "state_map"]

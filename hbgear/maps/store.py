@@ -9,7 +9,9 @@ Layout of a store directory::
 Every file is written to a temporary name in the same directory and moved
 into place with :func:`os.replace`, which is atomic on POSIX and Windows: an
 interruption (even ``kill -9``) leaves either the whole row or none of it.
-A resume with a different plane, method, model or options is refused.
+A resume with a different plane, method, model or options is refused; a store
+written under the old method names (``cpnf``, ``hb``) or the old builder
+``hbgear.model.seed003.seed003_system`` resumes under the new ones.
 """
 from __future__ import annotations
 
@@ -19,9 +21,13 @@ import tempfile
 
 import numpy as np
 
+from .options import method_name
+
 MANIFEST = "manifest.json"
 ROW_PATTERN = "row_{:06d}.npz"
 FORMAT_VERSION = 1
+# builders renamed since a store may have been written: old -> new
+BUILDER_ALIASES = {"hbgear.model.seed003.seed003_system": "hbgear.model.bevel.bevel_system"}
 
 
 def manifest(task0, xgrid, ygrid):
@@ -32,6 +38,20 @@ def manifest(task0, xgrid, ygrid):
                 model=dict(builder=f"{task0.builder.__module__}.{task0.builder.__qualname__}",
                            params=repr(task0.params)),
                 options=repr(task0.options))
+
+
+def _current_names(found):
+    """A stored manifest with the old method and builder names replaced by the new ones."""
+    found = dict(found)
+    if isinstance(found.get("method"), str):
+        try:
+            found["method"] = method_name(found["method"])
+        except ValueError:
+            pass
+    model = found.get("model")
+    if isinstance(model, dict) and model.get("builder") in BUILDER_ALIASES:
+        found["model"] = dict(model, builder=BUILDER_ALIASES[model["builder"]])
+    return found
 
 
 def _atomic_write(path, write):
@@ -74,7 +94,7 @@ class RowStore:
             raise ValueError(f"store {self.path!r} exists: pass resume=True or overwrite=True")
         if exists and resume:
             with open(mpath) as fh:
-                found = json.load(fh)
+                found = _current_names(json.load(fh))
             diff = sorted(k for k in set(found) | set(expected) if found.get(k) != expected.get(k))
             if diff:
                 raise ValueError(f"cannot resume store {self.path!r}: it differs in {diff}")

@@ -1,4 +1,8 @@
-"""Symbolic derivation of the 7-DOF miter gear equations (SPEC 1.1, seed 000 section 1).
+"""Symbolic derivation of the 7-DOF miter gear equations (docs: Theory, the model).
+
+The equations are those of section 1 of *Parametric Solution Domain Structures for
+Bifurcation and Non-Meshing Dynamic Characteristics of Miter Gear Systems*, derived again
+from the kinematics of ``lam``.
 
 Start from the kinematic definition of the dynamic transmission error
 
@@ -21,7 +25,7 @@ with ``u_j = r_j theta_j`` the torsional arc displacements and
 
 - Torsion (mass-normalised by ``m_e``, ``1/mu_1 + 1/mu_2 = 1``):
   ``mu_1 u_1'' = a_3 c_t F_n - t_1``, ``mu_2 u_2'' = -a_3 c_t F_n + t_2``,
-  with ``c_t = 1`` (consistent) or ``1/a_3`` (the seeds' scaling, which
+  with ``c_t = 1`` (consistent) or ``1/a_3`` (the miter gear papers' scaling, which
   leaves ``a_3`` rather than ``a_3^2`` on the mesh row).
 - Differentiate ``lam`` twice, eliminate ``u_1'', u_2''`` with the torsion
   equations; the mean torques collapse into ``f_m`` and ``-e''`` into

@@ -1,8 +1,11 @@
-"""The dimensional front end: a straight bevel gear pair from its drawing (seed 003).
+"""The dimensional front end: a straight bevel gear pair from its drawing.
 
-:class:`GearPairDesign` holds the physical data of seed 003's table (module,
-tooth numbers, angles, mesh stiffness, transmission error, backlash, torque)
-plus what the seed leaves open (face width, bearings, friction), and derives:
+:class:`GearPairDesign` holds the physical data of a straight bevel (miter) pair
+with tooth friction, backlash and bearing clearance -- by default the table of
+the paper that studies such a pair built from physical data (module, tooth
+numbers, angles, mesh stiffness, transmission error, backlash, torque; "the
+paper" below) -- plus what that paper leaves open (face width, bearings,
+friction), and derives:
 
 - the pitch-cone angles ``tan delta1 = sin S / (z2/z1 + cos S)``, ``delta2 = S - delta1``;
 - the outer and mean pitch radii, ``R_m = R_e (1 - b / (2 R_a))`` with the
@@ -14,13 +17,14 @@ plus what the seed leaves open (face width, bearings, friction), and derives:
   pitch-cone sections (unless given), the torsional masses ``I / R_m^2`` and the
   equivalent mass ``m_e = m_t1 m_t2 / (m_t1 + m_t2)``;
 - ``omega_n = sqrt(k_m / m_e)``, and the dimensionless model with time
-  ``tau = omega_n t`` and lengths over ``b_c`` (seed 003, section 1.3).
+  ``tau = omega_n t`` and lengths over ``b_c`` (as in the paper's section 1.3).
 
-The equations are the ``consistent`` formulation of the 7-DOF model (SPEC 1.1;
+The equations are the ``consistent`` formulation of the 7-DOF model (docs: Theory,
+the model;
 they follow from Newton's law, which is what a dimensional model has to
 obey), with the bearing springs turned into dead zones ``k_b f_b(x_i)`` of
 half-clearance ``b_j`` and the tooth friction of :mod:`hbgear.model.friction`.
-Building the :class:`~hbgear.model.system.System` is :func:`seed003_system`.
+Building the :class:`~hbgear.model.system.System` is :func:`~hbgear.model.bevel_system`.
 """
 from __future__ import annotations
 
@@ -31,7 +35,7 @@ from dataclasses import dataclass
 
 from .params import GearParams, _check_finite, replace_fields
 
-STEEL_DENSITY = 7850.0     # kg/m^3, SPEC 1.2
+STEEL_DENSITY = 7850.0     # kg/m^3, steel (masses and inertias follow from the geometry)
 BEARING_FIELDS = ("x1", "y1", "z1", "x2", "y2", "z2")
 MAX_CONTACT_RATIO = 2.0    # the friction formulation has one or two tooth pairs in contact
 MIN_CONTACT_RATIO = 1.0
@@ -114,62 +118,64 @@ def frustum(density, length, r_outer, r_inner):
 
 @dataclass(frozen=True)
 class GearPairDesign:
-    """A straight bevel gear pair from its physical data (seed 003; SI units, angles in deg).
+    """A straight bevel gear pair from its physical data (SI units, angles in deg).
 
-    The defaults are the ``seed003`` preset: seed 003's table, plus the choices
-    it does not make (marked *chosen*), each a field.
+    The defaults are the ``bevel_dimensional`` preset (alias ``"seed003"``): the
+    table of the miter gear paper with tooth friction, backlash and bearing
+    clearance ("paper" below), plus the choices it does not make (marked
+    *chosen*), each a field.
 
     The bearing coordinates of both gears are the pinion's radial, axial and
-    tangential directions at the mesh point (the layout of the 7-DOF model,
-    SPEC 1.1). For a 90 deg shaft angle they are also the gear's own axial,
+    tangential directions at the mesh point (the layout of the 7-DOF model:
+    docs, Theory, the model). For a 90 deg shaft angle they are also the gear's own axial,
     radial and tangential directions; for another shaft angle the gear's
     bearings are taken in the pinion's directions.
 
     Attributes
     ----------
     module : float
-        Outer transverse module in m (seed: 4 mm).
+        Outer transverse module in m (paper: 4 mm).
     z1, z2 : int
-        Tooth numbers of the pinion and the gear (seed: 12, 12).
+        Tooth numbers of the pinion and the gear (paper: 12, 12).
     face_width : float
         Face width in m. *Chosen* 10 mm: the usual bevel-gear limit
         ``b <= R_a / 3`` (ISO 23509, AGMA 2005) gives 11.3 mm for this pair.
     shaft_angle : float
-        Shaft angle ``Sigma`` (seed: 90 deg), in (0, 180).
+        Shaft angle ``Sigma`` (paper: 90 deg), in (0, 180).
     pressure_angle : float
-        Normal pressure angle ``alpha_n`` (seed: 20 deg), in (0, 45).
+        Normal pressure angle ``alpha_n`` (paper: 20 deg), in (0, 45).
     density : float
-        Material density in kg/m^3 (steel, 7850, SPEC 1.2).
+        Material density in kg/m^3 (steel, 7850).
     mass1, mass2, inertia1, inertia2 : float or None
         Masses (kg) and polar inertias (kg m^2); None derives them from solid
         frusta between the outer and inner pitch-cone sections.
     k_m : float
-        Mean mesh stiffness in N/m (seed: 1e9).
+        Mean mesh stiffness in N/m (paper: 1e9).
     k_a : float
         Amplitude of its first harmonic, ``k(t) = k_m + k_a cos(omega_m t)``.
         *Chosen* 0.2 k_m, the ``alpha = 0.2`` of the foundation's presets.
     E : float
-        Amplitude of the static transmission error in m (seed: 20 um).
+        Amplitude of the static transmission error in m (paper: 20 um).
     backlash : float
-        Total backlash ``2b`` in m (seed: 40 um).
+        Total backlash ``2b`` in m (paper: 40 um).
     bearing_clearance : float
         Half-clearance of every bearing in m, ``k f_b(x)`` is zero for
-        ``|x| <= b_j``; 0 makes the bearings linear. Seed: ``b_j / b_c = 1``.
+        ``|x| <= b_j``; 0 makes the bearings linear. Paper: ``b_j / b_c = 1``.
     k_b : float
         Stiffness of every bearing in N/m. *Chosen* 1e9, equal to ``k_m``:
         a small rolling-element bearing is of order 1e8 to 1e9 N/m.
     zeta_b : float
         Bearing damping ratio, ``c_b = 2 zeta_b sqrt(k_b m_j)``. *Chosen* 0.02.
     T1 : float
-        Input torque on the pinion in N m (seed: 200); the gear carries
+        Input torque on the pinion in N m (paper: 200); the gear carries
         ``T2 = T1 z2 / z1``.
     mu : float
         Tooth friction coefficient. *Chosen* 0.05, lubricated steel teeth
         (He, Gunda and Singh 2007 study 0.03 to 0.1); 0 removes the friction.
     zeta_m : float
-        Mesh damping ratio, ``c_m = 2 zeta_m sqrt(k_m m_e)`` (seed: 0.07).
+        Mesh damping ratio, ``c_m = 2 zeta_m sqrt(k_m m_e)`` (paper: 0.07).
     b_c : float
-        Characteristic length of the non-dimensionalisation in m (seed: 1e-4).
+        Characteristic length of the non-dimensionalisation in m (paper: 1e-4).
     """
 
     module: float = 4e-3
@@ -287,7 +293,7 @@ class GearPairDesign:
                         recess, (approach + recess) / pb, m1, m2, i1, i2, mt1, mt2, me,
                         math.sqrt(self.k_m / me))
 
-    # ---- the non-dimensionalisation (seed 003, section 1.3) ----
+    # ---- the non-dimensionalisation (the paper's section 1.3) ----
 
     def gear_params(self) -> GearParams:
         """The foundation's dimensionless parameters (``consistent`` formulation).
@@ -347,4 +353,5 @@ class GearPairDesign:
         return omega * self.geometry.omega_n
 
 
-SEED003 = GearPairDesign()
+BEVEL_DIMENSIONAL = GearPairDesign()
+SEED003 = BEVEL_DIMENSIONAL   # the old name, kept as an alias

@@ -1,4 +1,6 @@
-"""Tooth friction of the equivalent spur gear pair (seed 003, sections 1.1 and 1.2).
+"""Tooth friction of the equivalent spur gear pair 
+(the friction model of the miter gear paper with tooth friction, backlash and bearing
+clearance, its sections 1.1 and 1.2).
 
 The friction force on each tooth pair in contact is ``mu s_p F_p`` along the
 tooth profile (perpendicular to the line of action, in the transverse plane of

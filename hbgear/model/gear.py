@@ -1,4 +1,4 @@
-"""The 7-DOF miter gear pair as a :class:`~hbgear.model.system.System` (SPEC 1.1).
+"""The 7-DOF miter gear pair as a :class:`~hbgear.model.system.System` (docs: Theory, the model).
 
 .. math::
 
@@ -22,7 +22,7 @@ LAM = 6  # index of the dynamic transmission error in q
 
 
 def gear_system(params: GearParams | None = None) -> System:
-    """Build the 7-DOF gear model for ``params`` (default: the ``cpnf`` preset)."""
+    """Build the 7-DOF gear model for ``params`` (default: the ``miter7`` preset)."""
     params = GearParams() if params is None else params
     if not isinstance(params, GearParams):
         raise ValueError(f"params must be a GearParams, got {type(params).__name__}")

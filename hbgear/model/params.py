@@ -1,6 +1,8 @@
-"""Parameters of the 7-DOF miter gear model (SPEC 1.1) and their presets.
+"""Parameters of the 7-DOF miter gear model and their presets (docs: Theory, the model).
 
-The parameters are dimensionless, as in seed 000, section 1:
+The parameters are dimensionless, as in section 1 of *Parametric Solution Domain
+Structures for Bifurcation and Non-Meshing Dynamic Characteristics of Miter Gear
+Systems*, whose dynamic transmission error is
 
 .. math::
 
@@ -66,7 +68,7 @@ def check_omega(omega, name="omega"):
 
 @dataclass(frozen=True)
 class GearParams:
-    """Dimensionless parameters of the 7-DOF miter gear pair (SPEC 1.1).
+    """Dimensionless parameters of the 7-DOF miter gear pair (docs: Theory, the model).
 
     Every field is validated on construction; :meth:`replace` returns a
     validated copy.  Angles are in degrees.
@@ -101,7 +103,11 @@ class GearParams:
     pressure_angle : float
         Normal pressure angle alpha_n in degrees.
     formulation : {"seed", "consistent"}
-        Which form of the equations (SPEC 1.1, "Two formulations").
+        Which form of the equations: ``"seed"``, the equations as printed in the
+        miter gear papers (the default: their results come from it), or
+        ``"consistent"``, derived from the kinematics of ``lam`` by Lagrange's
+        equations (a unit line-of-action vector, one mesh force projected on every
+        bearing; ``derivations/01_miter_gear_equations.ipynb`` shows both).
     """
 
     xi_x1: float = 0.01
@@ -180,7 +186,7 @@ class GearParams:
 
     @property
     def geometry(self):
-        """The direction coefficients ``(a1, a2, a3, a4, a5)`` of SPEC 1.1."""
+        """The direction coefficients ``(a1, a2, a3, a4, a5)`` of the line of action."""
         return geometry_coefficients(self.pitch_angle, self.pressure_angle, self.formulation)
 
     def stiffness_terms(self):
@@ -194,7 +200,7 @@ class GearParams:
 
 def geometry_coefficients(pitch_angle=45.0, pressure_angle=20.0, formulation="seed"):
     """Direction coefficients a1..a5 from the pitch angle delta1 and the
-    normal pressure angle alpha_n (degrees), SPEC 1.1.
+    normal pressure angle alpha_n (degrees).
 
     .. math::
 
@@ -217,9 +223,13 @@ def geometry_coefficients(pitch_angle=45.0, pressure_angle=20.0, formulation="se
     return a1, a2, a3, a4, a5
 
 
-# Seed 000, section 4: the cell-mapping (CPNF) study on (Omega, alpha) in [1.2, 1.7] x [0.05, 0.55].
-CPNF = GearParams()
-# Seed 004: the same numbers, explored over Omega in [0.2, 2.5].
-HB = GearParams()
+# The 7-DOF miter gear of the miter gear papers: the cell-mapping (I/P) study of *Parametric
+# Solution Domain Structures for Bifurcation and Non-Meshing Dynamic Characteristics of Miter
+# Gear Systems* (section 4, the plane (Omega, alpha) in [1.2, 1.7] x [0.05, 0.55]) and the
+# harmonic-balance n/I planes of *Solution Domain Boundary Structure for Dynamic
+# Characteristic Analysis of Miter Gear Systems* (Omega in [0.2, 2.5]) use the same numbers.
+MITER7 = GearParams()
+CPNF = MITER7     # alias: the old preset name "cpnf"
+HB = MITER7       # alias: the old preset name "hb"
 
-GEAR_PRESETS = {"cpnf": CPNF, "hb": HB}
+GEAR_PRESETS = {"miter7": MITER7, "cpnf": MITER7, "hb": MITER7}

@@ -11,14 +11,15 @@ excitation, ``m(tau) = m0 + sum_l c_l cos(l Omega tau + phi_l)``, which carries
 the time-varying mesh stiffness (and the Mathieu parametric term).  ``g_e`` is
 one of
 
-- ``"deadzone"``: the backlash ``f(u)`` of SPEC 1.1 with half-gap ``b``;
+- ``"deadzone"``: the backlash ``f(u)`` of the mesh with half-gap ``b`` (zero for
+  ``|u| <= b``, ``u -+ b`` outside);
 - ``"cubic"``: ``u**3`` (Duffing);
 - ``"linear"``: ``u`` (a parametric linear stiffness such as Mathieu's);
 - ``"unilateral"``: ``max(u - b, 0)``, a one-sided contact with gap ``b``
   (NLvib's example 03; the time integrator treats it as a one-sided switching surface).
 
-Optionally a :class:`Friction` term adds the tooth friction of seed 003,
-``mu (A(tau) v_A + beta(tau) v_B) F_n`` with the normal load
+Optionally a :class:`Friction` term adds the tooth friction of the dimensional bevel
+pair, ``mu (A(tau) v_A + beta(tau) v_B) F_n`` with the normal load
 ``F_n = sum_e m_e g_e + d . q'`` read from some of the elements; ``A`` and
 ``beta`` are piecewise linear in the mesh phase and switch at known instants.
 
@@ -154,7 +155,8 @@ class Harmonic:
 
 @dataclass(frozen=True, eq=False)
 class Friction:
-    """Tooth friction on the left-hand side of the equations (seed 003, 1.1-1.2).
+    """Tooth friction on the left-hand side of the equations (the friction model of the
+    dimensional bevel pair, :mod:`hbgear.model.friction`).
 
     .. math::
 
@@ -236,9 +238,9 @@ class Friction:
 
 @dataclass(frozen=True)
 class MeshInfo:
-    """What the metrics of SPEC 2 read from a model: which DOF is ``lam``, the
-    half-backlash, the mean load and the damping in the mesh force
-    ``k(tau) f(lam) + 2 xi_h lam'``."""
+    """What the metrics (impact state, NMDC, BMDC, DLC: :mod:`hbgear.metrics`) read from a
+    model: which DOF is ``lam``, the half-backlash, the mean load and the damping in the
+    mesh force ``k(tau) f(lam) + 2 xi_h lam'``."""
 
     dof: int
     b: float

@@ -1,4 +1,5 @@
-"""Test-bed models of SPEC 1.3: Duffing, the one-DOF spur gear, Mathieu.
+"""Test-bed models that the generic engines must solve too: Duffing, the one-DOF spur
+gear (Kahraman & Singh 1990), Mathieu.
 
 The generic engines (time integration, harmonic balance, shooting) must solve
 these as they solve the gear; each has a known answer to test against.

@@ -1,7 +1,10 @@
-"""Shooting: periodic orbits, Floquet stability, CPNF continuation, bifurcations (seed 000).
+"""Shooting: periodic orbits, Floquet stability, CPNF continuation, bifurcations
+(docs: Theory, shooting; the method of *Parametric Solution Domain Structures for
+Bifurcation and Non-Meshing Dynamic Characteristics of Miter Gear Systems*).
 
 - :func:`periodic_orbit` -- Newton on ``G(X0) = X0 - Phi_PT(X0)`` with the monodromy
-  from the variational equations; multipliers, stability and the SPEC 2 metrics.
+  from the variational equations; multipliers, stability and the metrics
+  (I, NMDC, BMDC, DLC).
 - :func:`continue_orbit` -- CPNF continuation along ``Omega`` or any model parameter
   (tangent predictor from the sensitivity equation; natural or pseudo-arclength).
 - :mod:`hbgear.shooting.bifurcations` -- SN, PD, NS and grazing points, PD branch switching.

@@ -1,7 +1,8 @@
 """Bifurcations of periodic orbits along a branch, and branch switching at PD.
 
 From the Floquet multipliers :math:`\\mu_i` of consecutive branch points
-(seed 000, 3.3; SPEC 3, "Shooting"):
+(docs: Theory, bifurcations; section 3.3 of *Parametric Solution Domain Structures for
+Bifurcation and Non-Meshing Dynamic Characteristics of Miter Gear Systems*):
 
 =========  ==============================================  ======================================
 kind       test function                                   event

@@ -1,6 +1,7 @@
 """The corrector of a continuation step of periodic orbits: quasi-Newton on
 :math:`G(X) = X - \\Phi_{PT}(X)` from the inverse Jacobian of a nearby orbit, then the
-linearisation at the corrected orbit (seed 000, 3.2: the CPNF corrector).
+linearisation at the corrected orbit (the corrector of the CPNF method: docs, Theory,
+shooting).
 
 :func:`correct` is what :meth:`hbgear.shooting.periodmap.PeriodMap.correct` runs: the
 natural CPNF (:mod:`hbgear.shooting.cpnf`) and the cells of the state maps

@@ -1,4 +1,7 @@
-"""CPNF continuation of periodic orbits along a parameter (seed 000, 3.2; SPEC 3).
+"""CPNF (continuation, Poincaré map, Newton-Raphson, Floquet) continuation of periodic
+orbits along a parameter: the method of section 3.2 of *Parametric Solution Domain
+Structures for Bifurcation and Non-Meshing Dynamic Characteristics of Miter Gear Systems*
+(docs: Theory, shooting).
 
 Along :math:`p` (``Omega`` by default, or any field of ``system.params``) the
 orbits solve :math:`G(X_0, p) = X_0 - \\Phi_{PT}(X_0; p) = 0`, with
@@ -27,8 +30,8 @@ orbits solve :math:`G(X_0, p) = X_0 - \\Phi_{PT}(X_0; p) = 0`, with
     ``(G, G_X, G_p)``: the same tangent, a bordered corrector, and it
     passes folds.
 
-The Floquet multipliers, the extremes of ``lam`` and (for gears) the SPEC 2
-metrics are recorded at every point; :mod:`hbgear.shooting.bifurcations`
+The Floquet multipliers, the extremes of ``lam`` and (for gears) the impact
+and duty metrics are recorded at every point; :mod:`hbgear.shooting.bifurcations`
 then locates the SN, PD, NS and grazing points and switches branch at PD.
 """
 from __future__ import annotations
@@ -73,7 +76,8 @@ class CPNFOptions:
         At each PD point start and continue the period-doubled branch
         (recursively, while the period stays <= ``pmax``).
     pmax : int
-        Largest period followed by branch switching (seed 000: 32).
+        Largest period followed by branch switching (the I/P maps of the papers
+        reach 32).
     """
 
     method: str = "arclength"

@@ -14,11 +14,11 @@ blocks of periods.  With ``min_periods`` the run is adaptive: it stops after
 classification bands from zero, or less than a third of one), and otherwise goes
 on, doubling, up to ``periods``.  On the compiled path the tangent rides on
 the grid propagators (:mod:`hbgear.timedomain._propagator`), about three
-times cheaper per period than the switching kernel. SPEC 2 labels a cell with no stable periodic orbit ``QP``
-when :math:`\\lambda_1` is 0 within tolerance and ``C`` when it is positive; a
-clearly negative exponent means the motion settles on a periodic attractor
-(``"P"``, e.g. of a period above ``pmax``).  The exponent is per unit of the
-dimensionless time :math:`\\tau`.
+times cheaper per period than the switching kernel. A state map labels a cell with no stable
+periodic orbit ``QP`` when :math:`\\lambda_1` is 0 within tolerance and ``C`` when it is
+positive; a clearly negative exponent means the motion settles on a periodic attractor
+(``"P"``, e.g. of a period above ``pmax``).  The exponent is per unit of the dimensionless
+time :math:`\\tau`.
 """
 from __future__ import annotations
 

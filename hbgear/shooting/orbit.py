@@ -1,7 +1,7 @@
-"""Periodic orbits by shooting, with Floquet multipliers and the metrics of SPEC 2.
+"""Periodic orbits by shooting, with Floquet multipliers and the impact and duty metrics.
 
 A periodic orbit of period :math:`P T` (:math:`T = 2\\pi/\\Omega`) of the
-non-autonomous system is a fixed point of the period map (seed 000, 3.2):
+non-autonomous system is a fixed point of the period map (docs: Theory, shooting):
 
 .. math::
 
@@ -36,7 +36,7 @@ MAX_BACKTRACK = 8        # line-search halvings (down to a step of 1/256)
 ARMIJO_C = 1e-4          # sufficient decrease |G(x + a d)| <= (1 - c a) |G(x)| (Dennis-Schnabel 6.3)
 STABILITY_TOL = 1e-6     # |mu| <= 1 + tol counts as stable: absorbs round-off on the unit circle
 TRANSIENT = 600          # periods before detecting the period (as the brute-force sweep)
-PMAX = 32                # largest period looked for (seed 000)
+PMAX = 32                # largest period looked for (as the cell maps of the miter gear papers)
 PERIOD_RTOL = 1e-6       # repetition tolerance of the Poincare section
 LOOSE_PERIOD_RTOL = 1e-3  # second try: a section still converging but clearly periodic
 SAMPLES_PER_PERIOD = 256  # dense samples of the orbit for the metrics
@@ -157,7 +157,7 @@ class OrbitResult:
         :math:`\\max |\\mu| \\le 1 + \\text{stability\\_tol}`.
     monodromy : ndarray, shape (2n, 2n)
     metrics : PeriodicMetrics or None
-        SPEC 2 metrics (gear models, i.e. with ``system.mesh``).
+        Impact state, NMDC, BMDC and DLC (gear models, i.e. with ``system.mesh``).
     impact_state : int
         0, 1, 2 (-1 without a mesh); ``label`` is ``"I/P"`` (e.g. ``"1/1"``,
         ``"0*/2"`` when grazing), None without a mesh.

@@ -2,7 +2,7 @@
 
 For ``x' = F(t, x; p)`` with excitation period :math:`T = 2\\pi/\\Omega`, the
 map is :math:`\\Phi(X_0) = x(P T; X_0)` from :math:`x(0) = X_0`
-(seed 000, section 3.2; SPEC section 3, "Shooting").  Alongside the state the
+(docs: Theory, shooting).  Alongside the state the
 flow integrates
 
 - the variational equations :math:`Y' = F_x Y`, :math:`Y(0) = I`, so that

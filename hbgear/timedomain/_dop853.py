@@ -21,7 +21,7 @@ followed by ``ncol`` tangent vectors propagated by the Jacobian.  Optionally
 one of them (``I[I_SENS] - 1``) is a parameter sensitivity: it also receives
 ``dF/dp`` (:func:`sensitivity_rhs`).
 
-Friction (optional, ``I[I_FRIC] > 0``).  The tooth friction of seed 003 is a
+Friction (optional, ``I[I_FRIC] > 0``).  The tooth friction of the dimensional bevel pair is a
 force ``(A(t) v_A + beta(t) v_B) F_n`` whose coefficients ``A`` and ``beta``
 are piecewise linear in time and jump at known instants (the pitch-point
 passages and the entry and exit of tooth pairs).  Like the dead-zone regions,
@@ -88,7 +88,7 @@ I_FRIC = 27
 # Region times: ``I[I_OACC]`` is the offset in ``P`` of ``3 ns`` accumulators, the time spent
 # in regions -1, 0, +1 of every switching surface (``P[o + 3 s + r + 1]``), summed over the
 # accepted steps (cut at the located switching instants): exact duty coefficients for the
-# metrics of SPEC 2 (:meth:`hbgear.timedomain.Flow.region_times`).
+# duty metrics NMDC and BMDC (:meth:`hbgear.timedomain.Flow.region_times`).
 I_OACC = 28
 # Zero blocks of a sensitivity's ``dP`` (bits of ``I[I_DSKIP]``, set by
 # :func:`hbgear.timedomain.backend.with_sensitivity`): ``DSKIP_LINEAR``, ``dA`` and the

@@ -227,7 +227,7 @@ def parameter_derivative(system, omega, name, P, I, rel_step=SENS_FD_STEP):
     p = getattr(params, name)
     if isinstance(p, bool) or not isinstance(p, (int, float)):
         raise ValueError(f"parameter {name!r} must be a real number, got {p!r}")
-    # relative to |p|: seed 003's dimensional fields are far from 1 (module 4e-3 m, a bearing
+    # relative to |p|: the dimensional bevel fields are far from 1 (module 4e-3 m, a bearing
     # clearance of 1e-4 m, which an absolute step of 1e-4 would close)
     h = rel_step * (abs(float(p)) if p != 0 else 1.0)
     size = _data_size(P, I)

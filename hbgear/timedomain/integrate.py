@@ -266,7 +266,7 @@ class Flow:
     def region_times(self):
         """Time spent in regions -1, 0, +1 of every switching surface since the last
         :meth:`reset_region_times`: an array of shape (ns, 3), located switching instants
-        included exactly (SPEC 2's duty coefficients)."""
+        included exactly (the duty coefficients NMDC and BMDC)."""
         o = int(self.I[_dop853.I_OACC])
         return self.P[o:o + 3 * self.sw_w.shape[0]].reshape(-1, 3).copy()
 

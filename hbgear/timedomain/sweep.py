@@ -1,11 +1,13 @@
-"""Brute-force bifurcation diagrams and phase portraits (seed 000, section 4.3).
+"""Brute-force bifurcation diagrams and phase portraits
+(the brute-force validation of section 4.3 of *Parametric Solution Domain Structures for
+Bifurcation and Non-Meshing Dynamic Characteristics of Miter Gear Systems*).
 
 At fixed parameters, ``Omega`` is swept up or down; each point starts from
 the end state of the previous one, discards a transient, then records the
 Poincaré section ``x(tau = n T)`` and the extremes of ``lam``.  The period
 ``P`` is the smallest ``1 <= P <= pmax`` for which the recorded section repeats
 after ``P`` points; ``P = 0`` means not periodic up to ``pmax``.  Periodic
-points get the metrics of SPEC 2 from one more, densely sampled, period.
+points get the metrics (I, NMDC, BMDC, DLC) from one more, densely sampled, period.
 """
 from __future__ import annotations
 
@@ -24,7 +26,7 @@ TRANSIENT_FIRST = 600   # periods before the first point: the bearing modes
 TRANSIENT_NEXT = 300    # periods after a small change of Omega from a settled state: what is
                         # left of a unit disturbance is e^{-0.01 * 300 T}, ~3e-6 at Omega = 1.5
 PERIOD_RTOL = 1e-6      # relative repetition tolerance of the Poincaré section
-PMAX = 32               # largest period looked for (seed 000 reports up to 32)
+PMAX = 32               # largest period looked for (the I/P maps of the papers reach 32)
 SAMPLES_PER_PERIOD = 256  # dense samples for the metrics of a periodic point
 
 
@@ -214,8 +216,8 @@ def periodic_samples(flow, x0, period, samples_per_period, refine=True):
 
 
 def orbit_samples_and_metrics(flow, x0, period, samples_per_period):
-    """Uniform samples of one whole period ``P T`` from ``x0`` and the SPEC 2 metrics, from
-    one integration.
+    """Uniform samples of one whole period ``P T`` from ``x0`` and the metrics (I, NMDC,
+    BMDC, DLC), from one integration.
 
     The duty coefficients come from the integrator's region times (the time between the
     located switching instants of the mesh's dead zone, :meth:`Flow.region_times`), the
@@ -257,7 +259,8 @@ def orbit_samples_and_metrics(flow, x0, period, samples_per_period):
 
 
 def orbit_metrics(system, omega, tau, x, period):
-    """SPEC 2 metrics of a periodic orbit from its samples (needs ``system.mesh``)."""
+    """The metrics (I, NMDC, BMDC, DLC) of a periodic orbit from its samples (needs
+    ``system.mesh``)."""
     mesh = system.mesh
     if mesh is None:
         return None
