@@ -120,7 +120,7 @@ def test_duffing_saddle_nodes_coincide_with_the_harmonic_balance_folds():
     folds = sorted(sp.p for sp in sn)
     hb = duffing_hb_folds()
     assert folds == pytest.approx(hb, abs=1e-3)
-    assert folds == pytest.approx([1.1157, 1.2696], abs=1e-3)         # issue 4: NLvib's HB folds
+    assert folds == pytest.approx([1.1157, 1.2696], abs=1e-3)         # NLvib's HB folds
     for sp in sn:     # a multiplier at +1 (smooth fold)
         assert abs(sp.data["mu_re"] - 1) < 1e-6 and sp.data["mu_im"] == 0
     # the branch between the two folds is the unstable middle one

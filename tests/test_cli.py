@@ -51,6 +51,31 @@ def test_simulate_json(capsys):
     assert len(res["state"]) == 14
 
 
+def test_simulate_new_preset_name_and_its_aliases(capsys):
+    """``--preset miter7`` runs; the old names ``cpnf`` and ``hb`` give the same result."""
+    results = {}
+    for name in ("miter7", "cpnf", "hb"):
+        code, out, _ = run(["simulate", "--preset", name, "--set", "omega=1.5", "--transient", "100",
+                            "--json"], capsys)
+        assert code == 0
+        results[name] = json.loads(out)
+        assert results[name].pop("preset") == name
+    assert results["miter7"] == results["cpnf"] == results["hb"]
+    code, out, _ = run(["simulate", "--set", "omega=1.5", "--transient", "100", "--json"], capsys)
+    assert code == 0 and json.loads(out)["preset"] == "miter7"        # the default
+
+
+def test_help_lists_the_new_preset_names_and_the_aliases():
+    out = subprocess.run([sys.executable, "-m", "hbgear", "simulate", "--help"], capture_output=True,
+                         text=True, cwd=ROOT, env=dict(os.environ, PYTHONPATH=ROOT)).stdout
+    text = " ".join(out.split())
+    assert "{miter7,spur1dof,duffing,mathieu,bevel_dimensional}" in text
+    assert "default: miter7" in text
+    from hbgear.model import PRESET_ALIASES
+    assert ", ".join(f"{a} = {n}" for a, n in PRESET_ALIASES.items()) in text
+    assert set(PRESET_ALIASES.values()) == {"miter7", "bevel_dimensional"}
+
+
 def test_out_files(tmp_path, capsys):
     js, cs = tmp_path / "s.json", tmp_path / "s.csv"
     run(["sweep", "--omega", "1.5:1.5:1", "--transient", "100", "--pmax", "4", "--out", str(js)], capsys)
@@ -104,7 +129,7 @@ def test_module_entry_point_and_demo(tmp_path):
     summary = json.loads(out.stdout)
     assert summary["figure"] == str(png) and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert summary["cells"] == 9 and sum(summary["labels"].values()) == 9
-    # the corner cells of seed 000's plane: non-impacting at low Omega and alpha
+    # the corner cells of the I/P map plane: non-impacting at low Omega and alpha
     assert summary["max"]["dlc"]["value"] > 1.0
 
 

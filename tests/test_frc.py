@@ -1,4 +1,4 @@
-"""Acceptance tests of ``hbgear.frequency_response`` (issue 3, "Acceptance").
+"""Acceptance tests of ``hbgear.frequency_response`` (acceptance).
 
 Every number is checked against an independent result: the exact linear FRF,
 NLvib's published Duffing curve, a shooting solution of NLvib's example 03
@@ -714,7 +714,7 @@ def test_monodromy_stability_agrees_with_hill_on_the_gear():
         FRCOptions(stability="floquet")
 
 
-# ----------------------------------------------------------------- n/I rows (issue 5)
+# ----------------------------------------------------------------- n/I rows
 def _stable_lam_min(r, w):
     """lam_min of every stable solution of ``r`` at ``w`` (the segments state_at counts)."""
     out = []

@@ -1,4 +1,4 @@
-"""Tests of hbgear.hb: Fourier basis, AFT and describing-function HB (SPEC 3).
+"""Tests of hbgear.hb: Fourier basis, AFT and describing-function HB.
 
 References: numerical quadrature of the dead zone, the exact linear FRF, central
 finite differences of every residual, and a time integration by scipy's DOP853.
@@ -216,7 +216,7 @@ def test_deadzone_df_derivatives():
         plus = np.array(deadzone_df(m + dm, a + da, B))
         minus = np.array(deadzone_df(m - dm, a - da, B))
         np.testing.assert_allclose(dF[:, var], (plus - minus) / (2 * h), atol=1e-8)
-    # SPEC 3: G' = (2/pi) asin mu, H' = (4/pi) sqrt(1 - mu^2), clipped outside
+    # the DF's derivatives: G' = (2/pi) asin mu, H' = (4/pi) sqrt(1 - mu^2), clipped outside
     mu = np.array([-2.0, -0.6, 0.0, 0.3, 0.99, 3.0])
     fd = lambda f: (f(mu + h) - f(mu - h)) / (2 * h)
     np.testing.assert_allclose(fd(dfm.G), 2 / np.pi * np.arcsin(np.clip(mu, -1, 1)), atol=1e-7)

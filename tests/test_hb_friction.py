@@ -1,4 +1,4 @@
-"""Harmonic balance of seed 003 with tooth friction (issue 6, item 5).
+"""Harmonic balance of the dimensional bevel pair (``bevel_dimensional``) with tooth friction.
 
 References: central finite differences of the AFT residual, the friction force of
 ``System.friction_force`` sampled in time, the shooting orbits and their monodromy
@@ -29,14 +29,14 @@ SOLVER = SolverOptions(tol=1e-10, max_iter=60)
 
 @pytest.fixture(scope="module")
 def seed():
-    return preset("seed003")
+    return preset("bevel_dimensional")
 
 
 @pytest.fixture(scope="module")
 def seed_noclear():
     """Friction without bearing clearance: the elements read ``lam`` only, so the
     condensation has DOFs to eliminate."""
-    return preset("seed003", bearing_clearance=0.0)
+    return preset("bevel_dimensional", bearing_clearance=0.0)
 
 
 def _point(size_h, n=7, seed=0):
@@ -143,7 +143,7 @@ def test_zero_friction_coefficient_is_the_plain_residual(seed):
     """mu = 0 skips the friction entirely: bit-identical to the model without it."""
     zero = dataclasses.replace(seed, friction=dataclasses.replace(seed.friction, mu=0.0))
     plain = dataclasses.replace(seed, friction=None)
-    assert preset("seed003", mu=0.0).friction is None
+    assert preset("bevel_dimensional", mu=0.0).friction is None
     for condense in (False, True):
         a, b = HBProblem(zero, 7, condense=condense), HBProblem(plain, 7, condense=condense)
         assert a._fric is None and a.options.N == b.options.N

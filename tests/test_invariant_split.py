@@ -45,7 +45,7 @@ def test_split_multipliers_equal_the_full_monodromy(name, alpha):
 
 
 def test_split_is_none_where_it_saves_nothing():
-    assert invariant_split(preset("seed003")) is None               # friction
+    assert invariant_split(preset("bevel_dimensional")) is None               # friction
     assert invariant_split(preset("duffing")) is None               # 1 DOF: all controllable
 
 

@@ -1,4 +1,4 @@
-"""State maps (issue 5): cpnf cells against independent shooting and transients, hb cells
+"""State maps: shooting cells against independent shooting and transients, harmonic-balance cells
 against a finer FRC, process pool and dask equal in-process, store and resume, bad input."""
 import json
 import os
@@ -28,6 +28,31 @@ def assert_maps_equal(a, b):
     assert a.special_points == b.special_points
     np.testing.assert_array_equal(a.x, b.x)
     np.testing.assert_array_equal(a.y, b.y)
+
+
+def test_method_names_and_aliases(cpnf_map):
+    """``cpnf`` and ``hb`` are the old names of ``shooting`` and ``harmonic_balance``: the same
+    rows, stored under the new name."""
+    from hbgear.maps import METHOD_ALIASES, METHODS, method_name
+    assert METHODS == ("shooting", "harmonic_balance")
+    assert METHOD_ALIASES == {"cpnf": "shooting", "hb": "harmonic_balance"}
+    assert [method_name(m) for m in ("cpnf", "hb", "shooting", "harmonic_balance")] == \
+        ["shooting", "harmonic_balance", "shooting", "harmonic_balance"]
+    with pytest.raises(ValueError, match="aliases"):
+        method_name("fem")
+    assert cpnf_map.method == "shooting"
+    row = ("omega", OMEGA[1][:3]), ("alpha", ALPHA[1][:1])
+    new = state_map(preset("miter7"), *row, method="shooting")
+    old = state_map(preset("cpnf"), *row, method="cpnf")
+    assert old.method == new.method == "shooting"
+    assert_maps_equal(old, new)
+    assert_maps_equal(new, state_map(preset("miter7"), *row))          # the default
+    grid = ("omega", np.linspace(1.0, 1.2, 4)), ("alpha", [0.2])
+    hb_old = state_map(preset("hb"), *grid, method="hb")
+    hb_new = state_map(preset("miter7"), *grid, method="harmonic_balance")
+    assert hb_old.method == hb_new.method == "harmonic_balance"
+    np.testing.assert_array_equal(hb_old.label, hb_new.label)
+    np.testing.assert_array_equal(hb_old.n, hb_new.n)
 
 
 def test_cpnf_map_shape_and_labels(cpnf_map):
@@ -301,7 +326,7 @@ def test_cpnf_21_by_21_cells_equal_independent_shooting():
 
 @pytest.mark.slow
 def test_hb_map_at_20_random_cells_matches_independent_fine_frcs():
-    """Issue 5 acceptance: on an hb map, at 20 random cells, n equals the number of stable
+    """Acceptance: on a harmonic-balance map, at 20 random cells, n equals the number of stable
     solutions of an independent fine FRC at that parameter value (a local continuation
     around the cell's Omega with steps five times finer than the map's)."""
     model = preset("hb")

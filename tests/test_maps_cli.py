@@ -55,6 +55,36 @@ def test_map_json_one_object_per_cell(store, capsys):
     assert "rows" in err                     # progress on stderr (the rows from the store)
 
 
+def test_store_of_the_old_method_name_resumes_and_loads(store, tmp_path, capsys):
+    """The fixture's ``--method cpnf`` is stored as ``shooting``; a store whose manifest still
+    says ``cpnf`` (written before the rename) resumes under the new name and loads as it."""
+    import shutil
+
+    from hbgear.maps import load_map
+    from hbgear.maps.store import MANIFEST
+    assert json.loads((store / MANIFEST).read_text())["method"] == "shooting"
+    old = tmp_path / "old"
+    shutil.copytree(store, old)
+    manifest = json.loads((old / MANIFEST).read_text())
+    (old / MANIFEST).write_text(json.dumps(dict(manifest, method="cpnf")))
+    capsys.readouterr()
+    assert main(["map", "--preset", "miter7", "--grid", GRID, "--method", "shooting",
+                 "--out", str(old), "--resume", "--json", "--quiet"]) == 0
+    resumed = json.loads(capsys.readouterr().out)
+    assert main(["map", "--grid", GRID, "--out", str(store), "--resume", "--json", "--quiet"]) == 0
+    assert resumed == json.loads(capsys.readouterr().out)
+    sm = load_map(old)
+    assert sm.method == "shooting" and sm.shape == (2, 3)
+
+
+def test_map_help_names_the_methods_and_their_aliases(capsys):
+    with pytest.raises(SystemExit):
+        main(["map", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "{shooting,harmonic_balance}" in text
+    assert "cpnf = shooting, hb = harmonic_balance" in text
+
+
 def test_map_json_without_store_matches_store(store, capsys):
     capsys.readouterr()
     main(["map", "--grid", GRID, "--out", str(store), "--resume", "--json", "--quiet"])

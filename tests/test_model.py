@@ -1,8 +1,9 @@
-"""Tests of hbgear.model against SPEC 1.1 and 1.3.
+"""Tests of hbgear.model: the 7-DOF miter gear model and the test beds.
 
-The reference systems below are written by hand from SPEC 1.1's text (its seven
-printed equations, its formulas for a1..a5 and its description of the
-consistent formulation); they do not use hbgear.model.derivation.
+The reference systems below are written by hand from the model as the theory
+pages of the documentation state it (the seven equations printed in the miter
+gear papers, the formulas for a1..a5 and the consistent formulation); they do
+not use hbgear.model.derivation.
 """
 import math
 
@@ -32,8 +33,8 @@ PARAM_SETS = {"cpnf": CPNF, "perturbed": CPNF.replace(**PERTURBED)}
 
 
 # --------------------------------------------------------------------------- references
-def spec_geometry(pitch_deg, pressure_deg, formulation="seed"):
-    """a1..a5 from SPEC 1.1's formulas (consistent: a2 = sin an sin d1)."""
+def printed_geometry(pitch_deg, pressure_deg, formulation="seed"):
+    """a1..a5 from the printed formulas (consistent: a2 = sin an sin d1)."""
     d1, an = math.radians(pitch_deg), math.radians(pressure_deg)
     a1 = math.cos(d1) * math.sin(an)
     a2 = math.cos(d1) * math.cos(an) if formulation == "seed" else math.sin(an) * math.sin(d1)
@@ -43,10 +44,10 @@ def spec_geometry(pitch_deg, pressure_deg, formulation="seed"):
     return a1, a2, a3, a4, a5
 
 
-def spec_seed_matrices(p):
+def printed_seed_matrices(p):
     """M, C, K, n0, n1, F_mean and the cos(Omega tau) amplitude as functions of Omega,
-    copied term by term from SPEC 1.1's seven printed equations."""
-    a1, a2, a3, a4, a5 = spec_geometry(p.pitch_angle, p.pressure_angle, "seed")
+    copied term by term from the seven equations printed in the miter gear papers."""
+    a1, a2, a3, a4, a5 = printed_geometry(p.pitch_angle, p.pressure_angle, "seed")
     M = np.eye(7)
     M[6, :6] = [-a1, a2, a3, a1, -a2, -a3]
     C = np.diag([2 * getattr(p, "xi_" + b) for b in BEARINGS] + [0.0])
@@ -61,10 +62,10 @@ def spec_seed_matrices(p):
     return M, C, K, n0, n1, F_mean, lambda omega: (p.f_v + p.f_e * omega ** 2) * E7
 
 
-def spec_consistent_matrices(p):
-    """The consistent formulation as SPEC 1.1 describes it: bearing rows carry
+def reference_consistent_matrices(p):
+    """The consistent formulation as the theory pages describe it: bearing rows carry
     s_i kh_j (k f + 2 xi_h lam'), the mesh row a3^2 (k f + 2 xi_h lam')."""
-    a1, a2, a3, _, _ = spec_geometry(p.pitch_angle, p.pressure_angle, "consistent")
+    a1, a2, a3, _, _ = printed_geometry(p.pitch_angle, p.pressure_angle, "consistent")
     s = np.array([a1, -a2, -a3, -a1, a2, a3])
     kh = np.array([p.kh1] * 3 + [p.kh2] * 3)
     M = np.eye(7)
@@ -133,15 +134,15 @@ def check_against_reference(system, reference, p, tol=1e-14):
         np.testing.assert_array_equal(fs, np.zeros(7))
 
 
-# --------------------------------------------------------------------------- SPEC 1.1 equations
+# ---------------------------------------------------------------- the 7-DOF miter gear equations
 @pytest.mark.parametrize("label", sorted(PARAM_SETS))
-def test_seed_system_equals_spec_printed_equations(label):
+def test_seed_system_equals_the_printed_equations(label):
     p = PARAM_SETS[label]
     assert p.formulation == "seed"
-    check_against_reference(gear_system(p), spec_seed_matrices(p), p)
+    check_against_reference(gear_system(p), printed_seed_matrices(p), p)
 
 
-def test_seed_default_params_are_the_cpnf_preset_of_spec():
+def test_seed_default_params_are_the_miter7_preset():
     p = CPNF
     for b in BEARINGS:
         assert getattr(p, "xi_" + b) == 0.01 and getattr(p, "kap_" + b) == 1.0
@@ -160,10 +161,10 @@ def test_seed_modulated_stiffness_acts_on_mesh_row_only():
 
 
 @pytest.mark.parametrize("pitch,pressure", [(45.0, 20.0), (40.0, 22.5), (30.0, 14.5)])
-def test_geometry_coefficients_follow_spec_formulas(pitch, pressure):
+def test_geometry_coefficients_follow_the_printed_formulas(pitch, pressure):
     for form in ("seed", "consistent"):
         got = hm.geometry_coefficients(pitch, pressure, form)
-        np.testing.assert_allclose(got, spec_geometry(pitch, pressure, form), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(got, printed_geometry(pitch, pressure, form), rtol=0, atol=1e-15)
         assert GearParams(pitch_angle=pitch, pressure_angle=pressure, formulation=form).geometry == got
 
 
@@ -171,7 +172,7 @@ def test_geometry_coefficients_follow_spec_formulas(pitch, pressure):
 @pytest.mark.parametrize("label", sorted(PARAM_SETS))
 def test_consistent_system_projects_full_mesh_force_on_line_of_action(label):
     p = PARAM_SETS[label].replace(formulation="consistent")
-    check_against_reference(gear_system(p), spec_consistent_matrices(p), p)
+    check_against_reference(gear_system(p), reference_consistent_matrices(p), p)
 
 
 def test_consistent_mesh_row_carries_a3_squared_and_seed_a3():
@@ -215,7 +216,7 @@ def _near(ev, target, tol):
     return int(np.sum(np.abs(ev - target) < tol))
 
 
-def test_linear_eigenvalues_in_contact_match_spec():
+def test_linear_eigenvalues_in_contact_match_the_reference():
     ev = preset("cpnf", alpha=0.0).linear_eigenvalues(contact=True)
     assert ev.shape == (14,)
     for target in (-0.0645 + 1.5354j, -0.013 + 0.6306j):
@@ -226,7 +227,7 @@ def test_linear_eigenvalues_in_contact_match_spec():
     assert np.all(ev.real < 0)
 
 
-def test_linear_eigenvalues_without_contact_match_spec():
+def test_linear_eigenvalues_without_contact_match_the_reference():
     ev = preset("cpnf", alpha=0.0).linear_eigenvalues(contact=False)
     real = np.sort(ev[np.abs(ev.imag) < 1e-12].real)
     assert real.shape == (2,)
@@ -247,7 +248,7 @@ def test_linear_eigenvalues_ignore_the_stiffness_modulation_mean_zero():
 @pytest.mark.parametrize("contact", [True, False])
 def test_linear_eigenvalues_equal_hand_built_state_matrix(formulation, contact):
     p = PARAM_SETS["perturbed"].replace(formulation=formulation)
-    ref = spec_seed_matrices(p) if formulation == "seed" else spec_consistent_matrices(p)
+    ref = printed_seed_matrices(p) if formulation == "seed" else reference_consistent_matrices(p)
     M, C, K, n0 = ref[:4]
     ev_ref = eig_from(M, C, K + (np.outer(n0, E7) if contact else 0.0))
     ev = gear_system(p).linear_eigenvalues(contact=contact)
@@ -414,14 +415,39 @@ def test_check_omega_accepts_positive():
 
 
 # --------------------------------------------------------------------------- presets
-@pytest.mark.parametrize("name,ndof", [("cpnf", 7), ("hb", 7), ("spur1dof", 1), ("duffing", 1),
-                                       ("mathieu", 1)])
+@pytest.mark.parametrize("name,ndof", [("miter7", 7), ("cpnf", 7), ("hb", 7), ("spur1dof", 1),
+                                       ("duffing", 1), ("mathieu", 1), ("bevel_dimensional", 7),
+                                       ("seed003", 7)])
 def test_presets_build(name, ndof):
     s = preset(name)
     assert isinstance(s, System)
     assert s.ndof == ndof
     assert s.params == preset_params(name)
     assert s.M.shape == s.C.shape == s.K.shape == (ndof, ndof)
+
+
+@pytest.mark.parametrize("alias,name", [("cpnf", "miter7"), ("hb", "miter7"),
+                                        ("seed003", "bevel_dimensional")])
+def test_preset_aliases_build_identical_systems(alias, name):
+    assert hm.preset_name(alias) == name and hm.preset_name(name) == name
+    assert preset_params(alias) is preset_params(name)
+    old, new = preset(alias, alpha=0.3), preset(name, alpha=0.3)
+    assert old.params == new.params and old.builder is new.builder and old.name == new.name
+    for field in ("M", "C", "K", "mean_force"):
+        assert np.array_equal(getattr(old, field), getattr(new, field))
+    assert len(old.elements) == len(new.elements)
+    for eo, en in zip(old.elements, new.elements):
+        assert eo.kind == en.kind and eo.gap == en.gap
+        assert np.array_equal(eo.vector, en.vector)
+
+
+def test_preset_names_and_defaults():
+    assert hm.DEFAULT_PRESET == "miter7" and preset().params == hm.MITER7
+    assert CPNF is HB is hm.MITER7
+    assert set(hm.PRESET_ALIASES) == {"cpnf", "hb", "seed003"}
+    assert hm.SEED003 is hm.BEVEL_DIMENSIONAL and hm.seed003_system is hm.bevel_system
+    for name in ("miter7", "bevel_dimensional", "cpnf", "hb", "seed003"):
+        assert f"``{name}``" in preset.__doc__
 
 
 def test_unknown_preset_raises():
@@ -465,7 +491,7 @@ def test_test_bed_replace_rejects_unknown_names(cls):
         cls().replace(bogus=1.0)
 
 
-def test_test_bed_systems_follow_spec_1_3():
+def test_test_bed_systems_follow_their_equations():
     sp_ = preset("spur1dof", zeta=0.03, F_m=0.2, F_a=0.07, b=1.0)
     np.testing.assert_allclose(sp_.C, [[0.06]])
     np.testing.assert_allclose(sp_.K, [[0.0]])
@@ -515,7 +541,7 @@ def test_system_replace_needs_a_builder():
 def test_force_and_nonlinear_force_match_hand_computation(formulation):
     p = CPNF.replace(f_v=0.1, alpha=0.3, stiffness_harmonics=((2, 0.1, 0.4),), formulation=formulation)
     s = gear_system(p)
-    ref = spec_seed_matrices(p) if formulation == "seed" else spec_consistent_matrices(p)
+    ref = printed_seed_matrices(p) if formulation == "seed" else reference_consistent_matrices(p)
     n0, n1 = ref[3], ref[4]
     omega = 1.4
     tau = np.array([0.0, 0.7, 2.3, 5.1])

@@ -1,4 +1,5 @@
-"""Seed 003: the dimensional front end, tooth friction and bearing clearance (issue 6)."""
+"""The dimensional bevel pair (preset ``bevel_dimensional``, alias ``seed003``): the front end
+``GearPairDesign``, tooth friction and bearing clearance."""
 import dataclasses
 import json
 import math
@@ -7,8 +8,8 @@ import numpy as np
 import pytest
 
 from hbgear.cli import main
-from hbgear.model import (SEED003, Element, Friction, GearPairDesign, System, gear_system,
-                          preset)
+from hbgear.model import (BEVEL_DIMENSIONAL, SEED003, Element, Friction, GearPairDesign, System,
+                          bevel_system, gear_system, preset, seed003_system)
 from hbgear.model.friction import contact_positions, pitch_point_phases, schedule
 from hbgear.shooting import periodic_orbit
 from hbgear.timedomain import backend
@@ -23,8 +24,8 @@ OTHER = GearPairDesign(module=3e-3, z1=14, z2=21, face_width=8e-3, shaft_angle=8
 
 # ---- the dimensional front end ----------------------------------------------------------
 
-def test_seed003_table():
-    d = SEED003
+def test_default_design_is_the_paper_table():
+    d = BEVEL_DIMENSIONAL
     assert (d.module, d.z1, d.z2, d.shaft_angle, d.pressure_angle) == (4e-3, 12, 12, 90.0, 20.0)
     assert (d.k_m, d.E, d.backlash, d.T1, d.b_c, d.zeta_m) == (1e9, 20e-6, 40e-6, 200.0, 1e-4, 0.07)
     assert d.pitch_angles == pytest.approx((45.0, 45.0), abs=1e-12)
@@ -34,7 +35,7 @@ def test_seed003_table():
 
 def test_geometry_by_hand():
     """Radii, Tredgold gears, frusta and omega_n, recomputed here from the formulas."""
-    d = SEED003
+    d = BEVEL_DIMENSIONAL
     g = d.geometry
     ra = 0.024 / math.sin(math.pi / 4)
     rm = 0.024 * (1 - 0.005 / ra)
@@ -68,7 +69,7 @@ def test_pitch_angles_general():
     assert 3e-3 * 21 / 2 == pytest.approx(ra * math.sin(math.radians(80 - d1)), rel=1e-13)
 
 
-@pytest.mark.parametrize("design", [SEED003, OTHER], ids=["seed003", "other"])
+@pytest.mark.parametrize("design", [BEVEL_DIMENSIONAL, OTHER], ids=["bevel_dimensional", "other"])
 def test_nondimensionalisation_round_trip(design):
     params = design.gear_params()
     back = GearPairDesign.from_dimensionless(params, mu=design.mu, bearing_gap=design.bearing_gap,
@@ -84,7 +85,7 @@ def test_nondimensionalisation_round_trip(design):
 
 
 def test_dimensionless_values_by_hand():
-    d = SEED003
+    d = BEVEL_DIMENSIONAL
     g = d.geometry
     p = d.gear_params()
     wn2 = 1e9 / g.equivalent_mass
@@ -99,8 +100,8 @@ def test_dimensionless_values_by_hand():
 
 
 def test_no_friction_no_clearance_is_the_foundation_model():
-    system = preset("seed003", mu=0.0, bearing_clearance=0.0)
-    ref = gear_system(SEED003.gear_params())
+    system = preset("bevel_dimensional", mu=0.0, bearing_clearance=0.0)
+    ref = gear_system(BEVEL_DIMENSIONAL.gear_params())
     assert system.friction is None
     for name in ("M", "C", "K", "mean_force"):
         np.testing.assert_array_equal(getattr(system, name), getattr(ref, name), err_msg=name)
@@ -124,8 +125,8 @@ def test_no_friction_no_clearance_is_the_foundation_model():
 
 
 def test_clearance_turns_the_bearings_into_dead_zones():
-    system = preset("seed003", mu=0.0)
-    ref = gear_system(SEED003.gear_params())
+    system = preset("bevel_dimensional", mu=0.0)
+    ref = gear_system(BEVEL_DIMENSIONAL.gear_params())
     assert len(system.elements) == 8
     assert np.all(system.K[:, :6] == 0)
     for i, e in enumerate(system.elements[2:]):
@@ -138,13 +139,13 @@ def test_clearance_turns_the_bearings_into_dead_zones():
 
 
 def test_preset_overrides_and_cli_fields():
-    s = preset("seed003", zeta_m=0.08)
+    s = preset("bevel_dimensional", zeta_m=0.08)
     # consistent formulation: the mesh row carries a3^2 F_n
     assert s.params.zeta_m == 0.08
     assert s.C[6, 6] == pytest.approx(2 * 0.08 * math.cos(math.radians(20)) ** 2, rel=1e-14)
     with pytest.raises(ValueError, match="unknown parameter"):
-        preset("seed003", zeta=0.08)
-    assert preset("seed003", module=5e-3).params.module == 5e-3
+        preset("bevel_dimensional", zeta=0.08)
+    assert preset("bevel_dimensional", module=5e-3).params.module == 5e-3
 
 
 BAD_VALUES = [
@@ -166,12 +167,12 @@ def test_the_bad_values_cover_every_field():
 @pytest.mark.parametrize("field,value", BAD_VALUES)
 def test_every_field_is_validated(field, value):
     with pytest.raises(ValueError, match=field):
-        SEED003.replace(**{field: value})
+        BEVEL_DIMENSIONAL.replace(**{field: value})
 
 
 def test_contact_ratio_outside_one_to_two_is_refused():
     with pytest.raises(ValueError, match="contact ratio"):
-        SEED003.replace(z1=60, z2=60, pressure_angle=14.5, face_width=5e-3)
+        BEVEL_DIMENSIONAL.replace(z1=60, z2=60, pressure_angle=14.5, face_width=5e-3)
 
 
 # ---- friction ---------------------------------------------------------------------------
@@ -183,15 +184,15 @@ def _pitch_phase_by_hand(design):
     return (-(la + lr - 1) / 2 + la) % 1.0
 
 
-@pytest.mark.parametrize("design", [SEED003, OTHER], ids=["seed003", "other"])
+@pytest.mark.parametrize("design", [BEVEL_DIMENSIONAL, OTHER], ids=["bevel_dimensional", "other"])
 def test_friction_reverses_at_the_pitch_point(design):
-    fr = preset("seed003", **{f.name: getattr(design, f.name)
+    fr = preset("bevel_dimensional", **{f.name: getattr(design, f.name)
                               for f in dataclasses.fields(design)}).friction
     g = design.geometry
     la, lr = g.approach / g.base_pitch, g.recess / g.base_pitch
     phi_p = _pitch_phase_by_hand(design)
     assert pitch_point_phases(la, lr)[0] == pytest.approx(phi_p, abs=1e-15)
-    if design is SEED003:
+    if design is BEVEL_DIMENSIONAL:
         assert phi_p == pytest.approx(0.5, abs=1e-14)
     else:
         assert abs(phi_p - 0.5) > 0.01
@@ -215,9 +216,9 @@ def test_friction_reverses_at_the_pitch_point(design):
 
 
 def test_miter_friction_arm_variation_cancels():
-    v_b = preset("seed003").friction.vector_b
+    v_b = preset("bevel_dimensional").friction.vector_b
     assert np.all(v_b == 0)
-    assert np.abs(preset("seed003", **{f.name: getattr(OTHER, f.name)
+    assert np.abs(preset("bevel_dimensional", **{f.name: getattr(OTHER, f.name)
                                        for f in dataclasses.fields(OTHER)}).friction.vector_b[6]) > 1e-3
 
 
@@ -284,7 +285,7 @@ def _events(system, omega, x0, T):
 
 @pytest.mark.parametrize("be", ["numba", "scipy"])
 def test_monodromy_equals_finite_differences_across_friction_and_clearance(be):
-    system = preset("seed003")
+    system = preset("bevel_dimensional")
     omega = 0.5
     opts = IntegratorOptions(rtol=1e-12, atol=1e-14, backend=be)
     x0 = _orbit(system, omega)
@@ -314,7 +315,7 @@ def test_monodromy_equals_finite_differences_across_friction_and_clearance(be):
 @pytest.mark.parametrize("be", ["numba", "scipy"])
 def test_omega_sensitivity_across_friction_switches(be):
     """The sensitivity to Omega carries the jumps of the switching instants t_s ~ 1/Omega."""
-    system = preset("seed003", mu=0.1)
+    system = preset("bevel_dimensional", mu=0.1)
     omega = 0.5
     opts = IntegratorOptions(rtol=1e-12, atol=1e-14, backend=be)
     x0 = _orbit(system, omega)
@@ -352,7 +353,7 @@ def _fd_end(name, value, omega, x0, opts, rel=1e-4):
     h = rel * abs(value)
     out = []
     for v in (value + h, value - h):
-        f = Flow(preset("seed003", **{name: v}), omega, opts)
+        f = Flow(preset("bevel_dimensional", **{name: v}), omega, opts)
         f.reset(x0)
         out.append(f.advance(x0, 0.0, T)[0])
     return (out[0] - out[1]) / (2 * h)
@@ -373,7 +374,7 @@ def test_parameter_sensitivity_across_friction_and_clearance(name, be):
     a period that crosses friction reversals and bearing-clearance boundaries: the
     friction's data (d for zeta_m, mu v_A for mu) and its normal load through the
     mesh elements, the bearing dead zones' stiffness, damping and gap."""
-    system = preset("seed003")
+    system = preset("bevel_dimensional")
     omega = 0.5
     opts = IntegratorOptions(rtol=1e-12, atol=1e-14, backend=be)
     x0 = _orbit(system, omega)
@@ -390,7 +391,7 @@ def test_parameter_sensitivity_across_friction_and_clearance(name, be):
 def test_parameter_sensitivity_needs_the_friction_terms():
     """Without the derivative of the friction data (here d = 2 zeta_m e_lam) the same
     comparison fails: the friction block of dP is not decorative."""
-    system = preset("seed003")
+    system = preset("bevel_dimensional")
     omega = 0.5
     opts = IntegratorOptions(rtol=1e-12, atol=1e-14, backend="numba")
     x0 = _orbit(system, omega)
@@ -412,20 +413,20 @@ def test_sensitivity_to_a_schedule_parameter_is_refused(name):
     """The pressure and shaft angles set the contact ratio, so the friction's
     switching phases (and instants) move with them: refused, naming the parameter."""
     with pytest.raises(ValueError, match=f"switching phases change with {name}"):
-        Flow(preset("seed003"), 0.6, ncol=15, sensitivity=name)
+        Flow(preset("bevel_dimensional"), 0.6, ncol=15, sensitivity=name)
     # the module scales the whole gear: the phases stay, the sensitivity is available
-    Flow(preset("seed003"), 0.6, ncol=15, sensitivity="module")
+    Flow(preset("bevel_dimensional"), 0.6, ncol=15, sensitivity="module")
 
 
 def test_continuation_along_zeta_m_with_friction():
     from hbgear.shooting import CPNFOptions, continue_orbit
-    br = continue_orbit(preset("seed003"), 0.07, 0.075, param="zeta_m", omega=0.6, period=1,
+    br = continue_orbit(preset("bevel_dimensional"), 0.07, 0.075, param="zeta_m", omega=0.6, period=1,
                         options=CPNFOptions(ds=1e-3, ds_max=1e-3))
     assert br.success and br.p[-1] == pytest.approx(0.075, abs=1e-12)
     assert len(br) >= 5 and np.all(br.omega == 0.6)
     i = len(br) // 2
     assert 0.07 < br.p[i] < 0.075
-    res = periodic_orbit(preset("seed003", zeta_m=float(br.p[i])), 0.6, period=1)
+    res = periodic_orbit(preset("bevel_dimensional", zeta_m=float(br.p[i])), 0.6, period=1)
     np.testing.assert_allclose(res.x0, br.x[i], atol=1e-7)
     assert np.max(np.abs(br.x[-1] - br.x[0])) > 1e3 * 1e-7     # the orbit does move
 
@@ -435,7 +436,7 @@ def test_backends_agree_with_friction(omega):
     """Two independent steppers and event locators (the kernel, solve_ivp with
     events and stops) on the model with friction, with (0.5) and without (0.7)
     bearing-clearance crossings."""
-    system = preset("seed003", mu=0.08)
+    system = preset("bevel_dimensional", mu=0.08)
     x0 = _orbit(system, omega)
     T = 2 * np.pi / omega
     assert (_events(system, omega, x0, T) > 0) == (omega == 0.5)
@@ -496,14 +497,14 @@ def _energy_terms(system, omega, x0, nodes_per_piece=400):
     return work_f, dissipation, inputs
 
 
-@pytest.mark.parametrize("design", [SEED003, OTHER], ids=["seed003", "other"])
+@pytest.mark.parametrize("design", [BEVEL_DIMENSIONAL, OTHER], ids=["bevel_dimensional", "other"])
 def test_energy_balance_with_friction(design):
     """Over one period: friction work = dissipation - input (stiffness modulation
     plus transmission error); the mean torque does no net work on a periodic orbit."""
     fields = {f.name: getattr(design, f.name) for f in dataclasses.fields(design)}
     fields["mu"] = 0.1
-    system = preset("seed003", **fields)
-    omega = 0.7 if design is SEED003 else 0.4
+    system = preset("bevel_dimensional", **fields)
+    omega = 0.7 if design is BEVEL_DIMENSIONAL else 0.4
     x0 = _orbit(system, omega)
     work_f, dissipation, inputs = _energy_terms(system, omega, x0)
     assert abs(work_f) > 1e-3 * dissipation                 # friction matters here
@@ -512,7 +513,7 @@ def test_energy_balance_with_friction(design):
 
 def test_energy_balance_detects_a_wrong_friction_vector():
     """The same balance fails when the friction's mesh-row entry is off by 10 %."""
-    system = preset("seed003", mu=0.1)
+    system = preset("bevel_dimensional", mu=0.1)
     fr = system.friction
     bad = dataclasses.replace(fr, vector_a=fr.vector_a * np.r_[np.ones(6), 1.1])
     wrong = dataclasses.replace(system, friction=bad)
@@ -529,42 +530,42 @@ def test_describing_function_refuses_friction():
     from hbgear import frequency_response
     from hbgear.hb import DFProblem
     with pytest.raises(ValueError, match=r"friction.*method='aft'"):
-        frequency_response(preset("seed003"), omega=(0.5, 0.6), method="df")
+        frequency_response(preset("bevel_dimensional"), omega=(0.5, 0.6), method="df")
     with pytest.raises(ValueError, match="friction"):
-        DFProblem(preset("seed003"))
-    DFProblem(preset("seed003", mu=0.0))        # without friction it runs
+        DFProblem(preset("bevel_dimensional"))
+    DFProblem(preset("bevel_dimensional", mu=0.0))        # without friction it runs
 
 
 def test_frequency_response_without_friction_runs():
     from hbgear import frequency_response
-    res = frequency_response(preset("seed003", mu=0.0, bearing_clearance=0.0), omega=(0.3, 0.35),
+    res = frequency_response(preset("bevel_dimensional", mu=0.0, bearing_clearance=0.0), omega=(0.3, 0.35),
                              method="aft", harmonics=5)
     assert res.success
 
 
-def test_continuation_runs_on_seed003():
+def test_continuation_runs_on_bevel_dimensional():
     from hbgear.shooting import continue_orbit
-    br = continue_orbit(preset("seed003"), 0.6, 0.66, period=1)
+    br = continue_orbit(preset("bevel_dimensional"), 0.6, 0.66, period=1)
     assert br.success and br.omega[-1] == pytest.approx(0.66, abs=1e-9)
     # a point of the branch is the periodic orbit at its frequency
     i = len(br) // 2
-    res = periodic_orbit(preset("seed003"), float(br.omega[i]), period=1, guess=br.x[i])
+    res = periodic_orbit(preset("bevel_dimensional"), float(br.omega[i]), period=1, guess=br.x[i])
     np.testing.assert_allclose(res.x0, br.x[i], atol=1e-7)
 
 
-def test_cli_sweep_seed003(capsys):
-    code = main(["sweep", "--preset", "seed003", "--set", "zeta_m=0.08", "--set", "module=0.004",
+def test_cli_sweep_bevel_dimensional(capsys):
+    code = main(["sweep", "--preset", "bevel_dimensional", "--set", "zeta_m=0.08", "--set", "module=0.004",
                  "--omega", "0.5:0.6:2", "--transient", "100", "--transient-next", "50",
                  "--pmax", "4", "--json"])
     rows = json.loads(capsys.readouterr().out)
     assert code == 0 and [r["omega"] for r in rows] == pytest.approx([0.5, 0.6])
     with pytest.raises(SystemExit):
-        main(["sweep", "--preset", "seed003", "--set", "module=-1", "--omega", "0.5:0.6:2"])
+        main(["sweep", "--preset", "bevel_dimensional", "--set", "module=-1", "--omega", "0.5:0.6:2"])
     assert "module" in capsys.readouterr().err
 
 
 def test_packed_friction_block_round_trip():
-    system = preset("seed003")
+    system = preset("bevel_dimensional")
     P, I, _, _ = backend.pack(system, 0.9)
     fr = backend.unpack(P, I)["friction"]
     assert fr is not None
@@ -572,12 +573,12 @@ def test_packed_friction_block_round_trip():
     Minv = np.linalg.inv(system.M)
     np.testing.assert_allclose(fr["va"], 0.05 * Minv @ system.friction.vector_a, rtol=1e-15)
     assert list(np.flatnonzero(fr["mask"])) == [0, 1]
-    P0, I0, _, _ = backend.pack(preset("seed003", mu=0.0), 0.9)
+    P0, I0, _, _ = backend.pack(preset("bevel_dimensional", mu=0.0), 0.9)
     assert backend.unpack(P0, I0)["friction"] is None
 
 
 def test_given_masses_and_inertias_replace_the_frusta():
-    d = SEED003.replace(mass1=2.0, mass2=3.0, inertia1=1e-3, inertia2=2e-3)
+    d = BEVEL_DIMENSIONAL.replace(mass1=2.0, mass2=3.0, inertia1=1e-3, inertia2=2e-3)
     g = d.geometry
     assert (g.mass1, g.mass2, g.inertia1, g.inertia2) == (2.0, 3.0, 1e-3, 2e-3)
     mt1, mt2 = 1e-3 / g.mean_radius1 ** 2, 2e-3 / g.mean_radius2 ** 2
@@ -592,7 +593,7 @@ def test_given_masses_and_inertias_replace_the_frusta():
     (dict(signs=(1.0,)), "same length"), (dict(vector_a=np.zeros(3)), "vector_a"),
 ])
 def test_friction_term_is_validated(change, match):
-    fr = preset("seed003").friction
+    fr = preset("bevel_dimensional").friction
     fields = {f.name: getattr(fr, f.name) for f in dataclasses.fields(fr)}
     if "phases" in change:
         k = len(change["phases"])
@@ -603,7 +604,7 @@ def test_friction_term_is_validated(change, match):
 
 
 def test_system_refuses_friction_on_missing_elements():
-    s = preset("seed003")
+    s = preset("bevel_dimensional")
     bad = dataclasses.replace(s.friction, elements=(0, 9))
     with pytest.raises(ValueError, match="friction elements"):
         dataclasses.replace(s, friction=bad)
@@ -623,3 +624,14 @@ def test_example_scripts_run(script, tmp_path):
                          timeout=900)
     assert out.returncode == 0, out.stderr
     assert list(tmp_path.glob("*.png"))
+
+
+def test_old_names_are_aliases_of_the_same_system():
+    """``seed003``, ``SEED003`` and ``seed003_system`` are the new names under the old ones."""
+    assert SEED003 is BEVEL_DIMENSIONAL and seed003_system is bevel_system
+    new, old = preset("bevel_dimensional", zeta_m=0.08), preset("seed003", zeta_m=0.08)
+    assert new.params == old.params and old.builder is bevel_system
+    for name in ("M", "C", "K", "mean_force"):
+        assert np.array_equal(getattr(new, name), getattr(old, name))
+    assert np.array_equal(new.friction.vector_b, old.friction.vector_b)
+    assert new.name == old.name
