@@ -431,7 +431,8 @@ def test_presets_build(name, ndof):
 def test_preset_aliases_build_identical_systems(alias, name):
     assert hm.preset_name(alias) == name and hm.preset_name(name) == name
     assert preset_params(alias) is preset_params(name)
-    old, new = preset(alias, alpha=0.3), preset(name, alpha=0.3)
+    override = {"zeta_m": 0.08} if name == "bevel_dimensional" else {"alpha": 0.3}
+    old, new = preset(alias, **override), preset(name, **override)
     assert old.params == new.params and old.builder is new.builder and old.name == new.name
     for field in ("M", "C", "K", "mean_force"):
         assert np.array_equal(getattr(old, field), getattr(new, field))
