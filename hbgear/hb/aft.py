@@ -1,5 +1,5 @@
-"""Multi-harmonic balance with alternating frequency-time (AFT; Cameron & Griffin 1989):
-docs, Theory, AFT.
+"""Multi-harmonic balance with alternating frequency-time (AFT; Cameron & Griffin 1989;
+docs: Theory, AFT).
 
 For :math:`M q'' + C q' + K q + \\sum_e n_e m_e(\\tau) g_e(w_e\\cdot q) = F(\\tau)`
 and the truncation of :mod:`hbgear.hb.fourier` (``H`` harmonics of

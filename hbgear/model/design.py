@@ -126,8 +126,8 @@ class GearPairDesign:
     *chosen*), each a field.
 
     The bearing coordinates of both gears are the pinion's radial, axial and
-    tangential directions at the mesh point (the layout of the 7-DOF model:
-    docs, Theory, the model). For a 90 deg shaft angle they are also the gear's own axial,
+    tangential directions at the mesh point (the layout of the 7-DOF model;
+    docs: Theory, the model). For a 90 deg shaft angle they are also the gear's own axial,
     radial and tangential directions; for another shaft angle the gear's
     bearings are taken in the pinion's directions.
 

@@ -1,6 +1,6 @@
 """The corrector of a continuation step of periodic orbits: quasi-Newton on
 :math:`G(X) = X - \\Phi_{PT}(X)` from the inverse Jacobian of a nearby orbit, then the
-linearisation at the corrected orbit (the corrector of the CPNF method: docs, Theory,
+linearisation at the corrected orbit (the corrector of the CPNF method; docs: Theory,
 shooting).
 
 :func:`correct` is what :meth:`hbgear.shooting.periodmap.PeriodMap.correct` runs: the
