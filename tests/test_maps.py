@@ -363,3 +363,12 @@ def test_hb_row_counts_each_solution_once():
                                   ds=0.002, ds_min=1e-8, ds_max=0.01, max_steps=20000, tol=1e-10)))
     assert fine.state_at(float(np.linspace(0.2, 2.5, 501)[j]))[0] == "1/0"
     assert sm.label[0, j] == "1/0" and sm.n[0, j] == 1
+
+
+def test_a_manifest_with_the_old_names_reads_as_the_new_ones():
+    from hbgear.maps.store import _current_names
+    old = {"method": "hb", "model": {"builder": "hbgear.model.seed003.seed003_system", "params": "p"}}
+    assert _current_names(old) == {"method": "harmonic_balance",
+                                   "model": {"builder": "hbgear.model.bevel.bevel_system",
+                                             "params": "p"}}
+    assert _current_names({"method": "shooting"}) == {"method": "shooting"}
