@@ -20,9 +20,10 @@ FRC_SUBHARMONIC = 1      # nu: harmonics of Omega / nu
 
 CPNF_METHODS = ("natural", "arclength")   # the predictor of the CPNF continuation
 
-MAP_METHODS = ("cpnf", "hb")              # I/P maps by shooting, n/I maps by HB
+MAP_METHODS = ("shooting", "harmonic_balance")   # I/P maps by CPNF shooting, n/I maps by HB
+MAP_METHOD_ALIASES = {"cpnf": "shooting", "hb": "harmonic_balance"}   # the old names, kept
 MAP_DIRECTIONS = ("up", "down", "both")   # the sweep direction of a map's rows
 MAX_CELLS = 10_000_000   # larger maps need force=True: a guard against a typo in a grid
 
 __all__ = ["CPNF_METHODS", "FRC_HARMONICS", "FRC_METHODS", "FRC_SUBHARMONIC", "MAP_DIRECTIONS",
-           "MAP_METHODS", "MAX_CELLS", "PMAX", "TRANSIENT", "TRANSIENT_NEXT"]
+           "MAP_METHOD_ALIASES", "MAP_METHODS", "MAX_CELLS", "PMAX", "TRANSIENT", "TRANSIENT_NEXT"]

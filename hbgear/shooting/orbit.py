@@ -1,7 +1,7 @@
-"""Periodic orbits by shooting, with Floquet multipliers and the metrics of SPEC 2.
+"""Periodic orbits by shooting, with Floquet multipliers and the impact and duty metrics.
 
 A periodic orbit of period :math:`P T` (:math:`T = 2\\pi/\\Omega`) of the
-non-autonomous system is a fixed point of the period map (seed 000, 3.2):
+non-autonomous system is a fixed point of the period map (docs: Theory, shooting):
 
 .. math::
 
@@ -158,7 +158,7 @@ class OrbitResult:
         :math:`\\max |\\mu| \\le 1 + \\text{stability\\_tol}`.
     monodromy : ndarray, shape (2n, 2n)
     metrics : PeriodicMetrics or None
-        SPEC 2 metrics (gear models, i.e. with ``system.mesh``).
+        Impact state, NMDC, BMDC and DLC (gear models, i.e. with ``system.mesh``).
     impact_state : int
         0, 1, 2 (-1 without a mesh); ``label`` is ``"I/P"`` (e.g. ``"1/1"``,
         ``"0*/2"`` when grazing), None without a mesh.
