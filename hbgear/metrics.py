@@ -26,6 +26,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .model.elements import KINDS as _ELEMENT_KINDS
+
+_DEAD_ZONE = _ELEMENT_KINDS["deadzone"]   # the mesh force's characteristic, from the element table
+
 # Grazing band half-width, relative to b. The cubic Hermite error of lam_min
 # is ~h**4/384 * |lam''''| (1e-6 b or less on usual grids), so 1e-3 b is far
 # above numerical noise, yet narrow enough to flag only orbits that touch a
@@ -286,11 +290,11 @@ def dead_zone(lam, b):
         f(\\lambda) = \\begin{cases} \\lambda - b & \\lambda > b \\\\
         0 & |\\lambda| \\le b \\\\ \\lambda + b & \\lambda < -b \\end{cases}
 
-    ``lam``: array_like of any shape; returns an array of the same shape.
+    ``lam``: array_like of any shape; returns an array of the same shape.  This is
+    the ``"deadzone"`` kind's ``g`` of the element table (:mod:`hbgear.model.elements`).
     """
     b = _scalar("b", b)
-    lam = np.asarray(lam, dtype=float)
-    return lam - np.clip(lam, -b, b)
+    return _DEAD_ZONE.g(lam, b)
 
 
 def _real_roots(cs):
@@ -379,7 +383,7 @@ def _dlc(tau, lam, dlam, k, b, xi_h, f_m):
     cand = np.flatnonzero(is_max)
     cand = cand[np.argsort(a[cand])[::-1][:PEAK_CANDIDATES]]
     cand = cand[a[cand] >= (1.0 - PEAK_TIE) * a[cand[0]]] if cand.size else cand
-    regime = np.sign(f)
+    regime = _DEAD_ZONE.region(lam, b)    # contact regime -1, 0, +1 of every sample
     best = max(_peak(tau, np.sign(load[i]) * load, regime, i) if load[i] else 0.0
                for i in cand)
     return best / f_m

@@ -4,32 +4,19 @@
 Schur complement, in the modal form of ``Z_LL^{-1}``, with the same real/complex layouts
 (:mod:`hbgear.hb.linear`).  It is plain Python (and numpy) that numba compiles; the numpy
 form stays the reference and the fallback, and a test checks that both agree to rounding.
-The restriction to the modal form and to the element kinds of :data:`KIND_CODES` is the
-caller's to check.
+The element characteristics are the scalar :func:`hbgear.model.elements.characteristic`
+of the element table (its codes in ``group_kind``); the compiled path replaces
+:data:`characteristic` here by its inlined jitted form.  The restriction to the modal
+form and to the kinds of :data:`KIND_CODES` is the caller's to check.
 """
 from __future__ import annotations
 
 import numpy as np
 
-KIND_CODES = {"deadzone": 0, "cubic": 1, "unilateral": 2, "linear": 3}
+from ..model import elements as _elements
+from ..model.elements import characteristic   # replaced by its jitted form when compiled
 
-
-def _characteristic(kind, gap, u):
-    """``g(u)`` and ``g'(u)`` of an element kind (codes of :data:`KIND_CODES`), as
-    :meth:`hbgear.model.system.Element.g` and ``dg``."""
-    if kind == 0:
-        if u > gap:
-            return u - gap, 1.0
-        if u < -gap:
-            return u + gap, 1.0
-        return 0.0, 0.0
-    if kind == 1:
-        return u * u * u, 3.0 * u * u
-    if kind == 2:
-        if u > gap:
-            return u - gap, 1.0
-        return 0.0, 0.0
-    return u, 1.0
+KIND_CODES = {name: k.code for name, k in _elements.KINDS.items()}   # the table's codes
 
 
 def condensed(xq, omega, nu, E, Einv, dft, idx1, idx2, weight, group_dir, group_kind,
@@ -62,7 +49,7 @@ def condensed(xq, omega, nu, E, Einv, dft, idx1, idx2, weight, group_dir, group_
     dgv = np.empty((N, ng))
     for j in range(ng):
         for i in range(N):
-            gv[i, j], dgv[i, j] = _characteristic(group_kind[j], group_gap[j], U[i, j])
+            gv[i, j], dgv[i, j] = characteristic(group_kind[j], U[i, j], group_gap[j])
     f = np.empty((N, ne))
     df = np.empty((N, ne))
     for e in range(ne):

@@ -68,6 +68,7 @@ at the recovered ``X_L``) gives the condensed derivatives.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -260,7 +261,7 @@ def _compiled_condensed(problem):
     if problem._modal is None or backend.get_backend() != "numba" or problem._fric is not None:
         return None
     if any(e.kind not in _aft_kernel.KIND_CODES for e in problem.system.elements):
-        return None
+        return None                                 # (every kind of the table is known today)
     fn = _kernel_function()
     fo = problem.fourier
     dft, idx1, idx2, weight = fo._galerkin_tables()
@@ -275,7 +276,7 @@ def _compiled_condensed(problem):
             np.ascontiguousarray(idx1, dtype=np.int64), np.ascontiguousarray(idx2, dtype=np.int64),
             np.ascontiguousarray(weight.ravel()),
             np.ascontiguousarray(np.array([e.direction[problem.dofs] for e, _ in groups]).T),
-            np.array([_aft_kernel.KIND_CODES[e.kind] for e, _ in groups], dtype=np.int64),
+            np.array([e.code for e, _ in groups], dtype=np.int64),
             np.array([float(e.gap) for e, _ in groups]),
             np.ascontiguousarray(problem._group_of, dtype=np.int64),
             np.ascontiguousarray(problem._mod), np.ascontiguousarray(problem._W),
@@ -296,8 +297,17 @@ def _kernel_function():
     if not _KERNEL:
         import numba
         from . import _aft_kernel
+        from ..model import elements
+        from ..timedomain.backend import _invalidate_stale_cache
+        # numba's cache keys a function on its own file: the inlined characteristic of the
+        # element table must invalidate it too
+        here = os.path.dirname(os.path.abspath(_aft_kernel.__file__))
+        _invalidate_stale_cache(here, ("_aft_kernel.py",), extra=(elements.__file__,))
         jit = numba.njit(cache=True, nogil=True)
-        _aft_kernel._characteristic = jit(_aft_kernel._characteristic)
+        # numba freezes globals at compile time: the jitted characteristic must be in
+        # place (inlined into the loop) before the kernel compiles
+        _aft_kernel.characteristic = numba.njit(inline="always", nogil=True)(
+            elements.characteristic)
         _KERNEL.append(jit(_aft_kernel.condensed))
     return _KERNEL[0]
 

@@ -5,7 +5,7 @@ from .design import SEED003, GearPairDesign, Geometry
 from .gear import LAM, gear_system, static_transmission_error
 from .params import CPNF, HB, GearParams, check_omega, geometry_coefficients
 from .seed003 import seed003_system
-from .system import Element, Friction, Harmonic, MeshInfo, Modulation, System
+from .system import ELEMENT_KINDS, Element, Friction, Harmonic, MeshInfo, Modulation, System
 from .testbeds import (DuffingParams, MathieuParams, Spur1DofParams, duffing, mathieu,
                        spur1dof)
 
@@ -36,7 +36,7 @@ def preset(name="cpnf", **overrides) -> System:
     return builder(params.replace(**overrides))
 
 
-__all__ = ["CPNF", "HB", "LAM", "PRESETS", "SEED003", "DuffingParams", "Element", "Friction",
+__all__ = ["CPNF", "ELEMENT_KINDS", "HB", "LAM", "PRESETS", "SEED003", "DuffingParams", "Element", "Friction",
            "GearPairDesign", "GearParams", "Geometry", "Harmonic",
            "MathieuParams", "MeshInfo", "Modulation", "Spur1DofParams", "System", "check_omega",
            "duffing", "gear_system", "geometry_coefficients", "mathieu", "preset", "preset_params",

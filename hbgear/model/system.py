@@ -35,7 +35,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-ELEMENT_KINDS = ("deadzone", "cubic", "linear", "unilateral")
+from . import elements as _elements
+
+ELEMENT_KINDS = _elements.ELEMENT_KINDS   # the kinds' names, by code (the element table)
 
 
 def _vector(name, value, n=None):
@@ -85,15 +87,19 @@ class Modulation:
 class Element:
     """One nonlinear element ``n m(tau) g(w . q)``.
 
+    The characteristic ``g`` is the one of the kind's entry in the element table
+    (:mod:`hbgear.model.elements`).
+
     Parameters
     ----------
-    kind : {"deadzone", "cubic", "linear"}
+    kind : {"deadzone", "cubic", "linear", "unilateral"}
     direction : array_like, shape (n,)
         ``w``: the element reads ``u = w . q``.
     vector : array_like, shape (n,)
         ``n``: the force enters the equations along this vector.
     gap : float
-        Half-gap ``b`` of a dead zone (ignored by the other kinds).
+        Half-gap ``b`` of a dead zone, gap of a one-sided contact (ignored by the
+        other kinds).
     modulation : Modulation
     """
 
@@ -104,35 +110,33 @@ class Element:
     modulation: Modulation = field(default_factory=Modulation)
 
     def __post_init__(self):
-        if self.kind not in ELEMENT_KINDS:
-            raise ValueError(f"element kind must be one of {ELEMENT_KINDS}, got {self.kind!r}")
+        _elements.kind(self.kind)                   # ValueError for an unknown kind
         object.__setattr__(self, "direction", _vector("direction", self.direction))
         object.__setattr__(self, "vector", _vector("vector", self.vector, self.direction.size))
-        if self.kind in ("deadzone", "unilateral") and not self.gap > 0:
+        if self.table.has_gap and not self.gap > 0:
             raise ValueError(f"dead-zone gap b must be > 0, got {self.gap!r}")
+
+    @property
+    def table(self):
+        """The kind's :class:`~hbgear.model.elements.ElementKind`."""
+        return _elements.KINDS[self.kind]
+
+    @property
+    def code(self):
+        """The kind's integer code (:mod:`hbgear.model.elements`)."""
+        return self.table.code
 
     def g(self, u):
         """The static characteristic ``g(u)``, vectorised."""
-        u = np.asarray(u, dtype=float)
-        if self.kind == "deadzone":
-            b = self.gap
-            return np.where(u > b, u - b, np.where(u < -b, u + b, 0.0))
-        if self.kind == "cubic":
-            return u ** 3
-        if self.kind == "unilateral":
-            return np.maximum(u - self.gap, 0.0)
-        return u.copy()
+        return self.table.g(u, self.gap)
 
     def dg(self, u):
         """The derivative ``g'(u)`` (one-sided value 0 on the dead-zone boundary)."""
-        u = np.asarray(u, dtype=float)
-        if self.kind == "deadzone":
-            return (np.abs(u) > self.gap).astype(float)
-        if self.kind == "cubic":
-            return 3.0 * u ** 2
-        if self.kind == "unilateral":
-            return (u > self.gap).astype(float)
-        return np.ones_like(u)
+        return self.table.dg(u, self.gap)
+
+    def region(self, u):
+        """The region of each ``u`` (-1, 0, +1; :mod:`hbgear.model.elements`)."""
+        return self.table.region(u, self.gap)
 
 
 @dataclass(frozen=True, eq=False)
@@ -390,9 +394,9 @@ class System:
         """
         K = self.K.copy()
         for e in self.elements:
-            slope = 0.0 if (e.kind in ("deadzone", "unilateral") and not contact) else 1.0
-            if e.kind == "cubic":
-                slope = 0.0
+            # g' at u = 0 on the contact region (the highest) or on the open one
+            r = max(e.table.regions) if contact else _elements.REGION_OPEN
+            slope = float(e.table.piece(0.0, r, e.gap)[1])
             K = K + slope * e.modulation.mean * np.outer(e.vector, e.direction)
         n = self.ndof
         Minv = np.linalg.inv(self.M)

@@ -36,6 +36,8 @@ import math
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _coef
 
+from ..model import elements as _elements
+
 N_STAGES = _coef.N_STAGES                      # 12 stages of the 8th-order step
 RK_A = np.ascontiguousarray(_coef.A[:N_STAGES, :N_STAGES])
 RK_B = np.ascontiguousarray(_coef.B)
@@ -62,9 +64,13 @@ STATUS_NONFINITE = 3
 STATUS_CHATTER = 4
 MAX_ZERO_EVENTS = 8    # consecutive switches without progress in time: Zeno chattering
 
-KIND_DEADZONE = 0
-KIND_CUBIC = 1
-KIND_LINEAR = 2
+# The element kinds: the codes of the element table (:mod:`hbgear.model.elements`),
+# frozen by numba as compile-time constants.  A dead zone and a one-sided contact are
+# both integrated on a switching surface (``I[I_ESW]``), with their frozen region.
+KIND_DEADZONE = _elements.DEADZONE
+KIND_CUBIC = _elements.CUBIC
+KIND_LINEAR = _elements.LINEAR
+KIND_UNILATERAL = _elements.UNILATERAL
 
 
 # Layout of the packed system: one float array ``P`` and one int array ``I``
@@ -176,7 +182,7 @@ def rhs(t, y, out, P, I, ncol):
                 m += P[omc + e * lm + l] * P[ow + o] + P[oms + e * lm + l] * P[ow + L + 1 + o]
         kind = I[okind + e]
         r, gap = 0, 0.0
-        if kind == KIND_DEADZONE:
+        if kind == KIND_DEADZONE or kind == KIND_UNILATERAL:
             sw = I[oesw + e]
             r, gap = I[oreg + sw], P[ogap + sw]
         g, dg = element_slope(kind, u, r, gap)
@@ -197,14 +203,10 @@ def rhs(t, y, out, P, I, ncol):
                     out[base + n + i] -= P[oB + e * n + i] * mdg * du
 
 
-def element_slope(kind, u, r, gap):
-    """``g(u)`` and ``g'(u)`` of an element; a dead zone (or unilateral contact) in the frozen
-    region ``r`` of its switching surface, half-gap ``gap`` (see the module docstring)."""
-    if kind == KIND_DEADZONE:
-        return ((u - gap) if r == 1 else ((u + gap) if r == -1 else 0.0)), (1.0 if r != 0 else 0.0)
-    if kind == KIND_CUBIC:
-        return u * u * u, 3.0 * u * u
-    return u, 1.0
+# ``g(u)`` and ``g'(u)`` of an element, a dead zone or a one-sided contact in the frozen
+# region ``r`` of its switching surface, half-gap ``gap``: the element table's piece,
+# ``element_slope(kind, u, r, gap)``, jitted inline by the backend
+element_slope = _elements.piece
 
 
 def friction_layout(P, I):
@@ -260,7 +262,7 @@ def friction_rhs(t, y, out, P, I, ncol):
                       + P[I[I_OMS] + e * lm + l] * P[ow + L + 1 + k])
         kind = I[I[I_KINDS] + e]
         r, gap = 0, 0.0
-        if kind == KIND_DEADZONE:
+        if kind == KIND_DEADZONE or kind == KIND_UNILATERAL:
             sw = I[I[I_ESW] + e]
             r, gap = I[oreg + sw], P[ogap + sw]
         g, dg = element_slope(kind, u, r, gap)
@@ -419,7 +421,7 @@ def sensitivity_rhs(t, y, out, P, I, base):
         kind = I[okind + e]
         dgap = 0.0
         r, gap = 0, 0.0
-        if kind == KIND_DEADZONE:
+        if kind == KIND_DEADZONE or kind == KIND_UNILATERAL:
             sw = I[oesw + e]
             r, gap = I[oreg + sw], P[ogap + sw]
             dgap = -P[d + ogap + sw] if r == 1 else (P[d + ogap + sw] if r == -1 else 0.0)
@@ -471,7 +473,7 @@ def _phase_sensitivity(t, y, out, P, I, base):
                 u += P[oW + e * n + j] * y[j]
         kind = I[okind + e]
         r, gap = 0, 0.0
-        if kind == KIND_DEADZONE:
+        if kind == KIND_DEADZONE or kind == KIND_UNILATERAL:
             sw = I[oesw + e]
             r, gap = I[oreg + sw], P[ogap + sw]
         g, _ = element_slope(kind, u, r, gap)

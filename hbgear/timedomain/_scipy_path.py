@@ -12,11 +12,16 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ..model import elements as _elements
 from . import _dop853
-from ._dop853 import (EDGE_TOL, KIND_CUBIC, KIND_DEADZONE, STATUS_MAX_STEPS, STATUS_NONFINITE,
-                      STATUS_OK)
+from ._dop853 import EDGE_TOL, STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK
 
 MAX_RESTARTS = 10 ** 6   # bound on event restarts in one call, against a chattering loop
+
+
+def _switching(kinds):
+    """Mask of the elements integrated on a switching surface: the kinds with a gap."""
+    return np.isin(kinds, [k.code for k in _elements.KINDS.values() if k.has_gap])
 
 
 def _make_rhs(d, ncol, piece=None):
@@ -25,10 +30,14 @@ def _make_rhs(d, ncol, piece=None):
     fmean, ford, fc, fs, omega, reg = d["fmean"], d["ford"], d["fc"], d["fs"], d["omega"], d["reg"]
     n = A.shape[0]
     n2 = 2 * n
-    dz = kinds == KIND_DEADZONE
-    cubic = kinds == KIND_CUBIC
+    dz = _switching(kinds)
     r = reg[esw[dz]].copy()   # regions are frozen for the life of this function
-    shift = np.where(r == 1, -gaps[esw[dz]], np.where(r == -1, gaps[esw[dz]], 0.0))
+    # per kind of the element table: the elements, and for the switching ones their frozen
+    # regions and gaps
+    rfull, gfull = np.zeros(kinds.size, dtype=np.int64), np.zeros(kinds.size)
+    rfull[dz], gfull[dz] = r, gaps[esw[dz]]
+    groups = [(_elements.BY_CODE[c], idx, rfull[idx], gfull[idx])
+              for c in np.unique(kinds) for idx in [np.flatnonzero(kinds == c)]]
     slope_dz = np.abs(r).astype(float)
     fr = d.get("friction")
     if fr is not None:
@@ -46,10 +55,9 @@ def _make_rhs(d, ncol, piece=None):
         ph = mord * omega * t
         m = mmean + np.sum(np.where(mord > 0, mc * np.cos(ph) + ms * np.sin(ph), 0.0), axis=1)
         u = W @ q[:n]
-        g = np.where(cubic, u ** 3, u)
-        dg = np.where(cubic, 3 * u ** 2, 1.0)
-        g[dz] = slope_dz * (u[dz] + shift)
-        dg[dz] = slope_dz
+        g, dg = np.empty_like(u), np.empty_like(u)
+        for kind, idx, r_k, gap_k in groups:    # the table's piece of the frozen region
+            g[idx], dg[idx] = kind.piece(u[idx], r_k, gap_k)
         acc -= (m * g) @ Bm
         if fr is not None:
             fvec = fA * fr["va"] + (fbeta + fslope * (t - ft0)) * fr["vb"]
@@ -94,7 +102,7 @@ def _make_sensitivity(d, r, slope_dz):
     dd = unpack_derivative(d)
     kinds, esw = d["kinds"], d["esw"]
     mc, ms, mord, fc, fs, ford, omega = d["mc"], d["ms"], d["mord"], d["fc"], d["fs"], d["ford"], d["omega"]
-    dz = kinds == KIND_DEADZONE
+    dz = _switching(kinds)
     n = d["A"].shape[0]
     dgap_dz = np.where(r == 1, -dd["gaps"][esw[dz]], np.where(r == -1, dd["gaps"][esw[dz]], 0.0))
     del slope_dz

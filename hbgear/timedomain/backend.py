@@ -12,6 +12,7 @@ import os
 
 import numpy as np
 
+from ..model import elements as _elements
 from . import _corrector, _dop853
 
 _STATE = {"backend": None, "kernel": None}
@@ -30,20 +31,32 @@ KERNEL_SOURCES = ("_dop853.py", "_propagator.py", "_corrector.py")
 CACHE_STAMP = "hbgear_kernel.sha256"   # hash of the kernel sources the numba cache was built from
 
 
-def _invalidate_stale_cache(here=None):
+def _invalidate_stale_cache(here=None, sources=KERNEL_SOURCES, extra=None):
     """Drop numba's on-disk cache of the kernel when its sources changed.
 
     numba keys a cached function on its own file only, so ``_propagator``'s cache (which
     inlines ``_dop853``'s functions) would survive a change of ``_dop853.py``: after an
-    update in place the old machine code would run.  A hash of both sources kept next to
+    update in place the old machine code would run.  A hash of the sources kept next to
     the cache decides.
+
+    Parameters
+    ----------
+    here : str, optional
+        The directory of the kernel sources (this module's by default).
+    sources : tuple of str
+        The kernel files in ``here`` whose cache files are dropped.
+    extra : tuple of str, optional
+        Further files (paths) the kernels inline, hashed too: by default the element
+        table :mod:`hbgear.model.elements`, whose scalar characteristic the kernels inline.
     """
     import glob
     import hashlib
     here = os.path.dirname(os.path.abspath(__file__)) if here is None else here
+    if extra is None:
+        extra = (_elements.__file__,)
     h = hashlib.sha256()
-    for name in KERNEL_SOURCES:
-        with open(os.path.join(here, name), "rb") as fh:
+    for path in [os.path.join(here, name) for name in sources] + list(extra):
+        with open(path, "rb") as fh:
             h.update(fh.read())
     digest = h.hexdigest()
     cache = os.path.join(here, "__pycache__")
@@ -55,7 +68,7 @@ def _invalidate_stale_cache(here=None):
     except OSError:
         pass
     try:
-        for name in KERNEL_SOURCES:
+        for name in sources:
             for f in glob.glob(os.path.join(cache, os.path.splitext(name)[0] + ".*.nb[ic]")):
                 os.remove(f)
         os.makedirs(cache, exist_ok=True)
@@ -70,7 +83,10 @@ def _compile():
 
     _invalidate_stale_cache()
     jit = numba.njit(cache=True, nogil=True)
-    names = ["element_slope", "friction_layout", "friction_rhs", "friction_piece", "friction_omega_term",
+    # the element table's scalar g, g' (a plain function of hbgear.model.elements), inlined
+    # into every caller
+    _dop853.element_slope = numba.njit(inline="always", nogil=True)(_elements.piece)
+    names = ["friction_layout", "friction_rhs", "friction_piece", "friction_omega_term",
              "_phase_sensitivity", "friction_sensitivity", "sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
              "dense_coefficients", "dense_eval", "dense_dot", "hermite",
              "hermite_extremum_thetas", "_region_bounds", "initial_regions", "_first_exit",
@@ -162,24 +178,20 @@ def pack(system, omega):
     mc = np.zeros((ne, lm))
     ms = np.zeros((ne, lm))
     switches = []
-    # a unilateral contact max(u - b, 0) is the dead zone's force on a one-sided switching
-    # surface (regions 0 and +1 only), marked by a negative gap in sw_gap
-    codes = {"deadzone": k.KIND_DEADZONE, "unilateral": k.KIND_DEADZONE, "cubic": k.KIND_CUBIC,
-             "linear": k.KIND_LINEAR}
-    for e in system.elements:
-        if e.kind not in codes:
-            raise ValueError(f"the time integrator does not support {e.kind!r} elements yet "
-                             f"(supported: {sorted(codes)})")
+    # the kinds are the element table's codes; a kind with a gap (the dead zone, the one-sided
+    # contact) is integrated on a switching surface with its region frozen.  The surfaces
+    # carry no kind: a one-sided one (regions 0 and +1 only, the contact max(u - b, 0)) is
+    # marked by a negative gap in sw_gap
     for i, e in enumerate(elements):
         W[i] = e.direction
         Bm[i] = Minv @ e.vector
-        kinds[i] = codes[e.kind]
+        kinds[i] = e.code
         mmean[i] = e.modulation.mean
         for l, (order, amp, phase) in enumerate(e.modulation.harmonics):
             # amp cos(l w t + phase) = mc cos(l w t) + ms sin(l w t)
             mord[i, l], mc[i, l], ms[i, l] = order, amp * np.cos(phase), -amp * np.sin(phase)
-        if e.kind in ("deadzone", "unilateral"):
-            key = (tuple(e.direction), e.gap if e.kind == "deadzone" else -e.gap)
+        if e.table.has_gap:
+            key = (tuple(e.direction), -e.gap if e.table.one_sided else e.gap)
             if key not in switches:
                 switches.append(key)
             esw[i] = switches.index(key)
