@@ -110,6 +110,10 @@ def characteristic(code, u, gap):
     :func:`piece` of the :func:`region` that ``u`` lies in (``g' = 0`` on the
     boundaries ``u = +-b``, which belong to the open region).
 
+    Written out rather than composed of :func:`region` and :func:`piece`: numba's
+    inlining resolves the names an inlined function calls in the caller's module, so
+    the scalar forms call nothing (``tests/test_elements.py`` checks the composition).
+
     Parameters
     ----------
     code : int
@@ -120,7 +124,15 @@ def characteristic(code, u, gap):
     -------
     g, dg : float
     """
-    return piece(code, u, region(code, u, gap), gap)
+    if code == DEADZONE or code == UNILATERAL:
+        if u > gap:
+            return u - gap, 1.0
+        if code == DEADZONE and u < -gap:
+            return u + gap, 1.0
+        return 0.0, 0.0
+    if code == CUBIC:
+        return u * u * u, 3.0 * u * u
+    return u, 1.0
 
 
 # ---------------------------------------------------------------- numpy forms
