@@ -131,6 +131,9 @@ def test_regions_of_the_kinds():
     assert elements.KINDS["deadzone"].regions == (-1, 0, 1)
     assert elements.KINDS["unilateral"].regions == (0, 1)
     assert elements.KINDS["cubic"].regions == elements.KINDS["linear"].regions == (0,)
+    assert [k.name for k in elements.KINDS.values() if k.has_gap] == ["deadzone", "unilateral"]
+    assert [k.name for k in elements.KINDS.values() if k.one_sided] == ["unilateral"]
+    assert [k.name for k in elements.KINDS.values() if not k.piecewise_linear] == ["cubic"]
     for name, pts in POINTS.items():   # every region is visited by the points
         assert {r for _, r in pts} == set(elements.KINDS[name].regions)
 

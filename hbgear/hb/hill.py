@@ -156,9 +156,9 @@ def hill_matrices(problem, X, omega, *, exact_contact=True, harmonics=None):
     Q = Xf.reshape(fo.size, full.n)
     for e in sysm.elements:
         U = Q @ e.direction
-        if e.kind in ("deadzone", "unilateral"):
+        if e.table.has_gap:
             Ae = deadzone_galerkin(U, e.modulation, fo, e.gap, H_out=Hk,
-                                   one_sided=e.kind == "unilateral")
+                                   one_sided=e.table.one_sided)
         else:
             Ae = (fo.E_inv @ ((modulation_samples(e, fo) * e.dg(fo.E @ U))[:, None] * fo.E))
             Ae = Ae[:2 * Hk + 1, :2 * Hk + 1]
@@ -257,7 +257,7 @@ def friction_galerkin(system, fourier, U, *, exact_contact=True, harmonics=None,
                     key = (e.kind, e.gap, e.direction.tobytes())
                     if key not in arcs:
                         arcs[key] = contact_arcs(U[:, i], fo, e.gap,
-                                                 one_sided=e.kind == "unilateral")
+                                                 one_sided=e.table.one_sided)
                     on = arcs[key]
                 elastic.append(exact(on, e.modulation))
             else:
@@ -295,12 +295,12 @@ def element_galerkin(problem, X, *, exact_contact=True, harmonics=None):
     out = np.empty((len(sysm.elements), k, k))
     arcs = {}
     for i, e in enumerate(sysm.elements):
-        if exact_contact and e.kind in ("deadzone", "unilateral"):
+        if exact_contact and e.table.has_gap:
             key = (e.kind, e.gap, e.direction.tobytes())
             if key not in arcs:
-                arcs[key] = contact_arcs(U[:, i], fo, e.gap, one_sided=e.kind == "unilateral")
+                arcs[key] = contact_arcs(U[:, i], fo, e.gap, one_sided=e.table.one_sided)
             out[i] = deadzone_galerkin(U[:, i], e.modulation, fo, e.gap, H_out=Hk,
-                                       one_sided=e.kind == "unilateral", arcs=arcs[key])
+                                       one_sided=e.table.one_sided, arcs=arcs[key])
         else:
             s = modulation_samples(e, fo) * e.dg(fo.E @ U[:, i])
             out[i] = fo.galerkin(s[:, None])[0, :k, :k]

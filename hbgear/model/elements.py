@@ -110,9 +110,10 @@ def characteristic(code, u, gap):
     :func:`piece` of the :func:`region` that ``u`` lies in (``g' = 0`` on the
     boundaries ``u = +-b``, which belong to the open region).
 
-    Written out rather than composed of :func:`region` and :func:`piece`: numba's
-    inlining resolves the names an inlined function calls in the caller's module, so
-    the scalar forms call nothing (``tests/test_elements.py`` checks the composition).
+    Written out rather than composed of :func:`region` and :func:`piece`: the kernels
+    jit only the function they inline, and a plain Python function called from it
+    would not compile, so the scalar forms call nothing (``tests/test_elements.py``
+    checks the composition).
 
     Parameters
     ----------
@@ -192,11 +193,14 @@ class ElementKind:
         The name :class:`~hbgear.model.system.Element` takes.
     regions : tuple of int
         The regions of ``u``, increasing (see the module docstring).
+    degree : int
+        The degree of the polynomial ``g`` on each region.
     """
 
     code: int
     name: str
     regions: tuple
+    degree: int
     _g: object = field(repr=False, compare=False)
     _dg: object = field(repr=False, compare=False)
     _region: object = field(repr=False, compare=False)
@@ -205,6 +209,11 @@ class ElementKind:
     def has_gap(self):
         """Whether the kind reads a gap ``b > 0`` (it then has several regions)."""
         return len(self.regions) > 1
+
+    @property
+    def piecewise_linear(self):
+        """Whether ``g`` is linear on each region (the dynamics then is piecewise linear)."""
+        return self.degree <= 1
 
     @property
     def one_sided(self):
@@ -236,11 +245,11 @@ class ElementKind:
 
 
 KINDS = {k.name: k for k in (
-    ElementKind(DEADZONE, "deadzone", (REGION_BELOW, REGION_OPEN, REGION_ABOVE),
+    ElementKind(DEADZONE, "deadzone", (REGION_BELOW, REGION_OPEN, REGION_ABOVE), 1,
                 _g_deadzone, _dg_deadzone, _region_gap),
-    ElementKind(CUBIC, "cubic", (REGION_OPEN,), _g_cubic, _dg_cubic, _region_smooth),
-    ElementKind(LINEAR, "linear", (REGION_OPEN,), _g_linear, _dg_linear, _region_smooth),
-    ElementKind(UNILATERAL, "unilateral", (REGION_OPEN, REGION_ABOVE),
+    ElementKind(CUBIC, "cubic", (REGION_OPEN,), 3, _g_cubic, _dg_cubic, _region_smooth),
+    ElementKind(LINEAR, "linear", (REGION_OPEN,), 1, _g_linear, _dg_linear, _region_smooth),
+    ElementKind(UNILATERAL, "unilateral", (REGION_OPEN, REGION_ABOVE), 1,
                 _g_unilateral, _dg_unilateral, _region_one_sided),
 )}
 ELEMENT_KINDS = tuple(sorted(KINDS, key=lambda name: KINDS[name].code))   # names by code

@@ -143,14 +143,14 @@ class Flow:
         self.h = self.period / 50
         self.counters = np.zeros(4, dtype=np.int64)
         self._fresh = True
-        kinds = {e.kind for e in system.elements}
         # the grid propagators need a piecewise-linear model with one switching surface and
         # no friction; tangent columns ride along, a parameter-sensitivity column does not
         # (see _propagator). A flow built with tangent columns uses the grid only when asked:
         # its state-only sibling of with_columns(0) then follows it, see grid_tangents.
         self.grid_tangents = bool(grid_tangents)
         self._grid_model = (self.backend == "numba" and self.options.propagator
-                            and self.sw_w.shape[0] == 1 and "cubic" not in kinds
+                            and self.sw_w.shape[0] == 1
+                            and all(e.table.piecewise_linear for e in system.elements)
                             and not backend.has_friction(self.I)
                             and (self.ncol == 0 or self.grid_tangents))
         self._grid_ok = self._grid_usable(self.ncol)
