@@ -262,7 +262,7 @@ def _compiled_condensed(problem):
     if problem._modal is None or get_backend() != "numba" or problem._fric is not None:
         return None
     if any(e.kind not in _aft_kernel.KIND_CODES for e in problem.system.elements):
-        return None
+        return None                                 # (every kind of the table is known today)
     fn = _kernel_function()
     fo = problem.fourier
     dft, idx1, idx2, weight = fo._galerkin_tables()
@@ -277,7 +277,7 @@ def _compiled_condensed(problem):
             np.ascontiguousarray(idx1, dtype=np.int64), np.ascontiguousarray(idx2, dtype=np.int64),
             np.ascontiguousarray(weight.ravel()),
             np.ascontiguousarray(np.array([e.direction[problem.dofs] for e, _ in groups]).T),
-            np.array([_aft_kernel.KIND_CODES[e.kind] for e, _ in groups], dtype=np.int64),
+            np.array([e.code for e, _ in groups], dtype=np.int64),
             np.array([float(e.gap) for e, _ in groups]),
             np.ascontiguousarray(problem._group_of, dtype=np.int64),
             np.ascontiguousarray(problem._mod), np.ascontiguousarray(problem._W),
@@ -294,13 +294,21 @@ _KERNEL = []
 
 
 def _kernel_function():
-    """The numba-compiled :func:`hbgear.hb._aft_kernel.condensed` (compiled once)."""
+    """The numba-compiled :func:`hbgear.hb._aft_kernel.condensed` (compiled, or loaded from
+    numba's cache, once)."""
     if not _KERNEL:
         import numba
+
+        from .._backend import jit_functions
+        from ..model import elements
         from . import _aft_kernel
-        jit = numba.njit(cache=True, nogil=True)
-        _aft_kernel._characteristic = jit(_aft_kernel._characteristic)
-        _KERNEL.append(jit(_aft_kernel.condensed))
+        # numba freezes globals at compile time: the jitted characteristic must be in
+        # place (inlined into the loop) before the kernel compiles; the cache is keyed on
+        # the element table's file too
+        _aft_kernel.characteristic = numba.njit(inline="always", nogil=True)(
+            elements.characteristic)
+        jit_functions(_aft_kernel, ("condensed",), sources=[elements.__file__])
+        _KERNEL.append(_aft_kernel.condensed)
     return _KERNEL[0]
 
 

@@ -5,7 +5,7 @@ from .bevel import bevel_system, seed003_system
 from .design import BEVEL_DIMENSIONAL, SEED003, GearPairDesign, Geometry
 from .gear import LAM, gear_system, static_transmission_error
 from .params import CPNF, HB, MITER7, GearParams, check_omega, geometry_coefficients
-from .system import Element, Friction, Harmonic, MeshInfo, Modulation, System
+from .system import ELEMENT_KINDS, Element, Friction, Harmonic, MeshInfo, Modulation, System
 from .testbeds import (DuffingParams, MathieuParams, Spur1DofParams, duffing, mathieu,
                        spur1dof)
 
@@ -52,7 +52,7 @@ def preset(name=DEFAULT_PRESET, **overrides) -> System:
 
 
 __all__ = ["BEVEL_DIMENSIONAL", "CPNF", "DEFAULT_PRESET", "HB", "LAM", "MITER7", "PRESETS",
-           "PRESET_ALIASES", "SEED003", "DuffingParams", "Element", "Friction",
+           "PRESET_ALIASES", "SEED003", "DuffingParams", "ELEMENT_KINDS", "Element", "Friction",
            "GearPairDesign", "GearParams", "Geometry", "Harmonic",
            "MathieuParams", "MeshInfo", "Modulation", "Spur1DofParams", "System", "bevel_system",
            "check_omega", "duffing", "gear_system", "geometry_coefficients", "mathieu", "preset",

@@ -32,9 +32,9 @@ def compiled_kernel():
     """The compiled continuation step (:mod:`hbgear.shooting._corrector`), jitted on first
     use after the integrator's kernel whose functions it calls."""
     if not _COMPILED:
-        k = backend.kernel()
+        backend.kernel()
         from . import _corrector
-        jit_functions(_corrector, COMPILED_FUNCTIONS, sources=[k.__file__])
+        jit_functions(_corrector, COMPILED_FUNCTIONS, sources=backend.kernel_sources())
         _COMPILED.append(_corrector)
     return _COMPILED[0]
 

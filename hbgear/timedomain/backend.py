@@ -9,10 +9,11 @@ from __future__ import annotations
 import numpy as np
 
 from .._backend import jit_functions
+from ..model import elements as _elements
 from . import _dop853
 
 _STATE = {"kernel": None}
-KERNEL_FUNCTIONS = ("element_slope", "friction_layout", "friction_rhs", "friction_piece",
+KERNEL_FUNCTIONS = ("friction_layout", "friction_rhs", "friction_piece",
                     "friction_omega_term", "_phase_sensitivity", "friction_sensitivity",
                     "sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
                     "dense_coefficients", "dense_eval", "dense_dot", "hermite",
@@ -24,11 +25,20 @@ PROPAGATOR_FUNCTIONS = ("propagate", "build")
 def _compile():
     # numba resolves globals at compile time, so the jitted versions must replace the
     # Python ones in the module namespace before `integrate` compiles
-    jit_functions(_dop853, KERNEL_FUNCTIONS, sources=[_dop853._coef.__file__])
+    import numba
+    # the element table's scalar g, g' (a plain function of hbgear.model.elements), inlined
+    # into every caller
+    _dop853.element_slope = numba.njit(inline="always", nogil=True)(_elements.piece)
+    jit_functions(_dop853, KERNEL_FUNCTIONS, sources=kernel_sources()[1:])
     from . import _propagator
-    jit_functions(_propagator, PROPAGATOR_FUNCTIONS,
-                  sources=[_dop853.__file__, _dop853._coef.__file__])
+    jit_functions(_propagator, PROPAGATOR_FUNCTIONS, sources=kernel_sources())
     return _dop853
+
+
+def kernel_sources():
+    """The files the integrator's compiled functions come from: a module whose kernels call
+    them keys its numba cache on these too (:func:`hbgear._backend.jit_functions`)."""
+    return [_dop853.__file__, _dop853._coef.__file__, _elements.__file__]
 
 
 def propagator():
@@ -78,24 +88,20 @@ def pack(system, omega):
     mc = np.zeros((ne, lm))
     ms = np.zeros((ne, lm))
     switches = []
-    # a unilateral contact max(u - b, 0) is the dead zone's force on a one-sided switching
-    # surface (regions 0 and +1 only), marked by a negative gap in sw_gap
-    codes = {"deadzone": k.KIND_DEADZONE, "unilateral": k.KIND_DEADZONE, "cubic": k.KIND_CUBIC,
-             "linear": k.KIND_LINEAR}
-    for e in system.elements:
-        if e.kind not in codes:
-            raise ValueError(f"the time integrator does not support {e.kind!r} elements yet "
-                             f"(supported: {sorted(codes)})")
+    # the kinds are the element table's codes; a kind with a gap (the dead zone, the one-sided
+    # contact) is integrated on a switching surface with its region frozen.  The surfaces
+    # carry no kind: a one-sided one (regions 0 and +1 only, the contact max(u - b, 0)) is
+    # marked by a negative gap in sw_gap
     for i, e in enumerate(elements):
         W[i] = e.direction
         Bm[i] = Minv @ e.vector
-        kinds[i] = codes[e.kind]
+        kinds[i] = e.code
         mmean[i] = e.modulation.mean
         for l, (order, amp, phase) in enumerate(e.modulation.harmonics):
             # amp cos(l w t + phase) = mc cos(l w t) + ms sin(l w t)
             mord[i, l], mc[i, l], ms[i, l] = order, amp * np.cos(phase), -amp * np.sin(phase)
-        if e.kind in ("deadzone", "unilateral"):
-            key = (tuple(e.direction), e.gap if e.kind == "deadzone" else -e.gap)
+        if e.table.has_gap:
+            key = (tuple(e.direction), -e.gap if e.table.one_sided else e.gap)
             if key not in switches:
                 switches.append(key)
             esw[i] = switches.index(key)
