@@ -19,6 +19,7 @@ import glob
 import hashlib
 import importlib.util
 import os
+import sys
 
 BACKENDS = ("numba", "scipy")
 _STATE = {"backend": None}
@@ -26,8 +27,14 @@ STAMP_SUFFIX = ".sha256"   # <module>.sha256 in the module's __pycache__: hash o
 
 
 def numba_available():
-    """Whether numba can be imported (without importing it)."""
-    return importlib.util.find_spec("numba") is not None
+    """Whether numba can be imported (found on the path, without importing it; an entry
+    ``sys.modules["numba"] = None`` blocks it, as it blocks the import)."""
+    if "numba" in sys.modules:
+        return sys.modules["numba"] is not None
+    try:
+        return importlib.util.find_spec("numba") is not None
+    except (ImportError, ValueError):
+        return False
 
 
 def get_backend():

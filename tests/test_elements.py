@@ -19,6 +19,7 @@ from hbgear.hb import _aft_kernel
 from hbgear.hb.aft import HBProblem
 from hbgear.model import elements
 from hbgear.model.system import Element, Harmonic, Modulation, System
+from hbgear import _backend
 from hbgear.timedomain import _dop853, _scipy_path, backend
 
 GAP = 0.4                   # b of the kinds with a gap
@@ -79,7 +80,7 @@ def slope_by_hand(system, dg):
 @pytest.fixture(scope="module")
 def compiled():
     """The compiled integrator kernel and scalar forms, or None without numba."""
-    if backend.get_backend() != "numba":
+    if _backend.get_backend() != "numba":
         return None
     import numba
     kern = backend.kernel()
@@ -152,8 +153,8 @@ def test_the_package_works_without_numba():
     code = ("import sys; sys.modules['numba'] = None\n"
             "import numpy as np\n"
             "from hbgear.model import elements, preset\n"
-            "from hbgear.timedomain import backend, simulate\n"
-            "assert not backend.numba_available() and backend.get_backend() == 'scipy'\n"
+            "from hbgear import _backend\nfrom hbgear.timedomain import simulate\n"
+            "assert not _backend.numba_available() and _backend.get_backend() == 'scipy'\n"
             "assert elements.characteristic(elements.DEADZONE, 1.0, 0.4) == (0.6, 1.0)\n"
             "r = simulate(preset('spur1dof'), 1.0, periods=2)\n"
             "assert r.success and np.all(np.isfinite(r.x))\n")
