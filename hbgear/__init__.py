@@ -13,6 +13,7 @@ load) -> :mod:`hbgear.plots`.
 """
 __version__ = "0.1.0"
 
+from .errors import HbgearError  # noqa: E402
 from .model import (DuffingParams, GearParams, MathieuParams, Spur1DofParams, System,  # noqa: E402
                     gear_system, preset)
 from .timedomain import phase_portrait, simulate, sweep  # noqa: E402
@@ -20,7 +21,7 @@ from .frc import FRCOptions, FRCResult, frequency_response  # noqa: E402
 from .shooting import continue_orbit, lyapunov_exponent, periodic_orbit  # noqa: E402
 from .maps import MapOptions, StateMap, load_map, state_map  # noqa: E402
 
-__all__ = ["DuffingParams", "FRCOptions", "FRCResult", "GearParams", "MathieuParams",
+__all__ = ["DuffingParams", "FRCOptions", "FRCResult", "GearParams", "HbgearError", "MathieuParams",
            "Spur1DofParams", "System", "__version__", "frequency_response", "gear_system",
            "MapOptions", "StateMap", "continue_orbit", "load_map", "lyapunov_exponent",
            "periodic_orbit", "phase_portrait", "preset", "simulate", "state_map", "sweep"]

@@ -62,7 +62,10 @@ STOP_REASONS = (STOP_END_OF_RANGE, STOP_LEFT_RANGE, STOP_STEP_TOO_SMALL, STOP_MA
                 STOP_INITIAL_FAILED, STOP_UNBOUNDED)
 # Status codes: >= 0 is success.  "unbounded" (|x| passed max_norm) is not: the branch
 # goes on beyond the bound, so the range is not covered.
-END_OF_RANGE, LEFT_RANGE, STEP_TOO_SMALL, MAX_STEPS, INITIAL_FAILED, UNBOUNDED = 0, 1, -1, -2, -3, -4
+# The codes are hbgear.errors' (the package's one table).
+from .errors import (INITIAL_FAILED, LEFT_RANGE, MAX_STEPS, STEP_TOO_SMALL,  # noqa: E402
+                     UNBOUNDED)
+from .errors import SUCCESS as END_OF_RANGE  # noqa: E402
 _STATUS = dict(zip(STOP_REASONS, (END_OF_RANGE, LEFT_RANGE, STEP_TOO_SMALL, MAX_STEPS,
                                    INITIAL_FAILED, UNBOUNDED)))
 

@@ -27,6 +27,8 @@ if (sys.platform.startswith("linux") and "matplotlib.pyplot" not in sys.modules
 
 import numpy as np
 
+from ._defaults import PMAX
+
 # Colour of each impact state (SPEC 2), fixed so that figures compare at a glance:
 # green = teeth stay in mesh, blue = single-sided impact, red = back flanks touch;
 # grey = no impact state (failed integration, model without backlash).
@@ -40,7 +42,7 @@ EXTREME_STYLES = {"up": "-", "down": ":"}  # line style of lam_min / lam_max per
 POINT_SIZE = 5.0          # marker area (pt^2) of a bifurcation-diagram point: 400 x 64 points stay legible
 SECTION_SIZE = 36.0       # marker area of a Poincaré point on a phase portrait ...
 SECTION_SIZE_DENSE = 12.0  # ... and when there are more than SECTION_DENSE of them (a torus, chaos)
-SECTION_DENSE = 32         # the sweep's largest period (hbgear.timedomain.sweep.PMAX)
+SECTION_DENSE = PMAX       # the sweep's largest period
 FIGSIZE = (7.0, 4.5)      # inches; 150 dpi gives ~1000 x 700 px
 DPI = 150
 BACKLASH_STYLE = dict(color="k", linestyle="--", linewidth=0.8, gid="backlash")

@@ -40,12 +40,14 @@ import numpy as np
 from scipy.linalg.lapack import dgetrf, dgetrs
 
 # --------------------------------------------------------------- status codes
-CONVERGED = 0           # residual norm <= tol
-STEP_CONVERGED = 1      # full Newton step <= xtol (1 + |x|): round-off floor reached
-MAX_ITER_REACHED = -1   # max_iter iterations without convergence
-NON_FINITE = -2         # non-finite residual or Jacobian
-SINGULAR_JACOBIAN = -3  # a fresh Jacobian is singular in double precision
-LINE_SEARCH_FAILED = -4  # no decrease of |r| along a fresh Newton direction
+# (defined in hbgear.errors, the package's one table of status codes)
+from .errors import (LINE_SEARCH_FAILED, MAX_ITER_REACHED, NON_FINITE,  # noqa: E402
+                     SINGULAR_JACOBIAN, STEP_CONVERGED)
+from .errors import SUCCESS as CONVERGED  # noqa: E402  residual norm <= tol
+# STEP_CONVERGED: full Newton step <= xtol (1 + |x|), the round-off floor reached;
+# MAX_ITER_REACHED: max_iter iterations without convergence; NON_FINITE: a non-finite
+# residual or Jacobian; SINGULAR_JACOBIAN: a fresh Jacobian singular in double precision;
+# LINE_SEARCH_FAILED: no decrease of |r| along a fresh Newton direction
 
 METHODS = ("broyden", "newton")
 
@@ -61,7 +63,8 @@ MAX_REFRESH = 5
 # the customary 1e-4 (Dennis & Schnabel 1996, section 6.3).
 ARMIJO_C = 1e-4
 # Backtracking halves the step at most this many times: a >= 2**-10 ~ 1e-3.
-# A smaller step along a Newton direction means the model is useless there.
+# A smaller step along a Newton direction means the model is useless there.  (The
+# shooting Newton allows fewer: hbgear.shooting.orbit.SHOOTING_MAX_BACKTRACK.)
 MAX_BACKTRACK = 10
 BACKTRACK_FACTOR = 0.5
 # Forward-difference step relative to max(|x_j|, 1): sqrt(eps) balances the

@@ -8,12 +8,13 @@ import sys
 
 import numpy as np
 
+from ..errors import HbgearError
 from ..model import PRESETS, preset_params
 from ..model.params import check_omega
 
 
-class CliError(ValueError):
-    """A bad command-line value; reported as ``hbgear: error: ...`` with exit code 2."""
+class CliError(ValueError, HbgearError):
+    """A bad command-line value (a ValueError, and an HbgearError); reported as ``hbgear: error: ...`` with exit code 2."""
 
 
 def parse_value(text):

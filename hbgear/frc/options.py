@@ -5,6 +5,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..continuation import ContinuationOptions
+from ..errors import FRCError  # noqa: F401  (defined with the package's other errors)
 from ..model.params import check_omega
 from ..solve import SolverOptions
 
@@ -24,10 +25,6 @@ HILL_HARMONICS = 7      # truncation of Hill's matrix (see FRCOptions.hill_harmo
                         # 7-DOF gear its multipliers differ from the full H = 15 by < 3e-4
                         # (4 harmonics: 1.7e-3 on the middle branch); the reduced problem is
                         # 60-dimensional instead of 124 (about 2 ms per point instead of 7)
-
-
-class FRCError(RuntimeError):
-    """A frequency-response computation that failed (raised unless ``throw=False``)."""
 
 
 @dataclass(frozen=True)

@@ -75,7 +75,7 @@ from .reduction import reduce_system, reduced_hill_matrix
 
 CENTROID_SHIFT = 1e-3   # kappa_0: breaks the kappa = +-1/2 tie of period-doubling exponents
 CENTROID_TIE = 1e-6     # centroids closer than this count as tied; |Im lambda| decides
-STABILITY_TOL = 1e-6    # default margin: stable if max |mu| < 1 + tol
+from .._defaults import STABILITY_TOL   # default margin: stable if max |mu| < 1 + tol
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._backend import jit_functions
-from ..timedomain import IntegrationError, backend
+from ..timedomain import IntegrationError, backend, integration_error
 from ..timedomain.integrate import MAX_STEPS_PER_PERIOD
 from .values import OMEGA, MapValue
 
@@ -210,7 +210,7 @@ def _correct_compiled(pm, x, H, tol, order, state, flow):
     if nit == kern.STALLED:
         return None
     if nit == kern.TANGENT_FAILED:
-        raise IntegrationError(int(status[0]), 0.0)
+        raise integration_error(int(status[0]), 0.0)
     pm.nfev += nit + 1
     v = MapValue(x1, M, dphi if order == 2 else None, float(ext[0]), float(ext[1]),
                  not pm.split)

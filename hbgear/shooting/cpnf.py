@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._defaults import PMAX
 from .bifurcations import detect_special_points, switch_branches
 from .branch import empty_branch
 from .orbit import ShootingError, ShootingOptions, periodic_orbit
@@ -86,7 +87,7 @@ class CPNFOptions:
     detect: tuple = KINDS
     locate_tol: float = 1e-7
     switch: bool = False
-    pmax: int = 32
+    pmax: int = PMAX
 
     def __post_init__(self):
         if self.method not in METHODS:

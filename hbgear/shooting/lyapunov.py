@@ -27,11 +27,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._defaults import TRANSIENT   # periods discarded before the estimate
 from ..metrics import CHAOTIC_LABEL, QUASI_PERIODIC_LABEL
 from ..model.params import check_omega
 from ..timedomain import Flow, IntegratorOptions, static_state
 
-TRANSIENT = 600        # periods discarded before the estimate (as the brute-force sweep)
 PERIODS = 2000         # periods averaged: the estimate of a zero exponent decays like 1/(K T)
 BLOCKS = 20            # blocks for the standard error
 ZERO_TOL = 2e-3        # |lambda| below this (per unit tau) counts as zero: a bounded, non-

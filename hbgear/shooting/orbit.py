@@ -22,7 +22,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import errors as _errors
 from .. import metrics as _metrics
+from ..errors import ShootingError
+from ..solve import ARMIJO_C   # the sufficient-decrease constant of every line search
+from .._defaults import PERIOD_RTOL, PMAX, SAMPLES_PER_PERIOD, STABILITY_TOL, TRANSIENT
 from ..model.params import check_omega
 from ..timedomain import (Flow, IntegrationError, IntegratorOptions, detect_period,
                           orbit_samples_and_metrics, static_state)
@@ -32,37 +36,27 @@ from .periodmap import PeriodMap
 NEWTON_TOL = 1e-10       # |G|_inf <= tol (1 + |X0|_inf): a few times the integration error of
                          # one period at rtol 1e-10 (BENCHMARKS.md: 2e-10 after 50 periods)
 MAX_NEWTON_ITER = 25     # Newton converges quadratically: more means a bad guess
-MAX_BACKTRACK = 8        # line-search halvings (down to a step of 1/256)
-ARMIJO_C = 1e-4          # sufficient decrease |G(x + a d)| <= (1 - c a) |G(x)| (Dennis-Schnabel 6.3)
-STABILITY_TOL = 1e-6     # |mu| <= 1 + tol counts as stable: absorbs round-off on the unit circle
-TRANSIENT = 600          # periods before detecting the period (as the brute-force sweep)
-PMAX = 32                # largest period looked for (seed 000)
-PERIOD_RTOL = 1e-6       # repetition tolerance of the Poincare section
+# Line-search halvings of the shooting Newton (down to a step of 1/256).  Not the algebraic
+# solver's hbgear.solve.MAX_BACKTRACK (10, down to 1/1024): every trial point here costs the
+# integration of a whole period, and a Newton direction on the period map that needs a step
+# below 1/256 comes from a guess too far off to be saved by backtracking.
+SHOOTING_MAX_BACKTRACK = 8
 LOOSE_PERIOD_RTOL = 1e-3  # second try: a section still converging but clearly periodic
-SAMPLES_PER_PERIOD = 256  # dense samples of the orbit for the metrics
 SHOOTING_RTOL = 1e-10    # integrator tolerances of the shooting (the kernel path: the grid
 SHOOTING_ATOL = 1e-12    # propagators cost a build at every new frequency)
 JACOBIAN_RTOL = 1e-8     # tolerance of the monodromy and sensitivity integrations: multipliers
                          # to ~1e-8 (BENCHMARKS.md), 100x inside the stability tolerance, at
                          # 0.6x the steps of 1e-10; the map itself keeps SHOOTING_RTOL
 
-# status codes: >= 0 is success
-CONVERGED = 0
-NOT_CONVERGED = -1
-SINGULAR = -2
-INTEGRATION_FAILED = -3
-NO_PERIOD = -4
+# status codes (hbgear.errors): >= 0 is success
+CONVERGED = _errors.SUCCESS
+NOT_CONVERGED = _errors.MAX_ITER_REACHED
+SINGULAR = _errors.SINGULAR_JACOBIAN
+INTEGRATION_FAILED = _errors.INTEGRATION_FAILED
+NO_PERIOD = _errors.NO_PERIOD
 STATUS_NAMES = {CONVERGED: "converged", NOT_CONVERGED: "not converged",
                 SINGULAR: "singular Jacobian", INTEGRATION_FAILED: "integration failed",
                 NO_PERIOD: "no period detected"}
-
-
-class ShootingError(RuntimeError):
-    """A shooting solve that did not converge; ``result`` holds the failed :class:`OrbitResult`."""
-
-    def __init__(self, message, result=None):
-        super().__init__(message)
-        self.result = result
 
 
 def _default_integrator():
@@ -279,7 +273,7 @@ def newton(pmap, x0, tol=NEWTON_TOL, max_iter=MAX_NEWTON_ITER):
         if not np.all(np.isfinite(d)):
             return NewtonOutcome(x, v, False, SINGULAR, f"I - M is singular at iteration {it}", it, g)
         alpha = 1.0
-        for _ in range(MAX_BACKTRACK + 1):
+        for _ in range(SHOOTING_MAX_BACKTRACK + 1):
             xt = x + alpha * d
             try:
                 vt = pmap(xt, 1)

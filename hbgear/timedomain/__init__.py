@@ -1,6 +1,6 @@
 """Time-domain simulation: the switching DOP853 integrator and the brute-force sweep."""
 from .._backend import get_backend, numba_available, set_backend
-from .integrate import (Flow, IntegrationError, IntegratorOptions, Trajectory, simulate,
+from .integrate import (Flow, IntegrationError, integration_error, IntegratorOptions, Trajectory, simulate,
                         static_state)
 
 __all__ = ["Flow", "IntegrationError", "IntegratorOptions", "Trajectory", "get_backend",

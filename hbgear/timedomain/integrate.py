@@ -14,6 +14,7 @@ import numpy as np
 
 from ..model.params import check_int, check_omega
 from .. import _backend
+from ..errors import INTEGRATION_FAILED, SUCCESS, IntegrationError
 from . import _dop853, _scipy_path, backend
 from ._dop853 import (STATUS_CHATTER, STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK,
                       STATUS_STEP_TOO_SMALL)
@@ -41,12 +42,9 @@ STATUS_MESSAGES = {
 }
 
 
-class IntegrationError(RuntimeError):
-    """Raised when an integration fails; ``status`` holds the kernel's code."""
-
-    def __init__(self, status, t):
-        super().__init__(f"{STATUS_MESSAGES.get(status, 'failed')} at tau = {t:.6g}")
-        self.status = status
+def integration_error(code, t):
+    """The :class:`~hbgear.errors.IntegrationError` of the integrator's ``code`` at ``t``."""
+    return IntegrationError(code, t, f"{STATUS_MESSAGES.get(code, 'failed')} at tau = {t:.6g}")
 
 
 @dataclass(frozen=True)
@@ -333,7 +331,7 @@ class Flow:
         else:
             status, h = self._integrate(*args)
         if status != STATUS_OK:
-            raise IntegrationError(status, t0)
+            raise integration_error(status, t0)
         self.h = h
         return y, y_out
 
@@ -377,10 +375,10 @@ class Flow:
                             PROPAGATOR_RTOL * 1e-2, self.counters, Phi, c, region)
             self.regions[:] = saved
             if st != STATUS_OK:
-                raise IntegrationError(st, float((k0 + base) * self.dt))
+                raise integration_error(st, float((k0 + base) * self.dt))
             have[region + 1] = 1
         if status != STATUS_OK:
-            raise IntegrationError(status, float(k0 * self.dt))
+            raise integration_error(status, float(k0 * self.dt))
         self.h = float(hbox[0])
         return y, y_out
 
@@ -439,6 +437,8 @@ class Trajectory:
         Extremes of ``lam`` over the run (located between samples).
     success : bool
     status : int
+        ``hbgear.errors.SUCCESS`` or ``INTEGRATION_FAILED`` (the message names the
+        integrator's reason).
     message : str
     nsteps, nevents : int
     """
@@ -499,9 +499,9 @@ def simulate(system, omega, x0=None, *, periods=50, t0=0.0, samples_per_period=6
     ext = np.array([np.inf, -np.inf])
     try:
         state, x = flow.advance(x0, t0, t1, tau, ext)
-        ok, status, msg = True, STATUS_OK, STATUS_MESSAGES[STATUS_OK]
+        ok, status, msg = True, SUCCESS, STATUS_MESSAGES[STATUS_OK]
     except IntegrationError as err:
         state, x = np.full(2 * n, np.nan), np.full((tau.size, 2 * n), np.nan)
-        ok, status, msg = False, err.status, str(err)
+        ok, status, msg = False, INTEGRATION_FAILED, str(err)
     return Trajectory(tau, x, state, float(ext[0]), float(ext[1]), omega, ok, status, msg,
                       int(flow.counters[0]), int(flow.counters[2]), system.dof_names)

@@ -16,16 +16,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import metrics as _metrics
+from .._defaults import PERIOD_RTOL, PMAX, SAMPLES_PER_PERIOD, TRANSIENT
+from ..errors import INCOMPLETE, SUCCESS
 from ..model.params import check_int, check_omega
 from .integrate import Flow, IntegrationError, IntegratorOptions, static_state
 
-TRANSIENT_FIRST = 600   # periods before the first point: the bearing modes
-                        # (xi = 0.01) decay by e^{-0.01 tau}, ~1e-11 after 600 T at Omega = 1.5
+TRANSIENT_FIRST = TRANSIENT   # periods before the first point (hbgear._defaults.TRANSIENT)
 TRANSIENT_NEXT = 300    # periods after a small change of Omega from a settled state: what is
                         # left of a unit disturbance is e^{-0.01 * 300 T}, ~3e-6 at Omega = 1.5
-PERIOD_RTOL = 1e-6      # relative repetition tolerance of the Poincaré section
-PMAX = 32               # largest period looked for (seed 000 reports up to 32)
-SAMPLES_PER_PERIOD = 256  # dense samples for the metrics of a periodic point
 
 
 @dataclass(frozen=True)
