@@ -5,6 +5,7 @@ File format (``FRCResult.save(path)``, JSON, UTF-8)::
     {"format": "hbgear-frc", "version": 1,
      "system": str, "method": "df" | "aft", "harmonics": int, "subharmonic": int,
      "dof_names": [str, ...], "b": float | null, "success": bool, "message": str,
+     "status": int,                       # hbgear.errors code (may be absent: derived)
      "omega": [m floats], "branch": [m ints], "lam_min": [...], "lam_max": [...],
      "stable": [m bools], "impact_state": [m ints],
      "multipliers": [m lists of [re, im] pairs],
@@ -25,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..continuation import SpecialPoint
+from ..errors import INCOMPLETE, INITIAL_FAILED, SUCCESS
 from ..metrics import GRAZING_TOL, impact_state
 
 UNKNOWN = "unknown"     # n/I label where the curve does not cover Omega (FRCResult.unresolved)
@@ -59,6 +61,9 @@ class FRCResult:
         Omega intervals the curve does not cover (a branch stopped early: unbounded
         growth, a failed step; see :func:`hbgear.frc.frequency_response`).  The states
         there are unknown: :meth:`states_at` says so.
+    success, status, message
+        ``status`` (:mod:`hbgear.errors`) follows ``success``: ``SUCCESS``, ``INCOMPLETE``
+        (part of the range is missing, see ``message``) or ``INITIAL_FAILED`` (no point).
     """
 
     omega: np.ndarray
@@ -91,6 +96,13 @@ class FRCResult:
                    message=message, system_name=model.name)
 
     # ------------------------------------------------------------ derived data
+    @property
+    def status(self):
+        """``SUCCESS``, ``INCOMPLETE`` (a partial curve) or ``INITIAL_FAILED`` (no point)."""
+        if self.success:
+            return SUCCESS
+        return INITIAL_FAILED if self.omega.size == 0 else INCOMPLETE
+
     @property
     def n(self):
         return len(self.dof_names)
@@ -203,7 +215,7 @@ class FRCResult:
             "method": self.method, "harmonics": int(self.harmonics),
             "subharmonic": int(self.subharmonic), "dof_names": list(self.dof_names),
             "b": self.b, "success": bool(self.success), "message": self.message,
-            "omega": self.omega.tolist(), "branch": self.branch.tolist(),
+            "status": int(self.status), "omega": self.omega.tolist(), "branch": self.branch.tolist(),
             "lam_min": self.lam_min.tolist(), "lam_max": self.lam_max.tolist(),
             "stable": [bool(v) for v in self.stable],
             "impact_state": [int(v) for v in self.impact_state],
@@ -254,7 +266,8 @@ class FRCResult:
 
     def to_json_summary(self):
         """The CLI's JSON object: lists per point plus the special points."""
-        return {"success": bool(self.success), "message": self.message, "method": self.method,
+        return {"success": bool(self.success), "status": int(self.status),
+                "message": self.message, "method": self.method,
                 "omega": self.omega.tolist(), "lam_min": self.lam_min.tolist(),
                 "lam_max": self.lam_max.tolist(), "stable": [bool(v) for v in self.stable],
                 "impact_state": [int(v) for v in self.impact_state],

@@ -75,6 +75,7 @@ from .reduction import reduce_system, reduced_hill_matrix
 
 CENTROID_SHIFT = 1e-3   # kappa_0: breaks the kappa = +-1/2 tie of period-doubling exponents
 CENTROID_TIE = 1e-6     # centroids closer than this count as tied; |Im lambda| decides
+from ..errors import NON_FINITE, SUCCESS
 from .._defaults import STABILITY_TOL   # default margin: stable if max |mu| < 1 + tol
 
 
@@ -95,6 +96,9 @@ class HillResult:
     period : float
         ``nu T``.
     tol : float
+    success, status, message
+        ``success`` when every multiplier is finite (``status`` ``SUCCESS``, else
+        ``NON_FINITE``; :mod:`hbgear.errors`).
     """
 
     multipliers: np.ndarray
@@ -103,6 +107,9 @@ class HillResult:
     kappa: np.ndarray
     period: float
     tol: float
+    success: bool = True
+    status: int = SUCCESS
+    message: str = "Hill multipliers computed"
 
     @property
     def max_abs(self):
@@ -393,5 +400,8 @@ def hill(problem, X, omega, *, tol=STABILITY_TOL, exact_contact=True, harmonics=
     mu = np.exp(lam * period)
     order = np.argsort(-np.abs(mu), kind="stable")
     mu, exps, kap = mu[order], lam[order], kappa[order]
+    finite = bool(np.all(np.isfinite(mu)))
     return HillResult(multipliers=mu, exponents=exps, stable=bool(np.max(np.abs(mu)) < 1 + tol),
-                      kappa=kap, period=period, tol=float(tol))
+                      kappa=kap, period=period, tol=float(tol), success=finite,
+                      status=SUCCESS if finite else NON_FINITE,
+                      message="Hill multipliers computed" if finite else "non-finite Hill multipliers")

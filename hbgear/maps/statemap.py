@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import SUCCESS
 from .options import check_plane
 from .rows import RowTask, compute_row
 from .store import RowStore, manifest
@@ -57,6 +58,9 @@ class StateMap:
         lyapunov).
     seconds : ndarray, shape (ny,)
         Wall time of each row (where it was computed).
+    success, status, message
+        Every cell of the plane was computed (``status`` ``SUCCESS``; a cell whose
+        state could not be classified carries its own label, e.g. ``"-"``).
     """
 
     x_name: str
@@ -78,6 +82,9 @@ class StateMap:
     special_points: list = field(default_factory=list)
     counts: dict = field(default_factory=dict)
     seconds: np.ndarray | None = None
+    success: bool = True
+    status: int = SUCCESS
+    message: str = ""
 
     @property
     def shape(self):

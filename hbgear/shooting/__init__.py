@@ -10,11 +10,11 @@
 from .bifurcations import psi_pd, psi_sn, switch_at_pd, unstable_count
 from .branch import OrbitBranch
 from .cpnf import CPNFOptions, continue_orbit
-from .lyapunov import LyapunovResult, lyapunov_exponent
+from .lyapunov import LyapunovOptions, LyapunovResult, lyapunov_exponent
 from .orbit import OrbitResult, ShootingError, ShootingOptions, floquet, periodic_orbit
 from .periodmap import ParameterFamily, PeriodMap
 
-__all__ = ["CPNFOptions", "LyapunovResult", "OrbitBranch", "OrbitResult", "ParameterFamily",
+__all__ = ["CPNFOptions", "LyapunovOptions", "LyapunovResult", "OrbitBranch", "OrbitResult", "ParameterFamily",
            "PeriodMap", "ShootingError", "ShootingOptions", "continue_orbit", "floquet",
            "lyapunov_exponent", "periodic_orbit", "psi_pd", "psi_sn", "switch_at_pd",
            "unstable_count"]

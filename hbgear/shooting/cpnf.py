@@ -34,11 +34,13 @@ then locates the SN, PD, NS and grazing points and switches branch at PD.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+import dataclasses
+from dataclasses import InitVar, dataclass, field
 
 import numpy as np
 
 from .._defaults import PMAX
+from ..continuation import ContinuationOptions
 from .bifurcations import detect_special_points, switch_branches
 from .branch import empty_branch
 from .orbit import ShootingError, ShootingOptions, periodic_orbit
@@ -48,6 +50,14 @@ from .tracer import trace
 METHODS = ("natural", "arclength")
 KINDS = ("sn", "pd", "ns", "grazing")
 DEFAULT_DS = 0.01        # first step
+STEP_FIELDS = ("ds", "ds_min", "ds_max", "max_steps", "target_iter")   # the shorthands
+
+
+def default_continuation():
+    """The step control of :class:`CPNFOptions` by default: first step 0.01, steps in
+    ``[1e-5, 0.05]``, 2000 steps, 3 corrector iterations aimed at."""
+    return ContinuationOptions(ds=DEFAULT_DS, ds_min=1e-5, ds_max=0.05, max_steps=2000,
+                               target_iter=3)
 
 
 @dataclass(frozen=True)
@@ -57,13 +67,18 @@ class CPNFOptions:
     Parameters
     ----------
     method : {"arclength", "natural"}
-    ds, ds_min, ds_max : float
-        First, smallest and largest step: in the parameter for ``"natural"``,
-        in the scaled arclength (:mod:`hbgear.continuation`) for ``"arclength"``.
-        ``ds`` defaults to ``min(0.01, ds_max)``.
-    max_steps : int
-    target_iter : int
-        Corrector iterations the step adapts to.
+    continuation : ContinuationOptions
+        The step control: ``ds``, ``ds_min``, ``ds_max`` (first, smallest and largest
+        step: in the parameter for ``"natural"``, in the scaled arclength
+        (:mod:`hbgear.continuation`) for ``"arclength"``), ``max_steps`` and
+        ``target_iter`` (corrector iterations the step adapts to); the arclength
+        continuation also takes ``grow``, ``shrink``, ``corners`` and the norm bounds
+        from it.  Its corrector tolerance, iteration limit, scale and fold location
+        follow ``shooting``, ``detect`` and ``locate_tol``.  Default
+        :func:`default_continuation`.
+    ds, ds_min, ds_max, max_steps, target_iter
+        Shorthands: given, they replace the field of ``continuation`` (and read back as
+        properties).  A ``ds_max`` below the held first step also lowers ``ds`` to it.
     shooting : ShootingOptions
         Newton tolerance, integrator, stability tolerance, metrics.
     detect : tuple of str
@@ -78,39 +93,62 @@ class CPNFOptions:
     """
 
     method: str = "arclength"
-    ds: float | None = None
-    ds_min: float = 1e-5
-    ds_max: float = 0.05
-    max_steps: int = 2000
-    target_iter: int = 3
+    continuation: ContinuationOptions = field(default_factory=default_continuation)
+    ds: InitVar[float | None] = None
+    ds_min: InitVar[float | None] = None
+    ds_max: InitVar[float | None] = None
+    max_steps: InitVar[int | None] = None
+    target_iter: InitVar[int | None] = None
     shooting: ShootingOptions = field(default_factory=ShootingOptions)
     detect: tuple = KINDS
     locate_tol: float = 1e-7
     switch: bool = False
     pmax: int = PMAX
 
-    def __post_init__(self):
+    def __post_init__(self, ds, ds_min, ds_max, max_steps, target_iter):
         if self.method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
-        if self.ds is None:
-            object.__setattr__(self, "ds", min(DEFAULT_DS, self.ds_max))
+        if not isinstance(self.continuation, ContinuationOptions):
+            raise ValueError(f"continuation must be a ContinuationOptions, got {self.continuation!r}")
+        given = dict(ds=ds, ds_min=ds_min, ds_max=ds_max, max_steps=max_steps,
+                     target_iter=target_iter)
         for name in ("ds", "ds_min", "ds_max", "locate_tol"):
-            v = getattr(self, name)
+            v = self.locate_tol if name == "locate_tol" else given[name]
+            if v is None:
+                continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise ValueError(f"{name} must be finite and > 0, got {v!r}")
-        if not self.ds_min <= self.ds <= self.ds_max:
-            raise ValueError(f"need ds_min <= ds <= ds_max, got {self.ds_min!r}, {self.ds!r}, "
-                             f"{self.ds_max!r}")
         for name in ("max_steps", "target_iter", "pmax"):
-            v = getattr(self, name)
+            v = self.pmax if name == "pmax" else given[name]
+            if v is None:
+                continue
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
+        changes = {k: v for k, v in given.items() if v is not None}
+        if changes:
+            if ds is None:
+                changes["ds"] = min(self.continuation.ds, changes.get("ds_max", self.continuation.ds_max))
+            merged = {k: changes.get(k, getattr(self.continuation, k)) for k in STEP_FIELDS}
+            if not merged["ds_min"] <= merged["ds"] <= merged["ds_max"]:
+                raise ValueError(f"need ds_min <= ds <= ds_max, got {merged['ds_min']!r}, "
+                                 f"{merged['ds']!r}, {merged['ds_max']!r}")
+            object.__setattr__(self, "continuation", dataclasses.replace(self.continuation, **changes))
         object.__setattr__(self, "detect", tuple(self.detect))
         bad = [k for k in self.detect if k not in KINDS]
         if bad:
             raise ValueError(f"detect must be a subset of {KINDS}, got {self.detect!r}")
         if not isinstance(self.shooting, ShootingOptions):
             raise ValueError(f"shooting must be a ShootingOptions, got {self.shooting!r}")
+
+
+def _step_property(name):
+    return property(lambda self: getattr(self.continuation, name),
+                    doc=f"``continuation.{name}`` (the shorthand read back).")
+
+
+for _name in STEP_FIELDS:       # after the dataclass: the InitVars' defaults stay None
+    setattr(CPNFOptions, _name, _step_property(_name))
+del _name
 
 
 def continue_orbit(system, start, end, *, param=OMEGA, omega=None, period=1, guess=None,
@@ -168,4 +206,4 @@ def continue_orbit(system, start, end, *, param=OMEGA, omega=None, period=1, gue
                  detect=detect_special_points, switch=switch_branches)
 
 
-__all__ = ["CPNFOptions", "continue_orbit"]
+__all__ = ["CPNFOptions", "continue_orbit", "default_continuation"]

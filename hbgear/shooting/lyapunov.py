@@ -23,14 +23,15 @@ dimensionless time :math:`\\tau`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from .._defaults import TRANSIENT   # periods discarded before the estimate
 from ..metrics import CHAOTIC_LABEL, QUASI_PERIODIC_LABEL
 from ..model.params import check_omega
-from ..timedomain import Flow, IntegratorOptions, static_state
+from ..errors import INTEGRATION_FAILED, SUCCESS, LyapunovError
+from ..timedomain import Flow, IntegrationError, IntegratorOptions, static_state
 
 PERIODS = 2000         # periods averaged: the estimate of a zero exponent decays like 1/(K T)
 BLOCKS = 20            # blocks for the standard error
@@ -61,7 +62,11 @@ class LyapunovResult:
         The normalised tangent vector at the end.
     clear : bool
         Whether the label is clear of the classification boundaries (the
-        stopping test of an adaptive run).
+        stopping test of an adaptive run).  Not a failure when False: the label is
+        then the best estimate of the run.
+    success, status, message
+        ``False``, ``INTEGRATION_FAILED`` (:mod:`hbgear.errors`) when an integration
+        failed (``throw=False``); else ``True``, ``SUCCESS``.
     """
 
     exponent: float
@@ -73,10 +78,14 @@ class LyapunovResult:
     state: np.ndarray
     tangent: np.ndarray | None = None
     clear: bool = True
+    success: bool = True
+    status: int = SUCCESS
+    message: str = "exponent estimated"
 
     def to_dict(self):
         return dict(exponent=float(self.exponent), stderr=float(self.stderr), label=self.label,
-                    periods=int(self.periods), blocks=int(self.blocks))
+                    periods=int(self.periods), blocks=int(self.blocks),
+                    success=bool(self.success), status=int(self.status), message=self.message)
 
 
 def classify(exponent, stderr, zero_tol=ZERO_TOL, sigmas=SIGMAS):
@@ -101,8 +110,61 @@ def _clear(exponent, stderr, zero_tol):
     return abs(exponent) > CLEAR_FACTOR * band or abs(exponent) < band / CLEAR_FACTOR
 
 
-def lyapunov_exponent(system, omega, x0=None, *, transient=TRANSIENT, periods=PERIODS,
-                      blocks=BLOCKS, options=None, zero_tol=ZERO_TOL, seed=0, min_periods=None):
+@dataclass(frozen=True)
+class LyapunovOptions:
+    """Options of :func:`lyapunov_exponent`.
+
+    Parameters
+    ----------
+    transient : int
+        Periods integrated (state only) before the estimate.
+    periods : int
+        Periods of the estimate, a multiple of ``blocks``.
+    blocks : int
+        Blocks for the standard error (>= 2).
+    zero_tol : float
+        Exponents within ``max(zero_tol, 3 stderr)`` of 0 are ``QP``.
+    seed : int
+        Seed of the random initial tangent vector.
+    min_periods : int or None
+        Make the run adaptive: stop after ``min_periods`` (a multiple of
+        ``blocks``) if the label is clear, else double up to ``periods``.
+        None: always ``periods``.
+    integrator : IntegratorOptions
+    """
+
+    transient: int = TRANSIENT
+    periods: int = PERIODS
+    blocks: int = BLOCKS
+    zero_tol: float = ZERO_TOL
+    seed: int = 0
+    min_periods: int | None = None
+    integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
+
+    def __post_init__(self):
+        _count("transient", self.transient, 0)
+        blocks = _count("blocks", self.blocks, 2)
+        periods = _count("periods", self.periods, blocks)
+        if periods % blocks:
+            raise ValueError(f"periods ({periods}) must be a multiple of blocks ({blocks})")
+        if self.min_periods is not None:
+            mp = _count("min_periods", self.min_periods, blocks)
+            if mp % blocks or mp > periods:
+                raise ValueError(f"min_periods ({mp}) must be a multiple of blocks ({blocks}) "
+                                 f"and <= periods ({periods})")
+        z = self.zero_tol
+        if isinstance(z, bool) or not isinstance(z, (int, float)) or not (math.isfinite(z) and z >= 0):
+            raise ValueError(f"zero_tol must be finite and >= 0, got {z!r}")
+        _count("seed", self.seed, 0)
+        if not isinstance(self.integrator, IntegratorOptions):
+            raise ValueError(f"integrator must be an IntegratorOptions, got {self.integrator!r}")
+
+
+_SHORTHANDS = ("transient", "periods", "blocks", "zero_tol", "seed", "min_periods")
+
+
+def lyapunov_exponent(system, omega, x0=None, *, options=None, throw=True, transient=None,
+                      periods=None, blocks=None, zero_tol=None, seed=None, min_periods=None):
     """The largest Lyapunov exponent of the motion of ``system`` at ``omega``.
 
     Parameters
@@ -111,51 +173,52 @@ def lyapunov_exponent(system, omega, x0=None, *, transient=TRANSIENT, periods=PE
     omega : float
     x0 : array_like, shape (2n,), optional
         Start state (default the static equilibrium).
-    transient : int
-        Periods integrated (state only) before the estimate.
-    periods : int
-        Periods of the estimate, a multiple of ``blocks``.
-    blocks : int
-        Blocks for the standard error (>= 2).
-    options : IntegratorOptions, optional
-    zero_tol : float
-        Exponents within ``max(zero_tol, 3 stderr)`` of 0 are ``QP``.
-    seed : int
-        Seed of the random initial tangent vector.
-    min_periods : int, optional
-        Make the run adaptive: stop after ``min_periods`` (a multiple of
-        ``blocks``) if the label is clear, else double up to ``periods``.
-        Default: always ``periods``.
+    options : LyapunovOptions or IntegratorOptions, optional
+        The run's settings; an ``IntegratorOptions`` stands for
+        ``LyapunovOptions(integrator=...)``.
+    throw : bool
+        Raise :class:`~hbgear.errors.LyapunovError` when the integration fails;
+        ``False`` returns the result with ``success=False`` (exponent NaN).
+    transient, periods, blocks, zero_tol, seed, min_periods
+        Shorthands for the fields of :class:`LyapunovOptions` (they override ``options``).
 
     Returns
     -------
     LyapunovResult
     """
     omega = check_omega(omega)
-    transient = _count("transient", transient, 0)
-    blocks = _count("blocks", blocks, 2)
-    periods = _count("periods", periods, blocks)
-    if periods % blocks:
-        raise ValueError(f"periods ({periods}) must be a multiple of blocks ({blocks})")
-    if min_periods is None:
-        min_periods = periods
-    min_periods = _count("min_periods", min_periods, blocks)
-    if min_periods % blocks or min_periods > periods:
-        raise ValueError(f"min_periods ({min_periods}) must be a multiple of blocks ({blocks}) "
-                         f"and <= periods ({periods})")
-    if not (math.isfinite(zero_tol) and zero_tol >= 0):
-        raise ValueError(f"zero_tol must be finite and >= 0, got {zero_tol!r}")
-    opts = options or IntegratorOptions()
+    if options is None:
+        base = {}
+    elif isinstance(options, IntegratorOptions):
+        base = {"integrator": options}
+    elif isinstance(options, LyapunovOptions):
+        base = {f.name: getattr(options, f.name) for f in fields(LyapunovOptions)}
+    else:
+        raise ValueError(f"options must be a LyapunovOptions or IntegratorOptions, got {options!r}")
+    loose = dict(transient=transient, periods=periods, blocks=blocks, zero_tol=zero_tol,
+                 seed=seed, min_periods=min_periods)
+    base.update({k: v for k, v in loose.items() if v is not None})
+    opts = LyapunovOptions(**base)
     n2 = 2 * system.ndof
     x = static_state(system) if x0 is None else np.array(x0, dtype=float)
     if x.shape != (n2,) or not np.all(np.isfinite(x)):
         raise ValueError(f"x0 must be a finite array of shape ({n2},), got {np.shape(x0)}")
-    flow = Flow(system, omega, opts, ncol=1, grid_tangents=True)
-    if transient:
-        flow0 = flow.with_columns(0)    # shares the grid propagators with the tangent flow
-        x, _ = flow0.advance(x, 0.0, transient * flow.period)
-    return estimate_exponent(flow, x, periods=periods, blocks=blocks, zero_tol=zero_tol,
-                             seed=seed, min_periods=min_periods)
+    min_p = opts.periods if opts.min_periods is None else opts.min_periods
+    try:
+        flow = Flow(system, omega, opts.integrator, ncol=1, grid_tangents=True)
+        if opts.transient:
+            flow0 = flow.with_columns(0)    # shares the grid propagators with the tangent flow
+            x, _ = flow0.advance(x, 0.0, opts.transient * flow.period)
+        return estimate_exponent(flow, x, periods=opts.periods, blocks=opts.blocks,
+                                 zero_tol=opts.zero_tol, seed=opts.seed, min_periods=min_p)
+    except IntegrationError as err:
+        nan = float("nan")
+        res = LyapunovResult(nan, nan, "", 0, opts.blocks, np.full(opts.blocks, nan),
+                             np.full(n2, nan), None, False, success=False,
+                             status=INTEGRATION_FAILED, message=f"the integration failed: {err}")
+        if throw:
+            raise LyapunovError(f"Lyapunov exponent at omega={omega:g}: {res.message}", res) from err
+        return res
 
 
 def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_TOL, seed=0,

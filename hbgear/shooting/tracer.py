@@ -8,6 +8,8 @@ switching that the caller hands in (:func:`trace`).
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from scipy.linalg.lapack import dgesv
 
@@ -151,11 +153,10 @@ def _natural(ev, x0, p0, p_end, opts):
 def _arclength(ev, x0, p0, p_end, opts):
     """Pseudo-arclength continuation (:func:`hbgear.continuation.continuation`)."""
     sh = opts.shooting
-    copts = _cont.ContinuationOptions(ds=opts.ds, ds_min=opts.ds_min, ds_max=opts.ds_max,
-                                      max_steps=opts.max_steps, target_iter=opts.target_iter,
-                                      tol=sh.tol, max_corrector_iter=MAX_CORRECTOR_ITER,
-                                      scale=max(1.0, _norm(x0)), locate_folds="sn" in opts.detect,
-                                      fold_tol=min(opts.locate_tol, 1e-6))
+    copts = dataclasses.replace(opts.continuation, tol=sh.tol,
+                                max_corrector_iter=MAX_CORRECTOR_ITER,
+                                scale=max(1.0, _norm(x0)), locate_folds="sn" in opts.detect,
+                                fold_tol=min(opts.locate_tol, 1e-6))
     n = np.size(x0)
 
     def residual(x, p):

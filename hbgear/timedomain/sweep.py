@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import metrics as _metrics
 from .._defaults import PERIOD_RTOL, PMAX, SAMPLES_PER_PERIOD, TRANSIENT
-from ..errors import INCOMPLETE, SUCCESS
+from ..errors import INCOMPLETE, INTEGRATION_FAILED, SUCCESS
 from ..model.params import check_int, check_omega
 from .integrate import Flow, IntegrationError, IntegratorOptions, static_state
 
@@ -112,6 +112,11 @@ class SweepPoint:
     message: str = ""
 
     @property
+    def status(self):
+        """``SUCCESS``, or ``INTEGRATION_FAILED`` when the point's integration failed."""
+        return SUCCESS if self.success else INTEGRATION_FAILED
+
+    @property
     def label(self):
         """``I/P`` for a periodic point, ``I/-`` when not periodic up to pmax."""
         if self.metrics is not None:
@@ -134,11 +139,32 @@ class SweepPoint:
 
 @dataclass
 class SweepResult:
-    """A brute-force bifurcation diagram: one :class:`SweepPoint` per frequency, in sweep order."""
+    """A brute-force bifurcation diagram: one :class:`SweepPoint` per frequency, in sweep order.
+
+    ``success`` when every point's integration succeeded; ``status`` is ``SUCCESS`` or
+    ``INCOMPLETE`` (:mod:`hbgear.errors`), ``message`` names the failed frequencies.
+    """
 
     points: list
     direction: str
     system_name: str = ""
+
+    @property
+    def success(self):
+        return all(p.success for p in self.points)
+
+    @property
+    def status(self):
+        return SUCCESS if self.success else INCOMPLETE
+
+    @property
+    def message(self):
+        bad = [p for p in self.points if not p.success]
+        if not bad:
+            return f"{len(self.points)} frequencies swept"
+        return (f"{len(bad)} of {len(self.points)} frequencies failed: "
+                + "; ".join(f"Omega = {p.omega:g}: {p.message}" for p in bad[:5])
+                + ("; ..." if len(bad) > 5 else ""))
 
     @property
     def omega(self):
@@ -346,6 +372,9 @@ class PhasePortrait:
         The trajectory after the transient.
     poincare_lam, poincare_dlam : ndarray, shape (periods,)
         The section at ``tau = n T``.
+    success, status, message
+        Always a success: a failed integration raises
+        :class:`~hbgear.errors.IntegrationError`.
     """
 
     omega: float
@@ -356,6 +385,9 @@ class PhasePortrait:
     poincare_dlam: np.ndarray
     period: int
     b: float | None = None
+    success: bool = True
+    status: int = SUCCESS
+    message: str = "integration finished"
 
     def plot(self, ax=None, **kwargs):
         from ..plots import phase_portrait as _plot
