@@ -187,7 +187,10 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=15, s
         A previous result (e.g. a DF curve) whose first point seeds this one.
     options : FRCOptions, optional
     throw : bool
-        Raise :class:`FRCError` when the first point does not converge.
+        Raise :class:`~hbgear.errors.FRCError` (``err.result`` the failed
+        :class:`FRCResult`) when the result has ``success=False``: no start converged
+        (``status`` ``INITIAL_FAILED``), or part of the range is missing
+        (``INCOMPLETE``).  ``False`` returns the result with ``success=False``.
     verify : {None, "shooting"}
         Solve every ``verify_every``-th point again by shooting
         (:func:`hbgear.periodic_orbit`, period ``nu``), starting from the HB
@@ -223,9 +226,10 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=15, s
         branches.append(_continue(problem, first.x, p0, p1, opts, b))
     if all(br is None for br in branches):
         msg = f"the first point did not converge at Omega = {lo:g} (nor at {hi:g})"
+        empty = FRCResult.empty(model, method, problem, msg)
         if throw:
-            raise FRCError(msg)
-        return FRCResult.empty(model, method, problem, msg)
+            raise FRCError(msg, empty)
+        return empty
     starts = [(lo, hi), (hi, lo)][:len(branches)]
     runs = [(br, p0, p1) for br, (p0, p1) in zip(branches, starts)]
     gaps = _open_intervals(runs, lo, hi)
@@ -251,6 +255,9 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=15, s
     if failed or notes:      # part of the curve may be missing: say so
         result.success = False
         result.message = "; ".join([result.message] + failed + notes)
+    if throw and not result.success:
+        raise FRCError(f"frequency response over Omega in [{lo:g}, {hi:g}]: {result.message}",
+                       result)
     if verify == "shooting":
         result.verification = verify_by_shooting(model, result, every=int(verify_every))
     return result

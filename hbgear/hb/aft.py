@@ -72,7 +72,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fourier import Fourier, _check_int, default_samples
+from .fourier import Fourier, _check_int, alias, default_samples
 from .linear import (Excitation, dynamic_stiffness, excitation_vector, modulation_samples,
                      real_block_diagonal, to_complex, to_real)
 
@@ -98,6 +98,21 @@ class HBOptions:
     nu: int = 1
     N: int | None = None
     condense: bool = False
+
+    @property
+    def harmonics(self):
+        """``H``."""
+        return self.H
+
+    @property
+    def subharmonic(self):
+        """``nu``."""
+        return self.nu
+
+    @property
+    def samples(self):
+        """``N``."""
+        return self.N
 
     def __post_init__(self):
         H = _check_int("H", self.H, 1, "number of harmonics")
@@ -308,12 +323,12 @@ class HBProblem:
     Parameters
     ----------
     system : System
-    H : int
-        Harmonics of ``Omega / nu``.
-    nu : int, optional
-        Sub-harmonic index.
-    N : int, optional
-        Time samples per base period.
+    harmonics : int
+        Harmonics of ``Omega / nu`` (default 5; ``H`` in the equations, also accepted).
+    subharmonic : int, optional
+        Sub-harmonic index (``nu``, also accepted).
+    samples : int, optional
+        Time samples per base period (``N``, also accepted).
     condense : bool, optional
         Solve for the harmonics of the nonlinear DOFs only (exact Schur complement).
 
@@ -327,7 +342,11 @@ class HBProblem:
         The uncondensed problem (``self`` when not condensed).
     """
 
-    def __init__(self, system, H=5, *, nu=1, N=None, condense=False):
+    def __init__(self, system, harmonics=None, *, subharmonic=None, samples=None, condense=False,
+                 H=None, nu=None, N=None):
+        H = alias("harmonics", harmonics, "H", H, 5)
+        nu = alias("subharmonic", subharmonic, "nu", nu, 1)
+        N = alias("samples", samples, "N", N)
         fr = active_friction(system)                 # mu = 0: the plain residual
         self.options = HBOptions(H=H, nu=nu, N=N, condense=condense)
         self.system = system

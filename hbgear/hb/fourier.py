@@ -56,17 +56,33 @@ def default_samples(H):
     return max(16, 2 ** math.ceil(math.log2(max(min_samples(H), SAMPLES_PER_HARMONIC * H))))
 
 
+def alias(name, value, symbol, old, default=None):
+    """One setting given by its public name (``harmonics``, ``subharmonic``, ``samples``) or
+    by the symbol of the equations (``H``, ``nu``, ``N``): the one given, else ``default``;
+    both given and different is a ValueError naming both."""
+    if value is None:
+        return default if old is None else old
+    if old is not None and old != value:
+        raise ValueError(f"{name} and {symbol} name the same setting, got {name}={value!r} "
+                         f"and {symbol}={old!r}")
+    return value
+
+
 class Fourier:
     """Truncated real Fourier basis with ``H`` harmonics of ``Omega / nu``.
 
+    The public names of the settings are ``harmonics``, ``subharmonic`` and ``samples``;
+    ``H``, ``nu`` and ``N`` are their symbols in the equations (both spellings are
+    accepted as keywords and readable as attributes).
+
     Parameters
     ----------
-    H : int
+    harmonics (H) : int
         Number of harmonics (>= 1).
-    N : int, optional
+    samples (N) : int, optional
         Number of time samples per base period, ``N >= 4H + 1``; default
         :func:`default_samples`.
-    nu : int
+    subharmonic (nu) : int
         Sub-harmonic index (>= 1): the base frequency is ``Omega / nu``.
 
     Attributes
@@ -85,7 +101,13 @@ class Fourier:
         Harmonic number of each coefficient, ``[0, 1, 1, 2, 2, ..., H, H]``.
     """
 
-    def __init__(self, H, N=None, nu=1):
+    def __init__(self, H=None, N=None, nu=None, *, harmonics=None, samples=None,
+                 subharmonic=None):
+        H = alias("harmonics", harmonics, "H", H)
+        if H is None:
+            raise ValueError("harmonics (H) must be given")
+        N = alias("samples", samples, "N", N)
+        nu = alias("subharmonic", subharmonic, "nu", nu, 1)
         self.H = _check_int("H", H, 1, "number of harmonics")
         self.nu = _check_int("nu", nu, 1, "sub-harmonic index")
         self.N = default_samples(self.H) if N is None else _check_int("N", N, 1, "time samples")
@@ -107,6 +129,21 @@ class Fourier:
 
     def __repr__(self):
         return f"Fourier(H={self.H}, N={self.N}, nu={self.nu})"
+
+    @property
+    def harmonics(self):
+        """``H``."""
+        return self.H
+
+    @property
+    def subharmonic(self):
+        """``nu``."""
+        return self.nu
+
+    @property
+    def samples(self):
+        """``N``."""
+        return self.N
 
     def basis(self, theta):
         """Basis functions and their ``theta``-derivatives at ``theta``.

@@ -152,7 +152,7 @@ del _name
 
 
 def continue_orbit(system, start, end, *, param=OMEGA, omega=None, period=1, guess=None,
-                   options=None, throw=False):
+                   options=None, throw=True):
     """Continue a periodic orbit of ``system`` from ``p = start`` to ``p = end``.
 
     Parameters
@@ -173,8 +173,10 @@ def continue_orbit(system, start, end, *, param=OMEGA, omega=None, period=1, gue
         end of the transient).
     options : CPNFOptions, optional
     throw : bool
-        Raise :class:`~hbgear.shooting.orbit.ShootingError` if the first
-        orbit cannot be found (default: return an empty, failed branch).
+        Raise :class:`~hbgear.errors.ShootingError` (``err.result`` the failed branch or
+        first orbit) when the branch fails (``success=False``: the first orbit is not
+        found, or the continuation stops before ``end``); ``False`` returns the branch
+        with ``success=False``, its ``status`` and ``message``.
 
     Returns
     -------
@@ -198,12 +200,16 @@ def continue_orbit(system, start, end, *, param=OMEGA, omega=None, period=1, gue
     if not first.success:
         msg = f"initial orbit at {param}={start!r} not found: {first.message}"
         if throw:
-            raise ShootingError(msg, first)
+            raise ShootingError(msg, empty_branch(param, first.period, msg, opts.method))
         return empty_branch(param, first.period, msg, opts.method)
     if first.period != family.period:
         family = family.with_period(first.period)
-    return trace(family, first.x0, float(start), float(end), opts,
-                 detect=detect_special_points, switch=switch_branches)
+    branch = trace(family, first.x0, float(start), float(end), opts,
+                   detect=detect_special_points, switch=switch_branches)
+    if throw and not branch.success:
+        raise ShootingError(f"continuation from {param}={start!r} to {end!r} failed: "
+                            f"{branch.message}", branch)
+    return branch
 
 
 __all__ = ["CPNFOptions", "continue_orbit", "default_continuation"]
