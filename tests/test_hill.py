@@ -371,7 +371,8 @@ def test_df_reduced_hill_spectrum_is_the_full_one():
     from hbgear import frequency_response
     system = preset("hb", alpha=0.2)
     d = DFProblem(system)
-    r = frequency_response(system, (1.3, 1.45), method="df", options=FRCOptions(stability=False))
+    r = frequency_response(system, (1.3, 1.45), method="df", options=FRCOptions(stability=False),
+                           throw=False)     # partial (the start at 1.45 fails): enough here
     i = int(np.argmin(r.lam_min))                    # a separating DF orbit
     X, omega = r.X[i], float(r.omega[i])
     assert np.abs(d.residual(X, omega)[0]).max() < 1e-10 and d.lam_min(X) < system.mesh.b

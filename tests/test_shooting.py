@@ -313,7 +313,8 @@ def test_continuation_in_a_model_parameter_matches_direct_solves():
 def test_natural_and_arclength_continuation_agree_and_natural_stops_at_the_fold():
     system = preset("cpnf", alpha=0.2)
     nat = continue_orbit(system, 1.35, 1.45, period=1,
-                         options=CPNFOptions(method="natural", ds=0.005, ds_max=0.01))
+                         options=CPNFOptions(method="natural", ds=0.005, ds_max=0.01),
+                         throw=False)     # stops at the fold: a failed branch, returned
     arc = continue_orbit(system, 1.35, 1.45, period=1, options=CPNFOptions(ds_max=0.01))
     assert not nat.success and "fold" in nat.message and nat.p[-1] < 1.4219
     assert arc.success
