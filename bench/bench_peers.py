@@ -248,7 +248,7 @@ def run_hbgear(problem, stability, repeats, locate_folds=True):
 
     def once():
         return frequency_response(model, (lo, hi), method="aft", harmonics=prob["H"],
-                                  samples=prob["N"], options=opts)
+                                  samples=prob["N"], options=opts, throw=False)
 
     once()                                            # warm-up (caches, first imports)
     times = []

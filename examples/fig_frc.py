@@ -49,7 +49,8 @@ def main(argv=None):
     methods = (("DF", dict(method="df")), (f"AFT H={HARMONICS}", dict(method="aft", harmonics=HARMONICS)))
     for name, kw in methods:
         t0 = time.perf_counter()
-        runs[name] = (frequency_response(system, OMEGA_RANGE, **kw), time.perf_counter() - t0)
+        runs[name] = (frequency_response(system, OMEGA_RANGE, throw=False, **kw),
+                      time.perf_counter() - t0)
         print(summary(name, *runs[name]))
     ax = None
     for k, (name, (result, _)) in enumerate(runs.items()):

@@ -64,7 +64,7 @@ def main(argv=None):
         print(f"  {res.direction} jumps of max lam > {JUMP}: "
               + ", ".join(f"{a:.3f}->{b:.3f} ({d:+.3f})" for a, b, d in jumps(res, JUMP)))
     start = periodic_orbit(system, BRANCH[0], period=1, guess=initial_state(system))
-    branch = continue_orbit(system, *BRANCH, period=1, guess=start.x0)
+    branch = continue_orbit(system, *BRANCH, period=1, guess=start.x0, throw=False)
     print(f"  P1 branch {BRANCH[0]} -> {BRANCH[1]} by CPNF ({branch.stop_reason}): "
           + ", ".join(f"{sp.kind} at {sp.p:.4f}" for sp in branch.special_points))
     ax = plots.bifurcation_diagram(

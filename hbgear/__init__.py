@@ -23,6 +23,7 @@ __version__ = "0.1.0"
 
 # where each public name lives: it is imported from there on first access
 _LAZY = {
+    "HbgearError": "hbgear.errors",
     "DuffingParams": "hbgear.model", "GearParams": "hbgear.model",
     "MathieuParams": "hbgear.model", "Spur1DofParams": "hbgear.model",
     "System": "hbgear.model", "gear_system": "hbgear.model", "preset": "hbgear.model",
@@ -37,10 +38,11 @@ _LAZY = {
 
 # the subpackages and modules, also imported on first access (``hbgear.model.preset``
 # after a bare ``import hbgear``, as when the package imported them all)
-_SUBMODULES = ("cli", "continuation", "frc", "hb", "maps", "metrics", "model", "plots",
+_SUBMODULES = ("cli", "continuation", "defaults", "errors", "frc", "hb", "maps", "metrics", "model", "plots",
                "shooting", "solve", "timedomain")
 
 if TYPE_CHECKING:   # the same names, imported eagerly, for type checkers and tests/test_layers.py
+    from .errors import HbgearError
     from .frc import FRCOptions, FRCResult, frequency_response
     from .maps import MapOptions, StateMap, load_map, state_map
     from .model import (DuffingParams, GearParams, MathieuParams, Spur1DofParams, System,
@@ -65,7 +67,7 @@ def __dir__():
     return sorted(set(globals()) | set(_LAZY))
 
 
-__all__ = ["DuffingParams", "FRCOptions", "FRCResult", "GearParams", "MathieuParams",
+__all__ = ["DuffingParams", "FRCOptions", "FRCResult", "GearParams", "HbgearError", "MathieuParams",
            "Spur1DofParams", "System", "__version__", "frequency_response", "gear_system",
            "MapOptions", "StateMap", "continue_orbit", "load_map", "lyapunov_exponent",
            "periodic_orbit", "phase_portrait", "preset", "simulate", "state_map", "sweep"]

@@ -11,7 +11,12 @@ TRANSIENT = 600          # periods before the first point (brute-force sweep and
                          # 600 T at Omega = 1.5
 TRANSIENT_NEXT = 300     # periods after a small change of Omega from a settled state: what is
                          # left of a unit disturbance is e^{-0.01 * 300 T}, ~3e-6 at Omega = 1.5
-PMAX = 32                # largest period looked for (the bifurcation diagrams report up to 32)
+PMAX = 32                # largest period looked for: the brute-force sweep, the shooting's period
+                         # detection, CPNF branch switching and the plots' dense Poincare markers
+PERIOD_RTOL = 1e-6       # relative repetition tolerance of the Poincare section
+SAMPLES_PER_PERIOD = 256  # dense samples of one period of a periodic orbit for its metrics
+STABILITY_TOL = 1e-6     # |mu| <= 1 + tol counts as stable (absorbs round-off on the unit circle),
+                         # for the monodromy (shooting) and Hill's multipliers alike
 
 FRC_METHODS = ("df", "aft")   # describing function, or multi-harmonic AFT
 FRC_HARMONICS = 15       # AFT harmonics of an FRC: the lam extremes of the gear presets
@@ -26,4 +31,5 @@ MAP_DIRECTIONS = ("up", "down", "both")   # the sweep direction of a map's rows
 MAX_CELLS = 10_000_000   # larger maps need force=True: a guard against a typo in a grid
 
 __all__ = ["CPNF_METHODS", "FRC_HARMONICS", "FRC_METHODS", "FRC_SUBHARMONIC", "MAP_DIRECTIONS",
-           "MAP_METHOD_ALIASES", "MAP_METHODS", "MAX_CELLS", "PMAX", "TRANSIENT", "TRANSIENT_NEXT"]
+           "MAP_METHOD_ALIASES", "MAP_METHODS", "MAX_CELLS", "PERIOD_RTOL", "PMAX", "SAMPLES_PER_PERIOD",
+           "STABILITY_TOL", "TRANSIENT", "TRANSIENT_NEXT"]

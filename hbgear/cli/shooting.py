@@ -85,7 +85,7 @@ def cmd_continue(args):
     opts = CPNFOptions(method=args.method, ds=min(args.ds, args.ds_max), ds_max=args.ds_max,
                        shooting=_shooting_options(args), switch=args.switch, pmax=args.pmax)
     branch = continue_orbit(system, start, end, param=param, omega=omega, period=args.period,
-                            options=opts)
+                            options=opts, throw=False)
     out = branch.to_dict()
     out["preset"] = args.preset
     if args.out:
