@@ -20,7 +20,6 @@ branch swept up from Omega = 1.2, brute force starts from rest at each cell).
     python bench/bench_map.py [--n 21] [--workers 2] [--sample 20] [--seed 0]
 """
 import argparse
-import os
 import sys
 import time
 

@@ -64,7 +64,6 @@ import math
 import os
 import shutil
 import subprocess
-import sys
 import tempfile
 import time
 import venv

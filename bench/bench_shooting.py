@@ -19,7 +19,6 @@
     python bench/bench_shooting.py [--start 1.5] [--steps 20] [--dp 0.005] [--tol 1e-8]
 """
 import argparse
-import os
 import time
 
 import numpy as np

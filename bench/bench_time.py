@@ -15,7 +15,6 @@ a tight reference (the kernel at rtol 1e-13).
 """
 import argparse
 import math
-import os
 import time
 
 import numpy as np
