@@ -6,7 +6,7 @@ import pytest
 
 from hbgear.model import preset
 from hbgear.shooting import CPNFOptions, ShootingOptions, continue_orbit, periodic_orbit
-from hbgear.shooting.tracer import _hermite_extrapolation
+from hbgear.shooting.stepping import hermite_extrapolation as _hermite_extrapolation
 from hbgear.shooting import corrector
 from hbgear.shooting.corrector import inverse_jacobian
 from hbgear.shooting.periodmap import PeriodMap

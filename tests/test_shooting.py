@@ -475,7 +475,7 @@ def test_cli_errors():
 
 
 def test_hermite_predictor_is_exact_for_polynomials_of_its_degree():
-    from hbgear.shooting.tracer import _hermite_extrapolation
+    from hbgear.shooting.stepping import hermite_extrapolation as _hermite_extrapolation
     # X(p) = p^5 - 2 p^3 + p (degree 5 = 2 * 3 - 1): three points with tangents give it exactly
     X = lambda p: np.array([p ** 5 - 2 * p ** 3 + p, 3.0 * p])
     dX = lambda p: np.array([5 * p ** 4 - 6 * p ** 2 + 1, 3.0])

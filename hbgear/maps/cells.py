@@ -45,7 +45,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..shooting.corrector import inverse_jacobian
-from ..shooting.tracer import _hermite_extrapolation, trace
+from ..shooting.stepping import correct_step, predict
+from ..shooting.tracer import trace
 from ..shooting.bifurcations import (CELL_SWITCH_RUNGS, PERIOD_SEPARATION, SWITCH_AMPLITUDES,
                                       critical_kind, detect_special_points, pd_eigenvector)
 from ..shooting.lyapunov import estimate_exponent
@@ -79,26 +80,9 @@ class Track:
     ts: list = field(default_factory=list)   # tangents dX/dp of the cells (None where unknown)
 
     def predict(self, p):
-        """The orbit at ``p`` extrapolated from the last (up to three) cells: the Hermite
-        polynomial of their states and tangents (:func:`hbgear.shooting.tracer._hermite_extrapolation`)
-        where the tangents are known, else the Lagrange polynomial of the states."""
-        k = 0
-        while k < len(self.ts) and self.ts[-1 - k] is not None:
-            k += 1
-        if k >= 1 and len(self.ps) >= 2:
-            k = max(min(k, len(self.ps)), 2) if k >= 2 else 1
-            if k >= 2:
-                return _hermite_extrapolation(self.ps[-k:], self.xs[-k:], self.ts[-k:], p)
-            return self.xs[-1] + (p - self.ps[-1]) * self.ts[-1]
-        ps, xs = self.ps[-3:], self.xs[-3:]
-        out = np.zeros_like(xs[-1])
-        for i, (pi, xi) in enumerate(zip(ps, xs)):
-            w = 1.0
-            for j, pj in enumerate(ps):
-                if j != i:
-                    w *= (p - pj) / (pi - pj)
-            out += w * xi
-        return out
+        """The orbit at ``p`` extrapolated from the last (up to three) cells
+        (:func:`hbgear.shooting.stepping.predict`)."""
+        return predict(self.ps, self.xs, self.ts, p)
 
     def push(self, p, orbit, pmap, cell, tangent=None):
         self.cell = cell
@@ -192,21 +176,15 @@ def _step(task, track, xv, shooting):
     template = track.pmap if track.pmap is not None and track.pmap.param == task.xname else None
     pm = _period_map(task, xv, track.period, shooting, template, sensitivity=True)
     x_pred = track.predict(xv)
+    # the corrector's residual is integrated accurately; the tangent run gives M, dPhi/dp
+    st = correct_step(pm, x_pred, track.H, shooting.tol, fallback_iter=STEP_NEWTON_ITER,
+                      line_search=False)
+    if st is None:
+        return None, pm, None
+    out, x, v, nit = st.correction, st.x, st.value, st.nit
+    res = NewtonOutcome(x, v, True, CONVERGED, f"converged by continuation in {nit} "
+                        "iterations", nit, float("nan"))
     try:
-        # the corrector's residual is integrated accurately; the tangent run gives M, dPhi/dp
-        out = pm.correct(x_pred, track.H, shooting.tol, 2) if track.H is not None else None
-    except IntegrationError:
-        out = None
-    try:
-        if out is not None:
-            x, nit, v = out.x, out.nit, out.value
-        if out is None:
-            found = newton(pm, x_pred, shooting.tol, STEP_NEWTON_ITER, line_search=False)
-            if not found.success:
-                return None, pm, None
-            x, v, nit = found.x, found.value, found.nit
-        res = NewtonOutcome(x, v, True, CONVERGED, f"converged by continuation in {nit} "
-                            "iterations", nit, float("nan"))
         orbit, pm2 = _finish(pm, res, shooting)
     except IntegrationError:
         return None, pm, None

@@ -94,7 +94,7 @@ def invert(A, out, work):
 def hermite_predict(ps, X, T, p, out):
     """``out <-`` the Hermite polynomial through the states ``X[i]`` and tangents
     ``T[i] = dX/dp`` at the parameters ``ps[i]`` (m points: degree 2m - 1), at ``p``
-    (:func:`hbgear.shooting.tracer._hermite_extrapolation`, compiled).  Returns False when
+    (:func:`hbgear.shooting.stepping.hermite_extrapolation`, compiled).  Returns False when
     the confluent Vandermonde system is singular (repeated parameters)."""
     m = ps.shape[0]
     h = ps[m - 1] - ps[m - 2]

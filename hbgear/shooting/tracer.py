@@ -11,63 +11,25 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from scipy.linalg.lapack import dgesv
 
 from .. import continuation as _cont
 from ..timedomain import IntegrationError
 from .branch import Evaluator, assemble, point_data
-from .orbit import CONVERGED, newton
-from .._backend import get_backend
-from .corrector import MAX_QN_ITER, compiled_kernel, inverse_jacobian
+
+from .corrector import MAX_QN_ITER, inverse_jacobian
 from .periodmap import OMEGA, PeriodMap
+from .stepping import PREDICTOR_POINTS, correct_step, extrapolate_inverse, predict
 
 MAX_CORRECTOR_ITER = 10  # Newton iterations of the natural corrector
 STEP_EXPONENT = 0.5      # step ratio = (target / iterations)^(1/2) (Seydel 2010, 4.6.1)
 GROW, SHRINK = 2.0, 0.5  # step factor limits
 END_TOL = 1e-9           # a step ending this close (relative) to p_end ends there: no sliver step
-PREDICTOR_POINTS = 3     # points (with their tangents) of the natural predictor: quintic Hermite
-H_EXTRAPOLATION_MAX = 0.25  # the inverse Jacobian is extrapolated while a step changes it less
 STATUS = {_cont.STOP_END_OF_RANGE: _cont.END_OF_RANGE, _cont.STOP_STEP_TOO_SMALL: _cont.STEP_TOO_SMALL,
           _cont.STOP_MAX_STEPS: _cont.MAX_STEPS}   # the stops of the natural method
 
 
 def _norm(v):
     return float(np.max(np.abs(v)))
-
-
-def _hermite_extrapolation(ps, xs, ts, p):
-    """The Hermite polynomial through the states ``xs`` and tangents ``ts = dX/dp`` at the
-    parameters ``ps`` (m points: degree 2m - 1), evaluated at ``p``.  Its weights solve the
-    confluent Vandermonde system in ``(p - ps[-1]) / h``; the error is O(h^(2m)).
-    (Compiled on the numba backend: :func:`hbgear.shooting._corrector.hermite_predict`.)"""
-    if get_backend() == "numba":
-        out = np.empty(np.size(xs[-1]))
-        if compiled_kernel().hermite_predict(np.asarray(ps, dtype=float), np.asarray(xs, dtype=float),
-                                       np.asarray(ts, dtype=float), float(p), out):
-            return out
-    m = len(ps)
-    h = ps[-1] - ps[-2]
-    z = (np.asarray(ps, dtype=float) - ps[-1]) / h
-    k = np.arange(2 * m)
-    V = np.empty((2 * m, 2 * m))
-    V[:m] = z[:, None] ** k                                   # values
-    V[m:, 0] = 0.0                                            # derivatives
-    V[m:, 1:] = k[1:] * z[:, None] ** (k[1:] - 1)
-    e = ((p - ps[-1]) / h) ** k
-    w = dgesv(V.T.copy(), e)[2]                               # LAPACK: no wrapper cost
-    return w[:m] @ np.asarray(xs) + h * (w[m:] @ np.asarray(ts))
-
-
-def _extrapolate_inverse(H_prev, H, ratio):
-    """The inverse Jacobian at the next point, extrapolated linearly from the last two
-    (``ratio``: the next step over the last one): the quasi-Newton corrector's first
-    correction is then off by O(dp^2) instead of O(dp), so that the linear model
-    certifies it after one iteration (:func:`hbgear.shooting.corrector.quasi_newton`).
-    Where the inverse changes fast (near a fold) the last one is kept."""
-    dH = H - H_prev
-    if not np.abs(dH).max() <= H_EXTRAPOLATION_MAX * np.abs(H).max():
-        return H
-    return H + ratio * dH
 
 
 def _natural(ev, x0, p0, p_end, opts):
@@ -113,23 +75,21 @@ def _natural(ev, x0, p0, p_end, opts):
         last = (p + sgn * dp - p_end) * sgn >= -END_TOL * (1.0 + abs(p_end))
         p_new = p_end if last else p + sgn * dp
         step = p_new - p
-        x_pred = x + tangent * step
-        if len(xs) > 1:   # the Hermite polynomial through the last (up to) three points and tangents
-            q = min(len(xs), PREDICTOR_POINTS)
-            x_pred = _hermite_extrapolation(ps[-q:], xs[-q:], tangents[-q:], p_new)
+        # the Hermite polynomial through the last (up to) three points and their tangents
+        x_pred = predict(ps[-PREDICTOR_POINTS:], xs[-PREDICTOR_POINTS:],
+                         tangents[-PREDICTOR_POINTS:], p_new)
         if len(inverses) > 1 and len(inverses) == len(xs):
-            H = _extrapolate_inverse(inverses[-2], H, step / (p - ps[-2]))
-        try:   # quasi-Newton, then the monodromy and dPhi/dp at the corrected orbit
-            out = _moving_map(p_new).correct(x_pred, H, sh.tol, 2)
-        except IntegrationError:
-            out = None
+            H = extrapolate_inverse(inverses[-2], H, step / (p - ps[-2]))
+        # quasi-Newton, then the monodromy and dPhi/dp at the corrected orbit; damped Newton
+        # from the tangent's prediction where the quasi-Newton corrector stalls
+        st = correct_step(_moving_map(p_new), x_pred, H, sh.tol, fallback_iter=MAX_CORRECTOR_ITER,
+                          line_search=True, fallback_map=ev.family.at(p_new),
+                          fallback_guess=x + tangent * step)
         nit = None
-        if out is not None:
-            x_new, nit = out.x, out.nit
-        else:
-            res = newton(ev.family.at(p_new), x + tangent * step, sh.tol, MAX_CORRECTOR_ITER)
-            if res.status == CONVERGED and _norm(res.x - x_pred) <= 10 * (1 + _norm(x_pred)) * dp:
-                x_new, nit = res.x, MAX_QN_ITER + res.nit
+        out = st.correction if st is not None else None
+        if st is not None and (out is not None
+                               or _norm(st.x - x_pred) <= 10 * (1 + _norm(x_pred)) * dp):
+            x_new, nit = st.x, st.nit if out is not None else MAX_QN_ITER + st.nit
         if nit is None:
             dp *= SHRINK
             if dp < opts.ds_min:
