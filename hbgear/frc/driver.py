@@ -38,7 +38,8 @@ def make_problem(model, method="aft", harmonics=FRC_HARMONICS, subharmonic=FRC_S
     """The HB problem for ``model``: DF (mean + first harmonic) or AFT.
 
     A model with tooth friction (``mu > 0``) needs ``method="aft"``; its default
-    ``samples`` is :func:`hbgear.hb.aft.friction_samples`.
+    ``samples`` is :func:`hbgear.hb.fourier.default_samples`, as without friction
+    (the friction's factors are cell averages, :func:`hbgear.hb.friction.cell_averages`).
 
     Raises
     ------

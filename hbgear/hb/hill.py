@@ -18,7 +18,7 @@ Galerkin projection of the linearised equation is the quadratic eigenvalue probl
 with :math:`w = \\Omega/\\nu` and the derivative operator :math:`D`; :math:`\\Delta_0`
 is the HB Jacobian, the Galerkin matrix of the linearised forces
 :math:`\\sum_e n_e m_e g_e'(u_e) w_e^T`.  With tooth friction
-:math:`\\mu c(\\tau) F_n` (:mod:`hbgear.hb.aft`) the linearisation adds
+:math:`\\mu c(\\tau) F_n` (:mod:`hbgear.hb.friction`) the linearisation adds
 :math:`\\sum_a v_a \\mu a(\\tau) (\\sum_{e} m_e g_e' w_e^T p + d^T p')`: its elastic part
 joins :math:`\\Delta_0`, its viscous part adds :math:`\\sum_a G_a \\otimes v_a d^T` to
 :math:`\\Delta_1` and :math:`w \\sum_a G_a D \\otimes v_a d^T` to :math:`\\Delta_0`
@@ -69,8 +69,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.system import Modulation
-from .aft import HBProblem, active_friction, cell_averages, friction_factors
+from .aft import HBProblem
 from .contact import contact_arcs, deadzone_galerkin
+from .friction import active_friction, cell_averages, friction_factors
 from .linear import dynamic_stiffness, modulation_samples
 from .reduction import reduce_system, reduced_hill_matrix
 
@@ -218,7 +219,7 @@ def friction_galerkin(system, fourier, U, *, exact_contact=True, harmonics=None,
     intersected with the pieces (:func:`hbgear.hb.contact.deadzone_galerkin`) for dead
     zones and linear elements.  ``beta`` (``v_B != 0``, not the miter pair) and cubic
     elements use the AFT of the cell-averaged samples
-    (:func:`hbgear.hb.aft.cell_averages`).
+    (:func:`hbgear.hb.friction.cell_averages`).
 
     Parameters
     ----------

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg.lapack import dgeev
 
-from .aft import active_friction, friction_factors
+from .friction import active_friction, friction_factors
 
 RANK_RTOL = 1e-9    # a Krylov or projection direction below this (relative to |A0|, |B|)
                     # counts as absent: weaker couplings move the exponents by about as much
@@ -117,7 +117,7 @@ def coupling_pairs(system):
 
     The elements ``(n_e, [w_e, 0])`` (:math:`\\sigma = m_e g_e'`) come first; with friction
     (``mu > 0``) then its elastic part ``(v_a, [w_e, 0])`` for every factor ``a`` of
-    :func:`hbgear.hb.aft.friction_factors` and every element ``e`` of the normal load
+    :func:`hbgear.hb.friction.friction_factors` and every element ``e`` of the normal load
     (:math:`\\sigma = \\mu a\\, m_e g_e'`, factor-major), and its viscous part
     ``(v_a, [0, d])`` for every factor (:math:`\\sigma = \\mu a`): the friction reads
     ``q'`` too, which the first-order form holds as a state.

@@ -1,0 +1,219 @@
+"""Exact condensation of the AFT residual of :class:`hbgear.hb.aft.HBProblem` onto the
+DOFs its nonlinear elements read (``condense=True``), and the glue to its compiled form
+(:mod:`hbgear.hb._aft_kernel`).
+
+The nonlinear elements read only the DOFs ``S`` in the support of their directions
+(the gear: ``lam``; the friction adds the support of ``d``, ``lam`` again); the other
+DOFs ``L`` enter linearly (the friction force acts on all DOFs, but only through
+``R^{nl}_L(X_S)``).  Per harmonic the Schur complement
+
+.. math::
+
+    R_c(X_S) = R_S - A_{SL} A_{LL}^{-1} R_L , \\qquad
+    X_L = -A_{LL}^{-1}\\,\\big(A_{LS} X_S + R^{nl}_L(X_S) - F_L\\big)
+
+eliminates ``X_L`` exactly; :meth:`~hbgear.hb.aft.HBProblem.expand` recovers the full
+vector.  The same Schur complement applied to the full Jacobian and to
+:math:`\\partial R/\\partial\\Omega` (implicit function theorem, with ``R_L = 0``
+at the recovered ``X_L``) gives the condensed derivatives.
+
+The module holds :func:`permuted_blocks` (the per-harmonic matrices with the DOFs
+ordered ``(S, L)``, and the modal form of :math:`A_{LL}^{-1}`), :func:`condensed_residual`
+(the numpy form), :func:`compiled_condensed` and :func:`compiled_residual` (the numba
+kernel's arguments and its call).  The functions read the arrays a problem holds and
+import nothing of :mod:`hbgear.hb.aft`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .linear import real_block_diagonal, to_complex, to_real
+
+MODAL_COND_MAX = 1e6    # eigenvector condition number above which the linear DOFs' dynamic
+                        # stiffness is inverted directly (the modal form would lose digits)
+
+
+def _modal_inverse(M, C, K):
+    """``(lambda, P, Q)`` with :math:`(s^2 M + s C + K)^{-1} = P\\,\\mathrm{diag}(1/(s -
+    \\lambda))\\, Q` for every ``s``, from the eigenvectors ``V`` of the first-order matrix
+    :math:`A = [[0, I], [-M^{-1}K, -M^{-1}C]]`: ``P = [I 0] V``, ``Q = V^{-1} [0; M^{-1}]``
+    (:math:`(sI - A)^{-1}` in modal form).  None when ``V`` is ill-conditioned (a
+    defective or nearly defective pencil): the caller inverts per harmonic then."""
+    l = M.shape[0]
+    if l == 0:
+        return None
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((l, l)), np.eye(l)], [-Minv @ K, -Minv @ C]])
+    lam, V = np.linalg.eig(A)
+    if not np.isfinite(lam).all() or np.linalg.cond(V) > MODAL_COND_MAX:
+        return None
+    Q = np.linalg.solve(V, np.vstack([np.zeros((l, l)), Minv]))
+    return lam, V[:l].copy(), Q
+
+
+
+def permuted_blocks(system, S, L, H):
+    """The per-harmonic blocks of the condensed residual, the DOFs permuted to ``(S, L)``.
+
+    Parameters
+    ----------
+    system : System
+    S, L : ndarray of int
+        The DOFs kept and the DOFs eliminated.
+    H : int
+        Harmonics.
+
+    Returns
+    -------
+    blocks : tuple
+        ``(K, k C, k^2 M, perm)``: ``K`` of shape (n, n), ``k C`` and ``k^2 M`` of shape
+        (H+1, n, n) for the harmonics ``k = 0..H``, rows and columns in the order ``perm``.
+    modal : tuple or None
+        :func:`_modal_inverse` of the ``L`` block.
+    """
+    perm = np.concatenate([S, L])
+    k = np.arange(H + 1, dtype=float)[:, None, None]
+    P = np.ix_(perm, perm)
+    blocks = (system.K[P], k * system.C[P], k * k * system.M[P], perm)
+    modal = _modal_inverse(*(m[P][S.size:, S.size:] for m in (system.M, system.C, system.K)))
+    return blocks, modal
+
+
+def condensed_residual(problem, Xs, omega):
+    """``(X_full, R, dR/dX, dR/dOmega)`` of the condensed ``problem``, per harmonic in the
+    complex form of :mod:`hbgear.hb.linear` (the linear DOFs first permuted to the end).
+    With ``G_k = Z_{SL} Z_{LL}^{-1}`` the Schur complement of harmonic k is
+
+    .. math::
+
+        R_{c,k} = (Z_{SS} - G_k Z_{LS}) x_{S,k} + (r_S - G_k r_L)_k - (F_S - G_k F_L)_k,
+        \\qquad x_{L,k} = -Z_{LL}^{-1}(Z_{LS} x_{S,k} + r_{L,k} - F_{L,k}),
+
+    ``r`` the nonlinear force harmonics; the Jacobian mixes the rows of the nonlinear
+    Jacobian by the same ``G_k``, and ``dR/dOmega`` is the Schur complement of the full
+    ``dA/dOmega X - dF/dOmega`` at the recovered ``x_L`` (implicit function theorem).
+    ``Z_LL^{-1}`` is the modal form of ``problem._modal`` when there is one, else the
+    direct inverse per harmonic.
+    """
+    fo, ns = problem.fourier, problem.dofs.size
+    K, kC, k2M, perm = problem._perm_blocks
+    Q = Xs.reshape(fo.size, ns)
+    f, df = problem._samples(Q)
+    Vp, W = problem._Vp, problem._W
+    fr = problem._fric
+    if fr is not None:
+        f, df = fr.augment(f, df)
+        Vp, Vpj, W = fr.Vp, fr.Vpj, fr.Wj
+    w = omega / fo.nu
+    Z = K + (1j * w) * kC - (w * w) * k2M                       # (H+1, n, n), S first
+    F, dF = problem._excitation(omega)
+    F, dF = F[:, perm], dF[:, perm]
+    xs = to_complex(Q)
+    r0 = Z[:, :, :ns] @ xs[:, :, None]
+    r0 = r0[:, :, 0] + to_complex(fo.E_inv @ f) @ Vp - F        # residual with x_L = 0
+    if fr is not None:
+        KX = fr.Kc @ Xs                                          # (H+1, n), viscous friction
+        r0 += w * KX
+    if problem._modal is None:
+        Zi = np.linalg.inv(Z[:, ns:, ns:])
+    else:                                                        # Z_LL(i k w)^{-1}
+        lam, Pm, Qm = problem._modal
+        d = 1.0 / ((1j * w) * np.arange(fo.H + 1)[:, None] - lam[None, :])
+        Zi = (Pm[None] * d[:, None, :]) @ Qm
+    G = Z[:, :ns, ns:] @ Zi                                      # (H+1, |S|, l)
+    rl = r0[:, ns:, None]
+    xl = -(Zi @ rl)[:, :, 0]
+    R = r0[:, :ns] - (G @ rl)[:, :, 0]
+    schur = Z[:, :ns, :ns] - G @ Z[:, ns:, :ns]
+    Vj = Vp if fr is None else Vpj
+    Vt = Vj[:, :ns].T - G @ Vj[:, ns:].T                         # (H+1, |S|, E)
+    rows = to_complex(fo.galerkin(df).transpose(1, 0, 2))        # (H+1, E, 2H+1)
+    rows = (rows[:, :, :, None] * W[None, :, None, :]).reshape(fo.H + 1, -1, problem.size)
+    Jc = Vt @ rows
+    if fr is not None:                    # the viscous friction's rows, mixed the same way
+        Jc += w * (fr.Kc[:, :ns] - G @ fr.Kc[:, ns:])
+    J = real_block_diagonal(schur) + to_real(Jc).reshape(problem.size, problem.size)
+    x = np.concatenate([xs, xl], axis=1)
+    dZ = (1j * kC - (2.0 * w) * k2M) / fo.nu
+    dfull = (dZ @ x[:, :, None])[:, :, 0] - dF
+    if fr is not None:
+        dfull += KX / fo.nu
+    dR = dfull[:, :ns] - (G @ dfull[:, ns:, None])[:, :, 0]
+    X = np.empty((fo.size, problem.n))
+    X[:, perm] = to_real(x)
+    return X.ravel(), to_real(R).ravel(), J, to_real(dR).ravel()
+
+
+def compiled_condensed(problem):
+    """``(kernel, arguments)`` of the compiled condensed residual for ``problem``, or None
+    where the numpy form must serve: without numba (or with the ``scipy`` backend of
+    :mod:`hbgear.timedomain.backend` selected), without the modal inverse of the linear
+    DOFs, with an element kind the kernel does not know, or with friction (the kernel
+    has no friction term)."""
+    from .._backend import get_backend
+    from . import _aft_kernel
+    if problem._modal is None or get_backend() != "numba" or problem._fric is not None:
+        return None
+    if any(e.kind not in _aft_kernel.KIND_CODES for e in problem.system.elements):
+        return None                                 # (every kind of the table is known today)
+    fn = _kernel_function()
+    fo = problem.fourier
+    dft, idx1, idx2, weight = fo._galerkin_tables()
+    K, kC, k2M, perm = problem._perm_blocks
+    lam, Pm, Qm = problem._modal
+    exc = problem._excitation
+    powers = np.array(sorted(exc.terms), dtype=np.int64)
+    Fterms = np.array([exc.terms[p][:, perm] for p in powers], dtype=complex).reshape(
+        powers.size, fo.H + 1, problem.n)
+    groups = problem._groups
+    args = (np.ascontiguousarray(fo.E), np.ascontiguousarray(fo.E_inv), np.ascontiguousarray(dft),
+            np.ascontiguousarray(idx1, dtype=np.int64), np.ascontiguousarray(idx2, dtype=np.int64),
+            np.ascontiguousarray(weight.ravel()),
+            np.ascontiguousarray(np.array([e.direction[problem.dofs] for e, _ in groups]).T),
+            np.array([e.code for e, _ in groups], dtype=np.int64),
+            np.array([float(e.gap) for e, _ in groups]),
+            np.ascontiguousarray(problem._group_of, dtype=np.int64),
+            np.ascontiguousarray(problem._mod), np.ascontiguousarray(problem._W),
+            np.ascontiguousarray(problem._Vp), np.ascontiguousarray(K, dtype=float),
+            np.ascontiguousarray(kC, dtype=float), np.ascontiguousarray(k2M, dtype=float),
+            np.ascontiguousarray(lam, dtype=complex), np.ascontiguousarray(Pm, dtype=complex),
+            np.ascontiguousarray(Qm, dtype=complex),
+            np.ascontiguousarray(exc.mean[:, perm], dtype=complex), powers, Fterms,
+            np.ascontiguousarray(perm, dtype=np.int64))
+    return fn, args
+
+
+_KERNEL = []
+
+
+def _kernel_function():
+    """The numba-compiled :func:`hbgear.hb._aft_kernel.condensed` (compiled, or loaded from
+    numba's cache, once)."""
+    if not _KERNEL:
+        import numba
+
+        from .._backend import jit_functions
+        from ..model import elements
+        from . import _aft_kernel
+        # numba freezes globals at compile time: the jitted characteristic must be in
+        # place (inlined into the loop) before the kernel compiles; the cache is keyed on
+        # the element table's file too
+        _aft_kernel.characteristic = numba.njit(inline="always", nogil=True)(
+            elements.characteristic)
+        jit_functions(_aft_kernel, ("condensed",), sources=[elements.__file__])
+        _KERNEL.append(_aft_kernel.condensed)
+    return _KERNEL[0]
+
+
+
+def compiled_residual(problem, Xs, omega):
+    """:func:`condensed_residual` by the compiled kernel (:mod:`hbgear.hb._aft_kernel`),
+    with the ``(kernel, arguments)`` of :func:`compiled_condensed` in ``problem._kernel``."""
+    fn, args = problem._kernel
+    fo = problem.fourier
+    Q = Xs.reshape(fo.size, problem.dofs.size)
+    X = np.empty((fo.size, problem.n))
+    R, dR = np.empty(problem.size), np.empty(problem.size)
+    J = np.empty((problem.size, problem.size))
+    fn(Q, float(omega), float(fo.nu), *args, X, R, J, dR)
+    return X.reshape(-1), R, J, dR
