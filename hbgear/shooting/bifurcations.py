@@ -93,22 +93,14 @@ class _Segment:
         if self.last is not None:
             s0, z0 = self.last
             z = z0 + (sigma - s0) * self.d
-        for _ in range(SEGMENT_MAX_ITER):
-            x, p = self.scale * z[:-1], z[-1]
-            G, Gx, Gp = self.ev.residual(x, p)
-            if not np.all(np.isfinite(G)):
-                return None
-            if np.max(np.abs(G)) <= self.tol * (1.0 + np.max(np.abs(x))) and abs(self.d @ (z - zs)) \
-                    <= 1e-14 * (1.0 + np.max(np.abs(z))):
-                self.last = (sigma, z.copy())
-                return x, p
-            J = np.vstack([np.column_stack([Gx * self.scale, Gp]), self.d])
-            try:
-                dz = np.linalg.solve(J, -np.append(G, self.d @ (z - zs)))
-            except np.linalg.LinAlgError:
-                return None
-            z = z + dz
-        return None
+        d = self.d
+        z = bordered_newton(self.ev.residual, z, d, lambda z: d @ (z - zs), self.scale, self.tol,
+                            lambda z, c: abs(c) <= 1e-14 * (1.0 + np.max(np.abs(z))),
+                            SEGMENT_MAX_ITER)
+        if z is None:
+            return None
+        self.last = (sigma, z.copy())
+        return self.scale * z[:-1], z[-1]
 
     def sigma_tol(self, locate_tol):
         dp = abs(self.pb - self.pa)
@@ -318,25 +310,64 @@ def _bordered_switch(fam2, x_pd, p_pd, v, h, tol, max_iter):
     branch leaves the PD point tangent to ``v`` (a pitchfork of the doubled map),
     so fixing its amplitude along ``v`` and freeing ``p`` picks it out."""
     n2 = x_pd.size
-    z = np.append(x_pd + h * v, p_pd)
-    for _ in range(max_iter):
-        x, p = z[:-1], z[-1]
+
+    def residual(x, p):
         if fam2.param == OMEGA and p <= 0:
             return None
         try:
             val = fam2.at(p)(x, 2)
         except IntegrationError:
             return None
-        G = x - val.x1
-        c = v @ (x - x_pd) - h
-        if np.max(np.abs(G)) <= tol * (1.0 + np.max(np.abs(x))) and abs(c) <= 1e-12 * (1 + abs(h)):
-            return x, p
-        J = np.zeros((n2 + 1, n2 + 1))
-        J[:n2, :n2] = np.eye(n2) - val.monodromy
-        J[:n2, n2] = -val.dphi_dp
-        J[n2, :n2] = v
+        return x - val.x1, np.eye(n2) - val.monodromy, -val.dphi_dp
+
+    c = np.append(v, 0.0)
+    z = bordered_newton(residual, np.append(x_pd + h * v, p_pd), c,
+                        lambda z: v @ (z[:-1] - x_pd) - h, np.ones(n2), tol,
+                        lambda z, g: abs(g) <= 1e-12 * (1 + abs(h)), max_iter)
+    return None if z is None else (z[:-1], z[-1])
+
+
+def bordered_newton(residual, z, c, gap, scale, tol, gap_ok, max_iter):
+    """Newton on the bordered system :math:`[G(S z_x, p);\\ g(z)] = 0` with the linear
+    constraint :math:`g` of gradient ``c`` (a hyperplane through a branch, or a fixed
+    amplitude along an eigenvector), in the scaled unknowns :math:`z = (x / S, p)`.
+
+    Parameters
+    ----------
+    residual : callable
+        ``residual(x, p) -> (G, G_x, G_p)``, or None where it cannot be evaluated.
+    z : ndarray, shape (n + 1,)
+        The start.
+    c : ndarray, shape (n + 1,)
+    gap : callable
+        ``gap(z)``, the constraint's value.
+    scale : ndarray, shape (n,)
+        :math:`S`.
+    tol : float
+        Converged when :math:`|G|_\\infty \\le` ``tol`` :math:`(1 + |x|_\\infty)` and
+        ``gap_ok(z, gap(z))``.
+    max_iter : int
+
+    Returns
+    -------
+    ndarray or None
+        The solution ``z``, None when Newton fails (a residual that cannot be evaluated
+        or is not finite, a singular bordered matrix, or ``max_iter`` reached).
+    """
+    for _ in range(max_iter):
+        x, p = scale * z[:-1], z[-1]
+        out = residual(x, p)
+        if out is None:
+            return None
+        G, Gx, Gp = out
+        if not np.all(np.isfinite(G)):
+            return None
+        g = gap(z)
+        if np.max(np.abs(G)) <= tol * (1.0 + np.max(np.abs(x))) and gap_ok(z, g):
+            return z
+        J = np.vstack([np.column_stack([Gx * scale, Gp]), c])
         try:
-            dz = np.linalg.solve(J, -np.append(G, c))
+            dz = np.linalg.solve(J, -np.append(G, g))
         except np.linalg.LinAlgError:
             return None
         if not np.all(np.isfinite(dz)):
