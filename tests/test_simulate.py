@@ -9,8 +9,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from hbgear.model import Element, Harmonic, System, preset
-from hbgear.timedomain import (Flow, IntegrationError, IntegratorOptions, numba_available, simulate,
-                             static_state)
+from hbgear.timedomain import (Flow, IntegrationError, IntegratorOptions, get_backend,
+                               numba_available, simulate, static_state)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BACKENDS = ["numba", "scipy"] if numba_available() else ["scipy"]
@@ -193,7 +193,7 @@ def test_bad_integrator_options(kwargs, match):
         IntegratorOptions(**kwargs)
 
 
-@pytest.mark.skipif(not numba_available(), reason="the grid propagators are on the compiled path")
+@pytest.mark.skipif(get_backend() != "numba", reason="the grid propagators are on the compiled path")
 @pytest.mark.parametrize("name,omega,kw", [
     ("cpnf", 1.5, dict(alpha=0.2)),            # single-sided impacts
     ("cpnf", 1.62, dict(alpha=0.4)),           # double-sided impacts
@@ -214,7 +214,7 @@ def test_grid_propagators_equal_the_switching_kernel(name, omega, kw):
     assert np.max(np.abs(ext_f - ext_s)) < 1e-8
 
 
-@pytest.mark.skipif(not numba_available(), reason="the grid propagators are on the compiled path")
+@pytest.mark.skipif(get_backend() != "numba", reason="the grid propagators are on the compiled path")
 @pytest.mark.parametrize("name,omega,kw", [
     ("cpnf", 1.5, dict(alpha=0.2)),            # single-sided impacts
     ("cpnf", 1.62, dict(alpha=0.4)),           # double-sided impacts
@@ -241,7 +241,7 @@ def test_tangent_columns_on_the_grid_equal_the_switching_kernel(name, omega, kw)
     assert not Flow(system, omega, ncol=n2)._grid_ok
 
 
-@pytest.mark.skipif(not numba_available(), reason="the grid propagators are on the compiled path")
+@pytest.mark.skipif(get_backend() != "numba", reason="the grid propagators are on the compiled path")
 def test_propagators_are_built_only_for_the_regions_visited():
     # in permanent contact (the 0/1 orbit near Omega = 1.3, alpha = 0.1) only region +1 is built;
     # a run that then separates builds region 0 mid-run, with the outputs before and after
