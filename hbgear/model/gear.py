@@ -3,14 +3,19 @@
 .. math::
 
     M q'' + C q' + K q + n_0 f(\\lambda) + n_1 (k(\\tau) - 1) f(\\lambda)
-        = F_m + (f_v + f_e \\Omega^2) \\cos(\\Omega \\tau)
+        = F_m + f_v \\cos(\\Omega \\tau) + f_e \\Omega^2 \\cos(\\Omega \\tau + \\phi_e)
 
 with ``q = [x1, y1, z1, x2, y2, z2, lam]``. The matrices come from the sympy
 derivation in :mod:`hbgear.model.derivation`; in the ``seed`` formulation
 ``n_1 = a_3 e_7``, in the ``consistent`` one the modulated mesh force also
-reaches the bearings.
+reaches the bearings.  The phases ``phi_k`` (of the first stiffness harmonic) and
+``phi_e`` (of the transmission error) belong to the excitation, not to the symbolic
+matrices: they enter the element's :class:`~hbgear.model.system.Modulation` and the
+forcing's :class:`~hbgear.model.system.Harmonic` (its cosine and sine parts).
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -43,12 +48,25 @@ def gear_system(params: GearParams | None = None) -> System:
     if params.f_v:
         harmonics.append(Harmonic(1, fv, zero))
     if params.f_e:
-        harmonics.append(Harmonic(1, fe, zero, omega_power=2))
+        harmonics.append(_phased_harmonic(fe, params.phi_e, omega_power=2))
     mesh = MeshInfo(dof=LAM, b=params.b, f_m=params.f_m, xi_h=params.xi_h,
                     stiffness=Modulation(1.0, stiffness))
     return System(M, C, K, tuple(elements), F_mean, tuple(harmonics),
                   dof_names=COORDINATES, name=f"miter7 ({params.formulation})",
                   mesh=mesh, params=params, builder=gear_system)
+
+
+def _phased_harmonic(amplitude, phase, omega_power=0):
+    """The first harmonic ``amplitude cos(Omega tau + phase)`` as a :class:`Harmonic`:
+    ``amplitude (cos(phase) cos(Omega tau) - sin(phase) sin(Omega tau))``.
+
+    Phase 0 gives the cosine part ``amplitude`` and a zero sine part exactly (the same
+    arrays as without phases, so default results are unchanged to the bit).
+    """
+    if phase == 0:
+        return Harmonic(1, amplitude, np.zeros_like(amplitude), omega_power=omega_power)
+    return Harmonic(1, math.cos(phase) * amplitude, -math.sin(phase) * amplitude,
+                    omega_power=omega_power)
 
 
 def static_transmission_error(params: GearParams) -> float:

@@ -9,9 +9,12 @@ Systems*, whose dynamic transmission error is
     \\lambda = (x_1 - x_2) a_1 - (y_1 - y_2) a_2
                - (z_1 + r_1 \\theta_1 - z_2 - r_2 \\theta_2) a_3 - e(\\tau)
 
-with mesh stiffness :math:`k(\\tau) = 1 + \\sum_l \\alpha_l \\cos(l \\Omega \\tau + \\phi_l)`.
-``alpha`` is the first harmonic :math:`\\alpha_1`; ``stiffness_harmonics`` holds
-the optional higher ones as ``((order, amplitude, phase), ...)``.
+with mesh stiffness :math:`k(\\tau) = 1 + \\sum_l \\alpha_l \\cos(l \\Omega \\tau + \\phi_l)`
+and transmission error :math:`e(\\tau) = f_e \\cos(\\Omega \\tau + \\phi_e)`.
+``alpha`` is the first harmonic :math:`\\alpha_1` and ``phi_k`` its phase
+:math:`\\phi_1`; ``stiffness_harmonics`` holds the optional higher ones as
+``((order, amplitude, phase), ...)``; ``phi_e`` is the phase of the transmission
+error.  Both phases are 0 by default, as in the papers' studies.
 """
 from __future__ import annotations
 
@@ -98,6 +101,14 @@ class GearParams:
         positive only if the harmonics sum to less than 1.
     stiffness_harmonics : tuple of (int, float, float)
         Higher harmonics ``(l, alpha_l, phi_l)`` of ``k(tau)``.
+    phi_k : float
+        Phase of the first stiffness harmonic in radians,
+        ``k = 1 + alpha cos(Omega tau + phi_k) + ...`` (default 0).
+    phi_e : float
+        Phase of the transmission error in radians, ``e = f_e cos(Omega tau + phi_e)``:
+        the mesh row is forced by ``f_e Omega^2 cos(Omega tau + phi_e)`` (default 0).
+        Only the phase relative to ``phi_k`` changes the dynamics; shifting both by
+        ``Omega s`` shifts the orbit by ``s`` in time.
     pitch_angle : float
         Pinion pitch-cone angle delta1 in degrees (45 for a miter pair).
     pressure_angle : float
@@ -133,6 +144,8 @@ class GearParams:
     b: float = 1.0
     alpha: float = 0.2
     stiffness_harmonics: tuple = field(default=())
+    phi_k: float = 0.0
+    phi_e: float = 0.0
     pitch_angle: float = 45.0
     pressure_angle: float = 20.0
     formulation: str = "seed"
@@ -191,7 +204,7 @@ class GearParams:
 
     def stiffness_terms(self):
         """All harmonics of ``k(tau) - 1`` as ``((order, amplitude, phase), ...)``."""
-        terms = ((1, float(self.alpha), 0.0),) if self.alpha != 0 else ()
+        terms = ((1, float(self.alpha), float(self.phi_k)),) if self.alpha != 0 else ()
         return terms + tuple(h for h in self.stiffness_harmonics if h[1] != 0)
 
     def to_dict(self):
