@@ -35,14 +35,9 @@ def condensed(xq, omega, nu, E, Einv, dft, idx1, idx2, weight, group_dir, group_
     the permutation.  Everything indexed by DOF is in the permuted order (retained DOFs
     first), except ``Xfull``: its column ``perm[i]`` holds permuted DOF ``i``.
     """
-    size2, ns = xq.shape
-    H1 = (size2 + 1) // 2
     N = E.shape[0]
     ne = mod.shape[1]
     ng = group_dir.shape[1]
-    n = K.shape[0]
-    nl = n - ns
-    w = omega / nu
     # ---- samples of the nonlinear forces and their slopes
     U = E @ (xq @ group_dir)                                    # (N, g)
     gv = np.empty((N, ng))
@@ -59,6 +54,21 @@ def condensed(xq, omega, nu, E, Einv, dft, idx1, idx2, weight, group_dir, group_
             df[i, e] = mod[i, e] * dgv[i, gj]
     fh = Einv @ f                                               # (2H+1, e)
     v = dft @ df                                                # (2 (2H+1), e)
+    condensed_harmonics(xq, omega, nu, fh, v, idx1, idx2, weight, W, Vp, K, kC, k2M, lam, Pm,
+                        Qm, Fmean, powers, Fterms, perm, Xfull, R, J, dR)
+
+
+def condensed_harmonics(xq, omega, nu, fh, v, idx1, idx2, weight, W, Vp, K, kC, k2M, lam, Pm,
+                        Qm, Fmean, powers, Fterms, perm, Xfull, R, J, dR):
+    """The part of :func:`condensed` after the nonlinear forces: from their harmonics ``fh``
+    (2H+1, e) and the Galerkin sums of their slopes ``v`` (2 (2H+1), e), sampled or exact
+    (:mod:`hbgear.hb.exact`); the other arguments as there."""
+    size2, ns = xq.shape
+    H1 = (size2 + 1) // 2
+    ne = fh.shape[1]
+    n = K.shape[0]
+    nl = n - ns
+    w = omega / nu
     nv = v.shape[0]
     # ---- per harmonic (buffers allocated once)
     J[:, :] = 0.0

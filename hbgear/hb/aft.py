@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .condensation import compiled_condensed, compiled_residual, condensed_residual, permuted_blocks
+from .exact import ExactForce, supported
 from .fourier import Fourier, _check_int, alias, default_samples
 from .friction import FrictionAFT, active_friction, cell_averages, friction_factors  # noqa: F401
 from .linear import Excitation, dynamic_stiffness, excitation_vector, modulation_samples
@@ -63,12 +64,18 @@ class HBOptions:
         :func:`hbgear.hb.fourier.default_samples`.
     condense : bool
         Eliminate the DOFs the nonlinear elements do not read.
+    force : {"sampled", "exact"}
+        How the nonlinear force's harmonics are formed: from ``N`` time samples (any
+        element kind), or in closed form between the located contact crossings
+        (:mod:`hbgear.hb.exact`; piecewise-linear elements only, no friction), whose
+        residual is smooth away from grazing and does not depend on ``N``.
     """
 
     H: int = 5
     nu: int = 1
     N: int | None = None
     condense: bool = False
+    force: str = "sampled"
 
     @property
     def harmonics(self):
@@ -94,6 +101,25 @@ class HBOptions:
             object.__setattr__(self, name, value)
         if not isinstance(self.condense, (bool, np.bool_)):
             raise ValueError(f"condense must be a bool, got {self.condense!r}")
+        if self.force not in FORCES:
+            raise ValueError(f"force must be one of {FORCES}, got {self.force!r}")
+
+
+FORCES = ("sampled", "exact")          # HBOptions.force
+FORCE_CHOICES = FORCES + ("auto",)     # HBProblem's force: "auto" is exact where it applies
+
+
+def resolve_force(system, force):
+    """The force method ``force`` names for ``system``: ``"auto"`` is ``"exact"`` when every
+    element is piecewise linear and there is no tooth friction, else ``"sampled"``."""
+    if force not in FORCE_CHOICES:
+        raise ValueError(f"force must be one of {FORCE_CHOICES}, got {force!r}")
+    if force == "auto":
+        return "exact" if supported(system) and active_friction(system) is None else "sampled"
+    if force == "exact" and active_friction(system) is not None:
+        raise ValueError("force 'exact' does not cover tooth friction (mu > 0): use "
+                         "force='sampled'")
+    return force
 
 
 
@@ -117,6 +143,10 @@ class HBProblem:
         Time samples per base period (``N``, also accepted).
     condense : bool, optional
         Solve for the harmonics of the nonlinear DOFs only (exact Schur complement).
+    force : {"sampled", "exact", "auto"}, optional
+        The nonlinear force's harmonics from ``N`` samples (default), or exact between the
+        located contact crossings (:mod:`hbgear.hb.exact`); ``"auto"`` takes ``"exact"``
+        where every element is piecewise linear and there is no friction.
 
     Attributes
     ----------
@@ -129,12 +159,13 @@ class HBProblem:
     """
 
     def __init__(self, system, harmonics=None, *, subharmonic=None, samples=None, condense=False,
-                 H=None, nu=None, N=None):
+                 force="sampled", H=None, nu=None, N=None):
         H = alias("harmonics", harmonics, "H", H, 5)
         nu = alias("subharmonic", subharmonic, "nu", nu, 1)
         N = alias("samples", samples, "N", N)
         fr = active_friction(system)                 # mu = 0: the plain residual
-        self.options = HBOptions(H=H, nu=nu, N=N, condense=condense)
+        force = resolve_force(system, force)
+        self.options = HBOptions(H=H, nu=nu, N=N, condense=condense, force=force)
         self.system = system
         self.fourier = Fourier(self.options.H, self.options.N, self.options.nu)
         self.n = system.ndof
@@ -149,7 +180,7 @@ class HBProblem:
             self.dofs = np.flatnonzero(read)
             self._L = np.setdiff1d(all_dofs, self.dofs)
             condense = bool(self._L.size)       # nothing to eliminate: the plain residual
-            self.full = HBProblem(system, H, nu=nu, N=self.options.N)
+            self.full = HBProblem(system, H, nu=nu, N=self.options.N, force=force)
         else:
             self.dofs, self._L, self.full = all_dofs, all_dofs[:0], self
         self.size = self.fourier.size * self.dofs.size
@@ -168,6 +199,7 @@ class HBProblem:
         for j, (_, members) in enumerate(self._groups):
             self._group_of[members] = j
         self._excitation = Excitation(system, self.fourier)  # fails early if H cannot hold F
+        self._exact = ExactForce(system, self.fourier) if force == "exact" else None
         if condense:            # per-harmonic blocks with the DOFs permuted to (S, L)
             self._perm_blocks, self._modal = permuted_blocks(system, self.dofs, self._L,
                                                              self.fourier.H)
@@ -180,7 +212,7 @@ class HBProblem:
     def __repr__(self):
         o = self.options
         return (f"HBProblem({self.system.name!r}, H={o.H}, nu={o.nu}, N={o.N}, "
-                f"condense={o.condense})")
+                f"condense={o.condense}, force={o.force!r})")
 
     # ------------------------------------------------------------------ nonlinear part
     def _check_x(self, X):
@@ -206,6 +238,19 @@ class HBProblem:
             g, dg = np.take(g, self._group_of, axis=1), np.take(dg, self._group_of, axis=1)
         return self._mod * g, self._mod * dg
 
+    def _harmonics(self, Q):
+        """Force harmonics ``(2H+1, E)`` and the Galerkin sums of the slopes ``(2 (2H+1), E)``
+        (:meth:`~hbgear.hb.fourier.Fourier.galerkin_sums`), with the friction's columns when
+        there is friction: from the samples, or exact (:class:`~hbgear.hb.exact.ExactForce`).
+        """
+        if self._exact is not None:
+            return self._exact.harmonics(Q @ self._W.T)
+        fo = self.fourier
+        f, df = self._samples(Q)
+        if self._fric is not None:
+            f, df = self._fric.augment(f, df)
+        return fo.E_inv @ f, fo._maps()[0] @ df
+
     def nonlinear(self, X):
         """Nonlinear force harmonics (all ``n`` rows) and their Jacobian.
 
@@ -223,13 +268,12 @@ class HBProblem:
         """
         fo = self.fourier
         Q = self._check_x(X).reshape(fo.size, self.dofs.size)
-        f, df = self._samples(Q)
+        fh, v = self._harmonics(Q)
         V, Vj, Wj = self._V, self._V, self._W
         if self._fric is not None:
-            f, df = self._fric.augment(f, df)
             V, Vj, Wj = self._fric.V, self._fric.Vj, self._fric.Wj
-        Rnl = (fo.E_inv @ f) @ V                                     # (2H+1, n)
-        Jnl = np.einsum("ejk,ea,eb->jakb", fo.galerkin(df), Vj, Wj)
+        Rnl = fh @ V                                                 # (2H+1, n)
+        Jnl = np.einsum("ejk,ea,eb->jakb", fo.galerkin_sums(v), Vj, Wj)
         return Rnl.ravel(), Jnl.reshape(fo.size * self.n, self.size)
 
     # ------------------------------------------------------------------ residual
@@ -257,19 +301,19 @@ class HBProblem:
         A, dA = dynamic_stiffness(sysm.M, sysm.C, sysm.K, fo, omega)
         F, dF = self._force(omega)
         Q = X.reshape(fo.size, self.n)
-        f, df = self._samples(Q)
+        fh, v = self._harmonics(Q)
+        G = fo.galerkin_sums(v)
         fr = self._fric
         if fr is None:
-            R = A @ X + ((fo.E_inv @ f) @ self._V).ravel() - F
-            J = np.einsum("ejk,ea,eb->jakb", fo.galerkin(df), self._V, self._W)
+            R = A @ X + (fh @ self._V).ravel() - F
+            J = np.einsum("ejk,ea,eb->jakb", G, self._V, self._W)
             J = J.reshape(self.size, -1)
             J += A
             return R, J, dA @ X - dF
-        f, df = fr.augment(f, df)
         w = omega / fo.nu
         KX = fr.K @ X
-        R = A @ X + ((fo.E_inv @ f) @ fr.V).ravel() + w * KX - F
-        J = np.einsum("ejk,ea,eb->jakb", fo.galerkin(df), fr.Vj, fr.Wj).reshape(self.size, -1)
+        R = A @ X + (fh @ fr.V).ravel() + w * KX - F
+        J = np.einsum("ejk,ea,eb->jakb", G, fr.Vj, fr.Wj).reshape(self.size, -1)
         J += A + w * fr.K
         return R, J, dA @ X - dF + KX / fo.nu
 

@@ -98,11 +98,10 @@ def condensed_residual(problem, Xs, omega):
     fo, ns = problem.fourier, problem.dofs.size
     K, kC, k2M, perm = problem._perm_blocks
     Q = Xs.reshape(fo.size, ns)
-    f, df = problem._samples(Q)
+    fh, v = problem._harmonics(Q)
     Vp, W = problem._Vp, problem._W
     fr = problem._fric
     if fr is not None:
-        f, df = fr.augment(f, df)
         Vp, Vpj, W = fr.Vp, fr.Vpj, fr.Wj
     w = omega / fo.nu
     Z = K + (1j * w) * kC - (w * w) * k2M                       # (H+1, n, n), S first
@@ -110,7 +109,7 @@ def condensed_residual(problem, Xs, omega):
     F, dF = F[:, perm], dF[:, perm]
     xs = to_complex(Q)
     r0 = Z[:, :, :ns] @ xs[:, :, None]
-    r0 = r0[:, :, 0] + to_complex(fo.E_inv @ f) @ Vp - F        # residual with x_L = 0
+    r0 = r0[:, :, 0] + to_complex(fh) @ Vp - F        # residual with x_L = 0
     if fr is not None:
         KX = fr.Kc @ Xs                                          # (H+1, n), viscous friction
         r0 += w * KX
@@ -127,7 +126,7 @@ def condensed_residual(problem, Xs, omega):
     schur = Z[:, :ns, :ns] - G @ Z[:, ns:, :ns]
     Vj = Vp if fr is None else Vpj
     Vt = Vj[:, :ns].T - G @ Vj[:, ns:].T                         # (H+1, |S|, E)
-    rows = to_complex(fo.galerkin(df).transpose(1, 0, 2))        # (H+1, E, 2H+1)
+    rows = to_complex(fo.galerkin_sums(v).transpose(1, 0, 2))        # (H+1, E, 2H+1)
     rows = (rows[:, :, :, None] * W[None, :, None, :]).reshape(fo.H + 1, -1, problem.size)
     Jc = Vt @ rows
     if fr is not None:                    # the viscous friction's rows, mixed the same way
@@ -180,6 +179,8 @@ def compiled_condensed(problem):
             np.ascontiguousarray(Qm, dtype=complex),
             np.ascontiguousarray(exc.mean[:, perm], dtype=complex), powers, Fterms,
             np.ascontiguousarray(perm, dtype=np.int64))
+    if problem._exact is not None:    # the forces come in as harmonics: drop the sample tables
+        return _KERNEL[1], (args[3], args[4], args[5]) + args[11:]
     return fn, args
 
 
@@ -200,8 +201,10 @@ def _kernel_function():
         # the element table's file too
         _aft_kernel.characteristic = numba.njit(inline="always", nogil=True)(
             elements.characteristic)
-        jit_functions(_aft_kernel, ("condensed",), sources=[elements.__file__])
+        jit_functions(_aft_kernel, ("condensed_harmonics", "condensed"),
+                      sources=[elements.__file__])
         _KERNEL.append(_aft_kernel.condensed)
+        _KERNEL.append(_aft_kernel.condensed_harmonics)
     return _KERNEL[0]
 
 
@@ -215,5 +218,10 @@ def compiled_residual(problem, Xs, omega):
     X = np.empty((fo.size, problem.n))
     R, dR = np.empty(problem.size), np.empty(problem.size)
     J = np.empty((problem.size, problem.size))
-    fn(Q, float(omega), float(fo.nu), *args, X, R, J, dR)
+    if problem._exact is not None:       # exact harmonics (hbgear.hb.exact), then the kernel
+        fh, v = problem._harmonics(Q)
+        fn(Q, float(omega), float(fo.nu), np.ascontiguousarray(fh), np.ascontiguousarray(v),
+           *args, X, R, J, dR)
+    else:
+        fn(Q, float(omega), float(fo.nu), *args, X, R, J, dR)
     return X.reshape(-1), R, J, dR

@@ -183,10 +183,29 @@ class Fourier:
         -------
         ndarray, shape (E, 2H+1, 2H+1)
         """
+        return self.galerkin_sums(self._maps()[0] @ s)
+
+    def _maps(self):
         if getattr(self, "_galerkin_maps", None) is None:
             self._galerkin_maps = self._galerkin_tables()
-        dft, idx1, idx2, weight = self._galerkin_maps
-        v = dft @ s                                  # (2 (2H+1), E): cos sums, sin sums
+        return self._galerkin_maps
+
+    def galerkin_sums(self, v):
+        """:meth:`galerkin` from the sums it reads: ``v = dft @ s``, the
+        :math:`\\sum_n s_n \\cos m\\theta_n` (rows ``m = 0..2H``) over the
+        :math:`\\sum_n s_n \\sin m\\theta_n`; ``N`` times the means
+        :math:`\\overline{s \\cos m\\theta}`, :math:`\\overline{s \\sin m\\theta}`, which
+        :mod:`hbgear.hb.exact` gives in closed form.
+
+        Parameters
+        ----------
+        v : ndarray, shape (2 (2H+1), E)
+
+        Returns
+        -------
+        ndarray, shape (E, 2H+1, 2H+1)
+        """
+        _, idx1, idx2, weight = self._maps()
         v = np.concatenate([v, -v])
         A = np.take(v, idx1, axis=0)
         A += np.take(v, idx2, axis=0)

@@ -1,0 +1,335 @@
+"""Exact force harmonics of piecewise-linear elements: the AFT without sampling.
+
+For an element of kind ``deadzone``, ``unilateral`` or ``linear`` (the kinds whose
+characteristic is linear on each region, :attr:`~hbgear.model.elements.ElementKind.piecewise_linear`)
+the force :math:`f(\\theta) = m(\\theta)\\, g(u(\\theta))` is, with the indicators
+:math:`\\chi_\\pm` of the contact arcs,
+
+.. math::
+
+    f(\\theta) = m(\\theta)\\,\\chi(\\theta)\\,u(\\theta)
+                 - b\\, m(\\theta)\\,\\big(\\chi_+(\\theta) - \\chi_-(\\theta)\\big),
+    \\qquad \\chi = \\chi_+ + \\chi_- ,
+
+where :math:`\\chi_+ = 1` on :math:`u > b`, :math:`\\chi_- = 1` on :math:`u < -b`
+(dead zone; the one-sided contact has :math:`\\chi_- = 0`, the linear kind
+:math:`\\chi = \\chi_+ = 1` and :math:`b = 0`).  The arcs' ends are the roots of the
+trigonometric polynomials :math:`u(\\theta) \\mp b` (bracketed on a grid, then Newton
+on the series; a sub-grid excursion is caught at the extremum it contains).  Their
+two-sided Fourier coefficients are exact,
+
+.. math::
+
+    \\hat\\chi_q = \\frac{1}{2\\pi}\\sum_{\\text{arcs}} \\int_{\\alpha}^{\\beta}
+        e^{-iq\\theta}\\, d\\theta
+      = \\frac{1}{2\\pi}\\sum_{\\text{arcs}} \\frac{e^{-iq\\alpha} - e^{-iq\\beta}}{iq},
+    \\qquad \\hat s_p = \\sum_l \\hat m_l\\, \\hat\\chi_{p-l},
+
+and so are the Galerkin matrix of the multiplication by :math:`s = m\\chi` and the force
+harmonics (:math:`\\mathcal{G}(s)` the real-basis Galerkin matrix, ``c(.)`` the real
+coefficients of :mod:`hbgear.hb.fourier`):
+
+.. math::
+
+    F = \\mathcal{G}(m\\chi)\\, U - b\\, c\\big(m(\\chi_+ - \\chi_-)\\big),
+    \\qquad \\frac{\\partial F}{\\partial U} = \\mathcal{G}(m\\chi) .
+
+The Jacobian has no crossing-time terms: by Leibniz's rule the derivative of
+:math:`\\int_\\alpha^\\beta m (u \\mp b)\\,\\phi_j\\, d\\theta` with respect to an arc end
+is :math:`\\pm m (u \\mp b)\\,\\phi_j` evaluated at that end, where :math:`u = \\pm b`: the
+force is continuous at a crossing, so the boundary terms vanish (for the one-sided
+contact as well).  The residual is then smooth in ``U`` away from grazing (a tangency of
+``u`` with :math:`\\pm b`, where an arc is born or dies and the Jacobian is only
+continuous), and its accuracy does not depend on the number of AFT samples ``N``.
+The force lives in the phase :math:`\\theta`, so it does not depend on :math:`\\Omega`.
+
+The Galerkin matrix is returned as the sums its assembly reads,
+:math:`N [\\operatorname{Re} \\hat s_m; -\\operatorname{Im}\\hat s_m]_{m=0..2H}` (what
+``dft @ s`` gives from ``N`` samples, :meth:`hbgear.hb.fourier.Fourier.galerkin_sums`),
+so that the residuals and the compiled condensation take either form unchanged.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+BRACKET_SAMPLES_PER_HARMONIC = 16   # grid of the root brackets: 16 points per period of the
+                                    # highest harmonic keep the secant start within ~1e-3 rad
+MIN_BRACKET_SAMPLES = 256           # at least 256 cells per period for few harmonics
+NEWTON_MAX_ITER = 12                # Newton steps on a crossing or an extremum (quadratic
+                                    # convergence: 3-4 from the secant start)
+NEWTON_TOL = 1e-14                  # step (rad) below which a root is converged: the next
+                                    # step would be below round-off
+EXACT_KINDS = ("deadzone", "unilateral", "linear")   # the piecewise-linear kinds
+
+
+class _Grid:
+    """The bracketing grid of one basis: phases, basis and derivative at the grid."""
+
+    def __init__(self, fourier):
+        H = fourier.H
+        M = max(MIN_BRACKET_SAMPLES, BRACKET_SAMPLES_PER_HARMONIC * H)
+        self.M = M
+        self.theta = 2.0 * np.pi * np.arange(M + 1) / M       # closed: theta_M = 2 pi
+        B, dB = fourier.basis(self.theta)
+        self.Bt = np.ascontiguousarray(B.T)
+        self.dBt = np.ascontiguousarray(dB.T)
+        self.k = np.arange(1, H + 1, dtype=float)
+        self.h = 2.0 * np.pi / M
+
+
+def _grid(fourier):
+    g = fourier.__dict__.get("_exact_grid")
+    if g is None:
+        g = fourier.__dict__["_exact_grid"] = _Grid(fourier)
+    return g
+
+
+def _series(U, th, k):
+    """``u``, ``u'`` and ``u''`` of the series ``U`` (2H+1,) at the phases ``th``."""
+    kt = np.outer(th, k)
+    c, s = np.cos(kt), np.sin(kt)
+    a, b = U[1::2], U[2::2]
+    u = U[0] + c @ a + s @ b
+    du = s @ (-k * a) + c @ (k * b)
+    ddu = -(c @ (k * k * a) + s @ (k * k * b))
+    return u, du, ddu
+
+
+def _newton(U, level, th, lo, hi, k, derivative=False):
+    """Newton on ``u - level = 0`` (or ``u' = 0``) from ``th``, kept inside ``[lo, hi]``."""
+    for _ in range(NEWTON_MAX_ITER):
+        u, du, ddu = _series(U, th, k)
+        f, df = (du, ddu) if derivative else (u - level, du)
+        ok = df != 0.0
+        step = np.where(ok, f / np.where(ok, df, 1.0), 0.0)
+        th = np.clip(th - step, lo, hi)
+        if np.max(np.abs(step)) < NEWTON_TOL:
+            break
+    return th
+
+
+def crossings(U, level, fourier):
+    """The roots in :math:`[0, 2\\pi]` of :math:`u(\\theta) = \\text{level}`, sorted.
+
+    Sign changes on the grid of :data:`BRACKET_SAMPLES_PER_HARMONIC` points per harmonic
+    bracket the simple roots; a pair of roots inside one cell (an excursion shorter than
+    the cell) shows as an extremum of ``u`` in the cell, located by Newton on ``u'``,
+    beyond ``level``.
+
+    Parameters
+    ----------
+    U : ndarray, shape (2H+1,)
+    level : float
+    fourier : Fourier
+
+    Returns
+    -------
+    ndarray
+    """
+    g = _grid(fourier)
+    v = U @ g.Bt - level
+    roots = [g.theta[v == 0.0]]
+    i = np.flatnonzero(v[:-1] * v[1:] < 0.0)
+    if i.size:
+        lo, hi = g.theta[i], g.theta[i + 1]
+        th = lo + (hi - lo) * v[i] / (v[i] - v[i + 1])
+        roots.append(_newton(U, level, th, lo, hi, g.k))
+    # sub-cell excursions: u' changes sign in a cell with no sign change of u - level
+    dv = U @ g.dBt
+    j = np.flatnonzero((dv[:-1] * dv[1:] < 0.0) & (v[:-1] * v[1:] > 0.0))
+    if j.size:
+        bound = 0.5 * g.h * g.h * np.sum(g.k * g.k * np.hypot(U[1::2], U[2::2]))
+        j = j[np.minimum(np.abs(v[j]), np.abs(v[j + 1])) <= bound]   # can reach the level
+    if j.size:
+        lo, hi = g.theta[j], g.theta[j + 1]
+        te = _newton(U, level, 0.5 * (lo + hi), lo, hi, g.k, derivative=True)
+        ue = _series(U, te, g.k)[0] - level
+        hit = ue * v[j] < 0.0
+        if np.any(hit):
+            lo, hi, te = lo[hit], hi[hit], te[hit]
+            roots.append(_newton(U, level, 0.5 * (lo + te), lo, te, g.k))
+            roots.append(_newton(U, level, 0.5 * (te + hi), te, hi, g.k))
+    return np.sort(np.concatenate(roots))
+
+
+def arcs(U, level, above, fourier):
+    """The arcs of one period where ``u > level`` (``above``) or ``u < level``.
+
+    Returns
+    -------
+    alpha, beta : ndarray, shape (K,)
+        The arcs' ends, ``0 <= alpha < beta <= 2 pi``.
+    """
+    edges = np.unique(np.concatenate([[0.0, 2.0 * np.pi], crossings(U, level, fourier)]))
+    alpha, beta = edges[:-1], edges[1:]
+    g = _grid(fourier)
+    u_mid = _series(U, 0.5 * (alpha + beta), g.k)[0] - level
+    on = u_mid > 0.0 if above else u_mid < 0.0
+    return alpha[on], beta[on]
+
+
+def arc_coefficients(alpha, beta, Q):
+    """:math:`\\hat\\chi_q`, ``q = -Q..Q`` (index ``q + Q``), of the indicator of the arcs."""
+    q = np.arange(1, Q + 1)
+    pos = (np.exp(-1j * np.outer(alpha, q)) - np.exp(-1j * np.outer(beta, q))).sum(axis=0)
+    pos /= 2j * np.pi * q
+    out = np.empty(2 * Q + 1, dtype=complex)
+    out[Q + 1:] = pos
+    out[:Q] = np.conj(pos[::-1])
+    out[Q] = np.sum(beta - alpha) / (2.0 * np.pi)
+    return out
+
+
+def modulation_coefficients(modulation, nu):
+    """``(L, m_hat)``: the two-sided coefficients :math:`\\hat m_l`, ``l = -L..L`` (index
+    ``l + L``), of :math:`m(\\theta) = \\bar m + \\sum a \\cos(o \\nu \\theta + \\varphi)`."""
+    orders = [o * nu for o, _, _ in modulation.harmonics]
+    L = max(orders, default=0)
+    m_hat = np.zeros(2 * L + 1, dtype=complex)
+    m_hat[L] = modulation.mean
+    for (_, amp, ph), l in zip(modulation.harmonics, orders):
+        m_hat[L + l] += 0.5 * amp * np.exp(1j * ph)
+        m_hat[L - l] += 0.5 * amp * np.exp(-1j * ph)
+    return L, m_hat
+
+
+def supported(system):
+    """Whether every element of ``system`` is piecewise linear (the exact force applies)."""
+    return all(e.kind in EXACT_KINDS for e in system.elements)
+
+
+class ExactForce:
+    """The exact force harmonics and Galerkin sums of a system's piecewise-linear elements.
+
+    Elements reading the same input through the same contact (the gear's mean and
+    modulated mesh stiffness) share their arcs.
+
+    Parameters
+    ----------
+    system : System
+        Every element of kind :data:`EXACT_KINDS`.
+    fourier : Fourier
+
+    Raises
+    ------
+    ValueError
+        For an element of another kind (``cubic``: use the sampled AFT).
+    """
+
+    def __init__(self, system, fourier):
+        bad = sorted({e.kind for e in system.elements if e.kind not in EXACT_KINDS})
+        if bad:
+            raise ValueError(f"force 'exact' needs piecewise-linear elements {EXACT_KINDS}, "
+                             f"got {bad}: use force='sampled'")
+        self.fourier = fourier
+        H = fourier.H
+        self.elements = system.elements
+        mods = [modulation_coefficients(e.modulation, fourier.nu) for e in system.elements]
+        self.L = max((L for L, _ in mods), default=0)
+        L = self.L
+        self.Q = 2 * H + L                               # orders of chi the products need
+        self.m_hat = np.zeros((len(mods), 2 * L + 1), dtype=complex)
+        for i, (Li, mh) in enumerate(mods):
+            self.m_hat[i, L - Li:L + Li + 1] = mh
+        # s_p = sum_l m_l chi_{p-l}, p = 0..2H: chi index p - l + Q
+        p = np.arange(2 * H + 1)[:, None]
+        l = np.arange(-L, L + 1)[None, :]
+        self._conv = p - l + self.Q                        # (2H+1, 2L+1)
+        self._groups = {}
+        for i, e in enumerate(system.elements):
+            self._groups.setdefault((e.kind, e.gap, e.direction.tobytes()), []).append(i)
+        self._groups = list(self._groups.values())
+        self._packed = None
+
+    def _chi(self, U, e):
+        """``(chi, chi_+ - chi_-)`` two-sided, orders ``-Q..Q``, of the input ``U``."""
+        Q = self.Q
+        if e.kind == "linear":
+            one = np.zeros(2 * Q + 1, dtype=complex)
+            one[Q] = 1.0
+            return one, np.zeros_like(one)
+        up = arc_coefficients(*arcs(U, e.gap, True, self.fourier), Q)
+        if e.kind == "unilateral":
+            return up, up
+        down = arc_coefficients(*arcs(U, -e.gap, False, self.fourier), Q)
+        return up + down, up - down
+
+    def harmonics(self, U):
+        """Force harmonics and the Galerkin sums of the slopes: :meth:`harmonics_numpy`, by
+        the compiled kernel (:mod:`hbgear.hb._exact_kernel`) when numba is the backend."""
+        fn = _kernel()
+        if fn is None:
+            return self.harmonics_numpy(U)
+        fo, g = self.fourier, _grid(self.fourier)
+        if self._packed is None:
+            first = [m[0] for m in self._groups]
+            group_of = np.empty(len(self.elements), dtype=np.int64)
+            for j, members in enumerate(self._groups):
+                group_of[members] = j
+            self._first = np.array(first, dtype=np.int64)
+            self._packed = (g.theta, g.Bt, g.dBt, float(g.h),
+                            np.array([self.elements[i].code for i in first], dtype=np.int64),
+                            np.array([float(self.elements[i].gap) for i in first]), group_of,
+                            np.ascontiguousarray(self.m_hat), int(self.L), float(fo.N),
+                            NEWTON_MAX_ITER, NEWTON_TOL)
+        E = len(self.elements)
+        fh = np.empty((fo.size, E))
+        v = np.empty((2 * fo.size, E))
+        fn(np.ascontiguousarray(U[:, self._first]), *self._packed, fh, v)
+        return fh, v
+
+    def harmonics_numpy(self, U):
+        """Force harmonics and the Galerkin sums of the slopes (the numpy reference).
+
+        Parameters
+        ----------
+        U : ndarray, shape (2H+1, E)
+            The coefficients of every element's input ``w_e . q``.
+
+        Returns
+        -------
+        fh : ndarray, shape (2H+1, E)
+            Real coefficients of :math:`m_e g_e(u_e)`.
+        v : ndarray, shape (2 (2H+1), E)
+            :math:`N [\\operatorname{Re}\\hat s_m; -\\operatorname{Im}\\hat s_m]`, the
+            sums of :meth:`~hbgear.hb.fourier.Fourier.galerkin_sums` for
+            :math:`s = m_e \\chi_e`.
+        """
+        fo = self.fourier
+        H, N = fo.H, fo.N
+        E = len(self.elements)
+        s = np.empty((2 * H + 1, E), dtype=complex)          # (m chi)^_p, p = 0..2H
+        t = np.empty((H + 1, E), dtype=complex)              # (m (chi+ - chi-))^_p, p = 0..H
+        for members in self._groups:
+            e = self.elements[members[0]]
+            chi, sgn = self._chi(U[:, members[0]], e)
+            chi_c, sgn_c = chi[self._conv], sgn[self._conv[:H + 1]]
+            for i in members:
+                s[:, i] = chi_c @ self.m_hat[i]
+                t[:, i] = sgn_c @ self.m_hat[i]
+        v = N * np.concatenate([s.real, -s.imag])
+        G = fo.galerkin_sums(v)                               # (E, 2H+1, 2H+1)
+        fh = np.einsum("ejk,ke->je", G, U)
+        gaps = np.array([float(e.gap) if e.kind != "linear" else 0.0 for e in self.elements])
+        c = np.empty((2 * H + 1, E))
+        c[0] = t[0].real
+        c[1::2], c[2::2] = 2.0 * t[1:].real, -2.0 * t[1:].imag
+        fh -= gaps * c
+        return fh, v
+
+
+_KERNEL = []
+
+
+def _kernel():
+    """The numba-compiled :func:`hbgear.hb._exact_kernel.harmonics` (compiled, or loaded from
+    numba's cache, once), or None without numba (or with the ``scipy`` backend)."""
+    from .._backend import get_backend
+    if get_backend() != "numba":
+        return None
+    if not _KERNEL:
+        from .._backend import jit_functions
+        from . import _exact_kernel
+        jit_functions(_exact_kernel, ("_value", "_newton", "_arcs_into", "harmonics"))
+        _KERNEL.append(_exact_kernel.harmonics)
+    return _KERNEL[0]
