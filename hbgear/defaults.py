@@ -22,6 +22,9 @@ FRC_METHODS = ("df", "aft")   # describing function, or multi-harmonic AFT
 FRC_HARMONICS = 15       # AFT harmonics of an FRC: the lam extremes of the gear presets
                          # converge to plotting accuracy at H = 15
 FRC_SUBHARMONIC = 1      # nu: harmonics of Omega / nu
+FRC_AFT = "auto"         # the AFT's nonlinear force: exact between the located contact crossings
+                         # where every element is piecewise linear (no sampling wiggles, and as
+                         # fast as the sampled AFT: BENCHMARKS.md, exact AFT), else sampled
 
 CPNF_METHODS = ("natural", "arclength")   # the predictor of the CPNF continuation
 
@@ -30,6 +33,6 @@ MAP_METHOD_ALIASES = {"cpnf": "shooting", "hb": "harmonic_balance"}   # the old 
 MAP_DIRECTIONS = ("up", "down", "both")   # the sweep direction of a map's rows
 MAX_CELLS = 10_000_000   # larger maps need force=True: a guard against a typo in a grid
 
-__all__ = ["CPNF_METHODS", "FRC_HARMONICS", "FRC_METHODS", "FRC_SUBHARMONIC", "MAP_DIRECTIONS",
+__all__ = ["CPNF_METHODS", "FRC_AFT", "FRC_HARMONICS", "FRC_METHODS", "FRC_SUBHARMONIC", "MAP_DIRECTIONS",
            "MAP_METHOD_ALIASES", "MAP_METHODS", "MAX_CELLS", "PERIOD_RTOL", "PMAX", "SAMPLES_PER_PERIOD",
            "STABILITY_TOL", "TRANSIENT", "TRANSIENT_NEXT"]

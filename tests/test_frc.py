@@ -784,17 +784,27 @@ def test_locate_stability_places_a_period_doubling_within_tolerance():
 
 
 def test_alpha_06_row_crosses_a_corner_and_stops_unbounded_branches():
-    """hb preset, alpha = 0.6: the branch from 0.2 turns by 92 degrees at Omega = 0.4509
-    (a corner of the AFT), and both branches climb to infinity at the edges of a
-    T-periodic parametric-instability tongue of the full-contact system near 0.57-0.61.
-    Before: 25-47 s, 4103 points, "step too small; max steps".  Now both are reported, the
-    tongue's inside is seeded by a transient, and transients agree with the curve."""
+    """hb preset, alpha = 0.6: with the sampled AFT the branch from 0.2 turns by 92 degrees
+    at Omega = 0.4509 (a corner of the AFT, where samples cross the backlash), and both
+    branches climb to infinity at the edges of a T-periodic parametric-instability tongue
+    of the full-contact system near 0.57-0.61.  Before: 25-47 s, 4103 points, "step too
+    small; max steps".  Now both are reported, the tongue's inside is seeded by a
+    transient, and transients agree with the curve.  The exact AFT (the default for
+    piecewise-linear elements) has no corner there but a smooth fold at 0.449, where the
+    monodromy finds the stability change; shooting from its points near the fold
+    converges within 3e-3 in lam, while from the sampled AFT's excursion around the
+    corner it fails at 10 points (lam off by 4e-2)."""
     model = preset("hb", alpha=0.6)
     r = frequency_response(model, (0.2, 2.5), method="aft", harmonics=9, throw=False,
                            options=FRCOptions(stability="monodromy", unbounded_ratio=10))
     assert not r.success and "unbounded" in r.message and "seeded" in r.message
     assert r.omega.size < 1000
-    corners = [sp.p for sp in r.special_points if sp.kind == "corner"]
+    near = [(sp.kind, sp.p) for sp in r.special_points if abs(sp.p - 0.4495) < 2e-3]
+    assert [k for k, _ in near if k == "corner"] == [] and any(k == "fold" for k, _ in near), near
+    sampled = frequency_response(model, (0.2, 2.5), method="aft", harmonics=9, throw=False,
+                                 aft="sampled", options=FRCOptions(stability="monodromy",
+                                                                   unbounded_ratio=10))
+    corners = [sp.p for sp in sampled.special_points if sp.kind == "corner"]
     assert any(abs(p - 0.4509) < 2e-3 for p in corners), corners
     assert r.unresolved and all(c - a < 0.01 for a, c in r.unresolved)
     assert all(0.55 < a < 0.62 for a, _ in r.unresolved)

@@ -23,7 +23,7 @@ import dataclasses
 import numpy as np
 
 from ..continuation import continuation
-from ..defaults import FRC_HARMONICS, FRC_SUBHARMONIC
+from ..defaults import FRC_AFT, FRC_HARMONICS, FRC_SUBHARMONIC
 from ..hb import DFProblem, HBProblem
 from ..solve import solve
 from ..timedomain import Flow, IntegrationError, static_state
@@ -34,8 +34,13 @@ from .result import FRCResult
 from .verify import verify_by_shooting
 
 def make_problem(model, method="aft", harmonics=FRC_HARMONICS, subharmonic=FRC_SUBHARMONIC,
-                 samples=None, condense=None):
+                 samples=None, condense=None, aft=FRC_AFT):
     """The HB problem for ``model``: DF (mean + first harmonic) or AFT.
+
+    ``aft`` is the form of the AFT's nonlinear force (:class:`~hbgear.hb.aft.HBOptions`):
+    ``"exact"`` between the located contact crossings (:mod:`hbgear.hb.exact`),
+    ``"sampled"`` from ``samples`` time samples, or ``"auto"``: exact where every element
+    is piecewise linear and there is no friction.
 
     A model with tooth friction (``mu > 0``) needs ``method="aft"``; its default
     ``samples`` is :func:`hbgear.hb.fourier.default_samples`, as without friction
@@ -57,7 +62,7 @@ def make_problem(model, method="aft", harmonics=FRC_HARMONICS, subharmonic=FRC_S
         raise ValueError(f"harmonics must be an integer >= 1, got {harmonics!r}")
     if condense is None:
         condense = model.mesh is not None and model.ndof > 1
-    return HBProblem(model, int(harmonics), nu=subharmonic, N=samples, condense=condense)
+    return HBProblem(model, int(harmonics), nu=subharmonic, N=samples, condense=condense, aft=aft)
 
 
 def _embed(start, problem, omega):
@@ -168,8 +173,8 @@ def _continue(problem, X0, p0, p_end, options, b):
 
 def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=FRC_HARMONICS,
                        subharmonic=FRC_SUBHARMONIC,
-                       samples=None, condense=None, start=None, options=None, throw=True,
-                       verify=None, verify_every=1):
+                       samples=None, condense=None, aft=FRC_AFT, start=None, options=None,
+                       throw=True, verify=None, verify_every=1):
     """Frequency-response curve of ``model`` over ``omega = (lo, hi)``.
 
     Parameters
@@ -185,6 +190,10 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=FRC_H
         ``nu``: harmonics of ``Omega / nu`` (solutions of period ``nu T``).
     samples : int, optional
         AFT time samples per period, ``N >= 4H + 1``.
+    aft : {"auto", "exact", "sampled"}
+        The AFT's nonlinear force: exact between the located contact crossings
+        (:mod:`hbgear.hb.exact`; piecewise-linear elements, no friction), from ``samples``
+        time samples, or ``"auto"`` (the default): exact where it applies, else sampled.
     condense : bool, optional
         Condense the linear DOFs onto ``lam``'s harmonics (default for gears).
     start : FRCResult, optional
@@ -211,7 +220,7 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=FRC_H
         raise ValueError(f"verify_every must be an integer >= 1, got {verify_every!r}")
     lo, hi = _check_range(omega)
     opts = options or FRCOptions()
-    problem = make_problem(model, method, harmonics, subharmonic, samples, condense)
+    problem = make_problem(model, method, harmonics, subharmonic, samples, condense, aft)
     b = model.mesh.b if model.mesh is not None else None
     branches, failed = [], []
     for p0, p1 in ([(lo, hi), (hi, lo)] if opts.both_ends else [(lo, hi)]):

@@ -35,15 +35,26 @@ def _value(U, th, order):
 
 
 def _newton(U, level, th, lo, hi, derivative, max_iter, tol):
-    """Newton on ``u - level`` (or ``u'``) from ``th``, kept inside ``[lo, hi]``."""
+    """Safeguarded Newton on ``u - level`` (or ``u'``) from ``th`` in the bracket
+    ``[lo, hi]``: a step that leaves the bracket (or a zero slope) bisects instead."""
+    f_lo = _value(U, lo, 1) if derivative else _value(U, lo, 0) - level
     for _ in range(max_iter):
         if derivative:
             f, df = _value(U, th, 1), _value(U, th, 2)
         else:
             f, df = _value(U, th, 0) - level, _value(U, th, 1)
-        step = f / df if df != 0.0 else 0.0
-        th = min(max(th - step, lo), hi)
-        if abs(step) < tol:
+        if f == 0.0:
+            return th
+        if (f > 0.0) == (f_lo > 0.0):
+            lo = th
+        else:
+            hi = th
+        new = th - f / df if df != 0.0 else lo - 1.0
+        if not (lo < new < hi):
+            new = 0.5 * (lo + hi)
+        done = abs(new - th) < tol
+        th = new
+        if done:
             break
     return th
 

@@ -64,8 +64,8 @@ class HBOptions:
         :func:`hbgear.hb.fourier.default_samples`.
     condense : bool
         Eliminate the DOFs the nonlinear elements do not read.
-    force : {"sampled", "exact"}
-        How the nonlinear force's harmonics are formed: from ``N`` time samples (any
+    aft : {"sampled", "exact"}
+        How the AFT forms the nonlinear force's harmonics are formed: from ``N`` time samples (any
         element kind), or in closed form between the located contact crossings
         (:mod:`hbgear.hb.exact`; piecewise-linear elements only, no friction), whose
         residual is smooth away from grazing and does not depend on ``N``.
@@ -75,7 +75,7 @@ class HBOptions:
     nu: int = 1
     N: int | None = None
     condense: bool = False
-    force: str = "sampled"
+    aft: str = "sampled"
 
     @property
     def harmonics(self):
@@ -101,25 +101,25 @@ class HBOptions:
             object.__setattr__(self, name, value)
         if not isinstance(self.condense, (bool, np.bool_)):
             raise ValueError(f"condense must be a bool, got {self.condense!r}")
-        if self.force not in FORCES:
-            raise ValueError(f"force must be one of {FORCES}, got {self.force!r}")
+        if self.aft not in AFT_FORMS:
+            raise ValueError(f"aft must be one of {AFT_FORMS}, got {self.aft!r}")
 
 
-FORCES = ("sampled", "exact")          # HBOptions.force
-FORCE_CHOICES = FORCES + ("auto",)     # HBProblem's force: "auto" is exact where it applies
+AFT_FORMS = ("sampled", "exact")          # HBOptions.aft
+AFT_CHOICES = AFT_FORMS + ("auto",)     # HBProblem's aft: "auto" is exact where it applies
 
 
-def resolve_force(system, force):
-    """The force method ``force`` names for ``system``: ``"auto"`` is ``"exact"`` when every
+def resolve_aft(system, aft):
+    """The form of the AFT that ``aft`` names for ``system``: ``"auto"`` is ``"exact"`` when every
     element is piecewise linear and there is no tooth friction, else ``"sampled"``."""
-    if force not in FORCE_CHOICES:
-        raise ValueError(f"force must be one of {FORCE_CHOICES}, got {force!r}")
-    if force == "auto":
+    if aft not in AFT_CHOICES:
+        raise ValueError(f"aft must be one of {AFT_CHOICES}, got {aft!r}")
+    if aft == "auto":
         return "exact" if supported(system) and active_friction(system) is None else "sampled"
-    if force == "exact" and active_friction(system) is not None:
-        raise ValueError("force 'exact' does not cover tooth friction (mu > 0): use "
-                         "force='sampled'")
-    return force
+    if aft == "exact" and active_friction(system) is not None:
+        raise ValueError("aft 'exact' does not cover tooth friction (mu > 0): use "
+                         "aft='sampled'")
+    return aft
 
 
 
@@ -143,7 +143,7 @@ class HBProblem:
         Time samples per base period (``N``, also accepted).
     condense : bool, optional
         Solve for the harmonics of the nonlinear DOFs only (exact Schur complement).
-    force : {"sampled", "exact", "auto"}, optional
+    aft : {"sampled", "exact", "auto"}, optional
         The nonlinear force's harmonics from ``N`` samples (default), or exact between the
         located contact crossings (:mod:`hbgear.hb.exact`); ``"auto"`` takes ``"exact"``
         where every element is piecewise linear and there is no friction.
@@ -159,13 +159,13 @@ class HBProblem:
     """
 
     def __init__(self, system, harmonics=None, *, subharmonic=None, samples=None, condense=False,
-                 force="sampled", H=None, nu=None, N=None):
+                 aft="sampled", H=None, nu=None, N=None):
         H = alias("harmonics", harmonics, "H", H, 5)
         nu = alias("subharmonic", subharmonic, "nu", nu, 1)
         N = alias("samples", samples, "N", N)
         fr = active_friction(system)                 # mu = 0: the plain residual
-        force = resolve_force(system, force)
-        self.options = HBOptions(H=H, nu=nu, N=N, condense=condense, force=force)
+        aft = resolve_aft(system, aft)
+        self.options = HBOptions(H=H, nu=nu, N=N, condense=condense, aft=aft)
         self.system = system
         self.fourier = Fourier(self.options.H, self.options.N, self.options.nu)
         self.n = system.ndof
@@ -180,7 +180,7 @@ class HBProblem:
             self.dofs = np.flatnonzero(read)
             self._L = np.setdiff1d(all_dofs, self.dofs)
             condense = bool(self._L.size)       # nothing to eliminate: the plain residual
-            self.full = HBProblem(system, H, nu=nu, N=self.options.N, force=force)
+            self.full = HBProblem(system, H, nu=nu, N=self.options.N, aft=aft)
         else:
             self.dofs, self._L, self.full = all_dofs, all_dofs[:0], self
         self.size = self.fourier.size * self.dofs.size
@@ -199,7 +199,7 @@ class HBProblem:
         for j, (_, members) in enumerate(self._groups):
             self._group_of[members] = j
         self._excitation = Excitation(system, self.fourier)  # fails early if H cannot hold F
-        self._exact = ExactForce(system, self.fourier) if force == "exact" else None
+        self._exact = ExactForce(system, self.fourier) if aft == "exact" else None
         if condense:            # per-harmonic blocks with the DOFs permuted to (S, L)
             self._perm_blocks, self._modal = permuted_blocks(system, self.dofs, self._L,
                                                              self.fourier.H)
@@ -212,7 +212,7 @@ class HBProblem:
     def __repr__(self):
         o = self.options
         return (f"HBProblem({self.system.name!r}, H={o.H}, nu={o.nu}, N={o.N}, "
-                f"condense={o.condense}, force={o.force!r})")
+                f"condense={o.condense}, aft={o.aft!r})")
 
     # ------------------------------------------------------------------ nonlinear part
     def _check_x(self, X):

@@ -55,8 +55,9 @@ import numpy as np
 BRACKET_SAMPLES_PER_HARMONIC = 16   # grid of the root brackets: 16 points per period of the
                                     # highest harmonic keep the secant start within ~1e-3 rad
 MIN_BRACKET_SAMPLES = 256           # at least 256 cells per period for few harmonics
-NEWTON_MAX_ITER = 12                # Newton steps on a crossing or an extremum (quadratic
-                                    # convergence: 3-4 from the secant start)
+NEWTON_MAX_ITER = 64                # safeguarded Newton steps on a crossing or an extremum:
+                                    # 3-4 from the secant start; near a tangency (a double
+                                    # root) bisection takes over, log2(cell / tol) ~ 41 steps
 NEWTON_TOL = 1e-14                  # step (rad) below which a root is converged: the next
                                     # step would be below round-off
 EXACT_KINDS = ("deadzone", "unilateral", "linear")   # the piecewise-linear kinds
@@ -96,14 +97,23 @@ def _series(U, th, k):
 
 
 def _newton(U, level, th, lo, hi, k, derivative=False):
-    """Newton on ``u - level = 0`` (or ``u' = 0``) from ``th``, kept inside ``[lo, hi]``."""
+    """Safeguarded Newton on ``u - level = 0`` (or ``u' = 0``) from ``th`` in the brackets
+    ``[lo, hi]`` (the function changes sign across each): a step that leaves the bracket
+    (or a zero slope) bisects instead, and every iterate shrinks the bracket."""
+    lo, hi = lo.copy(), hi.copy()
+    u, du, ddu = _series(U, lo, k)
+    s_lo = np.sign(du if derivative else u - level)
     for _ in range(NEWTON_MAX_ITER):
         u, du, ddu = _series(U, th, k)
         f, df = (du, ddu) if derivative else (u - level, du)
+        left = np.sign(f) == s_lo
+        lo, hi = np.where(left, th, lo), np.where(left, hi, th)
         ok = df != 0.0
-        step = np.where(ok, f / np.where(ok, df, 1.0), 0.0)
-        th = np.clip(th - step, lo, hi)
-        if np.max(np.abs(step)) < NEWTON_TOL:
+        new = th - np.where(ok, f / np.where(ok, df, 1.0), 0.0)
+        new = np.where(ok & (new > lo) & (new < hi), new, 0.5 * (lo + hi))
+        done = np.max(np.abs(new - th)) < NEWTON_TOL
+        th = np.where(f == 0.0, th, new)
+        if done:
             break
     return th
 
@@ -219,8 +229,8 @@ class ExactForce:
     def __init__(self, system, fourier):
         bad = sorted({e.kind for e in system.elements if e.kind not in EXACT_KINDS})
         if bad:
-            raise ValueError(f"force 'exact' needs piecewise-linear elements {EXACT_KINDS}, "
-                             f"got {bad}: use force='sampled'")
+            raise ValueError(f"aft='exact' needs piecewise-linear elements {EXACT_KINDS}, "
+                             f"got {bad}: use aft='sampled'")
         self.fourier = fourier
         H = fourier.H
         self.elements = system.elements
