@@ -561,3 +561,67 @@ def test_force_and_nonlinear_force_match_hand_computation(formulation):
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14)
     np.testing.assert_array_equal(got[2:], 0.0)          # |lam| <= b: no mesh force
     np.testing.assert_allclose(s.nonlinear_force(q[0], tau[0], omega), expected[0], rtol=0, atol=1e-14)
+
+
+# --------------------------------------------------------------------------- positive stiffness
+@pytest.mark.parametrize("alpha", [1.0, 1.5, -1.2])
+def test_mesh_stiffness_variation_that_makes_k_negative_is_refused_naming_alpha(alpha):
+    with pytest.raises(ValueError, match=r"\balpha\b.*\|alpha\| < 1"):
+        preset("miter7", alpha=alpha)
+    with pytest.raises(ValueError, match=r"\balpha\b"):
+        GearParams(alpha=alpha)
+    with pytest.raises(ValueError, match=r"\balpha\b"):
+        preset("miter7").replace(alpha=alpha)
+
+
+def test_stiffness_harmonics_that_make_k_negative_are_refused_naming_them():
+    # with c = cos t: 1 + 0.6 c + 0.45 cos 2t = 0.55 + 0.6 c + 0.9 c^2 > 0 (minimum 0.45), while
+    # 1 + 0.6 c + 0.9 cos(2t + pi) = 1.9 + 0.6 c - 1.8 c^2 is -0.5 at c = -1 (each |alpha_l| < 1);
+    # the third case is judged by a fine grid
+    theta = np.linspace(0, 2 * np.pi, 100001)
+    for harmonics, ok in ((((2, 0.45, 0.0),), True), (((2, 0.9, np.pi),), False),
+                          (((3, 0.5, 1.0), (5, 0.3, 0.0)), None)):
+        k = 1 + 0.6 * np.cos(theta) + sum(a * np.cos(o * theta + p) for o, a, p in harmonics)
+        expected_ok = bool(k.min() > 0)
+        if ok is not None:
+            assert expected_ok is ok
+        if expected_ok:
+            GearParams(alpha=0.6, stiffness_harmonics=harmonics)
+        else:
+            with pytest.raises(ValueError, match="stiffness_harmonics.*minimum"):
+                GearParams(alpha=0.6, stiffness_harmonics=harmonics)
+    # alpha alone is fine, a higher harmonic alone can break it too
+    with pytest.raises(ValueError, match="stiffness_harmonics"):
+        GearParams(alpha=0.0, stiffness_harmonics=((2, 1.2, 0.0),))
+
+
+def test_modulation_minimum_is_exact_on_a_trigonometric_polynomial():
+    from hbgear.model.system import Modulation, modulation_minimum
+    theta = np.linspace(0, 2 * np.pi, 2_000_001)
+    terms = ((1, 0.3, 0.2), (2, 0.25, -1.0), (7, 0.1, 0.4))
+    k = 0.9 + sum(a * np.cos(o * theta + p) for o, a, p in terms)
+    assert modulation_minimum(0.9, terms) == pytest.approx(k.min(), abs=1e-11)
+    assert Modulation(0.9, terms).maximum() == pytest.approx(k.max(), abs=1e-11)
+    assert modulation_minimum(2.0, ()) == 2.0
+
+
+def test_generic_system_refuses_a_sign_changing_stiffness_factor_and_mesh_stiffness():
+    from hbgear.model.system import Element, MeshInfo, Modulation, System
+    one = np.ones(1)
+    with pytest.raises(ValueError, match="modulation.*must stay > 0"):
+        Element("deadzone", one, one, gap=1.0, modulation=Modulation(1.0, ((1, 1.3, 0.0),)))
+    with pytest.raises(ValueError, match="modulation.*must stay < 0"):
+        Element("linear", one, one, modulation=Modulation(-1.0, ((1, 1.3, 0.0),)))
+    # a zero-mean modulation is a variation added to another term: both signs are fine
+    Element("linear", one, one, modulation=Modulation(0.0, ((1, 1.3, 0.0),)))
+    mesh = MeshInfo(dof=0, b=1.0, f_m=0.1, xi_h=0.05, stiffness=Modulation(1.0, ((1, 1.1, 0.0),)))
+    with pytest.raises(ValueError, match="mesh stiffness must stay > 0"):
+        System(np.eye(1), [[0.1]], [[0.0]], (Element("deadzone", one, one, gap=1.0),), [0.1], (),
+               mesh=mesh)
+
+
+def test_mathieu_keeps_its_sign_changing_stiffness():
+    # the Ince-Strutt chart covers delta < 0 and |eps| > delta: the test bed accepts them
+    ma = preset("mathieu", delta=-0.1, eps=0.5)
+    np.testing.assert_allclose(ma.K, [[-0.1]])
+    preset("mathieu", delta=0.1, eps=1.5)

@@ -20,6 +20,8 @@ import math
 import numbers
 from dataclasses import dataclass, field
 
+from .system import modulation_minimum
+
 BEARINGS = ("x1", "y1", "z1", "x2", "y2", "z2")
 FORMULATIONS = ("seed", "consistent")
 
@@ -94,10 +96,12 @@ class GearParams:
     b : float
         Half-backlash (> 0).
     alpha : float
-        First stiffness harmonic, ``k = 1 + alpha cos(Omega tau)``; ``|k|`` stays
-        positive only if the harmonics sum to less than 1.
+        First stiffness harmonic, ``k = 1 + alpha cos(Omega tau)``; ``|alpha| < 1``,
+        so that the mesh stiffness stays positive.
     stiffness_harmonics : tuple of (int, float, float)
-        Higher harmonics ``(l, alpha_l, phi_l)`` of ``k(tau)``.
+        Higher harmonics ``(l, alpha_l, phi_l)`` of ``k(tau)``; with ``alpha`` they
+        must keep ``k(tau) > 0`` over the whole period (a ValueError names the
+        field that breaks it).
     pitch_angle : float
         Pinion pitch-cone angle delta1 in degrees (45 for a miter pair).
     pressure_angle : float
@@ -179,6 +183,16 @@ class GearParams:
             _check_finite("stiffness_harmonics phase", phase)
         object.__setattr__(self, "stiffness_harmonics",
                            tuple((int(o), float(a), float(p)) for o, a, p in harmonics))
+        if abs(self.alpha) >= 1:
+            raise ValueError(f"alpha (mesh stiffness variation) must satisfy |alpha| < 1, so that "
+                             f"the mesh stiffness 1 + alpha cos(Omega tau) stays > 0, "
+                             f"got {self.alpha!r}")
+        k_min = modulation_minimum(1.0, self.stiffness_terms())
+        if k_min <= 0:
+            raise ValueError(f"stiffness_harmonics must keep the mesh stiffness k(tau) = 1 + "
+                             f"alpha cos(Omega tau) + sum alpha_l cos(l Omega tau + phi_l) > 0, "
+                             f"got a minimum of {k_min:.6g} with alpha={self.alpha!r}, "
+                             f"stiffness_harmonics={self.stiffness_harmonics!r}")
 
     def replace(self, **overrides):
         """A validated copy with ``overrides`` applied; unknown names raise ValueError."""

@@ -41,6 +41,54 @@ from . import elements as _elements
 ELEMENT_KINDS = _elements.ELEMENT_KINDS   # the kinds' names, by code (the element table)
 
 
+# Samples per harmonic order of the grid on which modulation_minimum looks for the minimum
+# before its Newton refinement: a trigonometric polynomial of order L has at most 2L minima,
+# so 64 L samples bracket each of them by many points.
+MODULATION_GRID_PER_ORDER = 64
+MODULATION_NEWTON_STEPS = 6   # quadratic convergence from the grid point: far below round-off
+
+
+def modulation_minimum(mean, harmonics):
+    """The minimum over one period of ``mean + sum_l a_l cos(l theta + phi_l)``.
+
+    Parameters
+    ----------
+    mean : float
+    harmonics : sequence of (int, float, float)
+        ``(order, amplitude, phase)`` triples.
+
+    Returns
+    -------
+    float
+        The minimum, from a grid of ``MODULATION_GRID_PER_ORDER`` samples per
+        order refined by Newton's method on the derivative (exact to round-off).
+    """
+    terms = [(int(o), float(a), float(p)) for o, a, p in harmonics if a != 0]
+    if not terms:
+        return float(mean)
+    order = np.array([t[0] for t in terms], dtype=float)
+    amp = np.array([t[1] for t in terms])
+    phase = np.array([t[2] for t in terms])
+
+    def value(theta):
+        return mean + np.cos(np.multiply.outer(theta, order) + phase) @ amp
+
+    n = MODULATION_GRID_PER_ORDER * int(order.max())
+    grid = 2 * np.pi * np.arange(n) / n
+    vals = value(grid)
+    k = int(np.argmin(vals))
+    best = float(vals[k])
+    theta, h = grid[k], 2 * np.pi / n
+    for _ in range(MODULATION_NEWTON_STEPS):
+        arg = order * theta + phase
+        d1 = -np.sum(amp * order * np.sin(arg))
+        d2 = -np.sum(amp * order ** 2 * np.cos(arg))
+        if d2 <= 0:
+            break
+        theta = float(np.clip(theta - d1 / d2, grid[k] - h, grid[k] + h))
+    return min(best, float(value(np.array([theta]))[0]))
+
+
 def _vector(name, value, n=None):
     arr = np.array(value, dtype=float)
     if arr.ndim != 1 or (n is not None and arr.shape != (n,)):
@@ -60,17 +108,44 @@ class Modulation:
     mean : float
     harmonics : tuple of (int, float, float)
         ``(order, amplitude, phase)`` triples, order >= 1.
+
+    Notes
+    -----
+    A modulation with a nonzero mean is a factor on an element's force (a
+    stiffness, for the piecewise-linear kinds): :class:`Element` refuses one that
+    changes sign over the period.  A zero-mean modulation is a variation added to
+    a constant term elsewhere (the gear's ``(k - 1) f(lam)``, the Mathieu
+    equation's ``eps cos(Omega t) x`` next to ``delta`` in ``K``) and may take
+    both signs; a mesh's full stiffness (:attr:`MeshInfo.stiffness`) must stay
+    positive (:class:`System` checks it).
     """
 
     mean: float = 1.0
     harmonics: tuple = ()
 
     def __post_init__(self):
+        try:
+            mean = float(self.mean)
+        except (TypeError, ValueError):
+            raise ValueError(f"modulation mean must be a real number, got {self.mean!r}") from None
+        if not np.isfinite(mean):
+            raise ValueError(f"modulation mean must be finite, got {self.mean!r}")
         terms = tuple((int(o), float(a), float(p)) for o, a, p in self.harmonics)
-        for o, _, _ in terms:
+        for o, a, p in terms:
             if o < 1:
                 raise ValueError(f"modulation harmonic order must be >= 1, got {o}")
+            if not (np.isfinite(a) and np.isfinite(p)):
+                raise ValueError(f"modulation harmonics must be finite, got {(o, a, p)!r}")
+        object.__setattr__(self, "mean", mean)
         object.__setattr__(self, "harmonics", terms)
+
+    def minimum(self):
+        """The smallest value of ``m(tau)`` over a period (:func:`modulation_minimum`)."""
+        return modulation_minimum(self.mean, self.harmonics)
+
+    def maximum(self):
+        """The largest value of ``m(tau)`` over a period."""
+        return -modulation_minimum(-self.mean, [(o, -a, p) for o, a, p in self.harmonics])
 
     def __call__(self, tau, omega):
         tau = np.asarray(tau, dtype=float)
@@ -116,6 +191,17 @@ class Element:
         object.__setattr__(self, "vector", _vector("vector", self.vector, self.direction.size))
         if self.table.has_gap and not self.gap > 0:
             raise ValueError(f"dead-zone gap b must be > 0, got {self.gap!r}")
+        m = self.modulation
+        if not isinstance(m, Modulation):
+            raise ValueError(f"modulation must be a Modulation, got {m!r}")
+        if m.mean > 0 and m.minimum() <= 0:
+            raise ValueError(f"modulation of a {self.kind} element (a stiffness factor with mean "
+                             f"{m.mean:g}) must stay > 0, got a minimum of {m.minimum():.6g} "
+                             f"from harmonics {m.harmonics!r}")
+        if m.mean < 0 and m.maximum() >= 0:
+            raise ValueError(f"modulation of a {self.kind} element (a stiffness factor with mean "
+                             f"{m.mean:g}) must stay < 0, got a maximum of {m.maximum():.6g} "
+                             f"from harmonics {m.harmonics!r}")
 
     @property
     def table(self):
@@ -314,6 +400,10 @@ class System:
             object.__setattr__(self, "dof_names", tuple(f"q{i}" for i in range(n)))
         if abs(np.linalg.det(mats[0])) < 1e-14:
             raise ValueError("M is singular")
+        if self.mesh is not None and self.mesh.stiffness.minimum() <= 0:
+            raise ValueError(f"mesh stiffness must stay > 0 over the period, got a minimum of "
+                             f"{self.mesh.stiffness.minimum():.6g} (mean {self.mesh.stiffness.mean:g},"
+                             f" harmonics {self.mesh.stiffness.harmonics!r})")
         fr = self.friction
         if fr is not None:
             if fr.damping.size != n:

@@ -68,7 +68,16 @@ class Spur1DofParams(_Params):
 @dataclass(frozen=True)
 class MathieuParams(_Params):
     """``x'' + 2 zeta x' + (delta + eps cos(Omega t)) x = 0``; the classical
-    equation has ``zeta = 0`` and ``Omega = 1``."""
+    equation has ``zeta = 0`` and ``Omega = 1``.
+
+    The stiffness ``delta + eps cos(Omega t)`` may be zero or negative, for some
+    or all of the period: the Mathieu equation is the canonical model of
+    parametric resonance, and its stability chart (the Ince-Strutt diagram) covers
+    ``delta < 0`` and ``|eps| > delta`` (the inverted pendulum stabilised by a
+    vibrating support).  So ``delta`` and ``eps`` take any finite value here; the
+    modulation is the zero-mean term ``eps cos(Omega t)`` next to ``delta`` in
+    ``K``, which the generic :class:`~hbgear.model.system.Modulation` allows.
+    """
 
     delta: float = 0.25
     eps: float = 0.1
