@@ -38,6 +38,7 @@ the ones their results use under their historical names (e.g.
 SUCCESS = 0              # converged / end of range reached / finished
 STEP_CONVERGED = 1       # Newton step at the round-off floor (hbgear.solve)
 LEFT_RANGE = 2           # a continuation left its parameter range through a fold
+PERIOD_DIFFERS = 3       # a periodic orbit found, but its (minimal) period is not the requested one
 
 # ------------------------------------------------------------------ failures (< 0)
 MAX_ITER_REACHED = -1    # an iteration limit without convergence
@@ -55,6 +56,7 @@ NOT_CLASSIFIED = -12     # a statistical estimate too uncertain to classify
 
 STATUS_NAMES = {
     SUCCESS: "success", STEP_CONVERGED: "step converged", LEFT_RANGE: "left the range",
+    PERIOD_DIFFERS: "period differs from the requested one",
     MAX_ITER_REACHED: "not converged", NON_FINITE: "non-finite values",
     SINGULAR_JACOBIAN: "singular Jacobian", LINE_SEARCH_FAILED: "line search failed",
     INTEGRATION_FAILED: "integration failed", NO_PERIOD: "no period detected",
@@ -126,5 +128,5 @@ ERRORS = (HbgearError, IntegrationError, ShootingError, FRCError, LyapunovError)
 __all__ = ["ERRORS", "FRCError", "HbgearError", "INCOMPLETE", "INITIAL_FAILED",
            "INTEGRATION_FAILED", "IntegrationError", "LEFT_RANGE", "LINE_SEARCH_FAILED",
            "LyapunovError", "MAX_ITER_REACHED", "MAX_STEPS", "NON_FINITE", "NOT_CLASSIFIED",
-           "NO_PERIOD", "SINGULAR_JACOBIAN", "STATUS_NAMES", "STEP_CONVERGED", "STEP_TOO_SMALL",
+           "NO_PERIOD", "PERIOD_DIFFERS", "SINGULAR_JACOBIAN", "STATUS_NAMES", "STEP_CONVERGED", "STEP_TOO_SMALL",
            "SUCCESS", "ShootingError", "UNBOUNDED", "is_success", "status_name"]

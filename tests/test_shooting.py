@@ -496,3 +496,62 @@ def test_loose_jacobian_keeps_the_orbit_and_gives_multipliers_to_its_tolerance()
     assert np.max(gap) < 5e-8
     with pytest.raises(ValueError, match="jacobian_rtol"):
         ShootingOptions(jacobian_rtol=1e-2)
+
+
+# --------------------------------------------------------------------------- minimal period
+P2_GEAR = dict(alpha=0.4)      # miter7 at Omega = 1.2: the stable 1/2 attractor next to an
+P2_OMEGA = 1.2                 # unstable period-1 orbit
+
+
+def test_requested_period_is_solved_from_the_attractor_and_says_when_it_differs():
+    system = preset("miter7", **P2_GEAR)
+    free = periodic_orbit(system, P2_OMEGA)
+    assert free.period == 2 and free.label == "1/2" and free.stable
+    assert free.requested_period is None and not free.period_mismatch
+    assert free.status == 0
+    two = periodic_orbit(system, P2_OMEGA, period=2)
+    assert two.period == 2 and two.label == "1/2" and two.stable
+    assert two.lam_min == pytest.approx(0.0621, abs=1e-3)
+    assert two.lam_max == pytest.approx(2.2726, abs=1e-3)
+    assert two.requested_period == 2 and not two.period_mismatch and two.status == 0
+    one = periodic_orbit(system, P2_OMEGA, period=1)
+    assert one.success and one.period == 2 and one.label == "1/2"
+    assert one.period_mismatch and one.requested_period == 1
+    from hbgear.errors import PERIOD_DIFFERS
+    assert one.status == PERIOD_DIFFERS > 0
+    assert "period 1 was requested" in one.message and "period 2" in one.message
+    d = one.to_dict()
+    assert d["period_mismatch"] is True and d["requested_period"] == 1 and d["period"] == 2
+
+
+def test_an_orbit_solved_at_a_multiple_of_its_period_reports_its_minimal_period():
+    system = preset("miter7", **P2_GEAR)
+    # the unstable period-1 orbit, from the static equilibrium (a guess: no transient)
+    p1 = periodic_orbit(system, P2_OMEGA, period=1, guess=static_state(system))
+    assert p1.period == 1 and not p1.stable and p1.label == "0/1"
+    twice = periodic_orbit(system, P2_OMEGA, period=2, guess=p1.x0)
+    assert twice.success and twice.period == 1 and twice.label == "0/1"
+    assert twice.period_mismatch and "minimal period 1" in twice.message
+    np.testing.assert_allclose(twice.x0, p1.x0, atol=1e-8)
+    np.testing.assert_allclose(np.abs(twice.multipliers), np.abs(p1.multipliers), rtol=1e-5)
+    # and independently: the state repeats after one period
+    x1 = state_map(system, P2_OMEGA, twice.x0, 1, IntegratorOptions(rtol=1e-11, atol=1e-13,
+                                                                      propagator=False))
+    assert np.max(np.abs(x1 - twice.x0)) < 1e-7
+
+
+def test_orbit_cli_with_period_two_finds_the_stable_attractor(capsys):
+    from hbgear.cli import main
+    code = main(["orbit", "--preset", "miter7", "--set", "omega=1.2", "--set", "alpha=0.4",
+                 "--period", "2", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert out["label"] == "1/2" and out["period"] == 2 and out["stable"]
+    assert out["lam_min"] == pytest.approx(0.0621, abs=1e-3)
+    assert out["lam_max"] == pytest.approx(2.2726, abs=1e-3)
+    assert out["period_mismatch"] is False
+    code = main(["orbit", "--preset", "miter7", "--set", "omega=1.2", "--set", "alpha=0.4",
+                 "--period", "1"])
+    text = capsys.readouterr().out
+    assert code == 0
+    assert "period 2, label 1/2" in text and "note: " in text and "period 1 was requested" in text

@@ -59,6 +59,8 @@ def cmd_orbit(args):
                   f"lam in [{res.lam_min:.6g}, {res.lam_max:.6g}]")
             if res.metrics is not None:
                 print(f"  NMDC {res.nmdc:.4f}  BMDC {res.bmdc:.4f}  DLC {res.dlc:.4f}")
+            if res.period_mismatch:
+                print(f"  note: {res.message}")
     return 0 if res.success else 1
 
 
@@ -108,7 +110,10 @@ def add_orbit_parser(sub):
                                      "stability and metrics")
     add_common(p)
     p.add_argument("--period", type=int, default=None,
-                   help="period P in excitation periods (default: detected after a transient)")
+                   help="period P in excitation periods (default: detected after a transient); "
+                        "solved from the attractor the transient reaches, with a note when "
+                        "that attractor has another period; orbits are reported with their "
+                        "minimal period")
     p.add_argument("--transient", type=int, default=TRANSIENT,
                    help=f"periods integrated before detecting the period (default {TRANSIENT})")
     p.add_argument("--pmax", type=int, default=PMAX, help=f"largest period detected (default {PMAX})")

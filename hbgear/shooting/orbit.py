@@ -44,6 +44,12 @@ SHOOTING_MAX_BACKTRACK = 8
 LOOSE_PERIOD_RTOL = 1e-3  # second try: a section still converging but clearly periodic
 SHOOTING_RTOL = 1e-10    # integrator tolerances of the shooting (the kernel path: the grid
 SHOOTING_ATOL = 1e-12    # propagators cost a build at every new frequency)
+# An orbit solved at period P repeats after a divisor d of P when |X0 - Phi_{dT}(X0)|_inf <=
+# MINIMAL_PERIOD_RTOL (1 + |X0|_inf): 1e4 times the Newton tolerance (the orbit's own error,
+# amplified by at most a few for a moderately unstable orbit), and far below the spread of the
+# section points of a genuine period-P orbit, which separate like the square root of the
+# distance to their period doubling.
+MINIMAL_PERIOD_RTOL = 1e-6
 JACOBIAN_RTOL = 1e-8     # tolerance of the monodromy and sensitivity integrations: multipliers
                          # to ~1e-8 (BENCHMARKS.md), 100x inside the stability tolerance, at
                          # 0.6x the steps of 1e-10; the map itself keeps SHOOTING_RTOL
@@ -54,7 +60,9 @@ NOT_CONVERGED = _errors.MAX_ITER_REACHED
 SINGULAR = _errors.SINGULAR_JACOBIAN
 INTEGRATION_FAILED = _errors.INTEGRATION_FAILED
 NO_PERIOD = _errors.NO_PERIOD
-STATUS_NAMES = {CONVERGED: "converged", NOT_CONVERGED: "not converged",
+PERIOD_DIFFERS = _errors.PERIOD_DIFFERS
+STATUS_NAMES = {CONVERGED: "converged", PERIOD_DIFFERS: "converged, another period than requested",
+                NOT_CONVERGED: "not converged",
                 SINGULAR: "singular Jacobian", INTEGRATION_FAILED: "integration failed",
                 NO_PERIOD: "no period detected"}
 
@@ -140,9 +148,14 @@ class OrbitResult:
         State ``[q, q']`` at ``tau = 0`` (phase 0 of the excitation).
     omega : float
     period : int
-        ``P``: the orbit repeats after ``P T``.
+        ``P``: the orbit repeats after ``P T``, and after no shorter multiple of
+        ``T`` (the minimal period; the label is built from it).
     success, status, message, nit
         Newton's outcome (``status`` one of ``STATUS_NAMES``) and iterations.
+        ``status`` is ``PERIOD_DIFFERS`` (a success) when ``period`` is not the
+        requested one; ``message`` then says why.
+    requested_period : int or None
+        The ``period`` argument of :func:`periodic_orbit` (None without one).
     residual : float
         :math:`\\|G(X_0)\\|_\\infty`.
     multipliers : ndarray of complex, shape (2n,)
@@ -185,6 +198,12 @@ class OrbitResult:
     tau: np.ndarray | None = None
     x: np.ndarray | None = None
     nfev: int = 0
+    requested_period: int | None = None
+
+    @property
+    def period_mismatch(self):
+        """True when a period was requested and the orbit found has another one."""
+        return self.requested_period is not None and self.period != self.requested_period
 
     @property
     def max_multiplier(self):
@@ -203,7 +222,10 @@ class OrbitResult:
                  bmdc=num(self.bmdc), dlc=num(self.dlc), stable=bool(self.stable),
                  multipliers=[[float(m.real), float(m.imag)] for m in self.multipliers],
                  nit=int(self.nit), residual=num(self.residual),
-                 x0=[float(v) for v in self.x0])
+                 x0=[float(v) for v in self.x0],
+                 requested_period=(None if self.requested_period is None
+                                   else int(self.requested_period)),
+                 period_mismatch=bool(self.period_mismatch))
         if self.metrics is not None:
             d["impact_label"] = self.metrics.impact_state
         return d
@@ -389,9 +411,70 @@ def orbit_result(system, pmap, out, opts, samples=False):
     return res
 
 
+def _minimal_period(pmap, x, opts):
+    """The smallest divisor ``d`` of the map's period after which the orbit from ``x`` repeats.
+
+    Parameters
+    ----------
+    pmap : PeriodMap
+        The period map at which ``x`` is a fixed point.
+    x : ndarray, shape (2n,)
+    opts : ShootingOptions
+
+    Returns
+    -------
+    int
+        ``d`` with :math:`\\|X_0 - \\Phi_{dT}(X_0)\\|_\\infty \\le`
+        ``MINIMAL_PERIOD_RTOL`` :math:`(1 + \\|X_0\\|_\\infty)`, else the map's period.
+    """
+    P = pmap.period
+    if P == 1:
+        return 1
+    flow = pmap.flow(0)
+    T = 2 * math.pi / pmap.omega
+    scale = MINIMAL_PERIOD_RTOL * (1.0 + _norm(x))
+    for d in range(1, P):
+        if P % d:
+            continue
+        try:
+            flow.reset(x)
+            xd, _ = flow.advance(np.array(x, dtype=float), 0.0, d * T)
+        except IntegrationError:
+            continue
+        if _norm(x - xd) <= scale:
+            return d
+    return P
+
+
+def _solve(system, omega, P, x, opts):
+    """Newton at period ``P`` from ``x``, then reduced to the orbit's minimal period.
+
+    Returns ``(pmap, outcome, note)``; ``note`` is "" or says that the orbit solved
+    at period ``P`` repeats after fewer periods.
+    """
+    pmap = PeriodMap(system, omega, P, opts.integrator, jacobian=opts.jacobian_integrator())
+    out = newton(pmap, x, opts.tol, opts.max_iter)
+    if not out.success or P == 1:
+        return pmap, out, ""
+    d = _minimal_period(pmap, out.x, opts)
+    if d == P:
+        return pmap, out, ""
+    short = PeriodMap(system, omega, d, opts.integrator, jacobian=opts.jacobian_integrator())
+    out_d = newton(short, out.x, opts.tol, opts.max_iter)
+    if not out_d.success:     # keep the orbit at P: still an orbit, with its monodromy
+        return pmap, out, ""
+    return short, out_d, (f"the orbit solved at period {P} repeats after {d} "
+                          f"period{'s' if d > 1 else ''}: its minimal period is {d}")
+
+
 def periodic_orbit(system, omega, period=None, guess=None, *, options=None, throw=True,
                    samples=False):
     """The periodic orbit of ``system`` at ``omega`` by shooting.
+
+    The orbit is reported with its minimal period: an orbit solved at
+    period ``P`` that repeats after a divisor ``d`` of ``P``
+    (:math:`\\|X_0 - \\Phi_{dT}(X_0)\\|` below ``MINIMAL_PERIOD_RTOL``) has
+    ``period = d`` and the label ``I/d``.
 
     Parameters
     ----------
@@ -399,12 +482,19 @@ def periodic_orbit(system, omega, period=None, guess=None, *, options=None, thro
     omega : float
         Excitation frequency (> 0).
     period : int, optional
-        ``P``. Default: integrate ``options.transient`` periods from ``guess``
-        (or the static equilibrium), detect the period of the Poincaré
-        section up to ``options.pmax``, then solve from the last section point.
+        ``P``, the requested period.  Without ``guess``, the orbit is solved
+        from the attractor that a transient of ``options.transient`` periods
+        from the static equilibrium reaches, as without ``period``; when that
+        attractor's period is not ``P`` the attractor is returned with
+        ``status = PERIOD_DIFFERS``, ``period_mismatch`` True and a message
+        that says so (pass a ``guess`` to solve for another orbit of period
+        ``P``).  When the transient settles on no period up to
+        ``options.pmax``, Newton at ``P`` starts from its end.  With
+        ``guess``, Newton at ``P`` starts from it.  Default (no ``period``):
+        the period detected on the Poincaré section after the transient.
     guess : array_like, shape (2n,), optional
-        Initial state at ``tau = 0``; default the static equilibrium (with
-        ``period`` given) or the end of the transient.
+        Initial state at ``tau = 0`` of Newton (with ``period``) or of the
+        transient (without it); default the static equilibrium.
     options : ShootingOptions, optional
     throw : bool
         Raise :class:`ShootingError` when Newton fails (default); with
@@ -427,6 +517,7 @@ def periodic_orbit(system, omega, period=None, guess=None, *, options=None, thro
     opts = ShootingOptions() if options is None else options
     if not isinstance(opts, ShootingOptions):
         raise ValueError(f"options must be a ShootingOptions, got {options!r}")
+    requested = None if period is None else _check_period(period)
     n2 = 2 * system.ndof
     if guess is None:
         x = static_state(system)
@@ -434,7 +525,10 @@ def periodic_orbit(system, omega, period=None, guess=None, *, options=None, thro
         x = np.array(guess, dtype=float)
         if x.shape != (n2,) or not np.all(np.isfinite(x)):
             raise ValueError(f"guess must be a finite array of shape ({n2},), got {np.shape(guess)}")
-    if period is None:
+    notes = []
+    if requested is not None and guess is not None:
+        P = requested
+    else:
         try:
             P, x = _transient_guess(system, omega, x, opts)
         except IntegrationError as err:
@@ -442,18 +536,39 @@ def periodic_orbit(system, omega, period=None, guess=None, *, options=None, thro
             msg = f"the transient failed: {err}"
         else:
             msg = f"no period up to pmax={opts.pmax} after a transient of {opts.transient} periods"
-        if P == 0:
+        if P == 0 and requested is not None:
+            notes.append(f"{msg}; solved for the requested period {requested} from the end of "
+                         "the transient")
+            P = requested
+        elif P == 0:
             res = OrbitResult(x0=x, omega=omega, period=0, success=False, status=NO_PERIOD,
                               message=msg, nit=0, residual=float("nan"),
                               multipliers=np.zeros(0, complex), stable=False, monodromy=None)
             if throw:
                 raise ShootingError(msg, res)
             return res
-    else:
-        P = _check_period(period)
-    pmap = PeriodMap(system, omega, P, opts.integrator, jacobian=opts.jacobian_integrator())
-    out = newton(pmap, x, opts.tol, opts.max_iter)
+    pmap, out, note = _solve(system, omega, P, x, opts)
+    if note:
+        notes.append(note)
     res = orbit_result(system, pmap, out, opts, samples)
-    if not res.success and throw:
-        raise ShootingError(f"shooting failed at omega={omega:g}, period {P}: {res.message}", res)
+    res.requested_period = requested
+    if not res.success:
+        if notes:
+            res.message = f"{res.message} ({'; '.join(notes)})"
+        if throw:
+            raise ShootingError(f"shooting failed at omega={omega:g}, period {P}: {res.message}",
+                                res)
+        return res
+    if res.period_mismatch:
+        res.status = PERIOD_DIFFERS
+        if guess is None and P != requested:
+            notes.insert(0, f"period {requested} was requested, but the attractor that a "
+                         f"transient of {opts.transient} periods reaches has period {res.period} "
+                         f"(label {res.label}); pass guess= to solve for another orbit of "
+                         f"period {requested}")
+        else:
+            notes.insert(0, f"period {requested} was requested, but the orbit found has "
+                         f"minimal period {res.period} (label {res.label})")
+    if notes:
+        res.message = f"{res.message}; {'; '.join(notes)}"
     return res
