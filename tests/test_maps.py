@@ -372,3 +372,49 @@ def test_a_manifest_with_the_old_names_reads_as_the_new_ones():
                                    "model": {"builder": "hbgear.model.bevel.bevel_system",
                                              "params": "p"}}
     assert _current_names({"method": "shooting"}) == {"method": "shooting"}
+
+
+def _truncate(path, keep=0.5):
+    data = path.read_bytes()
+    path.write_bytes(data[:int(len(data) * keep)])
+
+
+def test_resume_recomputes_a_damaged_row_and_names_it(tmp_path, cpnf_map):
+    store = tmp_path / "map"
+    state_map(preset("cpnf"), OMEGA, ALPHA, store=store)
+    sums = json.loads((store / "manifest.json").read_text())["checksums"]
+    assert sorted(sums) == ["0", "1", "2"] and all(len(v) == 64 for v in sums.values())
+    _truncate(store / "row_000001.npz")                 # a damaged row file
+    with pytest.raises(ValueError, match="damaged rows.*row 1"):
+        load_map(store)
+    seen = []
+    resumed = state_map(preset("cpnf"), OMEGA, ALPHA, store=store, resume=True,
+                        progress=lambda d, t: seen.append((d, t)))
+    assert seen == [(2, 3), (3, 3)]                      # only row 1 computed again
+    assert resumed.recomputed_rows == [1]
+    assert "row_000001.npz" in resumed.message and "row 1" in resumed.message
+    assert_maps_equal(resumed, cpnf_map)
+    assert_maps_equal(load_map(store), cpnf_map)
+    again = state_map(preset("cpnf"), OMEGA, ALPHA, store=store, resume=True)
+    assert again.recomputed_rows == [] and again.message == ""
+    # a row file that loads but is not the one written: only the checksum sees it
+    (store / "row_000002.npz").write_bytes((store / "row_000000.npz").read_bytes())
+    resumed = state_map(preset("cpnf"), OMEGA, ALPHA, store=store, resume=True)
+    assert resumed.recomputed_rows == [2] and "checksum mismatch" in resumed.message
+    assert_maps_equal(resumed, cpnf_map)
+
+
+def test_resume_of_a_store_without_checksums_recomputes_a_row_that_does_not_load(tmp_path,
+                                                                                 cpnf_map):
+    store = tmp_path / "map"
+    state_map(preset("cpnf"), OMEGA, ALPHA, store=store)
+    mpath = store / "manifest.json"
+    m = json.loads(mpath.read_text())
+    del m["checksums"]                                   # as written before the checksums
+    mpath.write_text(json.dumps(m))
+    _truncate(store / "row_000000.npz", keep=0.3)
+    resumed = state_map(preset("cpnf"), OMEGA, ALPHA, store=store, resume=True)
+    assert resumed.recomputed_rows == [0]
+    assert "row_000000.npz" in resumed.message and "does not load" in resumed.message
+    assert_maps_equal(resumed, cpnf_map)
+    assert sorted(json.loads(mpath.read_text())["checksums"]) == ["0"]   # the rewritten row

@@ -245,3 +245,19 @@ def test_kill_9_then_resume_loses_nothing(tmp_path):
                             str(tmp_path / "fresh"), "--quiet", "--json"], env=env,
                            capture_output=True, text=True, check=True)
     assert resumed == json.loads(fresh.stdout) and len(resumed) == 48
+
+
+def test_resume_recomputes_a_truncated_row_and_says_which(store, tmp_path, capsys):
+    import shutil
+    copy = tmp_path / "damaged"
+    shutil.copytree(store, copy)
+    capsys.readouterr()
+    assert main(["map", "--grid", GRID, "--out", str(store), "--resume", "--json", "--quiet"]) == 0
+    clean = json.loads(capsys.readouterr().out)
+    row = copy / "row_000001.npz"
+    row.write_bytes(row.read_bytes()[:100])              # a truncated row file
+    code = main(["map", "--grid", GRID, "--out", str(copy), "--resume", "--json", "--quiet"])
+    out, err = capsys.readouterr()
+    assert code == 0
+    assert "row_000001.npz" in err and "recomputed" in err and "Traceback" not in err
+    assert json.loads(out) == clean

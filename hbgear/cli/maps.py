@@ -187,6 +187,8 @@ def cmd_map(args):
         if client is not None:
             client.close()
     elapsed = time.perf_counter() - t0
+    if sm.recomputed_rows:
+        print(f"hbgear map: {sm.message}", file=sys.stderr)
     if args.json:
         print_json(sm.to_json_cells())
         return 0

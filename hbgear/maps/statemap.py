@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -61,6 +62,9 @@ class StateMap:
         lyapunov).
     seconds : ndarray, shape (ny,)
         Wall time of each row (where it was computed).
+    recomputed_rows : list of int
+        The rows a resume found damaged in the store (a checksum mismatch, or a
+        file that does not load) and computed again; ``message`` names them.
     success, status, message
         Every cell of the plane was computed (``status`` ``SUCCESS``; a cell whose
         state could not be classified carries its own label, e.g. ``"-"``).
@@ -88,6 +92,7 @@ class StateMap:
     success: bool = True
     status: int = SUCCESS
     message: str = ""
+    recomputed_rows: list = field(default_factory=list)
 
     @property
     def shape(self):
@@ -208,7 +213,10 @@ def state_map(model, x=("omega", None), y=("alpha", None), *, method="shooting",
     store : str or os.PathLike, optional
         Directory receiving every finished row at once (:mod:`hbgear.maps.store`).
     resume : bool
-        Compute only the rows missing from ``store`` (same plane, model and options).
+        Compute only the rows missing from ``store`` (same plane, model and
+        options).  Every stored row is verified first (its SHA-256 against the
+        manifest, and that it loads); damaged ones are computed again and
+        listed in ``recomputed_rows`` and ``message``.
     overwrite : bool
         Discard the rows of an existing ``store``.
     options : MapOptions, optional
@@ -238,11 +246,16 @@ def state_map(model, x=("omega", None), y=("alpha", None), *, method="shooting",
         st = RowStore(store, manifest(tasks[0], xg, yg), resume=resume, overwrite=overwrite)
     rows = {}
     todo = []
+    damaged = {}
     for t in tasks:
-        if st is not None and resume and st.has(t.index):
-            rows[t.index] = st.read(t.index)
-        else:
-            todo.append(t)
+        if st is not None and resume:
+            row, problem = st.check(t.index)
+            if row is not None:
+                rows[t.index] = row
+                continue
+            if problem != "missing":
+                damaged[t.index] = problem
+        todo.append(t)
     done = len(rows)
     if progress is not None:
         progress(done, len(tasks))
@@ -265,7 +278,17 @@ def state_map(model, x=("omega", None), y=("alpha", None), *, method="shooting",
         finally:
             if owned:
                 ex.shutdown(cancel_futures=True)
-    return _assemble(xname, xg, yname, yg, method, direction, rows)
+    sm = _assemble(xname, xg, yname, yg, method, direction, rows)
+    sm.recomputed_rows = sorted(damaged)
+    if damaged:
+        sm.message = damaged_rows_message(st, damaged)
+    return sm
+
+
+def damaged_rows_message(st, damaged):
+    """The message of a resume that recomputed the damaged rows ``{index: problem}``."""
+    parts = [f"row {i} ({os.path.basename(st.row_path(i))}: {damaged[i]})" for i in sorted(damaged)]
+    return f"recomputed {len(damaged)} damaged row(s) of store {st.path!r}: " + "; ".join(parts)
 
 
 def load_map(store):
@@ -276,10 +299,19 @@ def load_map(store):
     ny = len(yv)
     st = RowStore.__new__(RowStore)
     st.path = str(store)
-    missing = [i for i in range(ny) if not st.has(i)]
+    st.checksums = {str(k): str(v) for k, v in (m.get("checksums") or {}).items()}
+    rows, bad = {}, {}
+    for i in range(ny):
+        rows[i], problem = st.check(i)
+        if problem is not None:
+            bad[i] = problem
+    missing = [i for i, p in bad.items() if p == "missing"]
     if missing:
         raise ValueError(f"store {store!r} misses rows {missing}: resume it")
-    rows = {i: st.read(i) for i in range(ny)}
+    if bad:
+        raise ValueError(f"store {store!r} has damaged rows: "
+                         + "; ".join(f"row {i}: {p}" for i, p in sorted(bad.items()))
+                         + " -- resume it to recompute them")
     return _assemble(xname, np.array(xv), yname, np.array(yv), method_name(m["method"]),
                      m["direction"], rows)
 

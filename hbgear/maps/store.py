@@ -9,15 +9,25 @@ Layout of a store directory::
 Every file is written to a temporary name in the same directory and moved
 into place with :func:`os.replace`, which is atomic on POSIX and Windows: an
 interruption (even ``kill -9``) leaves either the whole row or none of it.
+
+The manifest's ``"checksums"`` records the SHA-256 of every row file when it is
+written.  A resume verifies each stored row against it (and that it loads):
+a row damaged later (truncated, overwritten, copied in part) is recomputed, and
+the resume says which.  A store written before the checksums (or a row whose
+checksum did not reach the manifest) is verified by loading the row.
 A resume with a different plane, method, model or options is refused; a store
 written under the old method names (``cpnf``, ``hb``) or the old builder
 ``hbgear.model.seed003.seed003_system`` resumes under the new ones.
 """
 from __future__ import annotations
 
+import hashlib
+import io
 import json
 import os
 import tempfile
+import zipfile
+import zlib
 
 import numpy as np
 
@@ -26,6 +36,12 @@ from .options import method_name
 MANIFEST = "manifest.json"
 ROW_PATTERN = "row_{:06d}.npz"
 FORMAT_VERSION = 1
+CHECKSUMS = "checksums"   # manifest key: {row index: SHA-256 hex of its file}, not compared
+                          # on resume (it grows as rows are written)
+CHECKSUM_CHUNK = 1 << 20  # bytes read at a time when hashing a row file
+# what a damaged .npz raises on np.load or on reading an array: a truncated or garbled zip
+# (BadZipFile, EOFError, zlib.error), a short read (OSError), a bad array header (ValueError)
+ROW_LOAD_ERRORS = (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError, zlib.error)
 # builders renamed since a store may have been written: old -> new
 BUILDER_ALIASES = {"hbgear.model.seed003.seed003_system": "hbgear.model.bevel.bevel_system"}
 
@@ -52,6 +68,15 @@ def _current_names(found):
     if isinstance(model, dict) and model.get("builder") in BUILDER_ALIASES:
         found["model"] = dict(model, builder=BUILDER_ALIASES[model["builder"]])
     return found
+
+
+def file_sha256(path):
+    """The SHA-256 hex digest of the file at ``path``."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(CHECKSUM_CHUNK), b""):
+            h.update(chunk)
+    return h.hexdigest()
 
 
 def _atomic_write(path, write):
@@ -92,20 +117,32 @@ class RowStore:
         exists = os.path.exists(mpath)
         if exists and not (resume or overwrite):
             raise ValueError(f"store {self.path!r} exists: pass resume=True or overwrite=True")
+        self._manifest = dict(expected)
+        self.checksums = {}
         if exists and resume:
-            with open(mpath) as fh:
-                found = _current_names(json.load(fh))
+            try:
+                with open(mpath) as fh:
+                    found = _current_names(json.load(fh))
+            except (OSError, ValueError) as err:
+                raise ValueError(f"cannot resume store {self.path!r}: its {MANIFEST} is "
+                                 f"unreadable ({err})") from None
+            stored = found.pop(CHECKSUMS, None)
             diff = sorted(k for k in set(found) | set(expected) if found.get(k) != expected.get(k))
             if diff:
                 raise ValueError(f"cannot resume store {self.path!r}: it differs in {diff}")
+            if isinstance(stored, dict):
+                self.checksums = {str(k): str(v) for k, v in stored.items()}
         os.makedirs(self.path, exist_ok=True)
         if exists and overwrite:
             for name in os.listdir(self.path):
                 if name.startswith("row_") and name.endswith(".npz"):
                     os.remove(os.path.join(self.path, name))
         if not (exists and resume):
-            text = json.dumps(expected, indent=1).encode()
-            _atomic_write(mpath, lambda fh: fh.write(text))
+            self._write_manifest()
+
+    def _write_manifest(self):
+        text = json.dumps(dict(self._manifest, **{CHECKSUMS: self.checksums}), indent=1).encode()
+        _atomic_write(os.path.join(self.path, MANIFEST), lambda fh: fh.write(text))
 
     def row_path(self, i):
         return os.path.join(self.path, ROW_PATTERN.format(i))
@@ -114,12 +151,47 @@ class RowStore:
         return os.path.exists(self.row_path(i))
 
     def write(self, i, row):
+        """Write row ``i`` atomically and record its SHA-256 in the manifest."""
         arrays = {k: np.asarray(v) for k, v in row.items()}
-        _atomic_write(self.row_path(i), lambda fh: np.savez(fh, **arrays))
+        buf = io.BytesIO()
+        np.savez(buf, **arrays)
+        data = buf.getvalue()
+        _atomic_write(self.row_path(i), lambda fh: fh.write(data))
+        self.checksums[str(int(i))] = hashlib.sha256(data).hexdigest()
+        self._write_manifest()
 
     def read(self, i):
+        """Row ``i`` as a dict of arrays (raises on a damaged file: see :meth:`check`)."""
         with np.load(self.row_path(i), allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
+
+    def check(self, i):
+        """Verify row ``i``: ``(row, problem)``.
+
+        Returns
+        -------
+        row : dict or None
+            The row's arrays when the file is present, matches its recorded
+            checksum (if any) and loads; else None.
+        problem : str or None
+            None for a sound row, ``"missing"``, or what is wrong with the file
+            (a checksum mismatch, or the error that loading it raised).
+        """
+        path = self.row_path(i)
+        if not os.path.exists(path):
+            return None, "missing"
+        want = self.checksums.get(str(int(i)))
+        if want is not None:
+            try:
+                got = file_sha256(path)
+            except OSError as err:
+                return None, f"unreadable ({err})"
+            if got != want:
+                return None, f"checksum mismatch (SHA-256 {got[:12]}..., recorded {want[:12]}...)"
+        try:
+            return self.read(i), None
+        except ROW_LOAD_ERRORS as err:
+            return None, f"does not load ({type(err).__name__}: {err})"
 
 
 def read_manifest(path):
@@ -127,4 +199,4 @@ def read_manifest(path):
         return json.load(fh)
 
 
-__all__ = ["RowStore", "manifest", "read_manifest"]
+__all__ = ["RowStore", "file_sha256", "manifest", "read_manifest"]
