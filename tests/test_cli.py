@@ -143,3 +143,12 @@ def test_demo_without_numba_falls_back_to_an_announced_diagram(tmp_path):
     summary = json.loads(out.stdout)
     assert summary["fallback"] and summary["points"] == 2 and png.exists()
     assert "numba is not installed" in out.stderr
+
+
+def test_frc_with_too_many_harmonics_is_a_clean_error_exit_2():
+    proc = subprocess.run([sys.executable, "-m", "hbgear", "frc", "--preset", "miter7", "--omega",
+                           "1.2:1.3", "--harmonics", "100000"], capture_output=True, text=True,
+                          cwd=ROOT, env=dict(os.environ, PYTHONPATH=ROOT), timeout=300)
+    assert proc.returncode == 2
+    assert "harmonics=100000 asks for about" in proc.stderr
+    assert "Traceback" not in proc.stderr and "MemoryError" not in proc.stderr

@@ -861,3 +861,44 @@ def test_a_gap_is_resolved_only_when_the_seeded_branch_joins_the_stopped_ones():
     assert not _joined(runs, [])
     assert _joined([(None, 1.0, 0.0)], [continuation(line(0.0), [0.5], 0.5, 1.0)])  # reaches 1.0
     assert not _joined([(None, 1.0, 0.0)], [other])
+
+
+# --------------------------------------------------------------------------- memory estimate
+@pytest.mark.parametrize("harmonics", [100000, 5000])
+def test_harmonics_too_large_for_memory_are_refused_up_front(harmonics):
+    import time
+    from hbgear import frequency_response, preset
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match=rf"harmonics={harmonics} asks for about [\d.]+ [GT]iB"):
+        frequency_response(preset("miter7"), (1.2, 1.3), harmonics=harmonics)
+    assert time.perf_counter() - t0 < 30          # refused before any array is built
+
+
+def test_samples_and_the_limit_itself(monkeypatch):
+    from hbgear import frequency_response, preset
+    from hbgear._memory import MEMORY_LIMIT_ENV, memory_limit
+    from hbgear.hb import HBProblem
+    with pytest.raises(ValueError, match=r"samples=1000000000 asks for about"):
+        frequency_response(preset("miter7"), (1.2, 1.3), harmonics=10, samples=10**9)
+    with pytest.raises(ValueError, match=r"harmonics=100000 asks for"):
+        HBProblem(preset("miter7"), harmonics=100000, condense=True)
+    assert memory_limit() > 0
+    monkeypatch.setenv(MEMORY_LIMIT_ENV, "1M")            # a tiny budget refuses a usual size
+    assert memory_limit() == 1024 ** 2
+    with pytest.raises(ValueError, match=r"harmonics=15 asks for .* 1 MiB"):
+        frequency_response(preset("miter7"), (1.2, 1.3), harmonics=15)
+    monkeypatch.setenv(MEMORY_LIMIT_ENV, "lots")
+    with pytest.raises(ValueError, match=MEMORY_LIMIT_ENV):
+        memory_limit()
+
+
+def test_time_domain_and_map_sizes_are_checked_too():
+    import numpy as np
+    from hbgear import MapOptions, preset, simulate, state_map
+    with pytest.raises(ValueError, match=r"periods=1000000 asks for about"):
+        simulate(preset("miter7"), 1.5, periods=10**6, samples_per_period=10**4)
+    with pytest.raises(ValueError, match=r"samples_per_period=100000000 asks for about"):
+        simulate(preset("miter7"), 1.5, periods=10, samples_per_period=10**8)
+    with pytest.raises(ValueError, match=r"harmonics=20000 asks for about"):
+        state_map(preset("miter7"), x=("omega", np.linspace(1.2, 1.3, 3)), y=("alpha", [0.1, 0.2]),
+                  method="harmonic_balance", options=MapOptions(harmonics=20000))

@@ -24,7 +24,11 @@ import numpy as np
 
 from ..continuation import continuation
 from ..defaults import FRC_HARMONICS, FRC_SUBHARMONIC
+from .._memory import check_memory
 from ..hb import DFProblem, HBProblem
+from ..hb.aft import JACOBIAN_COPIES
+from ..hb.fourier import default_samples, fourier_bytes
+from ..hb.hill import hill_bytes
 from ..solve import solve
 from ..timedomain import Flow, IntegrationError, static_state
 from .branches import DUPLICATE_TOL, _asymptote, _joined, _merge, _open_intervals, _subtract
@@ -32,6 +36,38 @@ from .options import GRAZING_FACTOR, LARGE_RATIO, METHODS, FRCError, FRCOptions,
 from .points import _assemble, _lam_extremes
 from .result import FRCResult
 from .verify import verify_by_shooting
+
+def check_frc_memory(model, method="aft", harmonics=FRC_HARMONICS, samples=None,
+                     stability="hill"):
+    """Refuse up front the sizes whose dense arrays would not fit in memory.
+
+    Counts the Fourier tables and the uncondensed Jacobian
+    (:func:`hbgear.hb.aft.hb_bytes`, an upper bound for a condensed problem) and,
+    with ``stability="hill"``, the Hill matrices (:func:`hbgear.hb.hill.hill_bytes`)
+    against :func:`hbgear._memory.memory_limit`.
+
+    Raises
+    ------
+    ValueError
+        Naming ``harmonics`` (or ``samples``), its value and the estimate.
+    """
+    if method != "aft":
+        return
+    if isinstance(harmonics, bool) or int(harmonics) != harmonics or harmonics < 1:
+        raise ValueError(f"harmonics must be an integer >= 1, got {harmonics!r}")
+    H = int(harmonics)
+    N = default_samples(H) if samples is None else int(samples)
+    S, n = 2 * H + 1, model.ndof
+    jac = JACOBIAN_COPIES * 8.0 * (S * n) ** 2 + fourier_bytes(H, N)
+    if samples is not None and 16.0 * N * S > jac / 2:
+        check_memory("samples", N, jac, f"the AFT tables of H = {H}, N = {N}")
+    check_memory("harmonics", H, jac, f"the Fourier tables and the dense Jacobian of the "
+                 f"{S * n} harmonic coefficients, with N = {N} samples")
+    if stability == "hill":
+        check_memory("harmonics", H, hill_bytes(H, n) + jac,
+                     f"the Hill matrices of side {S * n} for stability='hill', the Jacobian "
+                     "and the Fourier tables")
+
 
 def make_problem(model, method="aft", harmonics=FRC_HARMONICS, subharmonic=FRC_SUBHARMONIC,
                  samples=None, condense=None):
@@ -55,6 +91,10 @@ def make_problem(model, method="aft", harmonics=FRC_HARMONICS, subharmonic=FRC_S
         return DFProblem(model)
     if isinstance(harmonics, bool) or int(harmonics) != harmonics or harmonics < 1:
         raise ValueError(f"harmonics must be an integer >= 1, got {harmonics!r}")
+    if samples is not None and (isinstance(samples, bool) or int(samples) != samples
+                                or samples < 1):
+        raise ValueError(f"samples must be an integer >= 1, got {samples!r}")
+    check_frc_memory(model, method, harmonics, samples, stability=None)
     if condense is None:
         condense = model.mesh is not None and model.ndof > 1
     return HBProblem(model, int(harmonics), nu=subharmonic, N=samples, condense=condense)
@@ -211,6 +251,7 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=FRC_H
         raise ValueError(f"verify_every must be an integer >= 1, got {verify_every!r}")
     lo, hi = _check_range(omega)
     opts = options or FRCOptions()
+    check_frc_memory(model, method, harmonics, samples, opts.stability)
     problem = make_problem(model, method, harmonics, subharmonic, samples, condense)
     b = model.mesh.b if model.mesh is not None else None
     branches, failed = [], []

@@ -43,7 +43,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .condensation import compiled_condensed, compiled_residual, condensed_residual, permuted_blocks
-from .fourier import Fourier, _check_int, alias, default_samples
+from .._memory import check_memory
+from .fourier import Fourier, _check_int, alias, default_samples, fourier_bytes
 from .friction import FrictionAFT, active_friction, cell_averages, friction_factors  # noqa: F401
 from .linear import Excitation, dynamic_stiffness, excitation_vector, modulation_samples
 
@@ -103,6 +104,19 @@ def _element_arrays(system, dofs):
     return W, V
 
 
+# Dense (size x size) float64 matrices a frequency response holds at once for the Jacobian
+# of the unknowns: the Jacobian, its LU factors and the continuation's bordered copy.
+JACOBIAN_COPIES = 3
+
+
+def hb_bytes(fourier, m):
+    """Bytes of the dominant arrays of an :class:`HBProblem` of ``m`` DOFs on ``fourier``:
+    ``JACOBIAN_COPIES`` dense Jacobians of the ``(2H+1) m`` unknowns and the Fourier tables
+    (:func:`hbgear.hb.fourier.fourier_bytes`)."""
+    size = fourier.size * m
+    return JACOBIAN_COPIES * 8.0 * size * size + fourier_bytes(fourier.H, fourier.N)
+
+
 class HBProblem:
     """The AFT harmonic-balance residual of a :class:`~hbgear.model.system.System`.
 
@@ -153,6 +167,9 @@ class HBProblem:
         else:
             self.dofs, self._L, self.full = all_dofs, all_dofs[:0], self
         self.size = self.fourier.size * self.dofs.size
+        check_memory("harmonics", self.options.H, hb_bytes(self.fourier, self.dofs.size),
+                     f"the dense Jacobian of the {self.size} unknowns, its factorisation and "
+                     "the continuation's bordered copy, and the Fourier tables")
         self._W, self._V = _element_arrays(system, self.dofs)
         self._mod = np.array([modulation_samples(e, self.fourier) for e in system.elements]
                              ).reshape(-1, self.fourier.N).T

@@ -30,6 +30,8 @@ import math
 
 import numpy as np
 
+from .._memory import check_memory
+
 AFT_OVERSAMPLING = 4   # N >= 4H + 1: exact for cubic terms (H + 3H < N)
 FINE_SAMPLES = 1024    # samples of the fine reconstruction behind extrema()
 REFINE_ITER = 3        # Newton steps on q'(theta) = 0 to polish a sampled extremum: from a
@@ -49,6 +51,13 @@ def min_samples(H):
 
 SAMPLES_PER_HARMONIC = 8   # default N ~ 8H: the dead zone's kink costs O(1/N^2) in the AFT;
                            # at H = 15 the gear's lam_min is off by 2.5e-3 at N = 64, 4e-5 at 128
+
+
+def fourier_bytes(H, N):
+    """Bytes of the tables of a :class:`Fourier` basis: ``E`` and ``E_inv`` (``N (2H+1)``
+    each) and the derivative matrix ``D`` (``(2H+1)^2``), float64."""
+    S = 2 * H + 1
+    return 8.0 * (2.0 * N * S + S * S)
 
 
 def default_samples(H):
@@ -114,6 +123,12 @@ class Fourier:
         if self.N < min_samples(self.H):
             raise ValueError(f"N (time samples) must be >= 4H+1 = {min_samples(self.H)} "
                              f"for H = {self.H}, got {self.N}")
+        need = fourier_bytes(self.H, self.N)
+        if N is not None and 2.0 * self.N * (2 * self.H + 1) > need / 2:
+            check_memory("samples", self.N, need, f"the Fourier tables of H = {self.H}, "
+                         f"N = {self.N}")
+        check_memory("harmonics", self.H, need, f"the Fourier tables of H = {self.H}, "
+                     f"N = {self.N}")
         self.size = 2 * self.H + 1
         self.orders = np.concatenate([[0], np.repeat(np.arange(1, self.H + 1), 2)])
         self.theta = 2.0 * np.pi * np.arange(self.N) / self.N

@@ -362,6 +362,19 @@ def harmonic_centroid(vectors, H, n):
     return (k * (energy_pos - energy_neg)).sum(0) / total
 
 
+# Real (k x k) matrices of Hill's method held at once, k = (2H+1) n: D2, D1 and D0, plus the
+# (2k x 2k) companion matrix of the quadratic eigenproblem and its complex eigenvectors
+# (2 reals per entry): 3 + 4 + 8 = 15 k^2 float64 numbers.
+HILL_MATRIX_FACTOR = 15
+
+
+def hill_bytes(harmonics, n):
+    """Bytes of the dense Hill matrices of ``harmonics`` harmonics of an ``n``-DOF system
+    (``HILL_MATRIX_FACTOR`` float64 matrices of side ``(2H+1) n``)."""
+    k = (2 * int(harmonics) + 1) * int(n)
+    return HILL_MATRIX_FACTOR * 8.0 * k * k
+
+
 def hill(problem, X, omega, *, tol=STABILITY_TOL, exact_contact=True, harmonics=None):
     """Floquet multipliers of the HB solution ``X`` by Hill's method.
 

@@ -193,4 +193,7 @@ def check_plane(model, x, y, method, direction, options, force):
     cells = xg.size * yg.size
     if cells > MAX_CELLS and not force:
         raise ValueError(f"the map has {cells} cells > {MAX_CELLS}: pass force=True to run it")
+    if method == "harmonic_balance":    # every row's frequency response, refused up front
+        from ..frc.driver import check_frc_memory
+        check_frc_memory(model, "aft", opts.harmonics, None, opts.frc.stability)
     return xname, xg, yname, yg, opts

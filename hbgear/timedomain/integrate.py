@@ -12,8 +12,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+# float64 numbers per output sample that simulate holds: the states (2n), one more buffer of
+# the same shape while the kernel's output is copied out, and tau
+def _trajectory_bytes(k, n):
+    return 8.0 * k * (2 * 2 * n + 1)
+
 from ..model.params import check_int, check_omega
 from .. import _backend
+from .._memory import check_memory
 from ..errors import INTEGRATION_FAILED, SUCCESS, IntegrationError
 from . import _dop853, _scipy_path, backend
 from ._dop853 import (STATUS_CHATTER, STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK,
@@ -488,6 +494,12 @@ def simulate(system, omega, x0=None, *, periods=50, t0=0.0, samples_per_period=6
     periods = check_int("periods", periods, 1)
     samples_per_period = check_int("samples_per_period", samples_per_period, 1)
     n = system.ndof
+    k = periods * samples_per_period + 1
+    need = _trajectory_bytes(k, n)
+    name, value = (("samples_per_period", samples_per_period) if samples_per_period > periods
+                   else ("periods", periods))
+    check_memory(name, value, need, f"the {k} output samples of the trajectory, "
+                 f"periods={periods} x samples_per_period={samples_per_period}")
     x0 = static_state(system) if x0 is None else np.asarray(x0, dtype=float)
     if x0.shape != (2 * n,):
         raise ValueError(f"x0 must have shape ({2 * n},), got {x0.shape}")
