@@ -106,21 +106,25 @@ def test_bad_sweep_options(kwargs, match):
 
 
 def test_period_two_is_found_on_a_subharmonic_orbit():
-    # the Mathieu-like gear: a spur gear forced hard near twice its contact frequency
-    # gives a period-2 (subharmonic) orbit; check the detected period on the sweep
-    # against the Poincaré section of an independent long run
-    system = preset("spur1dof", F_a=0.3, F_m=0.1, zeta=0.02)
-    omega = 2.0 * 1.0 * 1.05
-    res = sweep(system, [omega], options=SweepOptions(transient=800, pmax=8))
+    # the miter gear at alpha = 0.4, Omega = 1.2 settles on its 1/2 attractor (a stable
+    # period-2 orbit beside the unstable period-1 one); the sweep's period is checked against
+    # the Poincare section of an independent run, by hand: the section repeats after two
+    # periods and not after one
+    system = preset("miter7", alpha=0.4)
+    omega = 1.2
+    res = sweep(system, [omega], options=SweepOptions(transient=600, pmax=8))
     p = res.points[0]
+    assert p.period == 2
     tr = simulate(system, omega, p.state, periods=16, samples_per_period=1)
-    sec = tr.x[:, 0]
-    P = detect_period(tr.x[1:], 8)
-    assert p.period == P
-    assert p.period >= 1
-    if p.period:
-        assert np.allclose(sorted(p.poincare), sorted(sec[1:p.period + 1]), atol=1e-6)
+    sec = tr.x[1:]                                   # X(k T), k = 1..16
+    scale = 1.0 + np.max(np.abs(sec))
+    assert np.max(np.abs(sec[2:] - sec[:-2])) < 1e-6 * scale      # repeats after 2 periods
+    assert np.min(np.max(np.abs(sec[1:] - sec[:-1]), axis=1)) > 1e-2 * scale   # never after 1
+    lam = sec[:, 6]
+    assert np.allclose(sorted(p.poincare), sorted(lam[:2]), atol=1e-6)
+    assert abs(lam[0] - lam[1]) > 0.1                 # two distinct section points
     assert math.isfinite(p.lam_min)
+    assert p.lam_min == pytest.approx(0.0621, abs=2e-3) and p.impact_state == 1
 
 
 @pytest.mark.parametrize("alpha,omega,period", [(0.2, 1.5, 1), (0.4, 1.62, 1), (0.2, 1.26, 2)])
