@@ -208,6 +208,11 @@ def test_gear_grazing_and_folds_are_located():
     assert br.label[g.index] == "0/1" and br.label[g.index + 1] == "1/1"
     orb = periodic_orbit(system, g.p, 1, g.x)
     assert abs(orb.lam_min - system.params.b) < 1e-6           # grazes +b
+    # regression values, each backed by two independent methods in
+    # tests/test_crosscheck_bifurcations.py: the grazing 1.4189598 by the HB FRC (H = 25:
+    # 1.4189563, 3.5e-6) and by a brute-force sweep's lam_min (1.418958, 2e-6); the folds
+    # 1.42186 and 1.38242 by the HB turning points (1.4e-6 and 1.6e-5) and by the jumps of
+    # an up/down sweep (5e-4, the sweep's step)
     assert abs(g.p - 1.4189598) < 1e-6
     fold = br.special_points[1]
     assert fold.data["fold"] and abs(fold.p - 1.42186) < 1e-4 and abs(fold.data["mu_re"] - 1) < 1e-4
@@ -218,6 +223,9 @@ def test_period_doubling_branch_switching_on_the_gear():
     system = preset("cpnf", alpha=0.2)
     br = continue_orbit(system, 1.2, 1.35, period=1, options=CPNFOptions(switch=True, pmax=4))
     pds = [sp for sp in br.special_points if sp.kind == "pd"]
+    # regression values: Hill's PD on the HB FRC (H = 25, full Hill matrix) agrees to 2.4e-6
+    # and 1.1e-6, and a brute-force sweep's section splits between the two sweep points
+    # (5e-4 apart) that bracket each (tests/test_crosscheck_bifurcations.py)
     assert [round(sp.p, 4) for sp in pds] == [1.2254, 1.2985]
     assert len(br.children) == 2 and all(c.period == 2 for c in br.children)
     for child in br.children:
@@ -268,7 +276,9 @@ def test_period_doubling_cascade_by_branch_switching():
         assert b.origin is pds[0] and b.stable[1] and abs(b.p[0] - pds[0].p) < 1e-2
     assert [P for P, _ in chain] == [1, 2, 4, 8]       # the period-16 branch is beyond pmax
     f = [p for _, p in chain]
-    assert f[0] == pytest.approx(0.26558, abs=1e-4)
+    # regression value: an independent Newton shooting on scipy's solve_ivp puts the first
+    # PD at 0.2655818 (tests/test_crosscheck_bifurcations.py)
+    assert f[0] == pytest.approx(0.26558, abs=1e-5)
     # successive intervals shrink by about Feigenbaum's 4.669
     for a, b_, c in zip(f, f[1:], f[2:]):
         assert 4.2 < (b_ - a) / (c - b_) < 5.2
