@@ -359,7 +359,7 @@ def _fd_end(name, value, omega, x0, opts, rel=1e-4):
     return (out[0] - out[1]) / (2 * h)
 
 
-SENS_FD_RTOL = 1e-6   # measured 8e-10 to 3e-8 (both backends)
+SENS_FD_RTOL = 1e-7   # measured 8e-10 to 3.3e-8 (both backends; the clearance the largest)
 # the reference's relative step: 1e-4 keeps the integration noise (~1e-13 / h) small for the
 # parameters the model is linear in (zeta_m, mu, zeta_b); x(T) is curved enough in k_b
 # (xi = zeta_b sqrt(kap)) and the clearance (it moves the contact instants) to need 1e-5

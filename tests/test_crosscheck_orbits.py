@@ -74,8 +74,8 @@ def test_double_sided_orbit_metrics_match_their_definitions(f_e, f_m, omega, sta
     assert orb.dlc >= ref["dlc"] * (1 - 1e-9)                 # the refined peak is not lower
     # the time fractions in contact on either flank and in the gap add up to one
     assert 0.0 < 1.0 - orb.nmdc - orb.bmdc < 1.0
-    # DLC is normalised by f_m, not by the mean mesh force, which is 1.064 f_m on these
-    # orbits (the bearings carry part of the mean load's reaction)
+    # DLC is normalised by f_m, not by the mean mesh force, which is 1.064 f_m on all three
+    # orbits (measured)
     assert ref["mean_load"] == pytest.approx(1.0642, abs=1e-3)
 
 

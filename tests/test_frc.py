@@ -315,15 +315,15 @@ def test_ex03_continuation_reaches_both_ends(ex03_frc):
 
 
 EX03_HILL_REASON = (
-    "engine: the H = 21 HB orbit is not accurate enough for the multipliers of the stiff "
-    "unilateral contact (k = 100). Shooting (finite-difference monodromy) gives max|mu| = "
-    "0.859 (stable) at Omega = 0.700 on the upper branch and a period doubling mu = -1.19 at "
-    "0.751-0.752. Hill's multipliers about the HB orbit converge with the truncation (reduced "
-    "Hill, 21 / 42 / 84 / 168 harmonics of the exact contact arcs: 0.86 / 1.54 / 1.576 / 1.580 "
-    "at 0.700) to 1.581, the exact matrix-exponential monodromy of the linearisation about that "
-    "orbit; the FRC's default 7 harmonics are not converged. The HB orbit's contact lasts "
-    "3.58 % of the period against 3.39 % for the time-domain orbit, and the multipliers of "
-    "this stiff contact are that sensitive to it.")
+    "engine: the H = 21 HB orbit of the stiff unilateral contact (k = 100) is off: its contact "
+    "lasts 3.58 % of the period against 3.39 % for the time-domain orbit, and the multipliers "
+    "of this contact are that sensitive to it. The linearisation about the HB orbit has "
+    "max|mu| = 1.581 at Omega = 0.700 (its exact matrix-exponential monodromy; reduced Hill on "
+    "the exact contact arcs converges to it: 21 / 42 / 84 / 168 harmonics give 0.86 / 1.54 / "
+    "1.576 / 1.580), where shooting (finite-difference monodromy) gives 0.859, stable: the flag "
+    "is wrong whatever Hill's truncation. The FRC's default 7-harmonic Hill matrix adds its "
+    "own error: max|mu| = 3.59 at 0.700 and 3.78 at 0.752, against the shooting's 0.859 and "
+    "1.195 (the period doubling at 0.751-0.752).")
 
 
 @pytest.mark.parametrize("target", [
@@ -336,12 +336,14 @@ def test_ex03_hill_flag_matches_shooting(ex03_frc, ex03_shooting, target):
         w, np.abs(ex03_frc.multipliers[i]).max(), np.abs(mu).max())
 
 
-@pytest.mark.xfail(strict=True, reason=EX03_HILL_REASON)
-def test_ex03_hill_multipliers_match_shooting(ex03_frc, ex03_shooting):
-    for target in (0.70, 0.752):
-        i, w, _, J = ex03_shooting(target)
-        mu = np.linalg.eigvals(J)
-        assert abs(np.abs(ex03_frc.multipliers[i]).max() - np.abs(mu).max()) < 1e-2
+@pytest.mark.parametrize("target", [      # each case evaluated on its own
+    pytest.param(0.70, marks=pytest.mark.xfail(strict=True, reason=EX03_HILL_REASON)),
+    pytest.param(0.752, marks=pytest.mark.xfail(strict=True, reason=EX03_HILL_REASON))])
+def test_ex03_hill_multipliers_match_shooting(ex03_frc, ex03_shooting, target):
+    i, w, _, J = ex03_shooting(target)
+    mu = np.linalg.eigvals(J)
+    assert abs(np.abs(ex03_frc.multipliers[i]).max() - np.abs(mu).max()) < 1e-2, (
+        w, np.abs(ex03_frc.multipliers[i]).max(), np.abs(mu).max())
 
 
 def test_ex03_monodromy_stability_matches_shooting(ex03_frc, ex03_shooting):
@@ -554,7 +556,8 @@ def test_gear_hill_multipliers_match_monodromy(gear_frcs, gear_refs, alpha):
     _, r, _ = gear_frcs[alpha]
     refs = gear_refs[alpha]
     assert sum(not r.stable[ref["i"]] for ref in refs) >= 1 and len(refs) >= 6
-    worst = max(_check_multipliers(r, ref, r.multipliers[ref["i"]], 1e-3) for ref in refs)
+    # measured 2.8e-4 (alpha 0.1) and 1.8e-4 (0.2): Hill at 7 harmonics on the H = 15 orbit
+    worst = max(_check_multipliers(r, ref, r.multipliers[ref["i"]], 5e-4) for ref in refs)
     print(f"alpha {alpha}: Hill (FRC default truncation) vs monodromy, worst |mu| error {worst:.1e}")
 
 
@@ -696,7 +699,7 @@ def test_verify_by_shooting_reports_agreement():
     v = r.verification
     assert v["not_converged"] == 0 and len(v["omega"]) == len(range(0, r.omega.size, 4))
     assert v["stability_mismatches"] == 0
-    assert v["max_d_lam"] < 2e-3
+    assert v["max_d_lam"] < 1e-3        # measured 5.2e-4 at the default N = 64 (GEAR_SAMPLES)
     with pytest.raises(ValueError, match="verify"):
         frequency_response(g, (1.3, 1.5), verify="hill")
 

@@ -212,7 +212,7 @@ def test_hill_multipliers_agree_with_shooting(seed, omega):
     X = _solve(p, omega)
     hr = hill(p, X, omega, harmonics=10)
     d = _set_distance(hr.multipliers, orb.multipliers)
-    assert d < 1e-3, d
+    assert d < 6e-4, d
     assert hr.stable == orb.stable
     plain = dataclasses.replace(seed, friction=None)
     X0 = _solve(HBProblem(plain, 20, condense=True), omega, X)
@@ -249,7 +249,7 @@ def test_frequency_response_with_friction_runs_and_is_confirmed_by_shooting(seed
     v = res.verification
     assert all(v["converged"]) and v["stability_mismatches"] == 0
     assert v["max_d_lam"] < 5e-5, v["max_d_lam"]
-    np.testing.assert_allclose(v["max_abs_mu_hb"], v["max_abs_mu_shooting"], atol=1e-3)
+    np.testing.assert_allclose(v["max_abs_mu_hb"], v["max_abs_mu_shooting"], atol=5e-5)   # measured 1.4e-5
     assert not res.stable.all() and res.stable.any()        # it crosses a stability change
     i = int(np.argmin(np.abs(res.omega - 1.42)))
     orb = hbgear.periodic_orbit(seed, float(res.omega[i]), period=1)

@@ -79,7 +79,8 @@ def test_monodromy_equals_finite_differences_of_the_flow(name, kw, omega, label)
         d = np.zeros(n2)
         d[j] = eps
         fd[:, j] = (state_map(system, omega, res.x0 + d) - state_map(system, omega, res.x0 - d)) / (2 * eps)
-    assert np.max(np.abs(res.monodromy - fd)) < 1e-6 * max(1.0, np.max(np.abs(fd)))
+    # measured 1e-9 .. 1.8e-8 (the central differences' own O(eps^2) and noise)
+    assert np.max(np.abs(res.monodromy - fd)) < 1e-7 * max(1.0, np.max(np.abs(fd)))
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -100,7 +101,8 @@ def test_sensitivity_equals_finite_differences_of_the_period_map(backend, param,
     p0 = w if param == "omega" else getattr(system.params, param)
     fd = (end(p0 + h) - end(p0 - h)) / (2 * h)
     assert np.max(np.abs(fd)) > 1e-3                  # the map does depend on it
-    assert np.max(np.abs(dphi - fd)) < 1e-6 * max(1.0, np.max(np.abs(fd)))
+    # measured 1e-11 .. 2.6e-9 on both backends
+    assert np.max(np.abs(dphi - fd)) < 2e-8 * max(1.0, np.max(np.abs(fd)))
 
 
 def test_sensitivity_of_a_smooth_model_to_omega_and_to_a_parameter():
@@ -113,7 +115,7 @@ def test_sensitivity_of_a_smooth_model_to_omega_and_to_a_parameter():
         else:
             fd = (state_map(system.replace(eps=p0 + 1e-6), 1.1, x0, 2)
                   - state_map(system.replace(eps=p0 - 1e-6), 1.1, x0, 2)) / 2e-6
-        assert np.max(np.abs(dphi - fd)) < 1e-6 * max(1.0, np.max(np.abs(fd)))
+        assert np.max(np.abs(dphi - fd)) < 2e-8 * max(1.0, np.max(np.abs(fd)))   # measured 2e-10
 
 
 def test_sensitivity_needs_a_column_and_a_valid_parameter():
