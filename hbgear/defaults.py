@@ -25,6 +25,7 @@ FRC_SUBHARMONIC = 1      # nu: harmonics of Omega / nu
 FRC_AFT = "auto"         # the AFT's nonlinear force: exact between the located contact crossings
                          # where every element is piecewise linear (no sampling wiggles, and as
                          # fast as the sampled AFT: BENCHMARKS.md, exact AFT), else sampled
+FRC_AFT_CHOICES = ("auto", "exact", "sampled")
 
 CPNF_METHODS = ("natural", "arclength")   # the predictor of the CPNF continuation
 
@@ -33,6 +34,6 @@ MAP_METHOD_ALIASES = {"cpnf": "shooting", "hb": "harmonic_balance"}   # the old 
 MAP_DIRECTIONS = ("up", "down", "both")   # the sweep direction of a map's rows
 MAX_CELLS = 10_000_000   # larger maps need force=True: a guard against a typo in a grid
 
-__all__ = ["CPNF_METHODS", "FRC_AFT", "FRC_HARMONICS", "FRC_METHODS", "FRC_SUBHARMONIC", "MAP_DIRECTIONS",
+__all__ = ["CPNF_METHODS", "FRC_AFT", "FRC_AFT_CHOICES", "FRC_HARMONICS", "FRC_METHODS", "FRC_SUBHARMONIC", "MAP_DIRECTIONS",
            "MAP_METHOD_ALIASES", "MAP_METHODS", "MAX_CELLS", "PERIOD_RTOL", "PMAX", "SAMPLES_PER_PERIOD",
            "STABILITY_TOL", "TRANSIENT", "TRANSIENT_NEXT"]

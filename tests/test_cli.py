@@ -152,3 +152,21 @@ def test_frc_with_too_many_harmonics_is_a_clean_error_exit_2():
     assert proc.returncode == 2
     assert "harmonics=100000 asks for about" in proc.stderr
     assert "Traceback" not in proc.stderr and "MemoryError" not in proc.stderr
+
+
+def test_frc_aft_choice_reaches_the_problem(capsys, tmp_path):
+    # the exact and the sampled AFT of the same curve: both converge, and their lam extremes
+    # differ (by the sampling error of the sampled form, far below 1e-2 here) but not by much
+    curves = {}
+    for aft in ("exact", "sampled"):
+        out = tmp_path / f"{aft}.json"
+        code, _, _ = run(["frc", "--preset", "miter7", "--set", "alpha=0.2", "--omega", "1.45:1.55",
+                          "--harmonics", "9", "--aft", aft, "--out", str(out)], capsys)
+        assert code == 0
+        curves[aft] = json.loads(out.read_text())
+    a, b = curves["exact"], curves["sampled"]
+    assert a["lam_max"] != b["lam_max"]
+    assert abs(max(a["lam_max"]) - max(b["lam_max"])) < 1e-2
+    with pytest.raises(SystemExit) as err:
+        main(["frc", "--omega", "1.4:1.5", "--aft", "fourier"])
+    assert err.value.code == 2

@@ -2,7 +2,7 @@
 continuation."""
 from __future__ import annotations
 
-from ..defaults import FRC_HARMONICS, FRC_METHODS, FRC_SUBHARMONIC
+from ..defaults import FRC_AFT, FRC_AFT_CHOICES, FRC_HARMONICS, FRC_METHODS, FRC_SUBHARMONIC
 from .common import CliError, add_common, build_model, parse_range, print_json
 
 
@@ -14,7 +14,8 @@ def cmd_frc(args):
         raise CliError("frc takes its range from --omega lo:hi, not --set omega")
     lo, hi = parse_range(args.omega, need_count=False)
     res = frequency_response(system, (lo, hi), method=args.method, harmonics=args.harmonics,
-                             subharmonic=args.subharmonic, samples=args.samples, throw=False)
+                             subharmonic=args.subharmonic, samples=args.samples, aft=args.aft,
+                             throw=False)
     if args.out:
         res.to_csv(args.out) if args.out.endswith(".csv") else res.save(args.out)
     if args.plot:
@@ -42,6 +43,10 @@ def add_frc_parser(sub):
     p.add_argument("--subharmonic", type=int, default=FRC_SUBHARMONIC,
                    help=f"nu: harmonics of Omega/nu (default {FRC_SUBHARMONIC})")
     p.add_argument("--samples", type=int, default=None, help="AFT time samples N >= 4H+1")
+    p.add_argument("--aft", default=FRC_AFT, choices=list(FRC_AFT_CHOICES),
+                   help="the AFT's nonlinear force: exact between the located contact "
+                        "crossings, or sampled; auto (default) is exact where every element "
+                        "is piecewise linear")
     p.add_argument("--plot", metavar="FILE.png", help="draw the curve")
     p.set_defaults(func=cmd_frc)
     return p
