@@ -28,6 +28,7 @@ DLC of :mod:`hbgear.metrics`.
 import math
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 import pytest
 from scipy.interpolate import CubicHermiteSpline
 
@@ -238,8 +239,11 @@ def test_a_common_phase_is_a_time_shift():
     for name in ("lam_min", "lam_max", "nmdc", "bmdc", "dlc"):
         assert getattr(o1, name) == pytest.approx(getattr(o0, name), rel=SHIFT_RTOL), name
     # the monodromies are conjugate: the same multipliers
-    assert np.allclose(np.sort_complex(o1.multipliers), np.sort_complex(o0.multipliers),
-                       rtol=0, atol=1e-6)
+    # (matched as sets: the five bearing pairs share one multiplier pair, so no ordering
+    # pairs them reliably)
+    dist = np.abs(o1.multipliers[:, None] - o0.multipliers[None, :])
+    rows, cols = linear_sum_assignment(dist)
+    assert dist[rows, cols].max() < 1e-6
 
 
 def test_a_relative_phase_changes_the_response():

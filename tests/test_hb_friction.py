@@ -207,9 +207,14 @@ def test_hill_multipliers_agree_with_shooting(seed, omega):
     """Hill's method with the friction couplings against the monodromy of the shooting
     orbit (measured set distance 4e-7 .. 5e-4); the frictionless Hill is off by 5e-4 ..
     5e-2 there, so the friction terms are what makes the agreement."""
-    orb = hbgear.periodic_orbit(seed, omega, period=1)
     p = HBProblem(seed, 20, condense=True)
     X = _solve(p, omega)
+    # the shooting orbit of period 1 through the HB state (at 1.6 the attractor a transient
+    # reaches has period 2: the HB curve's period-1 orbit is not it); the multipliers come
+    # from the monodromy, independently of Hill's method
+    q, qd = p.reconstruct(X, np.zeros(1), omega)
+    orb = hbgear.periodic_orbit(seed, omega, period=1, guess=np.concatenate([q[0], qd[0]]))
+    assert orb.period == 1
     hr = hill(p, X, omega, harmonics=10)
     d = _set_distance(hr.multipliers, orb.multipliers)
     assert d < 6e-4, d
