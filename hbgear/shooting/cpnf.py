@@ -44,6 +44,7 @@ import numpy as np
 
 from ..continuation import ContinuationOptions
 from ..defaults import CPNF_METHODS, PMAX
+from ..timedomain import static_state
 from .bifurcations import detect_special_points, switch_branches
 from .branch import empty_branch
 from .orbit import ShootingError, ShootingOptions, periodic_orbit
@@ -171,7 +172,9 @@ def continue_orbit(system, start, end, *, param=OMEGA, omega=None, period=1, gue
     omega : float, optional
         Fixed excitation frequency, required when ``param`` is not ``"omega"``.
     period : int or None
-        ``P`` of the orbit; None detects it after a transient at ``start``.
+        ``P`` of the orbit; None detects it after a transient at ``start``.  With ``P``
+        and no ``guess`` the first orbit is solved at period ``P`` from the static state,
+        even where the attractor there has another period.
     guess : array_like, shape (2n,), optional
         Initial state at ``start``; default the static equilibrium (or the
         end of the transient).
@@ -199,8 +202,13 @@ def continue_orbit(system, start, end, *, param=OMEGA, omega=None, period=1, gue
     family = ParameterFamily(system, param, omega if param != OMEGA else start,
                              period or 1, opts.shooting.integrator,
                              opts.shooting.jacobian_integrator())
-    first = periodic_orbit(family.system_at(start), family.omega_at(start), period, guess,
-                           options=opts.shooting, throw=False)
+    sys0, omega0 = family.system_at(start), family.omega_at(start)
+    if period is not None and guess is None:
+        # the branch of the requested period: Newton at P from the static state, whatever
+        # the period of the attractor there (periodic_orbit without a guess would solve
+        # the attractor a transient reaches instead)
+        guess = static_state(sys0)
+    first = periodic_orbit(sys0, omega0, period, guess, options=opts.shooting, throw=False)
     if not first.success:
         msg = f"initial orbit at {param}={start!r} not found: {first.message}"
         if throw:
