@@ -11,13 +11,15 @@ Jacobian :math:`(I - M)^{-1}` all run in one call.  The reference is the Python
 corrector :func:`hbgear.shooting.corrector.quasi_newton`; both take the same steps.
 
 Written for numba (jitted by :func:`hbgear.shooting.corrector.compiled_kernel`, after the
-kernel :mod:`hbgear.timedomain._dop853` whose ``integrate`` it calls).
+kernel :mod:`hbgear.timedomain._dop853` whose ``integrate`` it calls, and
+:mod:`hbgear.timedomain._kernel_events`).
 """
 import math
 
 import numpy as np
 
 from ..timedomain import _dop853 as _k
+from ..timedomain import _kernel_events as _ev
 
 # return codes of correct() below 1 (1 and more: the corrector's iterations)
 STALLED = 0          # the corrector stalled or an integration of it failed: fall back
@@ -41,7 +43,7 @@ def _state_map(P, I, sw_w, sw_gap, x, y, span, rtol, atol, hbox, j, hmax, max_st
     for i in range(m):
         y[i] = x[i]
     o = I[_k.I_REG]
-    _k.initial_regions(y, sw_w, sw_gap, I[o:o + I[_k.I_NS]])
+    _ev.initial_regions(y, sw_w, sw_gap, I[o:o + I[_k.I_NS]])
     status, h = _k.integrate(P, I, y, 0.0, span, 0, rtol, atol, hbox[j], hmax[j], t_out, y_out,
                              -1, ext, sw_w, sw_gap, max_steps, counters)
     hbox[j] = h
@@ -262,7 +264,7 @@ def tangent_run(Pt, It, sw_w, sw_gap, x, span, ntan, sens, basis, N, jrtol, jato
             y[m * (c + 1) + i] = basis[i, c]
     o = It[_k.I_REG]
     reg = It[o:o + It[_k.I_NS]]
-    _k.initial_regions(y, sw_w, sw_gap, reg)
+    _ev.initial_regions(y, sw_w, sw_gap, reg)
     t_out = np.zeros(0)
     y_out = np.zeros((0, y.shape[0]))
     if sens:
@@ -287,7 +289,7 @@ def tangent_run(Pt, It, sw_w, sw_gap, x, span, ntan, sens, basis, N, jrtol, jato
             dphi[i] = y[base + i]
         if omega_term != 0.0:     # the end time P T moves with Omega
             saved = reg.copy()
-            _k.initial_regions(x1, sw_w, sw_gap, reg)
+            _ev.initial_regions(x1, sw_w, sw_gap, reg)
             f = np.empty(m)
             _k.full_rhs(span, x1, f, Pt, It, 0)
             reg[:] = saved

@@ -24,11 +24,14 @@ vector field is continuous across the switching surface, so no jump is
 needed.  (A parameter-sensitivity column is not affine-invariant in this way
 and stays on the kernel path.)
 
-Written for numba (jitted in :mod:`hbgear.timedomain.backend`).
+Written for numba (jitted in :mod:`hbgear.timedomain.backend`, after the kernel modules
+whose functions it calls: :mod:`hbgear.timedomain._dop853` and
+:mod:`hbgear.timedomain._kernel_events`).
 """
 import numpy as np
 
 from . import _dop853 as _k
+from . import _kernel_events as _ev
 
 # Returned by :func:`propagate` when the next step starts in a region whose
 # propagators are not built yet (they are built on first use: an orbit that
@@ -82,7 +85,7 @@ def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, o
         for i in range(m):
             y_out[iout, i] = y[i]
         iout += 1
-    tol = _k.EDGE_TOL * (1.0 + abs(sw_gap[0]))
+    tol = _ev.EDGE_TOL * (1.0 + abs(sw_gap[0]))
     hmax = dt
     for step in range(nsteps):
         k = k0 + step
@@ -107,8 +110,8 @@ def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, o
             u1 += sw_w[0, l] * ynew[l]
             du0 += sw_w[0, l] * y[n + l]
             du1 += sw_w[0, l] * ynew[n + l]
-        lo, hi = _k._region_bounds(r, sw_gap[0])
-        exits = _k._first_exit(u0, u1, dt * du0, dt * du1, lo, hi, tol, work) >= 0.0
+        lo, hi = _ev._region_bounds(r, sw_gap[0])
+        exits = _ev._first_exit(u0, u1, dt * du0, dt * du1, lo, hi, tol, work) >= 0.0
         turns = obs >= 0 and ((y[n + obs] > 0.0) != (ynew[n + obs] > 0.0))
         if exits or turns:
             status, h = _k.integrate(P, I, y, k * dt, (k + 1) * dt, ncol, rtol, atol, hbox[0],

@@ -12,8 +12,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..model import elements as _elements
-from . import _dop853
-from ._dop853 import EDGE_TOL, STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK
+from . import _kernel_events, _kernel_rhs
+from ._dop853 import STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK
+from ._kernel_events import EDGE_TOL
 
 MAX_RESTARTS = 10 ** 6   # bound on event restarts in one call, against a chattering loop
 
@@ -232,14 +233,12 @@ def _integrate(d, y, t0, t1, ncol, rtol, atol, h, hmax, t_out, y_out,
 
 def _friction_piece(d, t):
     """``(end of the piece, (A, beta at its start, d beta/dt, its start, its index))`` at ``t``
-    (the kernel's :func:`~hbgear.timedomain._dop853.friction_piece`), or ``(inf, None)``."""
+    (the kernel's :func:`~hbgear.timedomain._kernel_rhs.friction_piece`), or ``(inf, None)``."""
     if d.get("friction") is None:
         return np.inf, None
-    from . import _dop853
-
     P, I = d["packed"]
-    t_end = _dop853.friction_piece(float(t), P, I)
-    osc = int(_dop853.friction_layout(P, I)[5])
+    t_end = _kernel_rhs.friction_piece(float(t), P, I)
+    osc = int(_kernel_rhs.friction_layout(P, I)[5])
     return t_end, (float(P[osc]), float(P[osc + 1]), float(P[osc + 2]), float(P[osc + 3]),
                    int(P[osc + 5]))
 
@@ -253,7 +252,7 @@ def _repair_regions(reg, y, sw_w, sw_gap, n):
         b = sw_gap[s]
         tol = EDGE_TOL * (1.0 + abs(b))
         r = int(reg[s])
-        lo, hi = _dop853._region_bounds(r, b)     # b < 0: a one-sided surface at -b
+        lo, hi = _kernel_events._region_bounds(r, b)     # b < 0: a one-sided surface at -b
         if u > hi + tol or u < lo - tol:
             if b < 0:
                 reg[s] = 1 if u > -b else 0

@@ -10,35 +10,64 @@ import numpy as np
 
 from .._backend import jit_functions
 from ..model import elements as _elements
-from . import _dop853
+from . import (_dop853, _dop853_coefficients, _kernel_dense, _kernel_events, _kernel_layout,
+               _kernel_rhs, _kernel_sensitivity)
 
 _STATE = {"kernel": None}
-KERNEL_FUNCTIONS = ("friction_layout", "friction_rhs", "friction_piece",
-                    "friction_omega_term", "_phase_sensitivity", "friction_sensitivity",
-                    "sensitivity_rhs", "rhs", "full_rhs", "rk_step", "error_norm",
-                    "dense_coefficients", "dense_eval", "dense_dot", "hermite",
-                    "hermite_extremum_thetas", "_region_bounds", "initial_regions", "_first_exit",
-                    "_locate", "_extremum", "_dense_comp", "_friction_omega_jump", "integrate")
+# The functions numba compiles in each kernel module (a module's callers are jitted after it)
+RHS_FUNCTIONS = ("friction_layout", "friction_rhs", "friction_piece", "friction_omega_term",
+                 "rhs")
+SENSITIVITY_FUNCTIONS = ("_phase_sensitivity", "friction_sensitivity", "sensitivity_rhs")
+DENSE_FUNCTIONS = ("dense_eval", "dense_dot", "_dense_comp", "hermite", "hermite_extremum_thetas")
+EVENT_FUNCTIONS = ("_region_bounds", "initial_regions", "_first_exit", "_locate", "_extremum")
+KERNEL_FUNCTIONS = ("full_rhs", "rk_step", "error_norm", "dense_coefficients",
+                    "_friction_omega_jump", "integrate")
 PROPAGATOR_FUNCTIONS = ("propagate", "build")
+
+
+def _kernel_modules():
+    """The integrator's kernel modules in the order they are jitted (each calls only the
+    ones before it): ``(module, functions, files its numba cache depends on besides its
+    own)``, the files being those whose functions or constants it compiles in."""
+    layout, coef, elements = (_kernel_layout.__file__, _dop853_coefficients.__file__,
+                              _elements.__file__)
+    return ((_kernel_rhs, RHS_FUNCTIONS, [layout, elements]),
+            (_kernel_sensitivity, SENSITIVITY_FUNCTIONS, [_kernel_rhs.__file__, layout, elements]),
+            (_kernel_dense, DENSE_FUNCTIONS, [coef]),
+            (_kernel_events, EVENT_FUNCTIONS, [_kernel_dense.__file__, coef]),
+            (_dop853, KERNEL_FUNCTIONS, kernel_sources()[1:]))
 
 
 def _compile():
     # numba resolves globals at compile time, so the jitted versions must replace the
-    # Python ones in the module namespace before `integrate` compiles
+    # Python ones in the module namespace before the functions that call them compile:
+    # the modules go in dependency order, and _dop853's re-exports of the other modules'
+    # functions are rebound to the jitted ones
     import numba
     # the element table's scalar g, g' (a plain function of hbgear.model.elements), inlined
     # into every caller
-    _dop853.element_slope = numba.njit(inline="always", nogil=True)(_elements.piece)
-    jit_functions(_dop853, KERNEL_FUNCTIONS, sources=kernel_sources()[1:])
+    slope = numba.njit(inline="always", nogil=True)(_elements.piece)
+    _kernel_rhs.element_slope = slope
+    _kernel_sensitivity.element_slope = slope
+    for module, names, sources in _kernel_modules():
+        jit_functions(module, names, sources=sources)
+        if module is not _dop853:
+            for name in names:
+                if name in vars(_dop853):
+                    setattr(_dop853, name, getattr(module, name))
     from . import _propagator
     jit_functions(_propagator, PROPAGATOR_FUNCTIONS, sources=kernel_sources())
     return _dop853
 
 
 def kernel_sources():
-    """The files the integrator's compiled functions come from: a module whose kernels call
-    them keys its numba cache on these too (:func:`hbgear._backend.jit_functions`)."""
-    return [_dop853.__file__, _dop853._coef.__file__, _elements.__file__]
+    """The files the integrator's compiled functions come from (:mod:`hbgear.timedomain._dop853`
+    first, then the kernel modules it calls, the coefficients and the element table): a
+    module whose kernels call them keys its numba cache on these too
+    (:func:`hbgear._backend.jit_functions`)."""
+    return [_dop853.__file__, _kernel_layout.__file__, _kernel_rhs.__file__,
+            _kernel_sensitivity.__file__, _kernel_dense.__file__, _kernel_events.__file__,
+            _dop853_coefficients.__file__, _elements.__file__]
 
 
 def propagator():
@@ -138,7 +167,8 @@ def pack(system, omega):
 
 
 def _friction_block(system, Minv):
-    """The friction block of ``P`` (layout in :mod:`hbgear.timedomain._dop853`, ``I_FRIC``)."""
+    """The friction block of ``P`` (layout in :mod:`hbgear.timedomain._kernel_layout`,
+    ``I_FRIC``)."""
     fr = system.friction
     mask = np.zeros(len(system.elements))
     mask[list(fr.elements)] = 1.0
@@ -215,7 +245,7 @@ def parameter_derivative(system, omega, name, P, I, rel_step=SENS_FD_STEP):
     linear in most parameters (damping, stiffness ratios, loads, ``alpha``,
     ``b``, ``delta``, ``eps``, ``mu``), for which the difference is exact up to
     rounding; the kernel then forms ``dF/dp`` analytically from them
-    (:func:`hbgear.timedomain._dop853.sensitivity_rhs`).  With friction the
+    (:func:`hbgear.timedomain._kernel_sensitivity.sensitivity_rhs`).  With friction the
     friction's data (``d``, ``mu M^-1 v_A``, ``mu M^-1 v_B`` and the pieces'
     ``A``, ``beta``, slopes) are differentiated too, but not its switching
     phases: those must not move with ``p``.
