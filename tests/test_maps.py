@@ -76,16 +76,25 @@ def test_cpnf_map_shape_and_labels(cpnf_map):
 
 
 def test_cpnf_cells_equal_independent_shooting(cpnf_map):
+    """The shooting map's cells against a brute-force up sweep made here: at each row's first
+    cell a transient from the static state, at each next cell a transient from the previous
+    cell's result (``periodic_orbit`` without a period: 600 periods, period detection, Newton
+    at the detected period).  The sweep never sees the map's states, so the label, period,
+    metrics and state it reaches are the attractor's, not the map's echoed back."""
     sm = cpnf_map
     checked = 0
     for i, a in enumerate(sm.y):
         model = preset("cpnf", alpha=float(a))
+        carried = None                      # the row's first transient starts at the static state
         for j, w in enumerate(sm.x):
+            ref = periodic_orbit(model, float(w), None, carried, throw=False)
+            if ref.success and np.all(np.isfinite(ref.x0)):
+                carried = ref.x0
             if sm.period[i, j] == 0:
+                assert not (ref.success and ref.stable and ref.period <= 2), (a, w, ref.label)
                 continue
-            # independent: a 600-period transient from the recorded state, period detection
-            ref = periodic_orbit(model, float(w), None, sm.state[i, j])
-            assert ref.period == sm.period[i, j]
+            assert ref.success, (a, w, ref.message)
+            assert ref.period == sm.period[i, j], (a, w, ref.label, sm.label[i, j])
             assert ref.label == sm.label[i, j] and ref.impact_state == sm.impact[i, j]
             assert ref.stable
             for key in ("nmdc", "bmdc", "dlc", "lam_min", "lam_max"):
