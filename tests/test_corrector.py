@@ -198,12 +198,17 @@ def test_hermite_predictor_on_both_backends(backend_name):
 
 
 def test_natural_branch_records_the_multipliers_of_direct_solves():
+    """The natural continuation's points and multipliers against direct solves that never see
+    the branch: ``periodic_orbit`` at period 1 without a guess (a transient from the static
+    state, then Newton from its end).  Omega 1.5-1.6 at alpha = 0.2 has one attractor, the
+    impacting period-1 orbit, so both must land on it."""
     system = preset("cpnf", alpha=0.2)
     opts = CPNFOptions(method="natural", ds=0.01, ds_max=0.02, shooting=SH, detect=())
     br = continue_orbit(system, 1.5, 1.6, options=opts)
     assert br.success and len(br) > 4
     for i in (1, len(br) // 2, len(br) - 1):
-        direct = periodic_orbit(system, br.p[i], 1, guess=br.x[i], options=SH)
+        direct = periodic_orbit(system, br.p[i], 1, options=SH)
+        assert direct.success and not direct.period_mismatch, direct.message
         assert _norm(direct.x0 - br.x[i]) <= 1e-8
         gap = np.abs(direct.multipliers[:, None] - br.multipliers[i][None, :]).min(axis=1)
         assert np.max(gap) <= 1e-6

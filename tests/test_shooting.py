@@ -296,6 +296,11 @@ def test_tangent_predictor_is_the_derivative_along_the_branch():
 
 
 def test_continuation_in_a_model_parameter_matches_direct_solves():
+    """Points of a continuation in alpha against direct solves that never see the branch:
+    ``periodic_orbit`` without a guess (a 600-period transient from the static state, period
+    detection, Newton from the transient's end).  At Omega = 1.5 the only attractor for
+    alpha 0.1-0.3 is the impacting period-1 orbit, so both must reach it; a continuation that
+    drifted off the orbit would not be found again."""
     system = preset("cpnf", alpha=0.2)
     for method in ("natural", "arclength"):
         br = continue_orbit(system, 0.1, 0.3, param="alpha", omega=1.5, period=1,
@@ -303,7 +308,8 @@ def test_continuation_in_a_model_parameter_matches_direct_solves():
         assert br.success and br.p[0] == 0.1 and br.p[-1] == pytest.approx(0.3, abs=1e-12)
         assert np.all(br.omega == 1.5) and br.param == "alpha"
         for i in (0, len(br.p) // 2, len(br.p) - 1):
-            direct = periodic_orbit(system.replace(alpha=float(br.p[i])), 1.5, 1, br.x[i])
+            direct = periodic_orbit(system.replace(alpha=float(br.p[i])), 1.5, 1)
+            assert direct.success and not direct.period_mismatch, direct.message
             assert np.max(np.abs(direct.x0 - br.x[i])) < 1e-8
             # both integrate the monodromy at JACOBIAN_RTOL = 1e-8: multipliers to ~1e-8
             # (compared as sets: five pairs share one modulus, so their order is arbitrary)
