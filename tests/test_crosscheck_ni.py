@@ -133,6 +133,8 @@ def summarize(rows):
     i_bad = [r for r in known if r["n"] == r["n_hb"] and r["I"] != r["I_hb"]]
     lines = [f"{r['name']}={r['value']:.4g} Omega={r['omega']:.3f}: HB {r['hb']}, census "
              f"{r['n']}/{'-'.join(map(str, r['I'])) or '-'} ({r['elsewhere']} starts elsewhere)"
+             + ("; census below HB: a basin too small for the multi-start, or an HB orbit "
+                "the dynamics lacks" if r["n"] < r["n_hb"] else "")
              for r in n_bad + i_bad]
     return known, n_bad, i_bad, lines
 

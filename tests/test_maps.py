@@ -77,6 +77,18 @@ def test_cpnf_map_shape_and_labels(cpnf_map):
                              "bmdc", "dlc"}
 
 
+def _on_orbit(model, omega, x0, period, x, atol=1e-6):
+    """Whether ``x`` is one of the ``period`` points at phase 0 of the orbit through ``x0``
+    (an orbit of period P may be recorded at any of its P Poincaré points)."""
+    flow = Flow(model, omega, TIGHT)
+    y = np.asarray(x0, dtype=float)
+    for _ in range(period):
+        if np.max(np.abs(y - x)) <= atol:
+            return True
+        y, _ = flow.advance(y, 0.0, flow.period)
+    return False
+
+
 def brute_force_up_sweep_matches(sm, rows):
     """Compare the rows ``rows`` of the shooting map ``sm`` with a brute-force up sweep made
     here: at a row's first cell a transient from the static state, at each next cell a
@@ -98,7 +110,7 @@ def brute_force_up_sweep_matches(sm, rows):
             if sm.period[i, j] == 0:
                 continue
             same = (ref.success and ref.period == sm.period[i, j] and ref.label == sm.label[i, j]
-                    and np.max(np.abs(ref.x0 - sm.state[i, j])) <= 1e-6)
+                    and _on_orbit(model, float(w), ref.x0, ref.period, sm.state[i, j]))
             if not same:
                 differ.append((float(a), float(w), ref.label if ref.success else ref.message,
                                str(sm.label[i, j])))
