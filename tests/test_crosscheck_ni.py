@@ -47,6 +47,7 @@ FRACTIONS = (0.1, 0.4, 0.7, 0.95)
 OMEGAS = np.linspace(0.3, 2.4, 22)
 TRANSIENT = 300           # periods of each census transient
 CARRY = 150               # periods at the neighbouring Omega of a carried start
+RANDOM_KICKS = 6          # starts with random large kicks
 NEIGHBOUR = 0.08          # Omega offset of the carried starts
 SAME = 1e-5               # two orbits are one when their phase-0 states agree to this (relative)
 MAX_N_DISAGREE = 1 / 3    # a larger share of cells disagreeing on n is systematic
@@ -69,6 +70,14 @@ def starts(model, omega, integrator):
         x[k] += a
         x[n + k] += v
         out.append((f"kick {a:+.2g},{v:+.2g}", x))
+    # random large kicks of every coordinate (the resonant impacting orbits' basins lie far
+    # from the static state: at alpha = 0.42, Omega = 0.5 only these reach the 2/1 orbit)
+    for _ in range(RANDOM_KICKS):
+        x = xs + tiny
+        x[k] += rng.uniform(-8.0, 8.0) * b
+        x[n + k] += rng.uniform(-8.0, 8.0) * b * omega
+        x[:k] += rng.uniform(-1.0, 1.0, k) * b
+        out.append(("random kick", x))
     # a transient at a neighbouring Omega, carried over (a two-step sweep up and down)
     for dw in (-NEIGHBOUR, NEIGHBOUR):
         w = omega + dw
