@@ -10,11 +10,13 @@
    extrapolated time of the 501-row plane (``501 / rows`` times the wall time) are
    reported, with the labels' shares and the rows whose FRC did not succeed.
 2. Per-row timing in this process (one core): the median and the slowest row.
-3. Unless ``--no-check``: a brute-force comparison on ``--sample`` random cells
-   (default 20): at each, the number of stable solutions of an independent fine FRC
-   (H = 15, steps 8x finer, a local continuation over Omega +- 0.05 with monodromy
-   stability) against the map's ``n``.  This is the issue's acceptance check; its
-   time is reported too.
+3. Unless ``--no-check``: a comparison on ``--sample`` random cells (default 20): at
+   each, the number of stable solutions of a fine FRC (H = 15, steps 8x finer, a local
+   continuation over Omega +- 0.05 with monodromy stability) against the map's ``n``.
+   It is a consistency check of the map's rows (the same harmonic balance, finer), not
+   an independent one: a local FRC can miss a branch that the map's full-range rows
+   find (alpha = 0.42, Omega = 0.5); the independent check is the time-domain census of
+   ``tests/test_crosscheck_ni.py``.  Its time is reported too.
 
     python bench/bench_hb_map.py [--plane alpha] [--omega 501] [--rows 24] [--workers 2]
         [--sample 20] [--seed 0] [--no-check]
