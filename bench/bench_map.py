@@ -1,8 +1,8 @@
 """State-map throughput: the shooting ``(Omega, alpha)`` map against brute force.
 
 1. The ``shooting`` map of the ``miter7`` preset on ``[1.2, 1.7] x [0.05, 0.55]``
-   with ``--workers`` processes (default 2, the issue's 2-core target) at
-   ``--n`` x ``--n`` cells (default 21; ``--n 101`` is the issue's target of
+   with ``--workers`` processes (default 2, the 2-core target) at
+   ``--n`` x ``--n`` cells (default 21; ``--n 101`` has a target of
    at most 60 s).
 2. Brute-force transient integration of the same cells, measured in the same
    run on a random sample of ``--sample`` cells (default 20): one
@@ -97,7 +97,7 @@ def main(argv=None):
     print(f"sampled cells labelled alike by brute force: {agree}/{len(picks)}")
     print("labels: " + ", ".join(f"{k} {v}" for k, v in sorted(labels.items(), key=lambda kv: -kv[1])))
     if args.n == 101:
-        print(f"issue target 101 x 101 <= 60 s: {'met' if t_map <= 60 else 'NOT met'} ({t_map:.1f} s)")
+        print(f"target 101 x 101 <= 60 s: {'met' if t_map <= 60 else 'NOT met'} ({t_map:.1f} s)")
     else:
         print(f"extrapolated 101 x 101 at this rate: {101 * 101 / rate_map:.0f} s (target 60 s)")
     return 0

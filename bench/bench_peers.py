@@ -88,7 +88,7 @@ REF_SAMPLES = 512     # samples of one period of the reference for its FFT
 
 # ----------------------------------------------------------------------- problems
 # peer_step: the peer's fixed arclength step (unscaled).  0.05 gives the ~190
-# points of the issue on Duffing; 0.02 is the gear's "max step".
+# points of the Duffing reference; 0.02 is the gear's "max step".
 # hb_ds_max: hbgear's largest step (in its scaled units, x / |x0|_inf), chosen
 # for a comparable number of points (194 and 189).
 PROBLEMS = {

@@ -285,8 +285,8 @@ def test_linear_frf_to_1e_10_with_default_options():
 
 
 # ------------------------------------------------------------------ NLvib example 03
-# The issue quotes a peak of DOF 2's fundamental of 0.981 +- 0.002 at Omega = 0.754 for this
-# system, "agreed by three implementations".  It is not what the stated system gives: the
+# A peak of DOF 2's fundamental of 0.981 +- 0.002 at Omega = 0.754 for this
+# system "agreed by three implementations" is sometimes quoted.  It is not what the stated system gives: the
 # independent shooting below (Newton on the period map, solve_ivp DOP853 at rtol 1e-11,
 # restarted at every contact switch) gives 0.9363 at Omega = 0.751 and 0.9297 at 0.7540, and
 # hbgear's HB (H = 21, N = 1024) 0.9375 at 0.751 -- within the H = 21 truncation, ~1e-3.
@@ -421,7 +421,7 @@ def test_spur_sweeps_jump_where_the_aft_folds_are(spur):
 
 
 def test_spur_band_impact_states(spur):
-    # The issue says "the whole multi-valued band is single-sided impact".  What holds:
+    # A claim to check: "the whole multi-valued band is single-sided impact".  What holds:
     # between the folds, the upper (resonant) branch and the unstable middle branch are
     # single-sided impact (I = 1), while the lower branch there stays in contact (I = 0)
     # until it grazes just below its fold (DF 1.5e-3, AFT 3e-3 below it, in a band 0.05
