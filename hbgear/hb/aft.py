@@ -45,13 +45,13 @@ import numpy as np
 from .condensation import compiled_condensed, compiled_residual, condensed_residual, permuted_blocks
 from .._memory import check_memory
 from .exact import ExactForce, supported
-from .fourier import Fourier, _check_int, alias, default_samples, fourier_bytes
+from .fourier import Fourier, SettingNames, _check_int, alias, default_samples, fourier_bytes
 from .friction import FrictionAFT, active_friction, cell_averages, friction_factors  # noqa: F401
 from .linear import Excitation, dynamic_stiffness, excitation_vector, modulation_samples
 
 
 @dataclass(frozen=True)
-class HBOptions:
+class HBOptions(SettingNames):
     """Truncation of the multi-harmonic balance.
 
     Parameters
@@ -77,21 +77,6 @@ class HBOptions:
     N: int | None = None
     condense: bool = False
     aft: str = "sampled"
-
-    @property
-    def harmonics(self):
-        """``H``."""
-        return self.H
-
-    @property
-    def subharmonic(self):
-        """``nu``."""
-        return self.nu
-
-    @property
-    def samples(self):
-        """``N``."""
-        return self.N
 
     def __post_init__(self):
         H = _check_int("H", self.H, 1, "number of harmonics")

@@ -77,7 +77,27 @@ def alias(name, value, symbol, old, default=None):
     return value
 
 
-class Fourier:
+class SettingNames:
+    """The public names of the harmonic-balance settings, read from their symbols in the
+    equations: ``harmonics`` is ``H``, ``subharmonic`` is ``nu``, ``samples`` is ``N``."""
+
+    @property
+    def harmonics(self):
+        """``H``."""
+        return self.H
+
+    @property
+    def subharmonic(self):
+        """``nu``."""
+        return self.nu
+
+    @property
+    def samples(self):
+        """``N``."""
+        return self.N
+
+
+class Fourier(SettingNames):
     """Truncated real Fourier basis with ``H`` harmonics of ``Omega / nu``.
 
     The public names of the settings are ``harmonics``, ``subharmonic`` and ``samples``;
@@ -144,21 +164,6 @@ class Fourier:
 
     def __repr__(self):
         return f"Fourier(H={self.H}, N={self.N}, nu={self.nu})"
-
-    @property
-    def harmonics(self):
-        """``H``."""
-        return self.H
-
-    @property
-    def subharmonic(self):
-        """``nu``."""
-        return self.nu
-
-    @property
-    def samples(self):
-        """``N``."""
-        return self.N
 
     def basis(self, theta):
         """Basis functions and their ``theta``-derivatives at ``theta``.
