@@ -109,3 +109,14 @@ def add_common(parser):
     parser.add_argument("--json", action="store_true", help="print a JSON result on stdout and nothing else")
     parser.add_argument("--out", metavar="FILE", help="save the result (JSON, or CSV for .csv)")
     parser.add_argument("--rtol", type=float, default=1e-10, help="integrator relative tolerance")
+
+
+def state_names(system):
+    """The column names of a state: the coordinates and their velocities (``x1 ... x1' ...``)."""
+    return list(system.dof_names) + [d + "'" for d in system.dof_names]
+
+
+def state_rows(system, tau, x):
+    """Rows ``{tau, x1, ..., x1', ...}`` of a sampled trajectory, for :func:`save` as CSV."""
+    names = state_names(system)
+    return [dict(tau=float(t), **{k: float(v) for k, v in zip(names, xi)}) for t, xi in zip(tau, x)]

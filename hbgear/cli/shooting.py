@@ -14,7 +14,8 @@ from __future__ import annotations
 import math
 
 from ..defaults import CPNF_METHODS, PMAX, TRANSIENT
-from .common import CliError, add_common, build_model, parse_range, print_json, save
+from .common import (CliError, add_common, build_model, parse_range, print_json, save,
+                     state_rows)
 
 
 def _shooting_options(args):
@@ -41,10 +42,7 @@ def cmd_orbit(args):
     out["preset"] = args.preset
     if args.out:
         if args.out.endswith(".csv") and res.x is not None:
-            names = list(system.dof_names) + [d + "'" for d in system.dof_names]
-            rows = [dict(tau=float(t), **{k: float(v) for k, v in zip(names, x)})
-                    for t, x in zip(res.tau, res.x)]
-            save(None, args.out, rows)
+            save(None, args.out, state_rows(system, res.tau, res.x))
         else:
             save(out, args.out)
     if args.json:

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from ..defaults import PMAX, TRANSIENT, TRANSIENT_NEXT
 from ..model.params import check_omega
-from .common import CliError, add_common, build_model, parse_range, print_json, save
+from .common import (CliError, add_common, build_model, parse_range, print_json, save,
+                     state_names, state_rows)
 
 
 def cmd_simulate(args):
@@ -19,14 +20,12 @@ def cmd_simulate(args):
     pt = _point(system, omega, _initial(system), args.transient, opts)
     result = pt.to_dict()
     result.update(preset=args.preset, state=[float(v) for v in pt.state],
-                  dof_names=list(system.dof_names) + [d + "'" for d in system.dof_names])
+                  dof_names=state_names(system))
     if args.out:
         if args.out.endswith(".csv"):
             from ..timedomain import simulate
             tr = simulate(system, omega, pt.state, periods=args.periods, samples_per_period=64)
-            rows = [dict(tau=float(t), **{name: float(v) for name, v in
-                                          zip(result["dof_names"], x)}) for t, x in zip(tr.tau, tr.x)]
-            save(None, args.out, rows)
+            save(None, args.out, state_rows(system, tr.tau, tr.x))
         else:
             save(result, args.out)
     if args.json:
