@@ -1,6 +1,7 @@
 """Models: parameters, the sympy derivation of the 7-DOF gear, and the generic system type."""
 from __future__ import annotations
 
+from .builder import Clearance, Mesh, build
 from .bevel import bevel_system, seed003_system
 from .design import BEVEL_DIMENSIONAL, SEED003, GearPairDesign, Geometry
 from .gear import LAM, gear_system, static_transmission_error
@@ -51,7 +52,7 @@ def preset(name=DEFAULT_PRESET, **overrides) -> System:
     return builder(params.replace(**overrides))
 
 
-__all__ = ["BEVEL_DIMENSIONAL", "CPNF", "DEFAULT_PRESET", "HB", "LAM", "MITER7", "PRESETS",
+__all__ = ["BEVEL_DIMENSIONAL", "Clearance", "Mesh", "build", "CPNF", "DEFAULT_PRESET", "HB", "LAM", "MITER7", "PRESETS",
            "PRESET_ALIASES", "SEED003", "DuffingParams", "ELEMENT_KINDS", "Element", "Friction",
            "GearPairDesign", "GearParams", "Geometry", "Harmonic",
            "MathieuParams", "MeshInfo", "Modulation", "Spur1DofParams", "System", "bevel_system",
