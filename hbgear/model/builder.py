@@ -502,7 +502,8 @@ def _linear_parts(rows, variables, names, sp):
                 parts[None] = parts.get(None, 0) + term
                 continue
             if len(hit) != 1 or hit[0] not in vs:
-                raise ValueError(f"nonlinear term {term} in the equation of {names[i]!r}: "
+                shown = term.xreplace({d: sp.Symbol(d.name) for d in term.atoms(sp.Dummy)})
+                raise ValueError(f"nonlinear term {shown} in the equation of {names[i]!r}: "
                                  f"declare it as a mesh or clearance element")
             coef = sp.Mul(*[f for f in sp.Mul.make_args(term) if f is not hit[0]])
             parts[hit[0]] = parts.get(hit[0], 0) + coef
