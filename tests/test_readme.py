@@ -56,3 +56,13 @@ def test_the_command_line_examples_run(tmp_path):
                              env=_env(), capture_output=True, text=True, timeout=1800)
         assert out.returncode == 0, f"{cmd}\n{out.stderr[-3000:]}"
     assert (tmp_path / "map.png").exists() and (tmp_path / "bif.json").exists()
+
+
+@pytest.mark.slow
+def test_the_own_model_example_runs(tmp_path):
+    blocks = re.findall(r"```python\n(.*?)```", _section("Your own model"), re.S)
+    assert len(blocks) == 1 and "build(" in blocks[0]
+    code = blocks[0] + "\nassert pair.dof_names == ('x1', 'x2', 'delta') and frc.success\n"
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=_env(),
+                         capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr[-3000:]

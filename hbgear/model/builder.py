@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -308,7 +308,7 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
     sv = np.linalg.svd(Mn, compute_uv=False)
     if sv[-1] <= SINGULAR_TOLERANCE * sv[0]:
         zero = [names[i] for i in range(len(names)) if not np.any(Mn[i]) or not np.any(Mn[:, i])]
-        raise ValueError(f"the mass matrix is singular at the default parameters"
+        raise ValueError("the mass matrix is singular at the default parameters"
                          + (f": no inertia for {zero}" if zero else ""))
     Kn = num(Km)
     for i, n in enumerate(names):
