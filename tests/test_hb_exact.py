@@ -167,6 +167,19 @@ def test_subcell_excursion_is_found():
     np.testing.assert_allclose(pe.nonlinear(X)[0], ps.nonlinear(X)[0], atol=1e-11)
 
 
+def test_newton_stops_each_root_on_its_own(monkeypatch):
+    """A root whose iterate lands exactly on ``u = level`` stops at once, and does not hold
+    the others to the iteration cap (``u = sin theta`` is exactly 0 at 0)."""
+    calls = []
+    series = exact._series
+    monkeypatch.setattr(exact, "_series", lambda *a: calls.append(1) or series(*a))
+    U, k = np.array([0.0, 0.0, 1.0]), np.array([1.0])
+    th = exact._newton(U, 0.0, np.array([0.0, 3.1]), np.array([-0.1, 3.0]),
+                       np.array([0.1, 3.3]), k)
+    assert th[0] == 0.0 and abs(th[1] - np.pi) < 1e-15
+    assert len(calls) <= 8 < exact.NEWTON_MAX_ITER
+
+
 def test_aft_option_is_validated():
     with pytest.raises(ValueError, match="piecewise-linear"):
         HBProblem(preset("duffing"), 3, aft="exact")

@@ -99,21 +99,25 @@ def _series(U, th, k):
 def _newton(U, level, th, lo, hi, k, derivative=False):
     """Safeguarded Newton on ``u - level = 0`` (or ``u' = 0``) from ``th`` in the brackets
     ``[lo, hi]`` (the function changes sign across each): a step that leaves the bracket
-    (or a zero slope) bisects instead, and every iterate shrinks the bracket."""
-    lo, hi = lo.copy(), hi.copy()
-    u, du, ddu = _series(U, lo, k)
+    (or a zero slope) bisects instead, and every iterate shrinks the bracket.  Each root
+    stops on its own once its step falls below :data:`NEWTON_TOL`."""
+    th, lo, hi = th.copy(), lo.copy(), hi.copy()
+    u, du, _ = _series(U, lo, k)
     s_lo = np.sign(du if derivative else u - level)
+    act = np.arange(th.size)
     for _ in range(NEWTON_MAX_ITER):
-        u, du, ddu = _series(U, th, k)
+        t, a, b = th[act], lo[act], hi[act]
+        u, du, ddu = _series(U, t, k)
         f, df = (du, ddu) if derivative else (u - level, du)
-        left = np.sign(f) == s_lo
-        lo, hi = np.where(left, th, lo), np.where(left, hi, th)
+        left = np.sign(f) == s_lo[act]
+        a, b = np.where(left, t, a), np.where(left, b, t)
         ok = df != 0.0
-        new = th - np.where(ok, f / np.where(ok, df, 1.0), 0.0)
-        new = np.where(ok & (new > lo) & (new < hi), new, 0.5 * (lo + hi))
-        done = np.max(np.abs(new - th)) < NEWTON_TOL
-        th = np.where(f == 0.0, th, new)
-        if done:
+        new = t - np.where(ok, f / np.where(ok, df, 1.0), 0.0)
+        new = np.where(ok & (new > a) & (new < b), new, 0.5 * (a + b))
+        new = np.where(f == 0.0, t, new)
+        lo[act], hi[act], th[act] = a, b, new
+        act = act[(np.abs(new - t) >= NEWTON_TOL) & (f != 0.0)]
+        if not act.size:
             break
     return th
 
