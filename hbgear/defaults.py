@@ -33,7 +33,10 @@ MAP_METHODS = ("shooting", "harmonic_balance")   # I/P maps by CPNF shooting, n/
 MAP_METHOD_ALIASES = {"cpnf": "shooting", "hb": "harmonic_balance"}   # the old names, kept
 MAP_DIRECTIONS = ("up", "down", "both")   # the sweep direction of a map's rows
 MAX_CELLS = 10_000_000   # larger maps need force=True: a guard against a typo in a grid
+REPORT_ORBITS = 200      # orbits a map's explorer page precomputes besides the requested cells:
+                         # ~2-10 ms each for the period-1 gear orbits, a few seconds in all
+                         # (BENCHMARKS.md, the design-chart explorer)
 
 __all__ = ["CPNF_METHODS", "FRC_AFT", "FRC_AFT_CHOICES", "FRC_HARMONICS", "FRC_METHODS", "FRC_SUBHARMONIC", "MAP_DIRECTIONS",
-           "MAP_METHOD_ALIASES", "MAP_METHODS", "MAX_CELLS", "PERIOD_RTOL", "PMAX", "SAMPLES_PER_PERIOD",
+           "MAP_METHOD_ALIASES", "MAP_METHODS", "MAX_CELLS", "PERIOD_RTOL", "REPORT_ORBITS", "PMAX", "SAMPLES_PER_PERIOD",
            "STABILITY_TOL", "TRANSIENT", "TRANSIENT_NEXT"]

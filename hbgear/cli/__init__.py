@@ -12,6 +12,7 @@ Sub-commands::
     hbgear map --preset miter7 --plane omega:alpha --grid 1.2:1.7:21,0.05:0.55:21 \\
         --workers 2 --out STORE
     hbgear plot STORE --field label --out map.png
+    hbgear report STORE --out report.html          # the explorer page (also FRC, sweep files)
 
 Parameters come from ``--preset NAME`` and repeatable ``--set key=value``
 (the field names of the preset's parameter dataclass, plus ``omega``).
@@ -26,7 +27,7 @@ import argparse
 import sys
 
 from .. import __version__
-from . import demo, frc, maps, shooting, timedomain
+from . import demo, frc, maps, report, shooting, timedomain
 
 
 def make_parser():
@@ -42,6 +43,7 @@ def make_parser():
     maps.add_map_parser(sub)
     maps.add_plot_parser(sub)
     timedomain.add_sweep_parser(sub)
+    report.add_report_parser(sub)
     return parser
 
 

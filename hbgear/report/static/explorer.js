@@ -1,0 +1,699 @@
+/* hbgear design-chart explorer (inlined into every page; loads nothing).
+ *
+ * window.hbgearReport holds the page's data and state for scripts and tests:
+ *   kind, data, state.hover, state.selected, drawn.<panel> (what each panel drew),
+ *   and the functions hover(i, j), select(i, j) (maps) or selectPoint(k) (FRC, sweep),
+ *   sliceCSV(axis), panelPNG(id).
+ */
+(function () {
+  "use strict";
+  var D = JSON.parse(document.getElementById("hbgear-data").textContent);
+  var R = window.hbgearReport = { kind: D.kind, data: D, state: {}, drawn: {} };
+  var app = document.getElementById("app");
+
+  // ------------------------------------------------------------ small helpers
+  function el(tag, attrs, parent) {
+    var e = document.createElement(tag);
+    for (var k in (attrs || {})) {
+      if (k === "text") e.textContent = attrs[k]; else e.setAttribute(k, attrs[k]);
+    }
+    if (parent) parent.appendChild(e);
+    return e;
+  }
+  function fmt(v, digits) {
+    if (v === null || v === undefined || (typeof v === "number" && !isFinite(v))) return "\u2014";
+    if (typeof v !== "number") return String(v);
+    if (v === 0) return "0";
+    return Number(v.toPrecision(digits || 6)).toString();
+  }
+  function finite(v) { return v !== null && v !== undefined && isFinite(v); }
+  function range(values, pad) {
+    var lo = Infinity, hi = -Infinity;
+    for (var k = 0; k < values.length; k++) {
+      var a = values[k];
+      for (var m = 0; m < a.length; m++) if (finite(a[m])) { lo = Math.min(lo, a[m]); hi = Math.max(hi, a[m]); }
+    }
+    if (!isFinite(lo)) { lo = 0; hi = 1; }
+    if (hi - lo < 1e-12 * Math.max(1, Math.abs(lo))) { var d = pad === 0 ? 1e-9 : 0.5; lo -= d; hi += d; }
+    var p = (pad === undefined ? 0.05 : pad) * (hi - lo);
+    return [lo - p, hi + p];
+  }
+  function download(name, href) {
+    var a = el("a", { href: href, download: name });
+    document.body.appendChild(a); a.click(); a.remove();
+  }
+  function csvText(header, rows) {
+    var lines = [header.join(",")];
+    rows.forEach(function (r) {
+      lines.push(r.map(function (v) { return v === null || v === undefined ? "" : String(v); }).join(","));
+    });
+    return lines.join("\n") + "\n";
+  }
+
+  // ------------------------------------------------------------ colours
+  // label colours, the most frequent label first (the bifurcation markers keep the saturated KIND colours)
+  var PALETTE = ["#9ecae1", "#a1d99b", "#fdd0a2", "#bcbddc", "#fcbba1", "#c7e9c0", "#fdae6b",
+    "#6baed6", "#74c476", "#9e9ac8", "#e7ba52", "#ce6dbd", "#de9ed6", "#8ca252", "#cedb9c",
+    "#e7969c", "#7b4173", "#637939", "#393b79", "#843c39", "#bd9e39", "#5254a3", "#d6616b"];
+  var FIXED = { QP: "#a8a8a8", C: "#303030", P: "#c49c94", failed: "#f2f2f2", unknown: "#f2f2f2",
+    "": "#f2f2f2", "0/-": "#e8e8e8" };
+  var KIND = { pd: "#d62728", sn: "#1f3fb4", ns: "#b400b4", grazing: "#ff8c00", fold: "#1f3fb4",
+    bp: "#2ca02c", corner: "#555555" };
+  function kindColor(k) { return KIND[k] || "#000000"; }
+  var VIRIDIS = [[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]];
+  function viridis(t) {
+    t = Math.min(1, Math.max(0, t)) * (VIRIDIS.length - 1);
+    var k = Math.min(VIRIDIS.length - 2, Math.floor(t)), f = t - k, a = VIRIDIS[k], b = VIRIDIS[k + 1];
+    return "rgb(" + [0, 1, 2].map(function (c) { return Math.round(a[c] + f * (b[c] - a[c])); }).join(",") + ")";
+  }
+  var SERIES = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf",
+    "#e377c2", "#bcbd22", "#7f7f7f"];
+
+  // ------------------------------------------------------------ plotting
+  function niceTicks(lo, hi, n) {
+    var span = hi - lo, step = Math.pow(10, Math.floor(Math.log10(span / n)));
+    var err = span / n / step;
+    step *= err >= 7.5 ? 10 : err >= 3.5 ? 5 : err >= 1.5 ? 2 : 1;
+    var out = [];
+    for (var v = Math.ceil(lo / step) * step; v <= hi + 1e-9 * span; v += step) out.push(Math.abs(v) < 1e-12 * span ? 0 : v);
+    return out;
+  }
+  // A plot in the rectangle (x0, y0, w, h) of a canvas's 2-D context.
+  function Plot(ctx, box, xr, yr, opt) {
+    opt = opt || {};
+    this.ctx = ctx; this.box = box; this.xr = xr; this.yr = yr; this.opt = opt;
+  }
+  Plot.prototype.px = function (x) { var b = this.box; return b[0] + (x - this.xr[0]) / (this.xr[1] - this.xr[0]) * b[2]; };
+  Plot.prototype.py = function (y) { var b = this.box; return b[1] + b[3] - (y - this.yr[0]) / (this.yr[1] - this.yr[0]) * b[3]; };
+  Plot.prototype.ix = function (p) { var b = this.box; return this.xr[0] + (p - b[0]) / b[2] * (this.xr[1] - this.xr[0]); };
+  Plot.prototype.iy = function (p) { var b = this.box; return this.yr[0] + (b[1] + b[3] - p) / b[3] * (this.yr[1] - this.yr[0]); };
+  Plot.prototype.axes = function () {
+    var c = this.ctx, b = this.box, o = this.opt, self = this;
+    c.save();
+    c.strokeStyle = "#333"; c.lineWidth = 1; c.fillStyle = "#333";
+    c.font = "11px sans-serif";
+    c.strokeRect(b[0] + 0.5, b[1] + 0.5, b[2], b[3]);
+    c.textAlign = "center"; c.textBaseline = "top";
+    niceTicks(this.xr[0], this.xr[1], Math.max(2, Math.floor(b[2] / 70))).forEach(function (v) {
+      var x = Math.round(self.px(v)) + 0.5;
+      c.beginPath(); c.moveTo(x, b[1] + b[3]); c.lineTo(x, b[1] + b[3] + 4); c.stroke();
+      c.fillText(fmt(v, 4), x, b[1] + b[3] + 6);
+    });
+    c.textAlign = "right"; c.textBaseline = "middle";
+    niceTicks(this.yr[0], this.yr[1], Math.max(2, Math.floor(b[3] / 45))).forEach(function (v) {
+      var y = Math.round(self.py(v)) + 0.5;
+      c.beginPath(); c.moveTo(b[0], y); c.lineTo(b[0] - 4, y); c.stroke();
+      c.fillText(fmt(v, 4), b[0] - 6, y);
+    });
+    c.font = "12px sans-serif";
+    if (o.xlabel) { c.textAlign = "center"; c.textBaseline = "bottom"; c.fillText(o.xlabel, b[0] + b[2] / 2, b[1] + b[3] + 34); }
+    if (o.ylabel) {
+      c.translate(b[0] - 44, b[1] + b[3] / 2); c.rotate(-Math.PI / 2);
+      c.textAlign = "center"; c.textBaseline = "top"; c.fillText(o.ylabel, 0, 0);
+    }
+    c.restore();
+  };
+  Plot.prototype.clip = function () {
+    var b = this.box; this.ctx.save(); this.ctx.beginPath(); this.ctx.rect(b[0], b[1], b[2], b[3]); this.ctx.clip();
+  };
+  Plot.prototype.unclip = function () { this.ctx.restore(); };
+  Plot.prototype.line = function (xs, ys, style) {
+    var c = this.ctx, s = style || {}, open = false;
+    c.save(); c.strokeStyle = s.color || "#1f77b4"; c.lineWidth = s.width || 1.5;
+    c.setLineDash(s.dash || []);
+    c.beginPath();
+    for (var k = 0; k < xs.length; k++) {
+      if (!finite(xs[k]) || !finite(ys[k])) { open = false; continue; }
+      var x = this.px(xs[k]), y = this.py(ys[k]);
+      if (open) c.lineTo(x, y); else { c.moveTo(x, y); open = true; }
+    }
+    c.stroke(); c.restore();
+  };
+  Plot.prototype.hline = function (y, style) { this.line([this.xr[0], this.xr[1]], [y, y], style); };
+  Plot.prototype.vline = function (x, style) { this.line([x, x], [this.yr[0], this.yr[1]], style); };
+  Plot.prototype.dot = function (x, y, r, color, stroke) {
+    if (!finite(x) || !finite(y)) return;
+    var c = this.ctx; c.beginPath(); c.arc(this.px(x), this.py(y), r, 0, 2 * Math.PI);
+    c.fillStyle = color; c.fill();
+    if (stroke) { c.strokeStyle = stroke; c.lineWidth = 1; c.stroke(); }
+  };
+  Plot.prototype.legend = function (items, at) {
+    var c = this.ctx, b = this.box, x = at ? at[0] : b[0] + 8, y = at ? at[1] : b[1] + 8;
+    c.save(); c.font = "11px sans-serif"; c.textBaseline = "middle"; c.textAlign = "left";
+    items.forEach(function (it, k) {
+      var yy = y + 14 * k + 5;
+      c.fillStyle = it.color;
+      if (it.box) c.fillRect(x, yy - 5, 14, 10);
+      else { c.fillRect(x, yy - 1, 14, 2.5); }
+      if (it.box) { c.strokeStyle = "#777"; c.lineWidth = 0.5; c.strokeRect(x, yy - 5, 14, 10); }
+      c.fillStyle = "#222"; c.fillText(it.text, x + 18, yy);
+    });
+    c.restore();
+  };
+  function canvasPanel(parent, id, title, w, h, tools) {
+    var p = el("section", { "class": "panel", id: id + "-panel" }, parent);
+    var h2 = el("h2", {}, p);
+    el("span", { text: title, id: id + "-title" }, h2);
+    var t = el("span", { "class": "tools" }, h2);
+    var cv = el("canvas", { id: id, width: w, height: h }, p);
+    var png = el("button", { type: "button", text: "PNG", title: "download this panel as PNG" }, t);
+    png.addEventListener("click", function () { download(id + ".png", R.panelPNG(id)); });
+    (tools || []).forEach(function (tool) {
+      var b = el("button", { type: "button", text: tool[0], title: tool[2] || "" }, t);
+      b.addEventListener("click", tool[1]);
+    });
+    return { panel: p, canvas: cv, ctx: cv.getContext("2d"), titleEl: document.getElementById(id + "-title") };
+  }
+  function clear(pn) { pn.ctx.clearRect(0, 0, pn.canvas.width, pn.canvas.height); pn.ctx.fillStyle = "#fff"; pn.ctx.fillRect(0, 0, pn.canvas.width, pn.canvas.height); }
+  R.panelPNG = function (id) { return document.getElementById(id).toDataURL("image/png"); };
+  function table(parent, rows) {
+    parent.textContent = "";
+    var t = el("table", {}, parent);
+    rows.forEach(function (r) {
+      var tr = el("tr", {}, t);
+      el("td", { text: r[0] }, tr);
+      var td = el("td", { text: r[1] }, tr);
+      if (r[2]) td.setAttribute("data-key", r[2]);
+    });
+    return t;
+  }
+
+  // ------------------------------------------------------------ orbit panels (maps and FRCs)
+  // lam(tau) over P periods: tau in periods T, the +-b lines and the contact intervals shaded
+  function drawOrbit(pn, lam, perPeriod, P, b, title) {
+    clear(pn);
+    var n = lam.length, ts = new Array(n);
+    for (var k = 0; k < n; k++) ts[k] = k / perPeriod;
+    var yr = range([lam, b !== null ? [b, -b] : []], 0.08);
+    var box = [60, 12, pn.canvas.width - 75, pn.canvas.height - 56];
+    var p = new Plot(pn.ctx, box, [0, P], yr, { xlabel: "\u03c4 / T", ylabel: "\u03bb" });
+    var intervals = 0;
+    p.clip();
+    if (b !== null) {
+      // contact: lam > b (drive side) or lam < -b (back side)
+      [[1, "rgba(31,119,180,0.14)"], [-1, "rgba(214,39,40,0.14)"]].forEach(function (side) {
+        var start = null;
+        for (var k = 0; k <= n; k++) {
+          var inside = k < n && side[0] * lam[k] > b;
+          if (inside && start === null) start = k;
+          if (!inside && start !== null) {
+            intervals++;
+            var x0 = p.px(ts[start]), x1 = p.px(ts[Math.min(k, n - 1)]);
+            pn.ctx.fillStyle = side[1]; pn.ctx.fillRect(x0, box[1], Math.max(x1 - x0, 1), box[3]);
+            start = null;
+          }
+        }
+      });
+    }
+    for (var q = 1; q < P; q++) p.vline(q, { color: "#bbb", width: 1, dash: [2, 3] });
+    if (b !== null) { p.hline(b, { color: "#555", width: 1, dash: [6, 4] }); p.hline(-b, { color: "#555", width: 1, dash: [6, 4] }); }
+    p.line(ts, lam, { color: "#1d2330", width: 1.4 });
+    p.unclip();
+    p.axes();
+    if (b !== null) p.legend([{ color: "rgba(31,119,180,0.4)", text: "drive-side contact \u03bb > b", box: true },
+      { color: "rgba(214,39,40,0.4)", text: "back-side contact \u03bb < \u2212b", box: true }], [box[0] + 6, box[1] + 4]);
+    pn.titleEl.textContent = title;
+    return { periods: P, samples: n, perPeriod: perPeriod, contactIntervals: intervals, b: b,
+      lamMin: Math.min.apply(null, lam), lamMax: Math.max.apply(null, lam) };
+  }
+  function drawPhase(pn, lam, dlam, perPeriod, P, b, title) {
+    clear(pn);
+    var box = [60, 12, pn.canvas.width - 75, pn.canvas.height - 56];
+    var p = new Plot(pn.ctx, box, range([lam, b !== null ? [b, -b] : []], 0.08), range([dlam], 0.08),
+      { xlabel: "\u03bb", ylabel: "\u03bb\u2032" });
+    p.clip();
+    if (b !== null) { p.vline(b, { color: "#555", width: 1, dash: [6, 4] }); p.vline(-b, { color: "#555", width: 1, dash: [6, 4] }); }
+    p.line(lam, dlam, { color: "#1f77b4", width: 1.2 });
+    var pts = 0;
+    for (var q = 0; q < P; q++) { p.dot(lam[q * perPeriod], dlam[q * perPeriod], 4, "#d62728", "#fff"); pts++; }
+    p.unclip(); p.axes();
+    p.legend([{ color: "#d62728", text: "Poincar\u00e9 points (\u03c4 = kT)", box: true }], [box[0] + 6, box[1] + 4]);
+    pn.titleEl.textContent = title;
+    return { poincare: pts };
+  }
+  function drawMultipliers(pn, mu, title) {
+    clear(pn);
+    var w = pn.canvas.width, h = pn.canvas.height, r = 1.15;
+    mu.forEach(function (z) { if (z) r = Math.max(r, 1.08 * Math.hypot(z[0], z[1])); });
+    var side = Math.min(w - 70, h - 56), box = [55 + (w - 70 - side) / 2, 12, side, side];
+    var p = new Plot(pn.ctx, box, [-r, r], [-r, r], { xlabel: "Re \u03bc", ylabel: "Im \u03bc" });
+    p.clip();
+    var c = pn.ctx, n = 0, maxAbs = 0;
+    c.beginPath(); c.arc(p.px(0), p.py(0), p.px(1) - p.px(0), 0, 2 * Math.PI);
+    c.strokeStyle = "#555"; c.lineWidth = 1; c.setLineDash([5, 4]); c.stroke(); c.setLineDash([]);
+    p.hline(0, { color: "#ddd", width: 1 }); p.vline(0, { color: "#ddd", width: 1 });
+    mu.forEach(function (z) {
+      if (!z) return;
+      var a = Math.hypot(z[0], z[1]); maxAbs = Math.max(maxAbs, a); n++;
+      p.dot(z[0], z[1], 4, a > 1 + 1e-6 ? "#d62728" : "#1f77b4", "#fff");
+    });
+    p.unclip(); p.axes();
+    pn.titleEl.textContent = title + " (max |\u03bc| = " + fmt(maxAbs, 5) + ")";
+    return { count: n, maxAbs: maxAbs };
+  }
+  function emptyPanel(pn, text) {
+    clear(pn); pn.ctx.fillStyle = "#777"; pn.ctx.font = "13px sans-serif"; pn.ctx.textAlign = "center";
+    pn.ctx.fillText(text, pn.canvas.width / 2, pn.canvas.height / 2);
+  }
+
+  // ============================================================ map page
+  function mapPage() {
+    var nx = D.nx, ny = D.ny, X = D.x, Y = D.y;
+    var orbitAt = {};
+    D.orbits.forEach(function (o, k) { orbitAt[o.i * nx + o.j] = k; });
+    var failedAt = {};
+    (D.failed || []).forEach(function (f) { failedAt[f.i * nx + f.j] = f.message; });
+    var labelColor = {}, c = 0;
+    var count = {};
+    D.label.forEach(function (k) { count[k] = (count[k] || 0) + 1; });
+    D.labels.map(function (lab, k) { return [lab, count[k] || 0]; }).sort(function (a, b) { return b[1] - a[1]; })
+      .forEach(function (e) { labelColor[e[0]] = FIXED.hasOwnProperty(e[0]) ? FIXED[e[0]] : PALETTE[c++ % PALETTE.length]; });
+    function edges(g) {
+      var e = new Array(g.length + 1);
+      if (g.length === 1) return [g[0] - 0.5, g[0] + 0.5];
+      for (var k = 1; k < g.length; k++) e[k] = 0.5 * (g[k - 1] + g[k]);
+      e[0] = g[0] - (e[1] - g[0]); e[g.length] = g[g.length - 1] + (g[g.length - 1] - e[g.length - 1]);
+      return e;
+    }
+    var XE = edges(X), YE = edges(Y);
+    var FIELDS = [["label", "label map (I/P)"], ["nmdc", "NMDC"], ["bmdc", "BMDC"], ["dlc", "DLC"]];
+    if (D.method === "harmonic_balance") FIELDS[0][1] = "label map (n/I)";
+    var maps = el("div", { "class": "group maps" }, app);
+    var side = el("div", { "class": "column" }, app);
+    var ro = el("section", { "class": "panel", id: "readout-panel" }, side);
+    el("h2", { text: "cell under the pointer" }, ro);
+    var readout = el("div", { id: "readout" }, ro);
+    el("p", { "class": "hint", text: "hover a map for a cell's values; click to select it" }, ro);
+    var notes = el("div", { id: "notes" }, side);
+    (D.notes || []).forEach(function (t) { el("p", { "class": "note", text: t }, notes); });
+    var sel = el("section", { "class": "panel", id: "selection-panel" }, side);
+    el("h2", { text: "selected cell" }, sel);
+    var selTable = el("div", { id: "selection" }, sel);
+    var orbitNote = el("p", { "class": "note", id: "orbit-note" }, sel);
+    var grid = el("div", { "class": "group wide" }, app);
+    var panels = {};
+    var W = 420, H = 320;
+    FIELDS.forEach(function (f) { panels[f[0]] = canvasPanel(maps, "map-" + f[0], f[1], W, H); });
+    var orbitPn = canvasPanel(grid, "orbit", "orbit", 560, 280);
+    var phasePn = canvasPanel(grid, "phase", "phase portrait", 360, 280);
+    var muPn = canvasPanel(grid, "multipliers", "Floquet multipliers", 320, 280);
+    var sliceX = canvasPanel(grid, "slice-x", "slice along " + D.x_name, 560, 360,
+      [["CSV", function () { download("slice_" + D.x_name + ".csv", "data:text/csv;charset=utf-8," + encodeURIComponent(R.sliceCSV("x"))); }, "download the slice as CSV"]]);
+    var sliceY = canvasPanel(grid, "slice-y", "slice along " + D.y_name, 560, 360,
+      [["CSV", function () { download("slice_" + D.y_name + ".csv", "data:text/csv;charset=utf-8," + encodeURIComponent(R.sliceCSV("y"))); }, "download the slice as CSV"]]);
+    var plots = {};
+    var BOX = [62, 12, W - 62 - 96, H - 58];
+    function cellValue(f, k) { return f === "label" ? D.labels[D.label[k]] : D[f][k]; }
+    function drawMap(f) {
+      var pn = panels[f]; clear(pn);
+      var p = plots[f] = new Plot(pn.ctx, BOX, [XE[0], XE[nx]], [YE[0], YE[ny]], { xlabel: D.x_name, ylabel: D.y_name });
+      var vr = f === "label" ? null : range([D[f]], 0);
+      var ctx = pn.ctx;
+      for (var i = 0; i < ny; i++) {
+        var y0 = p.py(YE[i + 1]), y1 = p.py(YE[i]);
+        for (var j = 0; j < nx; j++) {
+          var k = i * nx + j, v = cellValue(f, k);
+          if (f === "label") ctx.fillStyle = labelColor[v];
+          else ctx.fillStyle = finite(v) ? viridis((v - vr[0]) / (vr[1] - vr[0])) : "#ececec";
+          var x0 = p.px(XE[j]), x1 = p.px(XE[j + 1]);
+          ctx.fillRect(Math.floor(x0), Math.floor(y0), Math.ceil(x1) - Math.floor(x0), Math.ceil(y1) - Math.floor(y0));
+        }
+      }
+      p.clip();
+      (D.curves || []).forEach(function (cv) { p.line(cv.x, cv.y, { color: kindColor(cv.kind), width: 2 }); });
+      var kinds = {};
+      D.special.forEach(function (s) {
+        kinds[s.kind] = true;
+        p.dot(s.x, s.y, 2.6, kindColor(s.kind), "#fff");
+      });
+      if (f === "label") D.orbits.forEach(function (o) {
+        ctx.fillStyle = "rgba(255,255,255,0.9)"; ctx.strokeStyle = "#000"; ctx.lineWidth = 0.6;
+        ctx.beginPath(); ctx.arc(p.px(X[o.j]), p.py(Y[o.i]), 1.8, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
+      });
+      var s = R.state.selected;
+      if (s) {
+        ctx.strokeStyle = "#000"; ctx.lineWidth = 2;
+        var sx0 = p.px(XE[s.j]), sx1 = p.px(XE[s.j + 1]), sy0 = p.py(YE[s.i + 1]), sy1 = p.py(YE[s.i]);
+        ctx.strokeRect(sx0 - 2, sy0 - 2, Math.max(sx1 - sx0, 2) + 4, Math.max(sy1 - sy0, 2) + 4);
+      }
+      p.unclip(); p.axes();
+      var lx = BOX[0] + BOX[2] + 10, items = [];
+      if (f === "label") {
+        D.labels.forEach(function (lab) { items.push({ color: labelColor[lab], text: lab || "(none)", box: true }); });
+        items = items.slice(0, Math.floor((BOX[3] - 60) / 14));
+      } else {
+        var cb = [lx, BOX[1] + 4, 14, Math.min(150, BOX[3] - 90)];
+        for (var q = 0; q < cb[3]; q++) { ctx.fillStyle = viridis(1 - q / cb[3]); ctx.fillRect(cb[0], cb[1] + q, cb[2], 1); }
+        ctx.strokeStyle = "#777"; ctx.strokeRect(cb[0], cb[1], cb[2], cb[3]);
+        ctx.fillStyle = "#222"; ctx.font = "11px sans-serif"; ctx.textAlign = "left"; ctx.textBaseline = "middle";
+        var dr = range([D[f]], -0.0);
+        if (dr[1] - dr[0] < 1e-8) ctx.fillText(fmt(0.5 * (dr[0] + dr[1]), 3) + " (constant)", cb[0] + 18, cb[1] + cb[3] / 2);
+        else { ctx.fillText(fmt(vr[1], 3), cb[0] + 18, cb[1] + 4); ctx.fillText(fmt(vr[0], 3), cb[0] + 18, cb[1] + cb[3] - 4); }
+        if (!finite(D[f].find(finite))) ctx.fillText("no data", cb[0], cb[1] + cb[3] + 14);
+      }
+      var top = f === "label" ? BOX[1] + 2 : BOX[1] + Math.min(150, BOX[3] - 90) + 26;
+      Object.keys(kinds).sort().forEach(function (kd) { items.push({ color: kindColor(kd), text: kd, box: true }); });
+      (D.curves || []).forEach(function (cv) { if (!kinds[cv.kind]) { kinds[cv.kind] = 1; items.push({ color: kindColor(cv.kind), text: cv.kind + " curve" }); } });
+      p.legend(items, [lx, top]);
+      R.drawn["map-" + f] = { cells: nx * ny, legend: items.map(function (it) { return it.text; }) };
+    }
+    function drawMaps() { FIELDS.forEach(function (f) { drawMap(f[0]); }); }
+    function cellAt(f, ev) {
+      var p = plots[f], r = panels[f].canvas.getBoundingClientRect();
+      var mx = (ev.clientX - r.left) * panels[f].canvas.width / r.width, my = (ev.clientY - r.top) * panels[f].canvas.height / r.height;
+      if (mx < BOX[0] || mx > BOX[0] + BOX[2] || my < BOX[1] || my > BOX[1] + BOX[3]) return null;
+      var xv = p.ix(mx), yv = p.iy(my), i = 0, j = 0;
+      while (j < nx - 1 && XE[j + 1] < xv) j++;
+      while (i < ny - 1 && YE[i + 1] < yv) i++;
+      return { i: i, j: j };
+    }
+    function values(i, j) {
+      var k = i * nx + j, o = orbitAt.hasOwnProperty(k) ? D.orbits[orbitAt[k]] : null;
+      var v = { i: i, j: j, label: D.labels[D.label[k]], period: D.period[k], impact: D.impact[k], n: D.n[k],
+        nmdc: D.nmdc[k], bmdc: D.bmdc[k], dlc: D.dlc[k], lam_min: D.lam_min[k], lam_max: D.lam_max[k],
+        max_mu: o ? o.max_mu : null, precomputed: !!o };
+      v[D.x_name] = X[j]; v[D.y_name] = Y[i];
+      return v;
+    }
+    function rows(v) {
+      var out = [[D.x_name, fmt(v[D.x_name], 8), "x"], [D.y_name, fmt(v[D.y_name], 8), "y"],
+        ["label", v.label, "label"], ["period P", String(v.period), "period"],
+        ["impact state I", v.impact < 0 ? "\u2014" : String(v.impact), "impact"]];
+      if (D.method === "harmonic_balance") out.push(["stable solutions n", String(v.n), "n"]);
+      out.push(["NMDC", fmt(v.nmdc), "nmdc"], ["BMDC", fmt(v.bmdc), "bmdc"], ["DLC", fmt(v.dlc), "dlc"],
+        ["max |\u03bc|", v.max_mu === null ? "\u2014 (not precomputed)" : fmt(v.max_mu), "max_mu"],
+        ["\u03bb min", fmt(v.lam_min), "lam_min"], ["\u03bb max", fmt(v.lam_max), "lam_max"]);
+      return out;
+    }
+    R.hover = function (i, j) {
+      var v = values(i, j); R.state.hover = v;
+      table(readout, rows(v)); readout.setAttribute("data-i", i); readout.setAttribute("data-j", j);
+      return v;
+    };
+    function nearestOrbit(i, j) {
+      var best = -1, bd = Infinity;
+      D.orbits.forEach(function (o, k) {
+        var d = Math.pow((o.i - i) / Math.max(ny - 1, 1), 2) + Math.pow((o.j - j) / Math.max(nx - 1, 1), 2);
+        if (d < bd) { bd = d; best = k; }
+      });
+      return best;
+    }
+    R.select = function (i, j) {
+      var k = i * nx + j, v = values(i, j), oi = orbitAt.hasOwnProperty(k) ? orbitAt[k] : nearestOrbit(i, j);
+      R.state.selected = { i: i, j: j, orbit: oi, nearest: !orbitAt.hasOwnProperty(k) };
+      table(selTable, rows(v));
+      drawMaps();
+      var note = "";
+      if (oi < 0) {
+        note = "No orbit is stored in this page.";
+        [orbitPn, phasePn, muPn].forEach(function (pn) { emptyPanel(pn, "no orbit stored"); });
+        R.drawn.orbit = R.drawn.phase = R.drawn.multipliers = null;
+      } else {
+        var o = D.orbits[oi], where = D.x_name + " = " + fmt(X[o.j]) + ", " + D.y_name + " = " + fmt(Y[o.i]);
+        if (R.state.selected.nearest) {
+          note = "This cell (" + v.label + ") is not precomputed" + (failedAt[k] ? " (" + failedAt[k] + ")" : "") +
+            ": showing the nearest precomputed orbit, at " + where + " (" + o.label + ").";
+        } else if (o.label !== v.label) {
+          note = "The orbit solved again is " + o.label + "; the map's cell is " + v.label + ".";
+        }
+        var head = "orbit " + o.label + " at " + where + ", P = " + o.period;
+        R.drawn.orbit = drawOrbit(orbitPn, o.lam, o.samples, o.period, D.b, head);
+        R.drawn.orbit.i = o.i; R.drawn.orbit.j = o.j;
+        R.drawn.phase = drawPhase(phasePn, o.lam, o.dlam, o.samples, o.period, D.b, "phase portrait (\u03bb, \u03bb\u2032)");
+        R.drawn.multipliers = drawMultipliers(muPn, o.mu, "Floquet multipliers");
+        if (o.reasons && o.reasons.length) orbitPn.titleEl.textContent += " \u2014 precomputed: " + o.reasons.join(", ");
+      }
+      orbitNote.textContent = note;
+      drawSlices();
+      return R.state.selected;
+    };
+    function sliceRows(axis) {
+      var s = R.state.selected, out = [];
+      if (!s) return out;
+      var count = axis === "x" ? nx : ny;
+      for (var m = 0; m < count; m++) {
+        var i = axis === "x" ? s.i : m, j = axis === "x" ? m : s.j, v = values(i, j);
+        out.push(v);
+      }
+      return out;
+    }
+    R.sliceCSV = function (axis) {
+      var name = axis === "x" ? D.x_name : D.y_name, other = axis === "x" ? D.y_name : D.x_name;
+      var rs = sliceRows(axis);
+      return csvText([name, other, "label", "period", "impact_state", "nmdc", "bmdc", "dlc", "lam_min", "lam_max", "max_abs_multiplier"],
+        rs.map(function (v) { return [v[name], v[other], v.label, v.period, v.impact, v.nmdc, v.bmdc, v.dlc, v.lam_min, v.lam_max, v.max_mu]; }));
+    };
+    function drawSlice(pn, axis) {
+      clear(pn);
+      var rs = sliceRows(axis), name = axis === "x" ? D.x_name : D.y_name, s = R.state.selected;
+      var g = axis === "x" ? X : Y, at = axis === "x" ? X[s.j] : Y[s.i];
+      var w = pn.canvas.width, h = pn.canvas.height, top = [62, 12, w - 150, (h - 80) * 0.55], bot = [62, 22 + top[3] + 12, w - 150, (h - 80) * 0.45 - 10];
+      var xr = [axis === "x" ? XE[0] : YE[0], axis === "x" ? XE[nx] : YE[ny]];
+      var series = [["nmdc", "NMDC", SERIES[0]], ["bmdc", "BMDC", SERIES[1]], ["dlc", "DLC", SERIES[2]]];
+      var p1 = new Plot(pn.ctx, top, xr, range(series.map(function (q) { return rs.map(function (v) { return v[q[0]]; }); })), { ylabel: "duty, load" });
+      // the labels along the slice, as a strip over the top plot
+      rs.forEach(function (v, m) {
+        var e = axis === "x" ? XE : YE, x0 = p1.px(e[m]), x1 = p1.px(e[m + 1]);
+        pn.ctx.fillStyle = labelColor[v.label]; pn.ctx.fillRect(x0, 2, x1 - x0 + 0.5, 8);
+      });
+      p1.clip();
+      series.forEach(function (q) { p1.line(g, rs.map(function (v) { return v[q[0]]; }), { color: q[2], width: 1.6 }); });
+      p1.vline(at, { color: "#000", width: 1, dash: [4, 3] });
+      p1.unclip(); p1.axes();
+      p1.legend(series.map(function (q) { return { color: q[2], text: q[1] }; }), [top[0] + top[2] + 10, top[1] + 4]);
+      var lams = [rs.map(function (v) { return v.lam_min; }), rs.map(function (v) { return v.lam_max; })];
+      var p2 = new Plot(pn.ctx, bot, xr, range(lams.concat(D.b !== null ? [[D.b, -D.b]] : [])), { xlabel: name, ylabel: "\u03bb extremes" });
+      p2.clip();
+      if (D.b !== null) { p2.hline(D.b, { color: "#777", width: 1, dash: [6, 4] }); p2.hline(-D.b, { color: "#777", width: 1, dash: [6, 4] }); }
+      p2.line(g, lams[0], { color: SERIES[3], width: 1.6 }); p2.line(g, lams[1], { color: SERIES[4], width: 1.6 });
+      p2.vline(at, { color: "#000", width: 1, dash: [4, 3] });
+      p2.unclip(); p2.axes();
+      p2.legend([{ color: SERIES[3], text: "\u03bb min" }, { color: SERIES[4], text: "\u03bb max" }, { color: "#777", text: "\u00b1b" }], [bot[0] + bot[2] + 10, bot[1] + 4]);
+      var other = axis === "x" ? D.y_name + " = " + fmt(Y[s.i]) : D.x_name + " = " + fmt(X[s.j]);
+      pn.titleEl.textContent = "slice along " + name + " at " + other;
+      R.drawn["slice-" + axis] = { cells: rs.length, at: axis === "x" ? Y[s.i] : X[s.j] };
+    }
+    function drawSlices() { drawSlice(sliceX, "x"); drawSlice(sliceY, "y"); }
+    FIELDS.forEach(function (f) {
+      var cv = panels[f[0]].canvas;
+      cv.addEventListener("mousemove", function (ev) { var c = cellAt(f[0], ev); if (c) R.hover(c.i, c.j); });
+      cv.addEventListener("click", function (ev) { var c = cellAt(f[0], ev); if (c) R.select(c.i, c.j); });
+    });
+    R.cellCenter = function (f, i, j) {
+      var p = plots[f], r = panels[f].canvas.getBoundingClientRect();
+      return { x: p.px(X[j]) * r.width / panels[f].canvas.width, y: p.py(Y[i]) * r.height / panels[f].canvas.height,
+        width: r.width, height: r.height };
+    };
+    document.getElementById("subtitle").textContent = (D.system ? D.system + " \u2014 " : "") + D.method + " map of " +
+      D.x_name + " \u00d7 " + D.y_name + ", " + nx + " \u00d7 " + ny + " cells, " + D.orbits.length +
+      " precomputed orbits (white dots on the label map); hbgear " + D.version;
+    drawMaps();
+    var first = D.orbits.length ? D.orbits[0] : { i: Math.floor(ny / 2), j: Math.floor(nx / 2) };
+    R.hover(first.i, first.j);
+    R.select(first.i, first.j);
+  }
+
+  // ============================================================ FRC page
+  function frcPage() {
+    var m = D.omega.length, n = D.dof_names.length, H = D.harmonics, nu = D.subharmonic, L = D.lam_dof;
+    var row = el("div", { "class": "group" }, app);
+    var side = el("div", { "class": "column" }, app);
+    var ro = el("section", { "class": "panel", id: "readout-panel" }, side);
+    el("h2", { text: "point under the pointer" }, ro);
+    var readout = el("div", { id: "readout" }, ro);
+    el("p", { "class": "hint", text: "hover a curve for a point's values; click to rebuild its time history" }, ro);
+    if (D.message) el("p", { "class": "note", text: D.message }, side);
+    var grid = el("div", { "class": "group wide" }, app);
+    var ampPn = canvasPanel(row, "amplitude", "amplitude of every DOF at \u03a9", 560, 360);
+    var lamPn = canvasPanel(row, "lam-extremes", "extremes of \u03bb", 560, 360);
+    var histPn = canvasPanel(grid, "orbit", "time history", 560, 280);
+    var phasePn = canvasPanel(grid, "phase", "phase portrait", 360, 280);
+    var muPn = canvasPanel(grid, "multipliers", "Floquet multipliers", 320, 280,
+      [["CSV", function () { download("frc.csv", "data:text/csv;charset=utf-8," + encodeURIComponent(R.curveCSV())); }, "download the curve as CSV"]]);
+    var plots = {};
+    // segments: consecutive points of one branch, solid where both ends are stable
+    function drawCurves(p, ys, color) {
+      for (var k = 0; k + 1 < m; k++) {
+        if (D.branch[k] !== D.branch[k + 1]) continue;
+        var st = D.stable[k] && D.stable[k + 1];
+        p.line([D.omega[k], D.omega[k + 1]], [ys[k], ys[k + 1]], { color: color, width: st ? 1.8 : 1.3, dash: st ? [] : [5, 4] });
+      }
+    }
+    function marks(p, ys) {
+      D.special.forEach(function (s) {
+        var k = s.index;
+        if (k < 0 || k >= m) return;
+        p.dot(s.omega, ys[k], 4, kindColor(s.kind), "#fff");
+      });
+    }
+    function kindsLegend() {
+      var ks = {}; D.special.forEach(function (s) { ks[s.kind] = 1; });
+      return Object.keys(ks).sort().map(function (k) { return { color: kindColor(k), text: k, box: true }; });
+    }
+    var BOX = [62, 12, 560 - 62 - 110, 360 - 58];
+    function draw() {
+      var sel = R.state.selected;
+      clear(ampPn);
+      var p = plots.amplitude = new Plot(ampPn.ctx, BOX, range([D.omega], 0.02), range(D.amplitude, 0.05), { xlabel: "\u03a9", ylabel: "amplitude" });
+      p.clip();
+      for (var d = 0; d < n; d++) drawCurves(p, D.amplitude[d], SERIES[d % SERIES.length]);
+      for (d = 0; d < n; d++) marks(p, D.amplitude[d]);
+      if (sel) p.vline(D.omega[sel.k], { color: "#000", width: 1, dash: [3, 3] });
+      p.unclip(); p.axes();
+      var items = D.dof_names.map(function (nm, d) { return { color: SERIES[d % SERIES.length], text: nm }; });
+      p.legend(items.concat([{ color: "#444", text: "solid: stable" }, { color: "#bbb", text: "dashed: unstable" }]).concat(kindsLegend()), [BOX[0] + BOX[2] + 10, BOX[1] + 2]);
+      clear(lamPn);
+      var q = plots.lam = new Plot(lamPn.ctx, BOX, range([D.omega], 0.02), range([D.lam_min, D.lam_max, D.b !== null ? [D.b, -D.b] : []], 0.05), { xlabel: "\u03a9", ylabel: "\u03bb" });
+      q.clip();
+      if (D.b !== null) { q.hline(D.b, { color: "#777", width: 1, dash: [6, 4] }); q.hline(-D.b, { color: "#777", width: 1, dash: [6, 4] }); }
+      drawCurves(q, D.lam_max, SERIES[4]); drawCurves(q, D.lam_min, SERIES[3]);
+      marks(q, D.lam_max); marks(q, D.lam_min);
+      if (sel) { q.dot(D.omega[sel.k], D.lam_max[sel.k], 5, "#000"); q.dot(D.omega[sel.k], D.lam_min[sel.k], 5, "#000"); }
+      q.unclip(); q.axes();
+      q.legend([{ color: SERIES[4], text: "\u03bb max" }, { color: SERIES[3], text: "\u03bb min" }, { color: "#777", text: "\u00b1b" }].concat(kindsLegend()), [BOX[0] + BOX[2] + 10, BOX[1] + 2]);
+      R.drawn.curves = { points: m, dofs: n, special: D.special.length };
+    }
+    function maxMu(k) {
+      var a = 0, ok = false;
+      (D.mu[k] || []).forEach(function (z) { if (z) { ok = true; a = Math.max(a, Math.hypot(z[0], z[1])); } });
+      return ok ? a : null;
+    }
+    function values(k) {
+      return { k: k, omega: D.omega[k], branch: D.branch[k], stable: D.stable[k], impact: D.impact[k],
+        lam_min: D.lam_min[k], lam_max: D.lam_max[k], max_mu: maxMu(k), amplitude: D.amplitude[L][k] };
+    }
+    function rows(v) {
+      var sp = D.special.filter(function (s) { return s.index === v.k; }).map(function (s) { return s.kind; });
+      return [["\u03a9", fmt(v.omega, 8), "omega"], ["point", v.k + " (branch " + v.branch + ")", "index"],
+        ["stable", v.stable ? "yes" : "no", "stable"], ["impact state I", String(v.impact), "impact"],
+        ["amplitude of " + D.dof_names[L], fmt(v.amplitude), "amplitude"],
+        ["\u03bb min", fmt(v.lam_min), "lam_min"], ["\u03bb max", fmt(v.lam_max), "lam_max"],
+        ["max |\u03bc|", fmt(v.max_mu), "max_mu"], ["special point", sp.length ? sp.join(", ") : "\u2014", "special"]];
+    }
+    R.hoverPoint = function (k) { var v = values(k); R.state.hover = v; table(readout, rows(v)); readout.setAttribute("data-k", k); return v; };
+    // q_d(tau) from the harmonics: theta = (Omega / nu) tau over one period nu T
+    R.history = function (k, perPeriod) {
+      var X = D.X[k], w = D.omega[k] / nu, N = perPeriod * nu, q = [], dq = [];
+      for (var s = 0; s <= N; s++) {
+        var th = 2 * Math.PI * s / N, a = X[L], da = 0;
+        for (var h = 1; h <= H; h++) {
+          var c = X[(2 * h - 1) * n + L], sn = X[(2 * h) * n + L];
+          a += c * Math.cos(h * th) + sn * Math.sin(h * th);
+          da += w * h * (-c * Math.sin(h * th) + sn * Math.cos(h * th));
+        }
+        q.push(a); dq.push(da);
+      }
+      return { lam: q, dlam: dq };
+    };
+    R.selectPoint = function (k) {
+      R.state.selected = { k: k };
+      var per = 256, hst = R.history(k, per);
+      var head = "time history at \u03a9 = " + fmt(D.omega[k]) + " (" + (D.stable[k] ? "stable" : "unstable") + "), rebuilt from " + H + " harmonics";
+      R.drawn.orbit = drawOrbit(histPn, hst.lam, per, nu, D.b, head);
+      R.drawn.orbit.k = k;
+      R.drawn.phase = drawPhase(phasePn, hst.lam, hst.dlam, per, nu, D.b, "phase portrait (\u03bb, \u03bb\u2032)");
+      if (D.mu[k] && D.mu[k].some(function (z) { return z; })) R.drawn.multipliers = drawMultipliers(muPn, D.mu[k], "Floquet multipliers");
+      else { emptyPanel(muPn, "no multipliers stored"); R.drawn.multipliers = { count: 0 }; }
+      draw();
+      return R.state.selected;
+    };
+    R.curveCSV = function () {
+      var head = ["omega", "branch", "stable", "impact_state", "lam_min", "lam_max", "max_abs_multiplier"].concat(D.dof_names.map(function (d) { return "amp_" + d; }));
+      var rs = [];
+      for (var k = 0; k < m; k++) rs.push([D.omega[k], D.branch[k], D.stable[k] ? 1 : 0, D.impact[k], D.lam_min[k], D.lam_max[k], maxMu(k)].concat(D.amplitude.map(function (a) { return a[k]; })));
+      return csvText(head, rs);
+    };
+    R.sliceCSV = R.curveCSV;
+    function nearest(pn, plot, ev, ysets) {
+      var r = pn.canvas.getBoundingClientRect();
+      var mx = (ev.clientX - r.left) * pn.canvas.width / r.width, my = (ev.clientY - r.top) * pn.canvas.height / r.height;
+      var best = -1, bd = Infinity;
+      for (var k = 0; k < m; k++) ysets.forEach(function (ys) {
+        var d = Math.pow(plot.px(D.omega[k]) - mx, 2) + Math.pow(plot.py(ys[k]) - my, 2);
+        if (d < bd) { bd = d; best = k; }
+      });
+      return best;
+    }
+    R.pointCenter = function (panel, k, series) {
+      var pn = panel === "lam" ? lamPn : ampPn, p = plots[panel], r = pn.canvas.getBoundingClientRect();
+      var ys = panel === "lam" ? (series === "min" ? D.lam_min : D.lam_max) : D.amplitude[series || 0];
+      return { x: p.px(D.omega[k]) * r.width / pn.canvas.width, y: p.py(ys[k]) * r.height / pn.canvas.height, width: r.width, height: r.height };
+    };
+    [[ampPn, "amplitude", D.amplitude], [lamPn, "lam", [D.lam_min, D.lam_max]]].forEach(function (a) {
+      a[0].canvas.addEventListener("mousemove", function (ev) { var k = nearest(a[0], plots[a[1]], ev, a[2]); if (k >= 0) R.hoverPoint(k); });
+      a[0].canvas.addEventListener("click", function (ev) { var k = nearest(a[0], plots[a[1]], ev, a[2]); if (k >= 0) R.selectPoint(k); });
+    });
+    document.getElementById("subtitle").textContent = (D.system ? D.system + " \u2014 " : "") + D.method.toUpperCase() +
+      " frequency response, H = " + H + (nu > 1 ? ", \u03bd = " + nu : "") + ", " + m + " points; hbgear " + D.version;
+    draw();
+    if (m) { R.hoverPoint(0); R.selectPoint(0); }
+  }
+
+  // ============================================================ sweep page
+  function sweepPage() {
+    var P = D.points, m = P.length;
+    var row = el("div", { "class": "group" }, app);
+    var side = el("div", { "class": "column" }, app);
+    var ro = el("section", { "class": "panel", id: "readout-panel" }, side);
+    el("h2", { text: "point under the pointer" }, ro);
+    var readout = el("div", { id: "readout" }, ro);
+    var csv = function () { download("sweep.csv", "data:text/csv;charset=utf-8," + encodeURIComponent(R.sliceCSV())); };
+    var bif = canvasPanel(row, "bifurcation", "bifurcation diagram: \u03bb at \u03c4 = kT", 560, 360, [["CSV", csv, "download the sweep as CSV"]]);
+    var met = canvasPanel(row, "metrics", "NMDC, BMDC, DLC", 560, 360);
+    var om = P.map(function (p) { return p.omega; });
+    var BOX = [62, 12, 560 - 62 - 100, 360 - 58], plots = {};
+    var DIRC = { up: SERIES[0], down: SERIES[1] };
+    function draw() {
+      clear(bif);
+      var all = []; P.forEach(function (p) { all = all.concat(p.poincare); });
+      var p = plots.bif = new Plot(bif.ctx, BOX, range([om], 0.02), range([all, P.map(function (q) { return q.lam_min; }), P.map(function (q) { return q.lam_max; })]), { xlabel: "\u03a9", ylabel: "\u03bb" });
+      p.clip();
+      P.forEach(function (q) { q.poincare.forEach(function (v) { p.dot(q.omega, v, 1.6, DIRC[q.direction] || "#000"); }); });
+      ["up", "down"].forEach(function (d) {
+        var sel = P.filter(function (q) { return q.direction === d; });
+        p.line(sel.map(function (q) { return q.omega; }), sel.map(function (q) { return q.lam_min; }), { color: DIRC[d], width: 0.8, dash: [2, 3] });
+        p.line(sel.map(function (q) { return q.omega; }), sel.map(function (q) { return q.lam_max; }), { color: DIRC[d], width: 0.8, dash: [2, 3] });
+      });
+      var s = R.state.selected; if (s) p.vline(P[s.k].omega, { color: "#000", width: 1, dash: [3, 3] });
+      p.unclip(); p.axes();
+      p.legend([{ color: DIRC.up, text: "sweep up", box: true }, { color: DIRC.down, text: "sweep down", box: true }, { color: "#888", text: "\u03bb extremes (dotted)" }], [BOX[0] + BOX[2] + 10, BOX[1] + 2]);
+      clear(met);
+      var keys = [["nmdc", "NMDC"], ["bmdc", "BMDC"], ["dlc", "DLC"]];
+      var q2 = plots.met = new Plot(met.ctx, BOX, range([om], 0.02), range(keys.map(function (k) { return P.map(function (q) { return q[k[0]]; }); })), { xlabel: "\u03a9", ylabel: "duty, load" });
+      q2.clip();
+      keys.forEach(function (k, c) {
+        P.forEach(function (q) { q2.dot(q.omega, q[k[0]], q.direction === "down" ? 1.4 : 2, SERIES[c]); });
+      });
+      if (s) q2.vline(P[s.k].omega, { color: "#000", width: 1, dash: [3, 3] });
+      q2.unclip(); q2.axes();
+      q2.legend(keys.map(function (k, c) { return { color: SERIES[c], text: k[1], box: true }; }), [BOX[0] + BOX[2] + 10, BOX[1] + 2]);
+      R.drawn.bifurcation = { points: m, poincare: all.length };
+    }
+    function rows(q, k) {
+      return [["\u03a9", fmt(q.omega, 8), "omega"], ["point", k + " (sweep " + q.direction + ")", "index"], ["label", String(q.label), "label"],
+        ["period P", String(q.period), "period"], ["NMDC", fmt(q.nmdc), "nmdc"], ["BMDC", fmt(q.bmdc), "bmdc"], ["DLC", fmt(q.dlc), "dlc"],
+        ["\u03bb min", fmt(q.lam_min), "lam_min"], ["\u03bb max", fmt(q.lam_max), "lam_max"]];
+    }
+    R.hoverPoint = function (k) { R.state.hover = P[k]; table(readout, rows(P[k], k)); readout.setAttribute("data-k", k); return P[k]; };
+    R.selectPoint = function (k) { R.state.selected = { k: k }; R.hoverPoint(k); draw(); return R.state.selected; };
+    R.sliceCSV = function () {
+      return csvText(["omega", "direction", "label", "period", "nmdc", "bmdc", "dlc", "lam_min", "lam_max"],
+        P.map(function (q) { return [q.omega, q.direction, q.label, q.period, q.nmdc, q.bmdc, q.dlc, q.lam_min, q.lam_max]; }));
+    };
+    [[bif, "bif"], [met, "met"]].forEach(function (a) {
+      function pick(ev) {
+        var r = a[0].canvas.getBoundingClientRect(), mx = (ev.clientX - r.left) * a[0].canvas.width / r.width, w = plots[a[1]].ix(mx), best = -1, bd = Infinity;
+        P.forEach(function (q, k) { var d = Math.abs(q.omega - w); if (d < bd) { bd = d; best = k; } });
+        return best;
+      }
+      a[0].canvas.addEventListener("mousemove", function (ev) { var k = pick(ev); if (k >= 0) R.hoverPoint(k); });
+      a[0].canvas.addEventListener("click", function (ev) { var k = pick(ev); if (k >= 0) R.selectPoint(k); });
+    });
+    document.getElementById("subtitle").textContent = "brute-force sweep" + (D.preset ? " of " + D.preset : "") + " " + (D.set || []).join(" ") + ", " + m + " points; hbgear " + D.version;
+    draw();
+    if (m) R.selectPoint(0);
+  }
+
+  ({ map: mapPage, frc: frcPage, sweep: sweepPage })[D.kind]();
+  R.ready = true;
+})();
