@@ -9,7 +9,8 @@ bifurcations, Lyapunov exponents) -> :mod:`hbgear.maps` (I/P and n/I cell maps,
 row by row, resumable) ->
 :mod:`hbgear.timedomain` (time integration with exact switching, brute-force
 sweeps) -> :mod:`hbgear.metrics` (impact state, duty coefficients, dynamic
-load) -> :mod:`hbgear.plots`.
+load) -> :mod:`hbgear.plots`, and :mod:`hbgear.report` (the design-chart explorer: one
+offline HTML page of a map, an FRC or a sweep).
 
 The public names load on first access (PEP 562), so ``import hbgear`` costs little
 and a command that needs only the model never imports the engines.
@@ -34,12 +35,13 @@ _LAZY = {
     "periodic_orbit": "hbgear.shooting",
     "MapOptions": "hbgear.maps", "StateMap": "hbgear.maps", "load_map": "hbgear.maps",
     "state_map": "hbgear.maps",
+    "write_report": "hbgear.report",
 }
 
 # the subpackages and modules, also imported on first access (``hbgear.model.preset``
 # after a bare ``import hbgear``, as when the package imported them all)
 _SUBMODULES = ("cli", "continuation", "defaults", "errors", "frc", "hb", "maps", "metrics", "model", "plots",
-               "shooting", "solve", "timedomain")
+               "report", "shooting", "solve", "timedomain")
 
 if TYPE_CHECKING:   # the same names, imported eagerly, for type checkers and tests/test_layers.py
     from .errors import HbgearError
@@ -47,6 +49,7 @@ if TYPE_CHECKING:   # the same names, imported eagerly, for type checkers and te
     from .maps import MapOptions, StateMap, load_map, state_map
     from .model import (DuffingParams, GearParams, MathieuParams, Spur1DofParams, System,
                         gear_system, preset)
+    from .report import write_report
     from .shooting import continue_orbit, lyapunov_exponent, periodic_orbit
     from .timedomain import phase_portrait, simulate, sweep
 
@@ -70,4 +73,5 @@ def __dir__():
 __all__ = ["DuffingParams", "FRCOptions", "FRCResult", "GearParams", "HbgearError", "MathieuParams",
            "Spur1DofParams", "System", "__version__", "frequency_response", "gear_system",
            "MapOptions", "StateMap", "continue_orbit", "load_map", "lyapunov_exponent",
-           "periodic_orbit", "phase_portrait", "preset", "simulate", "state_map", "sweep"]
+           "periodic_orbit", "phase_portrait", "preset", "simulate", "state_map", "sweep",
+           "write_report"]

@@ -25,7 +25,7 @@ LAYERS = [
     ("shooting", ["hbgear.shooting"]),
     ("frc", ["hbgear.frc"]),
     ("maps", ["hbgear.maps"]),
-    ("interface", ["hbgear", "hbgear.__main__", "hbgear.cli"]),
+    ("interface", ["hbgear", "hbgear.__main__", "hbgear.cli", "hbgear.report"]),
 ]
 
 

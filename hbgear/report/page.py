@@ -9,16 +9,19 @@ from __future__ import annotations
 import html
 import json
 import os
+import sys
 import time
 from dataclasses import dataclass, field
 from importlib import resources
 
-from .. import __version__
 from .sources import FRC, MAP, SWEEP, model_from_manifest, source_kind
 
 STATIC = ("explorer.css", "explorer.js")
 CSP = ("default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; "
        "img-src data: blob:")
+# the package's version, from the parent package (always imported before its subpackages;
+# importing it here would close an import cycle through its lazy public names)
+__version__ = sys.modules[__name__.split(".")[0]].__version__
 MAX_PAGE_BYTES = 20e6     # the page's size limit: the map's orbits shrink to stay under it
 
 
