@@ -290,16 +290,24 @@
     el("h2", { text: "selected cell" }, sel);
     var selTable = el("div", { id: "selection" }, sel);
     var orbitNote = el("p", { "class": "note", id: "orbit-note" }, sel);
-    var grid = el("div", { "class": "group wide" }, app);
+    var opts = el("p", { "class": "hint", id: "map-options" }, ro);
+    [["points", "bifurcation points"], ["cells", "precomputed cells"]].forEach(function (o) {
+      var lab = el("label", {}, opts), box = el("input", { type: "checkbox", id: "show-" + o[0] }, lab);
+      box.checked = true; R.state["show_" + o[0]] = true;
+      lab.appendChild(document.createTextNode(" " + o[1] + "  "));
+      box.addEventListener("change", function () { R.state["show_" + o[0]] = box.checked; drawMaps(); });
+    });
+    var grid = el("div", { "class": "group wide", id: "cell-panels" }, app);
+    var slices = el("div", { "class": "group wide", id: "slice-panels" }, app);
     var panels = {};
     var W = 420, H = 320;
     FIELDS.forEach(function (f) { panels[f[0]] = canvasPanel(maps, "map-" + f[0], f[1], W, H); });
-    var orbitPn = canvasPanel(grid, "orbit", "orbit", 560, 280);
-    var phasePn = canvasPanel(grid, "phase", "phase portrait", 360, 280);
-    var muPn = canvasPanel(grid, "multipliers", "Floquet multipliers", 320, 280);
-    var sliceX = canvasPanel(grid, "slice-x", "slice along " + D.x_name, 560, 360,
+    var orbitPn = canvasPanel(grid, "orbit", "orbit", 540, 280);
+    var phasePn = canvasPanel(grid, "phase", "phase portrait", 340, 280);
+    var muPn = canvasPanel(grid, "multipliers", "Floquet multipliers", 300, 280);
+    var sliceX = canvasPanel(slices, "slice-x", "slice along " + D.x_name, 560, 360,
       [["CSV", function () { download("slice_" + D.x_name + ".csv", "data:text/csv;charset=utf-8," + encodeURIComponent(R.sliceCSV("x"))); }, "download the slice as CSV"]]);
-    var sliceY = canvasPanel(grid, "slice-y", "slice along " + D.y_name, 560, 360,
+    var sliceY = canvasPanel(slices, "slice-y", "slice along " + D.y_name, 560, 360,
       [["CSV", function () { download("slice_" + D.y_name + ".csv", "data:text/csv;charset=utf-8," + encodeURIComponent(R.sliceCSV("y"))); }, "download the slice as CSV"]]);
     var plots = {};
     var BOX = [62, 12, W - 62 - 96, H - 58];
@@ -324,9 +332,9 @@
       var kinds = {};
       D.special.forEach(function (s) {
         kinds[s.kind] = true;
-        p.dot(s.x, s.y, 2.6, kindColor(s.kind), "#fff");
+        if (R.state.show_points) p.dot(s.x, s.y, 2.2, kindColor(s.kind), "#fff");
       });
-      if (f === "label") D.orbits.forEach(function (o) {
+      if (f === "label" && R.state.show_cells) D.orbits.forEach(function (o) {
         ctx.fillStyle = "rgba(255,255,255,0.9)"; ctx.strokeStyle = "#000"; ctx.lineWidth = 0.6;
         ctx.beginPath(); ctx.arc(p.px(X[o.j]), p.py(Y[o.i]), 1.8, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
       });
@@ -504,8 +512,8 @@
     el("p", { "class": "hint", text: "hover a curve for a point's values; click to rebuild its time history" }, ro);
     if (D.message) el("p", { "class": "note", text: D.message }, side);
     var grid = el("div", { "class": "group wide" }, app);
-    var ampPn = canvasPanel(row, "amplitude", "amplitude of every DOF at \u03a9", 560, 360);
-    var lamPn = canvasPanel(row, "lam-extremes", "extremes of \u03bb", 560, 360);
+    var ampPn = canvasPanel(row, "amplitude", "amplitude of every DOF at \u03a9", 590, 360);
+    var lamPn = canvasPanel(row, "lam-extremes", "extremes of \u03bb", 590, 360);
     var histPn = canvasPanel(grid, "orbit", "time history", 560, 280);
     var phasePn = canvasPanel(grid, "phase", "phase portrait", 360, 280);
     var muPn = canvasPanel(grid, "multipliers", "Floquet multipliers", 320, 280,
@@ -530,7 +538,7 @@
       var ks = {}; D.special.forEach(function (s) { ks[s.kind] = 1; });
       return Object.keys(ks).sort().map(function (k) { return { color: kindColor(k), text: k, box: true }; });
     }
-    var BOX = [62, 12, 560 - 62 - 110, 360 - 58];
+    var BOX = [62, 12, 590 - 62 - 125, 360 - 58];
     function draw() {
       var sel = R.state.selected;
       clear(ampPn);
@@ -638,10 +646,10 @@
     el("h2", { text: "point under the pointer" }, ro);
     var readout = el("div", { id: "readout" }, ro);
     var csv = function () { download("sweep.csv", "data:text/csv;charset=utf-8," + encodeURIComponent(R.sliceCSV())); };
-    var bif = canvasPanel(row, "bifurcation", "bifurcation diagram: \u03bb at \u03c4 = kT", 560, 360, [["CSV", csv, "download the sweep as CSV"]]);
-    var met = canvasPanel(row, "metrics", "NMDC, BMDC, DLC", 560, 360);
+    var bif = canvasPanel(row, "bifurcation", "bifurcation diagram: \u03bb at \u03c4 = kT", 590, 360, [["CSV", csv, "download the sweep as CSV"]]);
+    var met = canvasPanel(row, "metrics", "NMDC, BMDC, DLC", 590, 360);
     var om = P.map(function (p) { return p.omega; });
-    var BOX = [62, 12, 560 - 62 - 100, 360 - 58], plots = {};
+    var BOX = [62, 12, 590 - 62 - 130, 360 - 58], plots = {};
     var DIRC = { up: SERIES[0], down: SERIES[1] };
     function draw() {
       clear(bif);
@@ -656,7 +664,8 @@
       });
       var s = R.state.selected; if (s) p.vline(P[s.k].omega, { color: "#000", width: 1, dash: [3, 3] });
       p.unclip(); p.axes();
-      p.legend([{ color: DIRC.up, text: "sweep up", box: true }, { color: DIRC.down, text: "sweep down", box: true }, { color: "#888", text: "\u03bb extremes (dotted)" }], [BOX[0] + BOX[2] + 10, BOX[1] + 2]);
+      var dirs = ["up", "down"].filter(function (d) { return P.some(function (q) { return q.direction === d; }); });
+      p.legend(dirs.map(function (d) { return { color: DIRC[d], text: "sweep " + d, box: true }; }).concat([{ color: "#888", text: "\u03bb extremes" }]), [BOX[0] + BOX[2] + 10, BOX[1] + 2]);
       clear(met);
       var keys = [["nmdc", "NMDC"], ["bmdc", "BMDC"], ["dlc", "DLC"]];
       var q2 = plots.met = new Plot(met.ctx, BOX, range([om], 0.02), range(keys.map(function (k) { return P.map(function (q) { return q[k[0]]; }); })), { xlabel: "\u03a9", ylabel: "duty, load" });
