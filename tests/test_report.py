@@ -212,3 +212,43 @@ def test_page_size_stays_bounded(map_page):
     res, _, d, sm = map_page
     per_orbit = max(len(json.dumps(o)) for o in d["orbits"])
     assert res.bytes < 1e6 and per_orbit < 4e4 * max(1, int(sm.period.max()))
+
+
+def test_harmonic_balance_and_parameter_planes(tmp_path):
+    """An n/I map (no stored state: orbits from a transient) and a plane without omega."""
+    hb, ab = tmp_path / "hb", tmp_path / "ab"
+    assert main(["map", "--preset", "miter7", "--method", "harmonic_balance", "--plane",
+                 "omega:alpha", "--grid", "1.3:1.6:4,0.1:0.2:2", "--out", str(hb),
+                 "--quiet"]) == 0
+    assert main(["map", "--preset", "miter7", "--plane", "alpha:b", "--set", "omega=1.5",
+                 "--grid", "0.1:0.3:3,0.8:1.0:2", "--out", str(ab), "--quiet"]) == 0
+    res = write_report(hb, tmp_path / "hb.html")
+    d, sm = page_data(tmp_path / "hb.html"), load_map(hb)
+    assert d["method"] == "harmonic_balance" and d["n"] == sm.n.ravel().tolist()
+    assert res.orbits == len(d["orbits"]) == int((sm.n > 0).sum())
+    assert any("transient from rest" in note for note in d["notes"])
+    assert all(o["started"] == "transient from rest" and o["stable"] for o in d["orbits"])
+    res = write_report(ab, tmp_path / "ab.html")
+    d, sm = page_data(tmp_path / "ab.html"), load_map(ab)
+    assert (d["x_name"], d["y_name"]) == ("alpha", "b") and res.orbits == sm.label.size
+    for o in d["orbits"]:          # solved at omega = 1.5, with the cell's alpha and b
+        assert o["omega"] == 1.5 and o["label"] == sm.label[o["i"], o["j"]]
+        assert abs(o["lam_min"] - sm.lam_min[o["i"], o["j"]]) < 1e-5
+
+
+def test_a_model_that_cannot_be_rebuilt(files, tmp_path):
+    """A store whose builder is not the package's: the page holds the cells, no orbits,
+    and says why; passing the model gives the orbits back."""
+    import shutil
+
+    store = tmp_path / "store"
+    shutil.copytree(files["map"], store)
+    m = json.loads((store / "manifest.json").read_text())
+    m["model"]["builder"] = "mypackage.my_gear"
+    (store / "manifest.json").write_text(json.dumps(m))
+    res = write_report(store, tmp_path / "r.html")
+    d = page_data(tmp_path / "r.html")
+    assert res.orbits == 0 and d["orbits"] == [] and len(d["label"]) == 30
+    assert any("not one of the package's" in note for note in res.notes)
+    res = write_report(store, tmp_path / "r.html", model=preset("miter7"), orbits=3)
+    assert res.orbits == 3

@@ -349,6 +349,9 @@
       if (f === "label") {
         D.labels.forEach(function (lab) { items.push({ color: labelColor[lab], text: lab || "(none)", box: true }); });
         items = items.slice(0, Math.floor((BOX[3] - 60) / 14));
+      } else if (!D[f].some(finite)) {
+        ctx.fillStyle = "#555"; ctx.font = "12px sans-serif"; ctx.textAlign = "center"; ctx.textBaseline = "middle";
+        ctx.fillText("no " + f.toUpperCase() + " in this map", BOX[0] + BOX[2] / 2, BOX[1] + BOX[3] / 2);
       } else {
         var cb = [lx, BOX[1] + 4, 14, Math.min(150, BOX[3] - 90)];
         for (var q = 0; q < cb[3]; q++) { ctx.fillStyle = viridis(1 - q / cb[3]); ctx.fillRect(cb[0], cb[1] + q, cb[2], 1); }
@@ -357,7 +360,6 @@
         var dr = range([D[f]], -0.0);
         if (dr[1] - dr[0] < 1e-8) ctx.fillText(fmt(0.5 * (dr[0] + dr[1]), 3) + " (constant)", cb[0] + 18, cb[1] + cb[3] / 2);
         else { ctx.fillText(fmt(vr[1], 3), cb[0] + 18, cb[1] + 4); ctx.fillText(fmt(vr[0], 3), cb[0] + 18, cb[1] + cb[3] - 4); }
-        if (!finite(D[f].find(finite))) ctx.fillText("no data", cb[0], cb[1] + cb[3] + 14);
       }
       var top = f === "label" ? BOX[1] + 2 : BOX[1] + Math.min(150, BOX[3] - 90) + 26;
       Object.keys(kinds).sort().forEach(function (kd) { items.push({ color: kindColor(kd), text: kd, box: true }); });
@@ -421,7 +423,7 @@
         if (R.state.selected.nearest) {
           note = "This cell (" + v.label + ") is not precomputed" + (failedAt[k] ? " (" + failedAt[k] + ")" : "") +
             ": showing the nearest precomputed orbit, at " + where + " (" + o.label + ").";
-        } else if (o.label !== v.label) {
+        } else if (D.method === "shooting" && o.label !== v.label) {
           note = "The orbit solved again is " + o.label + "; the map's cell is " + v.label + ".";
         }
         var head = "orbit " + o.label + " at " + where + ", P = " + o.period;
