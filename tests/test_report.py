@@ -252,3 +252,18 @@ def test_a_model_that_cannot_be_rebuilt(files, tmp_path):
     assert any("not one of the package's" in note for note in res.notes)
     res = write_report(store, tmp_path / "r.html", model=preset("miter7"), orbits=3)
     assert res.orbits == 3
+
+
+def test_bifurcation_curves_are_passed_on(map_page):
+    """Continued bifurcation curves, where a map holds them, become the page's polylines."""
+    from types import SimpleNamespace
+
+    from hbgear.report.mapdata import cell_data
+
+    _, _, _, sm = map_page
+    assert cell_data(sm)["curves"] == []
+    curve = {"kind": "pd", "omega": [1.3, 1.35, 1.4], "alpha": [0.1, 0.2, 0.3]}
+    other = SimpleNamespace(kind="sn", x=np.array([1.5, 1.6]), y=np.array([0.4, 0.45]))
+    got = cell_data(sm, [curve, other, {"kind": "ns", "omega": [1.3]}])["curves"]
+    assert got == [dict(kind="pd", x=[1.3, 1.35, 1.4], y=[0.1, 0.2, 0.3]),
+                   dict(kind="sn", x=[1.5, 1.6], y=[0.4, 0.45])]

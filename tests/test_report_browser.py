@@ -216,3 +216,25 @@ def test_sweep_page(driver, pages):
     assert drawn["points"] == len(d["points"])
     assert drawn["poincare"] == sum(len(p["poincare"]) for p in d["points"])
     _offline_and_clean(driver, out["sweep"])
+
+
+def test_map_draws_bifurcation_curves(driver, pages, tmp_path):
+    """Curves in the store (continued bifurcation curves) are drawn over every map."""
+    import json
+    import shutil
+
+    files, _ = pages
+    store = tmp_path / "store"
+    shutil.copytree(files["map"], store)
+    m = json.loads((store / "manifest.json").read_text())
+    m["curves"] = [{"kind": "pd", "omega": [1.3, 1.4, 1.5], "alpha": [0.1, 0.25, 0.4]},
+                   {"kind": "fold", "omega": [1.6, 1.65], "alpha": [0.2, 0.4]}]
+    (store / "manifest.json").write_text(json.dumps(m))
+    page = tmp_path / "curves.html"
+    write_report(store, page, orbits=2)
+    _open(driver, page)
+    drawn = driver.execute_script("return window.hbgearReport.drawn")
+    for f in ("label", "nmdc", "bmdc", "dlc"):
+        assert drawn[f"map-{f}"]["curves"] == 2
+        assert "fold curve" in drawn[f"map-{f}"]["legend"]
+    _offline_and_clean(driver, page)

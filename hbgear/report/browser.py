@@ -2,7 +2,8 @@
 and the screenshots of the explorer.
 
 Selenium is the ``browser`` extra (``pip install hbgear[browser]``); the browser is
-the system's (Debian: ``apt-get install chromium chromium-driver``).  Nothing is
+the system's (Debian: ``apt-get install chromium chromium-driver``), or the files named
+by ``HBGEAR_CHROMIUM`` and ``HBGEAR_CHROMEDRIVER``.  Nothing is
 downloaded: the driver's path is given, so Selenium's own driver manager never runs.
 """
 from __future__ import annotations
@@ -17,8 +18,8 @@ WINDOW = (1500, 1100)        # the window of the screenshots (CSS px)
 
 
 def _which(names, env):
-    if os.environ.get(env):
-        return os.environ[env]
+    if os.environ.get(env):         # an explicit path: used only if it is there
+        return os.environ[env] if os.path.isfile(os.environ[env]) else None
     for n in names:
         p = shutil.which(n) or (f"/usr/bin/{n}" if os.path.exists(f"/usr/bin/{n}") else None)
         if p:

@@ -40,9 +40,11 @@ def rounded(values, digits=DIGITS):
     return out
 
 
-def _curves(sm):
-    """The continued bifurcation curves of the map, if it has any, as ``{kind, x, y}`` polylines."""
-    found = getattr(sm, "curves", None) or []
+def _curves(sm, extra=None):
+    """The continued bifurcation curves of the map, if it has any (``sm.curves``, else
+    ``extra``: those of the store's manifest), as ``{kind, x, y}`` polylines.  A curve is a
+    dict or an object with ``kind`` and its points under the axes' names (or ``x``, ``y``)."""
+    found = getattr(sm, "curves", None) or extra or []
     out = []
     for c in found:
         get = c.get if isinstance(c, dict) else (lambda k, d=None, c=c: getattr(c, k, d))
@@ -58,7 +60,7 @@ def _curves(sm):
     return out
 
 
-def cell_data(sm):
+def cell_data(sm, curves=None):
     """The map's cells and special points as JSON-ready columns (row-major, ``i * nx + j``)."""
     labels = sm.labels()
     code = {lab: k for k, lab in enumerate(labels)}
@@ -77,7 +79,7 @@ def cell_data(sm):
                 n=sm.n.ravel().tolist(),
                 **{k: rounded(getattr(sm, k)) for k in ("nmdc", "bmdc", "dlc", "lam_min",
                                                          "lam_max")},
-                special=special, curves=_curves(sm))
+                special=special, curves=_curves(sm, curves))
 
 
 class OrbitSolver:
@@ -138,7 +140,7 @@ def _record_bytes(P):
     return 2 * (P * ORBIT_SAMPLES + 1) * 10 + 400
 
 
-def map_data(sm, model, options, *, orbits=DEFAULT_ORBITS, cells=None):
+def map_data(sm, model, options, *, orbits=DEFAULT_ORBITS, cells=None, curves=None):
     """``(data, info)``: the page data of a map and what computing it cost.
 
     Parameters
@@ -151,11 +153,13 @@ def map_data(sm, model, options, *, orbits=DEFAULT_ORBITS, cells=None):
         The budget of precomputed cells besides ``cells``.
     cells : str or list of dict, optional
         Cells whose orbits the page must hold (``"omega=1.5,alpha=0.2;..."``).
+    curves : list, optional
+        Bifurcation curves to draw when ``sm`` has none of its own.
     """
     if isinstance(orbits, bool) or not isinstance(orbits, (int, np.integer)) or orbits < 0:
         raise ValueError(f"orbits must be an integer >= 0, got {orbits!r}")
     user = locate_cells(sm, parse_cells(cells))
-    data = cell_data(sm)
+    data = cell_data(sm, curves)
     notes = []
     t0 = time.perf_counter()
     records, failed = [], []

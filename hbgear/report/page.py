@@ -110,19 +110,21 @@ def _map(source, model, orbits, cells):
     from .mapdata import map_data
 
     sm = load_map(source)
+    manifest = read_manifest(source)
     notes = []
     options = MapOptions()
     if model is None:
         try:
-            model, options = model_from_manifest(read_manifest(source))
+            model, options = model_from_manifest(manifest)
         except (ValueError, TypeError) as err:
             notes.append(f"the model was not rebuilt ({err})")
     else:
         try:
-            _, options = model_from_manifest(read_manifest(source))
+            _, options = model_from_manifest(manifest)
         except (ValueError, TypeError):
             pass
-    data, info = map_data(sm, model, options, orbits=orbits, cells=cells)
+    curves = manifest.get("curves") if isinstance(manifest.get("curves"), list) else None
+    data, info = map_data(sm, model, options, orbits=orbits, cells=cells, curves=curves)
     data["notes"] = notes + data["notes"]
     data["system"] = getattr(model, "name", "")
     return data, info

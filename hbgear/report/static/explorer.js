@@ -365,7 +365,8 @@
       Object.keys(kinds).sort().forEach(function (kd) { items.push({ color: kindColor(kd), text: kd, box: true }); });
       (D.curves || []).forEach(function (cv) { if (!kinds[cv.kind]) { kinds[cv.kind] = 1; items.push({ color: kindColor(cv.kind), text: cv.kind + " curve" }); } });
       p.legend(items, [lx, top]);
-      R.drawn["map-" + f] = { cells: nx * ny, legend: items.map(function (it) { return it.text; }) };
+      R.drawn["map-" + f] = { cells: nx * ny, curves: (D.curves || []).length, special: D.special.length,
+        legend: items.map(function (it) { return it.text; }) };
     }
     function drawMaps() { FIELDS.forEach(function (f) { drawMap(f[0]); }); }
     function cellAt(f, ev) {
