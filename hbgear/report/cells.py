@@ -161,36 +161,33 @@ def choose_cells(sm, budget, user=()):
     ----------
     sm : StateMap
     budget : int
-        Cells chosen besides ``user``.
+        Cells chosen besides ``user`` (at most: the sub-grid is square and keeps only
+        the cells that hold an orbit).
     user : sequence of (i, j)
         Cells the user names; each is kept (with the reason ``"requested"``), even one
         that holds no orbit (the page then says so).
     """
     ok = eligible(sm)
-    chosen = {}
+    chosen = {tuple(cell): ["requested"] for cell in user}
+    n_user = len(chosen)
 
-    def add(items, limit=None):
+    def add(items):
         for cell, why in items:
             if cell in chosen:
                 if why not in chosen[cell]:
                     chosen[cell].append(why)
-                continue
-            if limit is not None and len(chosen) - n_user >= limit:
-                continue
-            chosen[cell] = [why]
+            elif len(chosen) - n_user < budget:
+                chosen[cell] = [why]
 
-    for cell in user:
-        chosen.setdefault(tuple(cell), ["requested"])
-    n_user = len(chosen)
-    add(_representatives(sm, ok), budget)
-    add(_extremes(sm, ok), budget)
-    room = max(0, min(budget - (len(chosen) - n_user), int(BIFURCATION_SHARE * budget)))
-    bif = [c for c in _bifurcation_cells(sm, ok) if c[0] not in chosen]
-    add(_spread(bif, room), budget)
+    add(_representatives(sm, ok))
+    add(_extremes(sm, ok))
+    room = min(budget - (len(chosen) - n_user), int(BIFURCATION_SHARE * budget))
+    add(_spread([c for c in _bifurcation_cells(sm, ok) if c[0] not in chosen], max(room, 0)))
     rest = budget - (len(chosen) - n_user)
-    grid = [c for c in _subgrid(sm.shape, int(ok.sum()) and rest * sm.label.size
-                                // max(int(ok.sum()), 1)) if ok[c[0]]]
-    add(grid, budget)
+    n_ok = int(ok.sum())
+    if rest > 0 and n_ok:
+        # a sub-grid of the whole plane whose cells with an orbit number about ``rest``
+        add([c for c in _subgrid(sm.shape, rest * sm.label.size // n_ok) if ok[c[0]]])
     return chosen
 
 
