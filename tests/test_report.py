@@ -43,7 +43,7 @@ def test_page_is_self_contained(map_page, files, tmp_path):
         assert not re.search(r"<(script|img|iframe|link)[^>]*\s(src|href)\s*=", text, re.I), path
         assert "fetch(" not in text and "XMLHttpRequest" not in text and "import(" not in text
         assert "Content-Security-Policy" in text and "default-src 'none'" in text
-        assert text.count("<script") == 2          # the data and the explorer, both inline
+        assert text.count("<script") == 3          # the data, the drawing and the pages, inline
     assert res.success and res.kind == "map" and res.bytes == out.stat().st_size
 
 

@@ -117,12 +117,17 @@ def test_map_click_draws_the_orbit(driver, pages):
         assert drawn["multipliers"]["count"] == sm.state.shape[-1]
         assert drawn["multipliers"]["maxAbs"] == pytest.approx(o["max_mu"], rel=1e-5)
         assert drawn["orbit"]["lamMin"] == pytest.approx(sm.lam_min[i, j], abs=2e-3)
-        # an orbit that leaves the contact at lam < b has shaded contact intervals
+        # the shaded contact intervals: their time fractions are the metrics' (drive side
+        # 1 - NMDC - BMDC, back side BMDC, from the located crossings), to the sampling
+        h = 1.5 / o["samples"]
+        assert drawn["orbit"]["backFraction"] == pytest.approx(sm.bmdc[i, j], abs=h)
+        assert drawn["orbit"]["driveFraction"] == pytest.approx(
+            1 - sm.nmdc[i, j] - sm.bmdc[i, j], abs=h)
         assert (drawn["orbit"]["contactIntervals"] > 0) == (sm.lam_max[i, j] > 1.0)
         title = driver.find_element("id", "orbit-title").text
         assert f"P = {P}" in title and sm.label[i, j] in title
         assert driver.find_element("id", "orbit-note").text == ""
-        assert f"max |\u03bc| = " in driver.find_element("id", "multipliers-title").text
+        assert "max |\u03bc| = " in driver.find_element("id", "multipliers-title").text
         # the slices through the cell: its row and its column, as CSV
         rows = driver.execute_script("return window.hbgearReport.sliceCSV('x')").splitlines()
         assert len(rows) == sm.x.size + 1

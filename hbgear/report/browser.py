@@ -8,6 +8,7 @@ downloaded: the driver's path is given, so Selenium's own driver manager never r
 """
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import shutil
@@ -29,9 +30,7 @@ def _which(names, env):
 
 def missing():
     """None when headless Chromium can be driven here, else what is missing (a sentence)."""
-    try:
-        import selenium  # noqa: F401
-    except ImportError:
+    if importlib.util.find_spec("selenium") is None:
         return "selenium is not installed (pip install 'hbgear[browser]')"
     if _which(CHROMIUM, "HBGEAR_CHROMIUM") is None:
         return "no chromium binary (apt-get install chromium)"

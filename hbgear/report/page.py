@@ -16,7 +16,7 @@ from importlib import resources
 
 from .sources import FRC, MAP, SWEEP, model_from_manifest, source_kind
 
-STATIC = ("explorer.css", "explorer.js")
+STATIC = ("explorer.css", "plot.js", "explorer.js")   # the style, the drawing helpers, the pages
 CSP = ("default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; "
        "img-src data: blob:")
 # the package's version, from the parent package (always imported before its subpackages;
@@ -78,7 +78,7 @@ def _json_for_script(obj):
 
 def render(data, title):
     """The HTML text of a page showing ``data``."""
-    css, js = (static_text(n) for n in STATIC)
+    css, plot, js = (static_text(n) for n in STATIC)
     t = html.escape(title)
     return (f"<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
             f"<meta http-equiv=\"Content-Security-Policy\" content=\"{CSP}\">\n"
@@ -88,7 +88,8 @@ def render(data, title):
             f"<header><h1>{t}</h1><p id=\"subtitle\"></p></header>\n"
             f"<main id=\"app\"></main>\n"
             f"<script id=\"hbgear-data\" type=\"application/json\">{_json_for_script(data)}"
-            f"</script>\n<script>\n{js}\n</script>\n</body>\n</html>\n")
+            f"</script>\n<script>\n{plot}\n</script>\n<script>\n{js}\n</script>\n"
+            f"</body>\n</html>\n")
 
 
 def _check_out(out):
