@@ -75,21 +75,58 @@
     var plots = {};
     var BOX = [62, 12, W - 62 - 96, H - 58];
     function cellValue(f, k) { return f === "label" ? D.labels[D.label[k]] : D[f][k]; }
+    // the cells of a map are drawn once into an off-screen canvas, then copied at every redraw
+    var images = {};
+    function uniform(g) {
+      if (g.length < 3) return true;
+      var h = (g[g.length - 1] - g[0]) / (g.length - 1);
+      for (var k = 1; k < g.length; k++) if (Math.abs(g[k] - g[k - 1] - h) > 1e-6 * Math.abs(h)) return false;
+      return true;
+    }
+    function rgb(color) {
+      if (color.charAt(0) === "#") return [1, 3, 5].map(function (k) { return parseInt(color.substr(k, 2), 16); });
+      return color.replace(/[^0-9,]/g, "").split(",").map(Number);
+    }
+    function cellColor(f, k, vr) {
+      var v = cellValue(f, k);
+      if (f === "label") return labelColor[v];
+      return finite(v) ? viridis((v - vr[0]) / (vr[1] - vr[0])) : "#ececec";
+    }
+    function cellImage(f, p, vr) {
+      if (images[f]) return images[f];
+      var off = document.createElement("canvas"), pn = panels[f];
+      off.width = pn.canvas.width; off.height = pn.canvas.height;
+      var c = off.getContext("2d"), i, j, k;
+      if (uniform(X) && uniform(Y)) {          // one pixel per cell, scaled without smoothing
+        var img = document.createElement("canvas"), memo = {};
+        img.width = nx; img.height = ny;
+        var ic = img.getContext("2d"), data = ic.createImageData(nx, ny);
+        for (i = 0; i < ny; i++) for (j = 0; j < nx; j++) {
+          k = i * nx + j;
+          var col = cellColor(f, k, vr), q = memo[col] || (memo[col] = rgb(col)), o = 4 * ((ny - 1 - i) * nx + j);
+          data.data[o] = q[0]; data.data[o + 1] = q[1]; data.data[o + 2] = q[2]; data.data[o + 3] = 255;
+        }
+        ic.putImageData(data, 0, 0);
+        c.imageSmoothingEnabled = false;
+        c.drawImage(img, p.px(XE[0]), p.py(YE[ny]), p.px(XE[nx]) - p.px(XE[0]), p.py(YE[0]) - p.py(YE[ny]));
+      } else {
+        for (i = 0; i < ny; i++) {
+          var y0 = p.py(YE[i + 1]), y1 = p.py(YE[i]);
+          for (j = 0; j < nx; j++) {
+            c.fillStyle = cellColor(f, i * nx + j, vr);
+            var x0 = p.px(XE[j]), x1 = p.px(XE[j + 1]);
+            c.fillRect(Math.floor(x0), Math.floor(y0), Math.ceil(x1) - Math.floor(x0), Math.ceil(y1) - Math.floor(y0));
+          }
+        }
+      }
+      return (images[f] = off);
+    }
     function drawMap(f) {
       var pn = panels[f]; clear(pn);
       var p = plots[f] = new Plot(pn.ctx, BOX, [XE[0], XE[nx]], [YE[0], YE[ny]], { xlabel: D.x_name, ylabel: D.y_name });
       var vr = f === "label" ? null : range([D[f]], 0);
       var ctx = pn.ctx;
-      for (var i = 0; i < ny; i++) {
-        var y0 = p.py(YE[i + 1]), y1 = p.py(YE[i]);
-        for (var j = 0; j < nx; j++) {
-          var k = i * nx + j, v = cellValue(f, k);
-          if (f === "label") ctx.fillStyle = labelColor[v];
-          else ctx.fillStyle = finite(v) ? viridis((v - vr[0]) / (vr[1] - vr[0])) : "#ececec";
-          var x0 = p.px(XE[j]), x1 = p.px(XE[j + 1]);
-          ctx.fillRect(Math.floor(x0), Math.floor(y0), Math.ceil(x1) - Math.floor(x0), Math.ceil(y1) - Math.floor(y0));
-        }
-      }
+      ctx.drawImage(cellImage(f, p, vr), 0, 0);
       p.clip();
       (D.curves || []).forEach(function (cv) { p.line(cv.x, cv.y, { color: kindColor(cv.kind), width: 2 }); });
       var kinds = {};
