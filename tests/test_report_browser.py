@@ -162,6 +162,23 @@ def test_map_click_elsewhere_shows_the_nearest_orbit(driver, pages):
     _offline_and_clean(driver, out["map"])
 
 
+def test_map_arrow_keys_move_the_selection(driver, pages):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.keys import Keys
+
+    files, out = pages
+    sm = load_map(files["map"])
+    _open(driver, out["map"])
+    driver.execute_script("window.hbgearReport.select(1, 1)")
+    for key, want in ((Keys.ARROW_RIGHT, (1, 2)), (Keys.ARROW_UP, (2, 2)),
+                      (Keys.ARROW_DOWN, (1, 2)), (Keys.ARROW_LEFT, (1, 1))):
+        ActionChains(driver).send_keys(key).perform()
+        s = driver.execute_script("return window.hbgearReport.state.selected")
+        assert (s["i"], s["j"]) == want
+        assert _readout(driver)["label"] == sm.label[want]
+    _offline_and_clean(driver, out["map"])
+
+
 def test_panels_export_png(driver, pages):
     _, out = pages
     _open(driver, out["map"])

@@ -46,7 +46,7 @@
     var ro = el("section", { "class": "panel", id: "readout-panel" }, side);
     el("h2", { text: "cell under the pointer" }, ro);
     var readout = el("div", { id: "readout" }, ro);
-    el("p", { "class": "hint", text: "hover a map for a cell's values; click to select it" }, ro);
+    el("p", { "class": "hint", text: "hover a map for a cell's values; click to select it; the arrow keys move the selection" }, ro);
     var notes = el("div", { id: "notes" }, side);
     (D.notes || []).forEach(function (t) { el("p", { "class": "note", text: t }, notes); });
     var sel = el("section", { "class": "panel", id: "selection-panel" }, side);
@@ -289,6 +289,15 @@
       var cv = panels[f[0]].canvas;
       cv.addEventListener("mousemove", function (ev) { var c = cellAt(f[0], ev); if (c) R.hover(c.i, c.j); });
       cv.addEventListener("click", function (ev) { var c = cellAt(f[0], ev); if (c) R.select(c.i, c.j); });
+    });
+    // the arrow keys move the selection by one cell
+    var STEP = { ArrowLeft: [0, -1], ArrowRight: [0, 1], ArrowUp: [1, 0], ArrowDown: [-1, 0] };
+    document.addEventListener("keydown", function (ev) {
+      var s = R.state.selected, d = STEP[ev.key];
+      if (!s || !d) return;
+      ev.preventDefault();
+      var i = Math.min(ny - 1, Math.max(0, s.i + d[0])), j = Math.min(nx - 1, Math.max(0, s.j + d[1]));
+      R.select(i, j); R.hover(i, j);
     });
     R.cellCenter = function (f, i, j) {
       var p = plots[f], r = panels[f].canvas.getBoundingClientRect();
