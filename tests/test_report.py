@@ -137,6 +137,10 @@ def test_sources_refused(files, tmp_path):
     other.write_text("{not json")
     with pytest.raises(ValueError, match="not a readable JSON"):
         write_report(other, out)
+    csv = tmp_path / "frc.csv"
+    FRCResult.load(files["frc"]).to_csv(csv)
+    with pytest.raises(ValueError, match="CSV file"):
+        write_report(csv, out)
     with pytest.raises(ValueError, match="source must be a path"):
         write_report(3, out)
     with pytest.raises(ValueError, match="out"):

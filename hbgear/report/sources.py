@@ -46,6 +46,9 @@ def source_kind(source):
         raise ValueError(f"source {path!r} is a directory without {MANIFEST}: not a map store")
     if not os.path.isfile(path):
         raise ValueError(f"source {path!r} does not exist")
+    if path.lower().endswith(".csv"):
+        raise ValueError(f"source {path!r} is a CSV file, which holds no harmonics or section "
+                         "points: write the FRC or sweep as JSON (--out FILE.json)")
     obj = read_json(path)
     if isinstance(obj, dict) and obj.get("format") == "hbgear-frc":
         return FRC
