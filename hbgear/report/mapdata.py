@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from ..defaults import REPORT_ORBITS
+from ..errors import HbgearError
 from .cells import choose_cells, locate_cells, parse_cells
 
 ORBIT_SAMPLES = 128       # samples of lam and lam' per excitation period in the page: the
@@ -181,7 +182,11 @@ def map_data(sm, model, options, *, orbits=DEFAULT_ORBITS, cells=None, curves=No
             if size + _record_bytes(max(int(sm.period[i, j]), 1)) > MAX_ORBIT_BYTES and \
                     "requested" not in reasons:
                 continue
-            orbit = solver.orbit(i, j)
+            try:
+                orbit = solver.orbit(i, j)
+            except HbgearError as err:     # an integration that failed (IntegrationError)
+                failed.append(dict(i=i, j=j, message=f"{type(err).__name__}: {err}"))
+                continue
             if not orbit.success or orbit.tau is None:
                 failed.append(dict(i=i, j=j, message=orbit.message))
                 continue
