@@ -81,7 +81,7 @@ def _num(text):
 def test_map_hover_shows_the_store_values(driver, pages):
     files, out = pages
     sm = load_map(files["map"])
-    _open(driver, out["map"])
+    d = _open(driver, out["map"])
     for i, j in ((0, 0), (2, 3), (sm.y.size - 1, sm.x.size - 1), (1, 4)):
         at = driver.execute_script("return window.hbgearReport.cellCenter('nmdc', arguments[0], "
                                    "arguments[1])", i, j)
@@ -91,6 +91,8 @@ def test_map_hover_shows_the_store_values(driver, pages):
         r = _readout(driver)
         assert float(r["x"]) == pytest.approx(sm.x[j]) and float(r["y"]) == pytest.approx(sm.y[i])
         assert r["label"] == sm.label[i, j] and int(r["period"]) == sm.period[i, j]
+        precomputed = any((o["i"], o["j"]) == (i, j) for o in d["orbits"])
+        assert r["precomputed"].startswith("yes" if precomputed else "no")
         assert r["impact"] == (str(sm.impact[i, j]) if sm.impact[i, j] >= 0 else "\u2014")
         for key in ("nmdc", "bmdc", "dlc", "lam_min", "lam_max"):
             assert close([_num(r[key])], [getattr(sm, key)[i, j]]), key
@@ -220,6 +222,8 @@ def test_frc_page(driver, pages):
         assert drawn["multipliers"]["maxAbs"] == pytest.approx(mu, rel=1e-5)
     drawn = driver.execute_script("return window.hbgearReport.drawn.curves")
     assert drawn == {"points": m, "dofs": f.n, "special": len(f.special_points)}
+    driver.find_element("id", "show-dof-0").click()          # hide the DOF's amplitude
+    assert driver.execute_script("return window.hbgearReport.drawn.curves.dofs") == f.n - 1
     csv = driver.execute_script("return window.hbgearReport.curveCSV()").splitlines()
     assert len(csv) == m + 1
     _offline_and_clean(driver, out["frc"])

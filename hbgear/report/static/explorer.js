@@ -193,6 +193,7 @@
       if (D.method === "harmonic_balance") out.push(["stable solutions n", String(v.n), "n"]);
       out.push(["NMDC", fmt(v.nmdc), "nmdc"], ["BMDC", fmt(v.bmdc), "bmdc"], ["DLC", fmt(v.dlc), "dlc"],
         ["max |\u03bc|", v.max_mu === null ? "\u2014 (not precomputed)" : fmt(v.max_mu), "max_mu"],
+        ["orbit in the page", v.precomputed ? "yes" : "no (a click shows the nearest)", "precomputed"],
         ["\u03bb min", fmt(v.lam_min), "lam_min"], ["\u03bb max", fmt(v.lam_max), "lam_max"]);
       return out;
     }
@@ -322,14 +323,22 @@
     el("h2", { text: "point under the pointer" }, ro);
     var readout = el("div", { id: "readout" }, ro);
     el("p", { "class": "hint", text: "hover a curve for a point's values; click to rebuild its time history" }, ro);
-    if (D.message) el("p", { "class": "note", text: D.message }, side);
+    var dofs = el("p", { "class": "hint", id: "dof-options" }, ro), shown = D.dof_names.map(function () { return true; });
+    dofs.appendChild(document.createTextNode("amplitudes: "));
+    D.dof_names.forEach(function (nm, d) {
+      var lab = el("label", {}, dofs), box = el("input", { type: "checkbox", id: "show-dof-" + d }, lab);
+      box.checked = true; lab.appendChild(document.createTextNode(" " + nm + "  "));
+      box.addEventListener("change", function () { shown[d] = box.checked; draw(); });
+    });
+    R.state.shown = shown;
+    if (D.message) el("p", { "class": "note", text: "the curve: " + D.message }, side);
     var grid = el("div", { "class": "group wide" }, app);
-    var ampPn = canvasPanel(row, "amplitude", "amplitude of every DOF at \u03a9", 590, 360);
+    var ampPn = canvasPanel(row, "amplitude", "amplitude of every DOF at \u03a9", 590, 360,
+      [["CSV", function () { download("frc.csv", "data:text/csv;charset=utf-8," + encodeURIComponent(R.curveCSV())); }, "download the curve as CSV"]]);
     var lamPn = canvasPanel(row, "lam-extremes", "extremes of \u03bb", 590, 360);
     var histPn = canvasPanel(grid, "orbit", "time history", 560, 280);
     var phasePn = canvasPanel(grid, "phase", "phase portrait", 360, 280);
-    var muPn = canvasPanel(grid, "multipliers", "Floquet multipliers", 320, 280,
-      [["CSV", function () { download("frc.csv", "data:text/csv;charset=utf-8," + encodeURIComponent(R.curveCSV())); }, "download the curve as CSV"]]);
+    var muPn = canvasPanel(grid, "multipliers", "Floquet multipliers", 320, 280);
     var plots = {};
     // segments: consecutive points of one branch, solid where both ends are stable
     function drawCurves(p, ys, color) {
@@ -339,11 +348,15 @@
         p.line([D.omega[k], D.omega[k + 1]], [ys[k], ys[k + 1]], { color: color, width: st ? 1.8 : 1.3, dash: st ? [] : [5, 4] });
       }
     }
-    function marks(p, ys) {
+    function marks(p, ys, names) {
       D.special.forEach(function (s) {
         var k = s.index;
         if (k < 0 || k >= m) return;
         p.dot(s.omega, ys[k], 4, kindColor(s.kind), "#fff");
+        if (names && finite(ys[k])) {
+          p.ctx.fillStyle = kindColor(s.kind); p.ctx.font = "10px sans-serif"; p.ctx.textAlign = "left";
+          p.ctx.textBaseline = "bottom"; p.ctx.fillText(s.kind, p.px(s.omega) + 5, p.py(ys[k]) - 3);
+        }
       });
     }
     function kindsLegend() {
@@ -356,22 +369,23 @@
       clear(ampPn);
       var p = plots.amplitude = new Plot(ampPn.ctx, BOX, range([D.omega], 0.02), range(D.amplitude, 0.05), { xlabel: "\u03a9", ylabel: "amplitude" });
       p.clip();
-      for (var d = 0; d < n; d++) drawCurves(p, D.amplitude[d], SERIES[d % SERIES.length]);
-      for (d = 0; d < n; d++) marks(p, D.amplitude[d]);
+      for (var d = 0; d < n; d++) if (shown[d]) drawCurves(p, D.amplitude[d], SERIES[d % SERIES.length]);
+      for (d = 0; d < n; d++) if (shown[d]) marks(p, D.amplitude[d]);
       if (sel) p.vline(D.omega[sel.k], { color: "#000", width: 1, dash: [3, 3] });
       p.unclip(); p.axes();
-      var items = D.dof_names.map(function (nm, d) { return { color: SERIES[d % SERIES.length], text: nm }; });
+      var items = D.dof_names.map(function (nm, d) { return { color: SERIES[d % SERIES.length], text: nm }; })
+        .filter(function (it, d) { return shown[d]; });
       p.legend(items.concat([{ color: "#444", text: "solid: stable" }, { color: "#bbb", text: "dashed: unstable" }]).concat(kindsLegend()), [BOX[0] + BOX[2] + 10, BOX[1] + 2]);
       clear(lamPn);
       var q = plots.lam = new Plot(lamPn.ctx, BOX, range([D.omega], 0.02), range([D.lam_min, D.lam_max, D.b !== null ? [D.b, -D.b] : []], 0.05), { xlabel: "\u03a9", ylabel: "\u03bb" });
       q.clip();
       if (D.b !== null) { q.hline(D.b, { color: "#777", width: 1, dash: [6, 4] }); q.hline(-D.b, { color: "#777", width: 1, dash: [6, 4] }); }
       drawCurves(q, D.lam_max, SERIES[4]); drawCurves(q, D.lam_min, SERIES[3]);
-      marks(q, D.lam_max); marks(q, D.lam_min);
+      marks(q, D.lam_max, true); marks(q, D.lam_min, true);
       if (sel) { q.dot(D.omega[sel.k], D.lam_max[sel.k], 5, "#000"); q.dot(D.omega[sel.k], D.lam_min[sel.k], 5, "#000"); }
       q.unclip(); q.axes();
       q.legend([{ color: SERIES[4], text: "\u03bb max" }, { color: SERIES[3], text: "\u03bb min" }, { color: "#777", text: "\u00b1b" }].concat(kindsLegend()), [BOX[0] + BOX[2] + 10, BOX[1] + 2]);
-      R.drawn.curves = { points: m, dofs: n, special: D.special.length };
+      R.drawn.curves = { points: m, dofs: shown.filter(Boolean).length, special: D.special.length };
     }
     function maxMu(k) {
       var a = 0, ok = false;
@@ -439,9 +453,12 @@
       var ys = panel === "lam" ? (series === "min" ? D.lam_min : D.lam_max) : D.amplitude[series || 0];
       return { x: p.px(D.omega[k]) * r.width / pn.canvas.width, y: p.py(ys[k]) * r.height / pn.canvas.height, width: r.width, height: r.height };
     };
-    [[ampPn, "amplitude", D.amplitude], [lamPn, "lam", [D.lam_min, D.lam_max]]].forEach(function (a) {
-      a[0].canvas.addEventListener("mousemove", function (ev) { var k = nearest(a[0], plots[a[1]], ev, a[2]); if (k >= 0) R.hoverPoint(k); });
-      a[0].canvas.addEventListener("click", function (ev) { var k = nearest(a[0], plots[a[1]], ev, a[2]); if (k >= 0) R.selectPoint(k); });
+    function curvesOf(panel) {
+      return panel === "lam" ? [D.lam_min, D.lam_max] : D.amplitude.filter(function (a, d) { return shown[d]; });
+    }
+    [[ampPn, "amplitude"], [lamPn, "lam"]].forEach(function (a) {
+      a[0].canvas.addEventListener("mousemove", function (ev) { var k = nearest(a[0], plots[a[1]], ev, curvesOf(a[1])); if (k >= 0) R.hoverPoint(k); });
+      a[0].canvas.addEventListener("click", function (ev) { var k = nearest(a[0], plots[a[1]], ev, curvesOf(a[1])); if (k >= 0) R.selectPoint(k); });
     });
     document.getElementById("subtitle").textContent = (D.system ? D.system + " \u2014 " : "") + D.method.toUpperCase() +
       " frequency response, H = " + H + (nu > 1 ? ", \u03bd = " + nu : "") + ", " + m + " points; hbgear " + D.version;
