@@ -23,13 +23,18 @@ REQUIRE = os.environ.get("HBGEAR_REQUIRE_BROWSER") == "1"
 
 
 @pytest.fixture(scope="module")
-def driver():
+def downloads(tmp_path_factory):
+    return tmp_path_factory.mktemp("downloads")
+
+
+@pytest.fixture(scope="module")
+def driver(downloads):
     problem = browser.missing()
     if problem:
         if REQUIRE:
             pytest.fail(f"HBGEAR_REQUIRE_BROWSER=1 but {problem}")
         pytest.skip(problem)
-    d = browser.chromium()
+    d = browser.chromium(downloads=downloads)
     yield d
     d.quit()
 
@@ -264,3 +269,32 @@ def test_map_draws_bifurcation_curves(driver, pages, tmp_path):
         assert drawn[f"map-{f}"]["curves"] == 2
         assert "fold curve" in drawn[f"map-{f}"]["legend"]
     _offline_and_clean(driver, page)
+
+
+def test_export_buttons_download_png_and_csv(driver, pages, downloads):
+    """The PNG and CSV buttons save the panel and the slice (the files the user gets)."""
+    import time
+
+    from selenium.webdriver.common.by import By
+
+    files, out = pages
+    sm = load_map(files["map"])
+    _open(driver, out["map"])
+    driver.execute_script("window.hbgearReport.select(2, 3)")
+    for panel, name in (("orbit", "orbit.png"), ("slice-x", "slice_omega.csv")):
+        buttons = driver.find_elements(By.CSS_SELECTOR, f"#{panel}-panel .tools button")
+        want = "CSV" if name.endswith(".csv") else "PNG"
+        [b for b in buttons if b.text == want][0].click()
+        path = downloads / name
+        for _ in range(100):
+            if path.exists() and path.stat().st_size:
+                break
+            time.sleep(0.05)
+        assert path.exists(), sorted(p.name for p in downloads.iterdir())
+    assert (downloads / "orbit.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rows = (downloads / "slice_omega.csv").read_text().splitlines()
+    assert rows[0].startswith("omega,alpha,label") and len(rows) == sm.x.size + 1
+    assert [r.split(",")[2] for r in rows[1:]] == sm.label[2].tolist()
+    urls = browser.requests(driver)
+    assert all(u.startswith(("file:", "data:")) for u in urls), urls
+    assert browser.console_errors(driver) == []

@@ -39,8 +39,9 @@ def missing():
     return None
 
 
-def chromium(window=WINDOW):
-    """A headless Chromium WebDriver that logs the console and the network events."""
+def chromium(window=WINDOW, downloads=None):
+    """A headless Chromium WebDriver that logs the console and the network events, and
+    saves the page's downloads (its PNG and CSV exports) into the folder ``downloads``."""
     os.environ.setdefault("SE_OFFLINE", "true")     # Selenium's driver manager stays offline
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
@@ -57,6 +58,10 @@ def chromium(window=WINDOW):
                 "--disable-sync", "--disable-default-apps"):
         opts.add_argument(arg)
     opts.set_capability("goog:loggingPrefs", {"browser": "ALL", "performance": "ALL"})
+    if downloads is not None:
+        opts.add_experimental_option("prefs", {
+            "download.default_directory": os.path.abspath(os.fspath(downloads)),
+            "download.prompt_for_download": False})
     return webdriver.Chrome(service=Service(_which(CHROMEDRIVER, "HBGEAR_CHROMEDRIVER")),
                             options=opts)
 
