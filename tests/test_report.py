@@ -137,6 +137,12 @@ def test_sources_refused(files, tmp_path):
     other.write_text("{not json")
     with pytest.raises(ValueError, match="not a readable JSON"):
         write_report(other, out)
+    import shutil
+    part = tmp_path / "part"
+    shutil.copytree(files["map"], part)
+    (part / "row_000002.npz").unlink()
+    with pytest.raises(ValueError, match="misses rows"):
+        write_report(part, out)
     csv = tmp_path / "frc.csv"
     FRCResult.load(files["frc"]).to_csv(csv)
     with pytest.raises(ValueError, match="CSV file"):
