@@ -52,6 +52,9 @@ def test_map_data_equals_the_store(map_page):
     assert (d["nx"], d["ny"]) == (sm.x.size, sm.y.size)
     assert d["x"] == sm.x.tolist() and d["y"] == sm.y.tolist()
     assert [d["labels"][k] for k in d["label"]] == sm.label.ravel().tolist()
+    flat = sm.label.ravel().tolist()              # the legend: most frequent first, counted
+    assert d["label_counts"] == [flat.count(lab) for lab in d["labels"]]
+    assert d["label_counts"] == sorted(d["label_counts"], reverse=True)
     assert d["period"] == sm.period.ravel().tolist() and d["impact"] == sm.impact.ravel().tolist()
     for key in ("nmdc", "bmdc", "dlc", "lam_min", "lam_max"):
         assert close(d[key], getattr(sm, key)), key

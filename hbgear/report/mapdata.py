@@ -63,7 +63,9 @@ def _curves(sm, extra=None):
 
 def cell_data(sm, curves=None):
     """The map's cells and special points as JSON-ready columns (row-major, ``i * nx + j``)."""
-    labels = sm.labels()
+    flat = sm.label.ravel().tolist()
+    counts = {lab: flat.count(lab) for lab in sm.labels()}
+    labels = sorted(counts, key=lambda lab: (-counts[lab], lab))   # the legend's order
     code = {lab: k for k, lab in enumerate(labels)}
     special = []
     for i, pts in enumerate(sm.special_points):
@@ -75,7 +77,8 @@ def cell_data(sm, curves=None):
     return dict(kind="map", method=sm.method, direction=sm.direction,
                 x_name=sm.x_name, y_name=sm.y_name, x=[float(v) for v in sm.x],
                 y=[float(v) for v in sm.y], nx=int(sm.x.size), ny=int(sm.y.size),
-                labels=labels, label=[code[v] for v in sm.label.ravel().tolist()],
+                labels=labels, label_counts=[counts[lab] for lab in labels],
+                label=[code[v] for v in flat],
                 period=sm.period.ravel().tolist(), impact=sm.impact.ravel().tolist(),
                 n=sm.n.ravel().tolist(),
                 **{k: rounded(getattr(sm, k)) for k in ("nmdc", "bmdc", "dlc", "lam_min",

@@ -147,8 +147,15 @@
       p.unclip(); p.axes();
       var lx = BOX[0] + BOX[2] + 10, items = [];
       if (f === "label") {
-        D.labels.forEach(function (lab) { items.push({ color: labelColor[lab], text: lab || "(none)", box: true }); });
-        items = items.slice(0, Math.floor((BOX[3] - 60) / 14));
+        // most frequent first, with its cell count; the rarest give way when the box is full
+        D.labels.forEach(function (lab, k) {
+          items.push({ color: labelColor[lab], text: (lab || "(none)") + " (" + D.label_counts[k] + ")", box: true });
+        });
+        var room = Math.floor((BOX[3] - 60) / 14);
+        if (items.length > room) {
+          var rest = items.length - room + 1;
+          items = items.slice(0, room - 1).concat([{ color: "#fff", text: "+" + rest + " rarer labels", box: true }]);
+        }
       } else if (!D[f].some(finite)) {
         ctx.fillStyle = "#555"; ctx.font = "12px sans-serif"; ctx.textAlign = "center"; ctx.textBaseline = "middle";
         ctx.fillText("no " + f.toUpperCase() + " in this map", BOX[0] + BOX[2] / 2, BOX[1] + BOX[3] / 2);
