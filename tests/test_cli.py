@@ -1,4 +1,5 @@
 """The hbgear command line: JSON output, files, errors."""
+import csv
 import json
 import os
 import subprocess
@@ -84,6 +85,13 @@ def test_out_files(tmp_path, capsys):
     assert data["points"][0]["omega"] == 1.5
     lines = cs.read_text().splitlines()
     assert lines[0].startswith("omega,") and len(lines) == 2
+    # a first point with no period has no metrics: the header still holds every row's keys
+    mixed = tmp_path / "m.csv"
+    run(["sweep", "--omega", "1.45:1.6:2", "--set", "alpha=0.3", "--transient", "100", "--pmax",
+         "4", "--out", str(mixed)], capsys)
+    rows = list(csv.DictReader(mixed.open()))
+    assert [r["period"] for r in rows] == ["0", "1"]
+    assert rows[0]["nmdc"] == "" and float(rows[1]["nmdc"]) > 0
     traj = tmp_path / "t.csv"
     run(["simulate", "--set", "omega=1.5", "--transient", "10", "--periods", "2", "--out", str(traj)],
         capsys)

@@ -88,7 +88,8 @@ def print_json(obj):
 def save(obj, path, rows=None):
     if path.endswith(".csv") and rows:
         with open(path, "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            fields = list(dict.fromkeys(k for row in rows for k in row))   # every row's keys
+            writer = csv.DictWriter(fh, fieldnames=fields)
             writer.writeheader()
             for row in rows:
                 writer.writerow({k: (json.dumps(v) if isinstance(v, list) else v) for k, v in row.items()})
