@@ -21,13 +21,10 @@ from ..errors import INCOMPLETE, INITIAL_FAILED, SUCCESS
 from ..shooting import ShootingOptions
 from .codim2 import END_PLANE, assemble
 from .equations import HBEquations, ShootingEquations
-from .locate import locate_start
+from .locate import is_trivial, locate_start
 from .options import (BOUNDARIES, EXTREMES, KINDS, METHOD_KINDS, METHODS, LocusError,
                       LocusOptions, _pair)
 from .systems import BorderedLocus, GrazingLocus, NSLocus
-
-TRIVIAL_TOL = 1e-12   # |Phi(0)|, |dPhi/dOmega(0)| below this: the orbit X = 0 is trivial
-
 
 class _LeftPlane(Exception):
     pass
@@ -53,14 +50,6 @@ def _check(model, second, kind, method):
         raise ValueError("second must be a model parameter, not 'omega' (the first axis)")
     lo, hi = _pair("second range", rng)
     return name, lo, hi
-
-
-def _is_trivial(eq, omega, value):
-    if eq.method != "shooting":
-        return False
-    ev = eq.evaluate(np.zeros(eq.n), omega, value, 2)
-    return ev is not None and np.max(np.abs(ev.G)) <= TRIVIAL_TOL \
-        and np.max(np.abs(ev.GW)) <= TRIVIAL_TOL
 
 
 def _make_locus(kind, eq, trivial, opts, start):
@@ -162,7 +151,7 @@ def bifurcation_curve(model, start, second=("alpha", (0.05, 0.55)), *, kind="fol
         raise ValueError(f"the start's {name} = {found.value:g} is outside the range "
                          f"[{lo:g}, {hi:g}]")
     wlo, whi = opts.omega if opts.omega is not None else (found.omega / 2, found.omega * 2)
-    trivial = _is_trivial(eq, found.omega, found.value)
+    trivial = is_trivial(eq, found.omega, found.value)
     locus, y0 = _make_locus(kind, eq, trivial, opts, found)
     halves = []
     for first_target in (hi, lo):

@@ -259,7 +259,6 @@ class HBEquations(_Cached):
         return rows
 
     def samples(self, X, omega, value, count=256):
-        pb = self.problem(value)
         phases = 2 * np.pi * np.arange(count) / count
         rows = [self.lam_basis(value, ph)[0] for ph in phases]
         return phases, np.array(rows) @ np.asarray(X, float)

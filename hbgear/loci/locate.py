@@ -11,6 +11,8 @@ from ..frc import FRCOptions, frequency_response
 from ..shooting import CPNFOptions, continue_orbit
 from .options import START_KINDS
 
+TRIVIAL_TOL = 1e-12   # |Phi(0)|, |dPhi/dOmega(0)| below this: the orbit X = 0 is trivial
+TRIVIAL_SCAN = 41     # samples of the test function over the window, for a trivial orbit
 SHOOTING_DETECT = {"fold": ("sn",), "pd": ("pd",), "ns": ("ns",), "grazing": ("grazing",)}
 
 
@@ -53,6 +55,43 @@ def _shooting_points(eq, model, omega, opts, kind):
                         options=CPNFOptions(shooting=eq.options, detect=SHOOTING_DETECT[kind]),
                         throw=False)
     return [(sp, sp.x) for sp in br.special_points if sp.data.get("located", True)] if br.p.size else []
+
+
+def is_trivial(eq, omega, value):
+    """Whether ``X = 0`` is the orbit at ``(omega, value)`` and stays it as Omega moves (a
+    homogeneous linear system, such as the Mathieu equation)."""
+    if eq.method != "shooting":
+        return False
+    ev = eq.evaluate(np.zeros(eq.n), omega, value, 2)
+    return ev is not None and np.max(np.abs(ev.G)) <= TRIVIAL_TOL \
+        and np.max(np.abs(ev.GW)) <= TRIVIAL_TOL
+
+
+def _trivial_points(eq, omega, value, opts, kind):
+    """The sign changes of :math:`\\det(I \\mp M)` of the orbit ``X = 0`` on the Omega
+    window, by a scan and Brent's method (a branch of ``X = 0`` is not isolated where a
+    multiplier is +1, so the branch's own detection does not apply)."""
+    from scipy.optimize import brentq   # here: scipy.optimize is slow to import
+
+    if kind not in ("fold", "pd"):
+        return []
+    n = eq.n
+    sign = 1.0 if kind == "fold" else -1.0
+
+    def f(w):
+        ev = eq.evaluate(np.zeros(n), w, value, 1)
+        M = np.eye(n) - ev.GX
+        return float(np.linalg.det(np.eye(n) - sign * M))
+
+    ws = np.linspace(omega * (1 - opts.window), omega * (1 + opts.window), TRIVIAL_SCAN)
+    fs = [f(w) for w in ws]
+    out = []
+    for i in range(ws.size - 1):
+        if fs[i] * fs[i + 1] < 0:
+            w = brentq(f, ws[i], ws[i + 1], xtol=1e-13)
+            out.append((SpecialPoint(kind="sn" if kind == "fold" else "pd", p=float(w), index=i,
+                                     x=np.zeros(n), bracket=(ws[i], ws[i + 1])), np.zeros(n)))
+    return out
 
 
 def _hb_points(eq, model, omega, opts, value):
@@ -103,6 +142,8 @@ def locate_start(eq, model, start, name, kind, opts, extreme, boundary):
     at = model.replace(**{name: value})
     if given is not None:
         cands = [(given, np.asarray(given.x, float))]
+    elif is_trivial(eq, omega, value):
+        cands = _trivial_points(eq, omega, value, opts, kind)
     elif eq.method == "shooting":
         cands = _shooting_points(eq, at, omega, opts, kind)
     else:

@@ -1,0 +1,203 @@
+"""Bifurcation loci (hbgear.loci): known transition curves, a closed form, two methods
+on one locus, and the error paths."""
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from hbgear.continuation import SpecialPoint
+from hbgear.loci import LocusError, LocusOptions, bifurcation_curve
+from hbgear.model import preset
+from hbgear.model.testbeds import DuffingParams, MathieuParams, duffing, mathieu
+
+
+# --------------------------------------------------------------------------- Mathieu
+# x'' + (delta + eps cos(Omega t)) x = 0 is, in tau = Omega t,
+# x'' + (d + e cos tau) x = 0 with d = delta / Omega^2, e = eps / Omega^2, the form of
+# the classical expansions of the transition curves (R. H. Rand, "Lecture Notes on
+# Nonlinear Vibrations", Cornell, ch. 4; Nayfeh & Mook 1979, "Nonlinear Oscillations",
+# section 5.2.1, in the normalization x'' + (d + e cos tau) x = 0):
+#   period 2 pi / Omega doubled (multiplier -1): d = 1/4 +- e/2 - e^2/8 -+ e^3/32 + O(e^4)
+#   period 2 pi / Omega (multiplier +1):        d = 1 - e^2/12 + 5 e^4/3456 + O(e^6),
+#                                               d = 1 + 5 e^2/12 - 763 e^4/3456 + O(e^6)
+
+def _scaled(r, delta):
+    return delta / r.omega ** 2, r.value / r.omega ** 2
+
+
+def _trace(delta, eps, omega):
+    """tr M of the Mathieu equation by scipy's solve_ivp (an independent integrator)."""
+    T = 2 * np.pi / omega
+
+    def f(t, y):
+        x, v, x2, v2 = y
+        k = delta + eps * np.cos(omega * t)
+        return [v, -k * x, v2, -k * x2]
+
+    y = solve_ivp(f, (0, T), [1, 0, 0, 1], method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+    return y[0] + y[3]
+
+
+def _floquet_scan(delta, eps, omega, target, half=0.01, n=21):
+    """Omega where tr M = target (2: multiplier +1, -2: multiplier -1), from a fine scan
+    around ``omega`` and Brent's method on the sign change nearest it."""
+    ws = np.linspace(omega - half, omega + half, n)
+    fs = np.array([_trace(delta, eps, w) - target for w in ws])
+    k = [i for i in range(n - 1) if fs[i] * fs[i + 1] < 0]
+    assert k, "no transition in the scan"
+    i = min(k, key=lambda i: abs(ws[i] - omega))
+    return brentq(lambda w: _trace(delta, eps, w) - target, ws[i], ws[i + 1], xtol=1e-12)
+
+
+def test_mathieu_pd_locus_first_tongue():
+    delta = 0.25
+    m = mathieu(MathieuParams(delta=delta, eps=0.1))
+    for start, sign in (((1.09, 0.1), -1.0), ((0.9, 0.1), 1.0)):
+        r = bifurcation_curve(m, start, second=("eps", (0.02, 0.4)), kind="pd")
+        assert r.success and len(r) > 5
+        assert r.value[0] == pytest.approx(0.02) and r.value[-1] == pytest.approx(0.4)
+        d, e = _scaled(r, delta)
+        expansion = 0.25 + sign * e / 2 - e ** 2 / 8 - sign * e ** 3 / 32
+        assert np.all(np.abs(d - expansion) <= e ** 4 / 50 + 1e-9), np.max(np.abs(d - expansion))
+        assert not r.state.any()               # the trivial orbit
+        for k in (0, len(r) // 2, len(r) - 1):   # an independent Floquet computation
+            w = _floquet_scan(delta, r.value[k], r.omega[k], -2.0)
+            assert w == pytest.approx(r.omega[k], abs=1e-7)
+
+
+def test_mathieu_fold_locus_second_tongue():
+    delta = 1.0
+    m = mathieu(MathieuParams(delta=delta, eps=0.3))
+    seen = set()
+    for start in ((1.004, 0.3), (0.98, 0.3)):
+        r = bifurcation_curve(m, start, second=("eps", (0.1, 0.5)), kind="fold")
+        assert r.success
+        d, e = _scaled(r, delta)
+        lower = 1 - e ** 2 / 12 + 5 * e ** 4 / 3456
+        upper = 1 + 5 * e ** 2 / 12 - 763 * e ** 4 / 3456
+        err = np.minimum(np.abs(d - lower), np.abs(d - upper))
+        assert np.all(err <= e ** 6), np.max(err / e ** 6)
+        seen.add(bool(np.all(np.abs(d - lower) < np.abs(d - upper))))
+        k = len(r) // 2
+        assert _floquet_scan(delta, r.value[k], r.omega[k], 2.0, half=0.004) == \
+            pytest.approx(r.omega[k], abs=1e-7)
+    assert seen == {True, False}                  # both transition curves
+
+
+# --------------------------------------------------------------------------- Duffing
+def _duffing_fold(a, zeta, gamma):
+    """The folds of the describing-function amplitude equation of
+    q'' + 2 zeta q' + q + gamma q^3 = F cos(Omega t), q = a cos(Omega t - phi):
+
+        F^2 = a^2 [(kappa - Omega^2)^2 + (2 zeta Omega)^2],  kappa = 1 + 3 gamma a^2 / 4.
+
+    A fold in Omega at fixed F is dF^2/da = 0 at fixed Omega:
+    u^2 + (c - 4 zeta^2) u + 4 zeta^2 kappa = 0 with u = kappa - Omega^2, c = 3 gamma a^2 / 2.
+    Returns the two ``(Omega, F)`` of amplitude ``a`` (empty past the cusp)."""
+    kappa, c = 1 + 0.75 * gamma * a * a, 1.5 * gamma * a * a
+    disc = (c - 4 * zeta ** 2) ** 2 - 16 * zeta ** 2 * kappa
+    if disc < -1e-12:
+        return []
+    us = [(-(c - 4 * zeta ** 2) + s * np.sqrt(max(disc, 0.0))) / 2 for s in (1, -1)]
+    return [(np.sqrt(kappa - u), a * np.sqrt(u * u + 4 * zeta ** 2 * (kappa - u))) for u in us]
+
+
+def _duffing_cusp(zeta, gamma):
+    """``(Omega, F)`` of the cusp: the least F at which the closed form has a fold (below
+    it the response has no hysteresis), minimised over the amplitude on both fold curves."""
+    from scipy.optimize import minimize_scalar
+
+    best = (np.inf, None)
+    for k in (0, 1):
+        def F(a):
+            cf = _duffing_fold(a, zeta, gamma)
+            return cf[k][1] if cf else np.inf
+        grid = np.linspace(0.3, 3.0, 2701)
+        a0 = grid[int(np.argmin([F(a) for a in grid]))]
+        res = minimize_scalar(F, bounds=(a0 - 2e-3, a0 + 2e-3), method="bounded",
+                              options={"xatol": 1e-10})
+        if res.fun < best[0]:
+            best = (res.fun, _duffing_fold(res.x, zeta, gamma)[k][0])
+    return best[1], best[0]
+
+
+def test_duffing_df_fold_locus_closed_form():
+    p = DuffingParams()
+    m = duffing(p)
+    r = bifurcation_curve(m, (1.1, p.F), second=("F", (0.01, 0.5)), kind="fold", method="hb",
+                          harmonics=1)
+    assert r.success
+    for w, F, X in zip(r.omega, r.value, r.state):
+        a = np.hypot(X[1], X[2])
+        cf = _duffing_fold(a, p.zeta, p.gamma)
+        assert cf, f"no fold of amplitude {a} in the closed form"
+        err = min(abs(w - wc) + abs(F - Fc) for wc, Fc in cf)
+        assert err < 1e-6
+    cusps = [sp for sp in r.special_points if sp.kind == "cusp"]
+    assert len(cusps) == 1
+    wc, Fc = _duffing_cusp(p.zeta, p.gamma)
+    assert cusps[0].p == pytest.approx(Fc, rel=2e-3)
+    assert cusps[0].data["omega"] == pytest.approx(wc, rel=1e-3)
+    # both fold curves end at F = 0.5: the curve runs through the cusp
+    assert r.value[0] == pytest.approx(0.5) and r.value[-1] == pytest.approx(0.5)
+
+
+# --------------------------------------------------------------------------- the gear
+def test_gear_fold_locus_by_shooting():
+    m = preset("cpnf")
+    r = bifurcation_curve(m, (1.42, 0.1), second=("alpha", (0.05, 0.55)), kind="fold")
+    assert r.success and r.value[0] == pytest.approx(0.05) and r.value[-1] == pytest.approx(0.55)
+    # the start lies on the fold the continuation of the branch located at alpha = 0.1
+    from hbgear import continue_orbit
+    br = continue_orbit(m.replace(alpha=0.3), 1.5, 1.38, throw=False)
+    folds = [sp.p for sp in br.special_points if sp.kind == "sn"]
+    w = np.interp(0.3, r.value, r.omega)
+    assert min(abs(f - w) for f in folds) < 1e-4
+    mu = r.multipliers[len(r) // 2]
+    assert np.min(np.abs(mu - 1.0)) < 1e-5          # a multiplier at +1 along the curve
+    assert [sp.kind for sp in r.special_points].count("end") == 2
+
+
+def _on_grid(r, alpha):
+    order = np.argsort(r.value)
+    return np.interp(alpha, r.value[order], r.omega[order])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind,kw", [("fold", {}),
+                                     ("grazing", dict(extreme="lam_min", boundary="+b"))])
+def test_gear_loci_shooting_and_hb_agree(kind, kw):
+    m = preset("cpnf")
+    curves = [bifurcation_curve(m, (1.42, 0.1), second=("alpha", (0.05, 0.55)), kind=kind,
+                                method=method, harmonics=15, **kw)
+              for method in ("shooting", "hb")]
+    alpha = np.linspace(0.05, 0.55, 26)
+    a, b = (_on_grid(r, alpha) for r in curves)
+    assert np.max(np.abs(a - b)) < 2e-3
+    if kind == "grazing":
+        assert np.allclose(curves[0].lam_min, 1.0, atol=1e-7)
+        assert np.allclose(curves[1].lam_min, 1.0, atol=1e-7)
+
+
+# --------------------------------------------------------------------------- errors
+def test_errors():
+    m = mathieu(MathieuParams(delta=0.25, eps=0.1))
+    with pytest.raises(ValueError, match="kind"):
+        bifurcation_curve(m, (1.0, 0.1), second=("eps", (0, 1)), kind="hopf")
+    with pytest.raises(ValueError, match="method"):
+        bifurcation_curve(m, (1.0, 0.1), second=("eps", (0, 1)), method="auto")
+    with pytest.raises(ValueError, match="not available"):
+        bifurcation_curve(m, (1.0, 0.1), second=("eps", (0, 1)), kind="pd", method="hb")
+    with pytest.raises(ValueError, match="parameter of the model"):
+        bifurcation_curve(m, (1.0, 0.1), second=("alpha", (0, 1)))
+    with pytest.raises(ValueError, match="SpecialPoint"):
+        bifurcation_curve(m, "start", second=("eps", (0, 1)), kind="pd")
+    sp = SpecialPoint(kind="pd", p=1.0, index=0, x=None, bracket=(1, 1))
+    with pytest.raises(ValueError, match="kind"):
+        bifurcation_curve(m, sp, second=("eps", (0, 1)), kind="fold")
+    with pytest.raises(ValueError, match="ds_min"):
+        LocusOptions(ds=1.0)
+    with pytest.raises(LocusError, match="no pd point"):
+        bifurcation_curve(m, (3.0, 0.1), second=("eps", (0.02, 0.4)), kind="pd")
+    r = bifurcation_curve(m, (3.0, 0.1), second=("eps", (0.02, 0.4)), kind="pd", throw=False)
+    assert not r.success and r.status < 0 and len(r) == 0
