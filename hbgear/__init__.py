@@ -34,16 +34,19 @@ _LAZY = {
     "periodic_orbit": "hbgear.shooting",
     "MapOptions": "hbgear.maps", "StateMap": "hbgear.maps", "load_map": "hbgear.maps",
     "state_map": "hbgear.maps",
+    "LocusOptions": "hbgear.loci", "LocusResult": "hbgear.loci",
+    "bifurcation_curve": "hbgear.loci",
 }
 
 # the subpackages and modules, also imported on first access (``hbgear.model.preset``
 # after a bare ``import hbgear``, as when the package imported them all)
-_SUBMODULES = ("cli", "continuation", "defaults", "errors", "frc", "hb", "maps", "metrics", "model", "plots",
+_SUBMODULES = ("cli", "continuation", "defaults", "errors", "frc", "hb", "loci", "maps", "metrics", "model", "plots",
                "shooting", "solve", "timedomain")
 
 if TYPE_CHECKING:   # the same names, imported eagerly, for type checkers and tests/test_layers.py
     from .errors import HbgearError
     from .frc import FRCOptions, FRCResult, frequency_response
+    from .loci import LocusOptions, LocusResult, bifurcation_curve
     from .maps import MapOptions, StateMap, load_map, state_map
     from .model import (DuffingParams, GearParams, MathieuParams, Spur1DofParams, System,
                         gear_system, preset)
@@ -69,5 +72,5 @@ def __dir__():
 
 __all__ = ["DuffingParams", "FRCOptions", "FRCResult", "GearParams", "HbgearError", "MathieuParams",
            "Spur1DofParams", "System", "__version__", "frequency_response", "gear_system",
-           "MapOptions", "StateMap", "continue_orbit", "load_map", "lyapunov_exponent",
+           "LocusOptions", "LocusResult", "MapOptions", "StateMap", "bifurcation_curve", "continue_orbit", "load_map", "lyapunov_exponent",
            "periodic_orbit", "phase_portrait", "preset", "simulate", "state_map", "sweep"]

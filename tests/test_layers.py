@@ -24,6 +24,7 @@ LAYERS = [
     ("hb", ["hbgear.hb"]),
     ("shooting", ["hbgear.shooting"]),
     ("frc", ["hbgear.frc"]),
+    ("loci", ["hbgear.loci"]),     # two-parameter curves of bifurcations: uses shooting, hb, frc
     ("maps", ["hbgear.maps"]),
     ("interface", ["hbgear", "hbgear.__main__", "hbgear.cli"]),
 ]

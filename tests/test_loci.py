@@ -163,7 +163,6 @@ def _on_grid(r, alpha):
     return np.interp(alpha, r.value[order], r.omega[order])
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("kind,kw", [("fold", {}),
                                      ("grazing", dict(extreme="lam_min", boundary="+b"))])
 def test_gear_loci_shooting_and_hb_agree(kind, kw):
@@ -201,3 +200,19 @@ def test_errors():
         bifurcation_curve(m, (3.0, 0.1), second=("eps", (0.02, 0.4)), kind="pd")
     r = bifurcation_curve(m, (3.0, 0.1), second=("eps", (0.02, 0.4)), kind="pd", throw=False)
     assert not r.success and r.status < 0 and len(r) == 0
+
+
+def test_cli_locus_json(capsys):
+    import json
+
+    from hbgear.cli import main
+
+    code = main(["locus", "--preset", "cpnf", "--kind", "fold", "--start", "omega=1.42,alpha=0.1",
+                 "--param", "alpha:0.05:0.55", "--method", "shooting", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["success"] and out["kind"] == "fold" and out["method"] == "shooting"
+    assert {"omega", "alpha"} <= set(out["points"][0])
+    assert out["points"][0]["alpha"] == pytest.approx(0.05)
+    assert [sp["kind"] for sp in out["special_points"]].count("end") == 2
+    with pytest.raises(SystemExit):
+        main(["locus", "--start", "omega=1.42", "--param", "alpha:0.05:0.55"])

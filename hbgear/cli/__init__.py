@@ -9,6 +9,7 @@ Sub-commands::
     hbgear frc --preset miter7 --set alpha=0.1 --omega 1.2:1.7 --method aft --harmonics 15 --json
     hbgear orbit --preset miter7 --set omega=1.5 --set alpha=0.2 --period 1 --json
     hbgear continue --preset miter7 --set alpha=0.2 --omega 1.2:1.7 --period 1 --json
+    hbgear locus --preset cpnf --kind fold --start omega=1.42,alpha=0.1 --param alpha:0.05:0.55
     hbgear map --preset miter7 --plane omega:alpha --grid 1.2:1.7:21,0.05:0.55:21 \\
         --workers 2 --out STORE
     hbgear plot STORE --field label --out map.png
@@ -26,7 +27,7 @@ import argparse
 import sys
 
 from .. import __version__
-from . import demo, frc, maps, shooting, timedomain
+from . import demo, frc, locus, maps, shooting, timedomain
 
 
 def make_parser():
@@ -39,6 +40,7 @@ def make_parser():
     frc.add_frc_parser(sub)
     shooting.add_orbit_parser(sub)
     shooting.add_continue_parser(sub)
+    locus.add_locus_parser(sub)
     maps.add_map_parser(sub)
     maps.add_plot_parser(sub)
     timedomain.add_sweep_parser(sub)

@@ -13,8 +13,8 @@ by shooting or by harmonic balance.  The package reads in the order of the compu
 - :mod:`~hbgear.loci.codim2`: stability, codimension-2 points, :class:`LocusResult`.
 """
 from .curve import bifurcation_curve
-from .options import KINDS, METHOD_KINDS, METHODS, LocusError, LocusOptions
+from .options import BOUNDARIES, EXTREMES, KINDS, METHOD_KINDS, METHODS, LocusError, LocusOptions
 from .result import LocusResult
 
-__all__ = ["KINDS", "METHODS", "METHOD_KINDS", "LocusError", "LocusOptions", "LocusResult",
+__all__ = ["BOUNDARIES", "EXTREMES", "KINDS", "METHODS", "METHOD_KINDS", "LocusError", "LocusOptions", "LocusResult",
            "bifurcation_curve"]
