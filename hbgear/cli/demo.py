@@ -41,7 +41,7 @@ def cmd_demo(args):
     omega = np.linspace(*DEMO_OMEGA, args.points)
     alpha = np.linspace(*DEMO_ALPHA, args.points)
     sm = state_map(preset("miter7"), ("omega", omega), ("alpha", alpha), method="shooting",
-                   workers=args.workers)
+                   workers=args.workers, curves=True)
     elapsed = time.perf_counter() - t0
     fig = plots.chart(sm, ("label", "nmdc", "dlc"),
                       title="hbgear demo: miter7 preset, CPNF cell mapping swept up in Omega")
@@ -50,6 +50,7 @@ def cmd_demo(args):
     summary = {"preset": "miter7", "omega": list(DEMO_OMEGA), "alpha": list(DEMO_ALPHA),
                "points": int(args.points), "cells": int(sm.label.size),
                "workers": int(args.workers), "seconds": round(elapsed, 2), "figure": path,
+               "curves": [{"kind": c["kind"], "points": len(c["x"])} for c in sm.curves],
                "labels": dict(sorted(labels.items(), key=lambda kv: -kv[1])),
                "max": {f: _argmax_cell(sm, f) for f in ("nmdc", "bmdc", "dlc")}}
     if args.json:

@@ -180,7 +180,7 @@ def cmd_map(args):
         sm = state_map(system, (xname, xg), (yname, yg), method=args.method,
                        direction=args.direction, executor=client, workers=args.workers,
                        store=args.out, resume=args.resume, overwrite=args.overwrite, options=opts,
-                       force=args.force, progress=progress)
+                       force=args.force, progress=progress, curves=args.curves)
     finally:
         if progress is not None:
             progress.close()
@@ -271,6 +271,9 @@ def add_map_parser(sub):
     g.add_argument("--resume", action="store_true", help="compute only the rows missing from --out")
     g.add_argument("--overwrite", action="store_true", help="discard the rows of an existing --out")
     p.add_argument("--force", action="store_true", help=f"allow more than {MAX_CELLS} cells")
+    p.add_argument("--curves", action="store_true",
+                   help="continue every located bifurcation across the plane as a curve, stored "
+                        "with the map (hbgear.maps.curves)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=cmd_map)
     return p

@@ -62,6 +62,9 @@ class StateMap:
         lyapunov).
     seconds : ndarray, shape (ny,)
         Wall time of each row (where it was computed).
+    curves : list of dict
+        The boundary curves continued from the located bifurcations
+        (``state_map(..., curves=True)``; :mod:`hbgear.maps.curves`).
     recomputed_rows : list of int
         The rows a resume found damaged in the store (a checksum mismatch, or a
         file that does not load) and computed again; ``message`` names them.
@@ -93,6 +96,7 @@ class StateMap:
     status: int = SUCCESS
     message: str = ""
     recomputed_rows: list = field(default_factory=list)
+    curves: list = field(default_factory=list)
 
     @property
     def shape(self):
@@ -185,7 +189,7 @@ def _finished(futures):
 
 def state_map(model, x=("omega", None), y=("alpha", None), *, method="shooting", direction="up",
               executor=None, workers=1, store=None, resume=False, overwrite=False,
-              options=None, force=False, progress=None):
+              options=None, force=False, progress=None, curves=False):
     """The state of every cell of the plane ``x`` by ``y``.
 
     Parameters
@@ -224,6 +228,11 @@ def state_map(model, x=("omega", None), y=("alpha", None), *, method="shooting",
         Allow more than ``MAX_CELLS`` cells.
     progress : callable, optional
         Called as ``progress(done, total)`` after each row.
+    curves : bool
+        Continue every bifurcation located between cells across the plane
+        (:func:`hbgear.maps.curves.map_curves`, by shooting for ``shooting`` maps and
+        by HB for ``harmonic_balance`` ones), merge the duplicates, and keep the curves
+        in ``StateMap.curves`` and the store.
 
     Returns
     -------
@@ -282,6 +291,11 @@ def state_map(model, x=("omega", None), y=("alpha", None), *, method="shooting",
     sm.recomputed_rows = sorted(damaged)
     if damaged:
         sm.message = damaged_rows_message(st, damaged)
+    if curves:
+        from .curves import map_curves
+        sm.curves = map_curves(model, sm, method="hb" if method == "harmonic_balance" else "shooting")
+        if st is not None:
+            st.write_curves(sm.curves)
     return sm
 
 
@@ -312,8 +326,12 @@ def load_map(store):
         raise ValueError(f"store {store!r} has damaged rows: "
                          + "; ".join(f"row {i}: {p}" for i, p in sorted(bad.items()))
                          + " -- resume it to recompute them")
-    return _assemble(xname, np.array(xv), yname, np.array(yv), method_name(m["method"]),
-                     m["direction"], rows)
+    sm = _assemble(xname, np.array(xv), yname, np.array(yv), method_name(m["method"]),
+                   m["direction"], rows)
+    sm.curves, problem = st.read_curves()
+    if problem is not None:
+        raise ValueError(f"store {store!r}: {problem} -- compute the map again with curves=True")
+    return sm
 
 
 __all__ = ["StateMap", "load_map", "state_map"]

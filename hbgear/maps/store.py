@@ -5,6 +5,7 @@ Layout of a store directory::
     manifest.json        the plane (names and grids), method, direction, model, options
     row_000000.npz       row 0 (written as soon as it is finished)
     ...
+    curves.json          the boundary curves (``state_map(..., curves=True)``), if any
 
 Every file is written to a temporary name in the same directory and moved
 into place with :func:`os.replace`, which is atomic on POSIX and Windows: an
@@ -16,6 +17,8 @@ a row damaged later (truncated, overwritten, copied in part) is recomputed, and
 the resume says which.  A store written before the checksums (or a row whose
 checksum did not reach the manifest) is verified by loading the row.
 A resume with a different plane, method, model or options is refused; a store
+The curves' SHA-256 is the ``"curves"`` entry of ``"checksums"``; a store without
+curves (written before them) loads with none.  A store
 written under the old method names (``cpnf``, ``hb``) or the old builder
 ``hbgear.model.seed003.seed003_system`` resumes under the new ones.
 """
@@ -35,6 +38,8 @@ from .options import method_name
 
 MANIFEST = "manifest.json"
 ROW_PATTERN = "row_{:06d}.npz"
+CURVES = "curves.json"    # the map's boundary curves (hbgear.maps.curves), when computed;
+CURVES_KEY = "curves"     # its SHA-256 is the checksums' entry of this key
 FORMAT_VERSION = 1
 CHECKSUMS = "checksums"   # manifest key: {row index: SHA-256 hex of its file}, not compared
                           # on resume (it grows as rows are written)
@@ -159,6 +164,28 @@ class RowStore:
         _atomic_write(self.row_path(i), lambda fh: fh.write(data))
         self.checksums[str(int(i))] = hashlib.sha256(data).hexdigest()
         self._write_manifest()
+
+    def write_curves(self, curves):
+        """Write the map's curves (:mod:`hbgear.maps.curves`) atomically, with their SHA-256."""
+        data = json.dumps(curves).encode()
+        _atomic_write(os.path.join(self.path, CURVES), lambda fh: fh.write(data))
+        self.checksums[CURVES_KEY] = hashlib.sha256(data).hexdigest()
+        self._write_manifest()
+
+    def read_curves(self):
+        """``(curves, problem)``: the stored curves ([] for a store without them), and None
+        or what is wrong with the file (a checksum mismatch, or a file that does not load)."""
+        path = os.path.join(self.path, CURVES)
+        if not os.path.exists(path):
+            return [], None
+        want = self.checksums.get(CURVES_KEY)
+        if want is not None and file_sha256(path) != want:
+            return [], "curves.json: checksum mismatch"
+        try:
+            with open(path) as fh:
+                return json.load(fh), None
+        except (OSError, ValueError) as err:
+            return [], f"curves.json does not load ({err})"
 
     def read(self, i):
         """Row ``i`` as a dict of arrays (raises on a damaged file: see :meth:`check`)."""

@@ -10,7 +10,7 @@ so every result's ``.plot()`` can call them.  The package holds
 - :mod:`hbgear.plots.timedomain`: :func:`bifurcation_diagram`, :func:`phase_portrait`;
 - :mod:`hbgear.plots.curves`: :func:`frc`;
 - :mod:`hbgear.plots.maps`: :func:`label_map`, :func:`metric_map`, :func:`map_slice`,
-  :func:`chart`, :func:`label_colors`;
+  :func:`chart`, :func:`label_colors`, :func:`plot_curves` (bifurcation curves);
 
 and every public name is importable from ``hbgear.plots``.
 
@@ -27,13 +27,14 @@ Artists carry a ``gid`` naming what they show (``"poincare"``, ``"lam_min"``,
 from ._common import (BACKLASH_STYLE, DPI, FIGSIZE, IMPACT_COLORS,  # noqa: F401
                       IMPACT_LABELS, SPECIAL_MARKERS, save)
 from .curves import frc
-from .maps import (AXIS_NAMES, MAP_BAD_COLOR, MAP_CMAP, MAP_FIELDS,  # noqa: F401
+from .maps import (AXIS_NAMES, CURVE_STYLES, MAP_BAD_COLOR, MAP_CMAP, MAP_FIELDS,  # noqa: F401
                    MAP_FIXED_COLORS, SLICE_STYLES, chart, label_colors, label_map, map_slice,
-                   metric_map)
+                   metric_map, plot_curves)
 from .timedomain import (DEFAULT_MARKER, DIRECTION_MARKERS, EXTREME_STYLES,  # noqa: F401
                          POINT_SIZE, SECTION_DENSE, SECTION_SIZE, SECTION_SIZE_DENSE,
                          bifurcation_diagram, phase_portrait)
 
 __all__ = ["DIRECTION_MARKERS", "IMPACT_COLORS", "IMPACT_LABELS", "bifurcation_diagram", "frc",
            "phase_portrait", "save",
-           "MAP_FIELDS", "MAP_FIXED_COLORS", "chart", "label_colors", "label_map", "map_slice", "metric_map"]
+           "MAP_FIELDS", "MAP_FIXED_COLORS", "chart", "label_colors", "label_map", "map_slice", "metric_map",
+           "plot_curves"]

@@ -133,6 +133,35 @@ def _special_overlay(ax, statemap, handles=None):
     return sorted(pts)
 
 
+CURVE_STYLES = {"fold": dict(color="k", linestyle="-"), "pd": dict(color="#d62728", linestyle="-"),
+                "ns": dict(color="#1f77b4", linestyle="-."),
+                "grazing": dict(color="#ff7f0e", linestyle="--")}
+
+
+def plot_curves(curves, ax=None, *, handles=None, linewidth=1.4):
+    """Draw bifurcation curves: :class:`~hbgear.loci.LocusResult` objects or the dicts of
+    ``StateMap.curves`` (gid ``curve_<kind>``), styled by kind (:data:`CURVE_STYLES`).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    from matplotlib.lines import Line2D
+    ax = _axes(ax)
+    seen = set()
+    for c in curves:
+        if isinstance(c, dict):
+            kind, x, y = c["kind"], c["x"], c["y"]
+        else:
+            kind, x, y = c.kind, c.omega, c.value
+        style = CURVE_STYLES.get(kind, dict(color="k", linestyle=":"))
+        ax.plot(x, y, linewidth=linewidth, zorder=5, gid=f"curve_{kind}", **style)
+        if handles is not None and kind not in seen:
+            handles.append(Line2D([], [], linewidth=linewidth, label=f"{kind} curve", **style))
+        seen.add(kind)
+    return ax
+
+
 def label_map(statemap, ax=None, *, title=None, boundaries=True):
     """Categorical map of the cells' labels (``I/P`` for ``shooting``, ``n/I`` for
     ``harmonic_balance``).
@@ -173,6 +202,8 @@ def label_map(statemap, ax=None, *, title=None, boundaries=True):
     if boundaries:
         _special_overlay(ax, statemap, handles)
     ax.set_xlim(_cell_edges(statemap.x)[[0, -1]])
+    if boundaries and getattr(statemap, "curves", None):
+        plot_curves(statemap.curves, ax, handles=handles)
     ax.set_ylim(_cell_edges(statemap.y)[[0, -1]])
     ax.set_xlabel(_axis_name(statemap.x_name))
     ax.set_ylabel(_axis_name(statemap.y_name))
@@ -211,7 +242,10 @@ def metric_map(statemap, field="nmdc", ax=None, *, title=None, boundaries=True, 
     cbar.ax.set_gid(f"colorbar_{field}")
     if boundaries:
         handles = []
-        if _special_overlay(ax, statemap, handles):
+        found = _special_overlay(ax, statemap, handles)
+        if getattr(statemap, "curves", None):
+            plot_curves(statemap.curves, ax, handles=handles)
+        if found or getattr(statemap, "curves", None):
             ax.legend(handles=handles, loc="upper right", fontsize="x-small", framealpha=0.8)
     ax.set_xlim(_cell_edges(statemap.x)[[0, -1]])
     ax.set_ylim(_cell_edges(statemap.y)[[0, -1]])
