@@ -216,3 +216,49 @@ def test_cli_locus_json(capsys):
     assert [sp["kind"] for sp in out["special_points"]].count("end") == 2
     with pytest.raises(SystemExit):
         main(["locus", "--start", "omega=1.42", "--param", "alpha:0.05:0.55"])
+
+
+# --------------------------------------------------------------------------- maps
+def test_store_curves_round_trip_and_backward_compatible(tmp_path):
+    from hbgear.maps.store import CURVES, RowStore
+
+    st = RowStore(tmp_path / "s", {"format": 1})
+    assert st.read_curves() == ([], None)          # a store without curves: none
+    curves = [{"kind": "fold", "x": [1.0, 1.1], "y": [0.1, 0.2]}]
+    st.write_curves(curves)
+    assert st.read_curves() == (curves, None)
+    with open(tmp_path / "s" / CURVES, "a") as fh:
+        fh.write(" ")
+    assert "checksum" in st.read_curves()[1]
+
+
+def test_curve_disagreement_and_merge():
+    from types import SimpleNamespace
+
+    from hbgear.maps.curves import _distance, curve_disagreement
+
+    x = np.linspace(0.0, 1.0, 11)
+    y = np.linspace(0.0, 1.0, 3)
+    label = np.array([["a"] * 5 + ["b"] * 6] * 3, dtype=object)    # boundary at x = 0.45
+    sm = SimpleNamespace(x=x, y=y, label=label)
+    assert curve_disagreement(sm, {"x": [0.46, 0.46], "y": [0.0, 1.0]}) == []
+    bad = curve_disagreement(sm, {"x": [0.8, 0.8], "y": [0.0, 1.0]})
+    assert [b[0] for b in bad] == [0, 1, 2] and bad[0][2] == pytest.approx(3.5)
+    assert _distance({"x": [0.5, 0.5], "y": [0.0, 1.0]}, 0.6, 0.5, 0.1, 0.5) == pytest.approx(1.0)
+
+
+@pytest.mark.slow
+def test_map_curves_separate_cells(tmp_path):
+    from hbgear.maps import MapOptions, load_map, state_map
+    from hbgear.maps.curves import curve_disagreement
+
+    m = preset("cpnf")
+    sm = state_map(m, ("omega", np.linspace(1.3, 1.55, 26)), ("alpha", np.linspace(0.05, 0.55, 11)),
+                   store=tmp_path / "s", curves=True, options=MapOptions(locate=True))
+    kinds = {c["kind"] for c in sm.curves}
+    assert {"fold", "grazing"} <= kinds
+    for c in sm.curves:
+        if c["kind"] in ("fold", "grazing"):
+            bad = curve_disagreement(sm, c)
+            assert len(bad) <= 1, bad       # a curve and the cell boundaries: within a cell
+    assert load_map(tmp_path / "s").curves == sm.curves
