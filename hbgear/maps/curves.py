@@ -68,12 +68,14 @@ def map_curves(model, statemap, *, method="shooting", options=None):
             if kind is None or kind not in METHOD_KINDS[method]:
                 continue
             x0, y0, period = float(sp[statemap.x_name]), float(y[i]), int(sp.get("period", 1) or 1)
-            if any(c["kind"] == kind and c["period"] == period
-                   and _distance(c, x0, y0, hx, hy) <= DUPLICATE_CELLS for c in curves):
+            if any(c["kind"] == kind and _distance(c, x0, y0, hx, hy) <= DUPLICATE_CELLS
+                   for c in curves):       # (a period-P orbit is a period-kP orbit too)
                 continue
             r = bifurcation_curve(model, (x0, y0), second=(statemap.y_name, (float(y[0]), float(y[-1]))),
                                   kind=kind, method=method, period=period, options=opts, throw=False)
-            if len(r) < 2:
+            if len(r) < 2 or any(c["kind"] == kind and all(
+                    _distance(c, a, b, hx, hy) <= DUPLICATE_CELLS for a, b in zip(r.omega, r.value))
+                    for c in curves):      # a start of another period that found a known curve
                 continue
             curves.append({"kind": kind, "method": method, "period": period,
                            "x_name": statemap.x_name, "y_name": statemap.y_name,
