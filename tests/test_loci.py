@@ -158,6 +158,24 @@ def test_gear_fold_locus_by_shooting():
     assert [sp.kind for sp in r.special_points].count("end") == 2
 
 
+def test_gear_ns_locus_against_independent_orbits():
+    """At points of the NS curve, periodic_orbit (Newton from the curve's state, its own
+    monodromy) has a complex pair on the unit circle at the curve's angle."""
+    from hbgear import periodic_orbit
+
+    m = preset("cpnf")
+    r = bifurcation_curve(m, (1.46, 0.45), second=("alpha", (0.05, 0.55)), kind="ns")
+    assert r.success and len(r) > 10
+    assert "turn" in [sp.kind for sp in r.special_points]      # the curve turns in alpha
+    for k in range(0, len(r), 4):
+        o = periodic_orbit(m.replace(alpha=float(r.value[k])), float(r.omega[k]), 1,
+                           guess=r.state[k])
+        z = np.exp(1j * r.extra[k, 0])
+        j = int(np.argmin(np.abs(o.multipliers - z)))
+        assert abs(o.multipliers[j] - z) < 1e-6
+        assert abs(o.multipliers[j].imag) > 0.1
+
+
 def _on_grid(r, alpha):
     order = np.argsort(r.value)
     return np.interp(alpha, r.value[order], r.omega[order])

@@ -154,4 +154,5 @@ def assemble(eq, kind, name, points, stops, found, opts, status, message, t0, pr
                        special_points=specials, success=status >= SUCCESS and m > 0,
                        status=int(status), message=message, nfev=int(eq.nfev),
                        seconds=time.perf_counter() - t0, level=level,
-                       extreme=getattr(found, "extreme", None) if kind == "grazing" else None)
+                       extreme=getattr(found, "extreme", None) if kind == "grazing" else None,
+                       period=int(getattr(eq, "period", None) or eq.settings[1]))

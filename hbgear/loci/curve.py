@@ -19,6 +19,7 @@ import numpy as np
 from ..continuation import ContinuationOptions, continuation
 from ..errors import INCOMPLETE, INITIAL_FAILED, SUCCESS
 from ..shooting import ShootingOptions
+from ..shooting.orbit import _minimal_period
 from .codim2 import END_PLANE, assemble
 from .equations import HBEquations, ShootingEquations
 from .locate import is_trivial, locate_start
@@ -147,6 +148,10 @@ def bifurcation_curve(model, start, second=("alpha", (0.05, 0.55)), *, kind="fol
         if throw:
             raise LocusError(msg, None, INITIAL_FAILED)
         return assemble(eq, kind, name, [], [], None, opts, INITIAL_FAILED, msg, t0)
+    if method == "shooting" and eq.period > 1:     # a period-P orbit may repeat sooner
+        d = _minimal_period(eq.family(found.value).at(found.omega), found.x, eq.options)
+        if d < eq.period:
+            eq = ShootingEquations(model, name, d, eq.options)
     if not lo <= found.value <= hi:
         raise ValueError(f"the start's {name} = {found.value:g} is outside the range "
                          f"[{lo:g}, {hi:g}]")

@@ -51,6 +51,9 @@ class LocusResult:
     seconds : float
     level : float or None
         For grazing: the boundary (``+b`` or ``-b``) and ``extreme`` its name.
+    period : int
+        ``P`` of the orbits (shooting: the start's minimal period; HB: the sub-harmonic
+        index).
     """
 
     kind: str
@@ -72,6 +75,7 @@ class LocusResult:
     seconds: float = 0.0
     level: float | None = None
     extreme: str | None = None
+    period: int = 1
 
     def __len__(self):
         return int(self.omega.size)
@@ -98,6 +102,7 @@ class LocusResult:
         """The JSON form: ``{"kind", "method", "param", "points", "special_points",
         "success", "status", "message", "nfev", "seconds"}``."""
         return {"kind": self.kind, "method": self.method, "param": self.param,
+                "period": int(self.period),
                 "points": self.points(), "special_points": self.special_point_dicts(),
                 "success": bool(self.success), "status": int(self.status),
                 "message": self.message, "nfev": int(self.nfev),

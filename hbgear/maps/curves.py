@@ -77,7 +77,7 @@ def map_curves(model, statemap, *, method="shooting", options=None):
                     _distance(c, a, b, hx, hy) <= DUPLICATE_CELLS for a, b in zip(r.omega, r.value))
                     for c in curves):      # a start of another period that found a known curve
                 continue
-            curves.append({"kind": kind, "method": method, "period": period,
+            curves.append({"kind": kind, "method": method, "period": int(r.period),
                            "x_name": statemap.x_name, "y_name": statemap.y_name,
                            "x": r.omega.tolist(), "y": r.value.tolist(),
                            "special_points": r.special_point_dicts(), "success": bool(r.success),
