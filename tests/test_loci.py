@@ -196,6 +196,34 @@ def test_gear_loci_shooting_and_hb_agree(kind, kw):
         assert np.allclose(curves[1].lam_min, 1.0, atol=1e-7)
 
 
+@pytest.mark.slow
+def test_gear_pd_tongue_shooting_and_hb_agree():
+    """The PD tongue of the 1/1 branch (the principal parametric resonance of the mesh
+    stiffness): shooting (multiplier -1) and HB (the odd block of the doubled balance)."""
+    m = preset("cpnf")
+    curves = [bifurcation_curve(m, (1.22, 0.2), second=("alpha", (0.05, 0.55)), kind="pd",
+                                method=method) for method in ("shooting", "hb")]
+    for r in curves:
+        assert r.success and r.value[0] == pytest.approx(0.55) and r.value[-1] == pytest.approx(0.55)
+        turns = [sp for sp in r.special_points if sp.kind == "turn"]
+        assert len(turns) == 1                     # the tongue's tip
+    tips = [min(r.value) for r in curves]
+    assert tips[0] == pytest.approx(tips[1], abs=1e-5)
+    for side in (slice(None, 10), slice(-10, None)):   # each flank: Omega at equal alpha
+        a, b = curves[0], curves[1]
+        alpha = np.linspace(0.2, 0.5, 7)
+        wa = np.interp(alpha, *_sorted(a.value[side], a.omega[side]))
+        wb = np.interp(alpha, *_sorted(b.value[side], b.omega[side]))
+        assert np.max(np.abs(wa - wb)) < 2e-3
+    mu = curves[0].multipliers[3]
+    assert np.min(np.abs(mu + 1.0)) < 1e-5
+
+
+def _sorted(v, w):
+    order = np.argsort(v)
+    return v[order], w[order]
+
+
 # --------------------------------------------------------------------------- errors
 def test_errors():
     m = mathieu(MathieuParams(delta=0.25, eps=0.1))
@@ -204,7 +232,7 @@ def test_errors():
     with pytest.raises(ValueError, match="method"):
         bifurcation_curve(m, (1.0, 0.1), second=("eps", (0, 1)), method="auto")
     with pytest.raises(ValueError, match="not available"):
-        bifurcation_curve(m, (1.0, 0.1), second=("eps", (0, 1)), kind="pd", method="hb")
+        bifurcation_curve(m, (1.0, 0.1), second=("eps", (0, 1)), kind="ns", method="hb")
     with pytest.raises(ValueError, match="parameter of the model"):
         bifurcation_curve(m, (1.0, 0.1), second=("alpha", (0, 1)))
     with pytest.raises(ValueError, match="SpecialPoint"):

@@ -25,7 +25,7 @@ from .equations import HBEquations, ShootingEquations
 from .locate import is_trivial, locate_start
 from .options import (BOUNDARIES, EXTREMES, KINDS, METHOD_KINDS, METHODS, LocusError,
                       LocusOptions, _pair)
-from .systems import BorderedLocus, GrazingLocus, NSLocus
+from .systems import BorderedLocus, GrazingLocus, HBPDLocus, NSLocus
 
 class _LeftPlane(Exception):
     pass
@@ -55,6 +55,8 @@ def _check(model, second, kind, method):
 
 def _make_locus(kind, eq, trivial, opts, start):
     y0 = np.append(np.zeros(0) if trivial else start.x, start.omega)
+    if kind == "pd" and eq.method == "hb":
+        return HBPDLocus(eq, opts, y0, start.value), y0
     if kind in ("fold", "pd"):
         return BorderedLocus(eq, trivial, opts, 1 if kind == "fold" else -1, y0, start.value), y0
     if kind == "ns":

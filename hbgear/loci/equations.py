@@ -236,6 +236,28 @@ class HBEquations(_Cached):
         """The backlash ``b`` of the model at ``value`` (array-like: each)."""
         return _backlash(lambda v: self.problem(v).system, value)
 
+    def doubled(self, value):
+        """The problem of period :math:`2 \\nu T` (``2H`` harmonics of :math:`\\Omega/2\\nu`,
+        the same frequencies and their halves) at ``value``, with the embedding of this
+        problem's unknowns (harmonic ``k`` to ``2k``) and the indices of the odd
+        (half-frequency) harmonics."""
+        H, nu, N, aft = self.settings
+        key = ("doubled", float(value))
+        hit = self._models.get(key)
+        if hit is not None:
+            return hit
+        pb = make_problem(self.model.replace(**{self.second: float(value)}), "aft", 2 * H, 2 * nu,
+                          None if N is None else 2 * N, None, aft)
+        m = self.problem(value).dofs.size
+        rows = [0] + [r for k in range(1, H + 1) for r in (4 * k - 1, 4 * k)]
+        embed = np.array([r * m + i for r in rows for i in range(m)])
+        odd = np.array([r * m + i for j in range(1, 2 * H + 1, 2) for r in (2 * j - 1, 2 * j)
+                        for i in range(m)])
+        self._models[key] = (pb, embed, odd)
+        while len(self._models) > 2 * CACHE:
+            self._models.popitem(last=False)
+        return pb, embed, odd
+
     def extremes(self, X, value):
         lo, hi = self.problem(value).extrema(X)
         return float(lo), float(hi)

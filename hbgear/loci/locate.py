@@ -94,11 +94,12 @@ def _trivial_points(eq, omega, value, opts, kind):
     return out
 
 
-def _hb_points(eq, model, omega, opts, value):
+def _hb_points(eq, model, omega, opts, value, kind):
     lo, hi = omega * (1 - opts.window), omega * (1 + opts.window)
     H, nu, N, aft = eq.settings
     res = frequency_response(model, omega=(lo, hi), method="aft", harmonics=H, subharmonic=nu,
-                             samples=N, aft=aft, options=FRCOptions(stability=False), throw=False)
+                             samples=N, aft=aft, options=FRCOptions(stability="hill" if kind == "pd" else False),
+                             throw=False)
     pb = eq.problem(value)
     out = []
     for sp in res.special_points:
@@ -147,7 +148,7 @@ def locate_start(eq, model, start, name, kind, opts, extreme, boundary):
     elif eq.method == "shooting":
         cands = _shooting_points(eq, at, omega, opts, kind)
     else:
-        cands = _hb_points(eq, at, omega, opts, value)
+        cands = _hb_points(eq, at, omega, opts, value, kind)
     cands = [(sp, x) for sp, x in cands if _matches(sp, kind, extreme, boundary)]
     if not cands:
         return (f"the branch at {name} = {value:g} has no {kind} point within "

@@ -189,6 +189,81 @@ class BorderedLocus(Locus):
                 "ev": info["ev"]}
 
 
+class HBPDLocus(Locus):
+    """Period doubling of a harmonic-balance solution: the solution of period
+    :math:`\\nu T`, embedded in the balance of period :math:`2\\nu T` (``2H``
+    harmonics of half the frequency), has a Jacobian that does not couple the odd
+    (half-frequency) harmonics to the even ones; its odd block
+    :math:`A = [R^{(2)}_X]_{oo}` is singular exactly where a Floquet multiplier is -1
+    (the variational equation then has a :math:`2\\nu T`-periodic solution of odd
+    harmonics).  The same minimally augmented system as :class:`BorderedLocus` on it,
+    with :math:`w^T A_X v = w^T [D_{\\hat v} R^{(2)}_X]_{o\\cdot} E` (``E`` the
+    embedding, :math:`\\hat v` the null vector in the odd positions)."""
+
+    def __init__(self, eq, options, y0, p0):
+        super().__init__(eq, False, options)
+        X, w, _ = self.split(np.asarray(y0, float))
+        out = self._block(X, w, p0)
+        if out is None:
+            raise ValueError("the start of the locus cannot be evaluated")
+        v, u = null_vectors(out[0])
+        self.b, self.c = u, v
+
+    def _block(self, X, w, p, direction=None):
+        pb, embed, odd = self.eq.doubled(p)
+        X2 = np.zeros(pb.size)
+        X2[embed] = X
+        if direction is not None:
+            X2[odd] += direction
+        try:
+            _, J, dR = pb.residual(X2, w)
+        except (ValueError, FloatingPointError):
+            return None
+        self.eq.nfev += 1
+        return J[np.ix_(odd, odd)], J[odd], dR[odd], embed
+
+    def values(self, y, p):
+        X, w, _ = self.split(y)
+        ev = self.eq.evaluate(X, w, p, 1)
+        blk = self._block(X, w, p)
+        if ev is None or blk is None:
+            return None
+        bs = _bordered(blk[0], self.b, self.c)
+        return None if bs is None else np.append(ev.G, bs[2])
+
+    def full(self, y, p):
+        X, w, _ = self.split(y)
+        ev = self.eq.evaluate(X, w, p, 2)
+        blk = self._block(X, w, p)
+        if ev is None or blk is None:
+            return None
+        A, Jo, dRo, embed = blk
+        bs = _bordered(A, self.b, self.c)
+        if bs is None:
+            return None
+        v, u, g = bs
+        eps = self._eps(X, v)
+        blk2 = self._block(X, w, p, eps * v)
+        if blk2 is None:
+            return None
+        dJ = (blk2[1] - Jo) / eps                   # D_v R2_X, odd rows
+        gX = -(u @ dJ[:, embed])
+        gW = -float(u @ (blk2[2] - dRo)) / eps
+        Fy = np.vstack([self._orbit_rows(ev), np.append(gX, gW)[None, :]])
+        self.info = dict(y=y.copy(), p=float(p), v=v / np.linalg.norm(v),
+                         w=u / np.linalg.norm(u), ev=ev)
+        return np.append(ev.G, g), Fy
+
+    def accept(self, y, p):
+        info = getattr(self, "info", None)
+        if info is None or info["p"] != p or not np.array_equal(info["y"], y):
+            if self.full(y, p) is None:
+                return {}
+            info = self.info
+        self.b, self.c = info["w"], info["v"]
+        return {"ev": info["ev"]}
+
+
 class NSLocus(Locus):
     """Neimark-Sacker: :math:`(M - e^{i\\theta})(v_r + i v_i) = 0`, :math:`\\bar c^T v = 1`;
     unknowns ``(X, Omega, v_r, v_i, theta)`` (shooting, ``M = I - G_X``)."""
