@@ -63,6 +63,12 @@ def test_mathieu_pd_locus_first_tongue():
         for k in (0, len(r) // 2, len(r) - 1):   # an independent Floquet computation
             w = _floquet_scan(delta, r.value[k], r.omega[k], -2.0)
             assert w == pytest.approx(r.omega[k], abs=1e-7)
+        # harmonic balance: the odd block of the doubled balance, H = 8
+        h = bifurcation_curve(m, start, second=("eps", (0.02, 0.4)), kind="pd", method="hb",
+                              harmonics=8)
+        d, e = _scaled(h, delta)
+        expansion = 0.25 + sign * e / 2 - e ** 2 / 8 - sign * e ** 3 / 32
+        assert np.all(np.abs(d - expansion) <= e ** 4 / 50 + 1e-9), np.max(np.abs(d - expansion))
 
 
 def test_mathieu_fold_locus_second_tongue():

@@ -109,7 +109,7 @@ def bifurcation_curve(model, start, second=("alpha", (0.05, 0.55)), *, kind="fol
     kind : {"fold", "pd", "ns", "grazing"}
     method : {"shooting", "hb"}
         Periodic orbits of period ``P`` by shooting, or harmonic-balance solutions (AFT):
-        ``"hb"`` continues folds and grazing.
+        ``"hb"`` continues folds, period doubling and grazing.
     period : int
         ``P`` (shooting).
     harmonics, subharmonic, samples, aft

@@ -29,6 +29,8 @@ at the point:
   :math:`w^T A_X v \\approx \\pm w^T (G_X(X + \\epsilon v) - G_X(X))/\\epsilon` and
   :math:`w^T A_\\Omega v \\approx \\pm w^T (G_\\Omega(X + \\epsilon v) - G_\\Omega(X))
   /\\epsilon`.  The bordering vectors ``b, c`` are the last point's ``w, v``.
+- **period doubling** (HB): the same on the odd block of the Jacobian of the balance of
+  twice the period (:class:`HBPDLocus`).
 - **Neimark-Sacker** (shooting): a complex pair :math:`e^{\\pm i\\theta}` of ``M``,
   with the eigenvector :math:`v = v_r + i v_i` and the angle :math:`\\theta` as
   unknowns: :math:`(M - e^{i\\theta}) v = 0`, :math:`\\bar c^T v = 1`.
