@@ -203,6 +203,33 @@ def test_gear_loci_shooting_and_hb_agree(kind, kw):
 
 
 @pytest.mark.slow
+def test_gear_cusp_and_the_whole_grazing_boundary():
+    """Past alpha 0.55 the gear's two folds of the 1/1 branch meet in a cusp (the hysteresis
+    ends), and the grazing curve that bounds the 0/1 region turns back: both methods find
+    the same codim-2 points, and both flanks agree."""
+    m = preset("cpnf")
+    second = ("alpha", (0.05, 0.9))
+    cusp, turn, flanks = [], [], []
+    for method in ("shooting", "hb"):
+        f = bifurcation_curve(m, (1.42, 0.1), second=second, kind="fold", method=method)
+        assert f.value[0] == pytest.approx(0.05) and f.value[-1] == pytest.approx(0.05)
+        (c,) = [sp for sp in f.special_points if sp.kind == "cusp"]
+        cusp.append((c.data["omega"], c.p))
+        g = bifurcation_curve(m, (1.42, 0.1), second=second, kind="grazing", extreme="lam_min",
+                              boundary="+b", method=method)
+        (t,) = [sp for sp in g.special_points if sp.kind == "turn"]
+        turn.append((t.data["omega"], t.p))
+        k = t.index
+        alpha = np.linspace(0.1, 0.6, 11)
+        flanks.append([np.interp(alpha, *_sorted(g.value[s], g.omega[s]))
+                       for s in (slice(None, k + 1), slice(k, None))])
+    assert np.allclose(cusp[0], cusp[1], atol=1e-3), cusp
+    assert np.allclose(turn[0], turn[1], atol=1e-3), turn
+    for a, b in zip(*flanks):
+        assert np.max(np.abs(a - b)) < 2e-3
+
+
+@pytest.mark.slow
 def test_gear_pd_tongue_shooting_and_hb_agree():
     """The PD tongue of the 1/1 branch (the principal parametric resonance of the mesh
     stiffness): shooting (multiplier -1) and HB (the odd block of the doubled balance)."""
