@@ -326,6 +326,27 @@ def test_curve_disagreement_and_merge():
     assert _distance({"x": [0.5, 0.5], "y": [0.0, 1.0]}, 0.6, 0.5, 0.1, 0.5) == pytest.approx(1.0)
 
 
+def test_small_map_curves_follow_the_cell_boundaries(tmp_path):
+    """A corner of the cpnf plane: the 0/1 - 1/1 boundary is a grazing curve (contact
+    loss, lam_min = +b) with the fold of the 1/1 branch just past it; both curves are
+    continued from the first row's located points, the later rows' points merge with
+    them, and the curves lie within one cell of the label changes in every row."""
+    from hbgear.maps import MapOptions, load_map, state_map
+    from hbgear.maps.curves import curve_disagreement
+    from hbgear.plots import label_map
+
+    m = preset("cpnf")
+    sm = state_map(m, ("omega", np.linspace(1.38, 1.45, 15)), ("alpha", np.linspace(0.05, 0.3, 4)),
+                   store=tmp_path / "s", curves=True, options=MapOptions(locate=True))
+    assert sorted(c["kind"] for c in sm.curves) == ["fold", "grazing"]
+    for c in sm.curves:
+        assert c["success"] and c["y"][0] == pytest.approx(0.05) and c["y"][-1] == pytest.approx(0.3)
+        assert curve_disagreement(sm, c) == []
+    assert load_map(tmp_path / "s").curves == sm.curves
+    ax = label_map(sm)
+    assert {ln.get_gid() for ln in ax.lines} >= {"curve_fold", "curve_grazing"}
+
+
 @pytest.mark.slow
 def test_map_curves_separate_cells(tmp_path):
     from hbgear.maps import MapOptions, load_map, state_map
