@@ -184,7 +184,8 @@ def bifurcation_curve(model, start, second=("alpha", (0.05, 0.55)), *, kind="fol
     stops = [stop_down, stop_up]
     ok = all(r in ("end of range", END_PLANE) for r, _ in stops) and len(points) > 1
     status = SUCCESS if ok else INCOMPLETE
-    msg = "; ".join(f"{side}: {r} ({m})" for side, (r, m) in zip(("lower", "upper"), stops))
+    msg = "; ".join(f"{side}: {m}" if m.startswith(r) else f"{side}: {r} ({m})"
+                    for side, (r, m) in zip(("lower", "upper"), stops))
     res = assemble(eq, kind, name, points, stops, found, opts, status, msg, t0, (lo, hi),
                    (wlo, whi), nx=locus.nx)
     if throw and not res.success:

@@ -162,7 +162,7 @@ def plot_curves(curves, ax=None, *, handles=None, linewidth=1.4):
     return ax
 
 
-def label_map(statemap, ax=None, *, title=None, boundaries=True):
+def label_map(statemap, ax=None, *, title=None, boundaries=True, curves=True):
     """Categorical map of the cells' labels (``I/P`` for ``shooting``, ``n/I`` for
     ``harmonic_balance``).
 
@@ -178,6 +178,8 @@ def label_map(statemap, ax=None, *, title=None, boundaries=True):
     ax : matplotlib.axes.Axes, optional
     title : str, optional
     boundaries : bool
+    curves : bool
+        Draw the map's bifurcation curves (``statemap.curves``, :func:`plot_curves`).
 
     Returns
     -------
@@ -202,7 +204,7 @@ def label_map(statemap, ax=None, *, title=None, boundaries=True):
     if boundaries:
         _special_overlay(ax, statemap, handles)
     ax.set_xlim(_cell_edges(statemap.x)[[0, -1]])
-    if boundaries and getattr(statemap, "curves", None):
+    if curves and getattr(statemap, "curves", None):
         plot_curves(statemap.curves, ax, handles=handles)
     ax.set_ylim(_cell_edges(statemap.y)[[0, -1]])
     ax.set_xlabel(_axis_name(statemap.x_name))
@@ -219,9 +221,12 @@ def label_map(statemap, ax=None, *, title=None, boundaries=True):
     return ax
 
 
-def metric_map(statemap, field="nmdc", ax=None, *, title=None, boundaries=True, cmap=MAP_CMAP):
+def metric_map(statemap, field="nmdc", ax=None, *, title=None, boundaries=True, cmap=MAP_CMAP,
+               curves=True):
     """Map of one metric of the cells (``nmdc``, ``bmdc``, ``dlc``, ``lam_min``, ``lam_max``)
     with a colour bar; cells without a periodic orbit (NaN: QP, C) are light grey.
+    With ``boundaries`` the bifurcation points located between cells are drawn as
+    markers, with ``curves`` the map's bifurcation curves (``statemap.curves``).
 
     Returns
     -------
@@ -240,13 +245,12 @@ def metric_map(statemap, field="nmdc", ax=None, *, title=None, boundaries=True, 
     cbar = ax.figure.colorbar(mesh, ax=ax)
     cbar.set_label(MAP_FIELDS[field])
     cbar.ax.set_gid(f"colorbar_{field}")
-    if boundaries:
-        handles = []
-        found = _special_overlay(ax, statemap, handles)
-        if getattr(statemap, "curves", None):
-            plot_curves(statemap.curves, ax, handles=handles)
-        if found or getattr(statemap, "curves", None):
-            ax.legend(handles=handles, loc="upper right", fontsize="x-small", framealpha=0.8)
+    handles = []
+    found = boundaries and _special_overlay(ax, statemap, handles)
+    if curves and getattr(statemap, "curves", None):
+        plot_curves(statemap.curves, ax, handles=handles if boundaries else None)
+    if found:
+        ax.legend(handles=handles, loc="upper right", fontsize="x-small", framealpha=0.8)
     ax.set_xlim(_cell_edges(statemap.x)[[0, -1]])
     ax.set_ylim(_cell_edges(statemap.y)[[0, -1]])
     ax.set_xlabel(_axis_name(statemap.x_name))
