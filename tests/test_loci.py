@@ -182,6 +182,28 @@ def test_gear_ns_locus_against_independent_orbits():
         assert abs(o.multipliers[j].imag) > 0.1
 
 
+def test_start_from_special_points_of_branches():
+    """A special point of an orbit branch (shooting) or of an FRC (HB) starts the same curve
+    as the ``(Omega, value)`` pair near it."""
+    from hbgear import continue_orbit, frequency_response
+
+    m = preset("cpnf").replace(alpha=0.1)
+    second = ("alpha", (0.05, 0.2))
+    pair = bifurcation_curve(m, (1.42, 0.1), second=second, kind="fold")
+    br = continue_orbit(m, 1.6, 1.3, throw=False)
+    (sp,) = [s for s in br.special_points if s.kind == "sn" and s.p > 1.4]
+    r = bifurcation_curve(m, sp, second=second, kind="fold")
+    assert r.omega[0] == pytest.approx(pair.omega[0], abs=1e-8)
+    assert r.omega[-1] == pytest.approx(pair.omega[-1], abs=1e-8)
+    graze = [s for s in br.special_points if s.kind == "grazing"][0]
+    g = bifurcation_curve(m, graze, second=second, kind="grazing")
+    assert g.extreme == graze.data["extreme"] and np.allclose(g.lam_min, 1.0, atol=1e-7)
+    frc = frequency_response(m, (1.38, 1.5), harmonics=15)
+    (fold,) = [s for s in frc.special_points if s.kind == "fold" and s.p > 1.4]
+    h = bifurcation_curve(m, fold, second=second, kind="fold", method="hb", harmonics=15)
+    assert h.omega[-1] == pytest.approx(pair.omega[-1], abs=1e-6)
+
+
 def _on_grid(r, alpha):
     order = np.argsort(r.value)
     return np.interp(alpha, r.value[order], r.omega[order])
