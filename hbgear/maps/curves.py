@@ -31,7 +31,7 @@ def _distance(curve, x0, y0, hx, hy):
     return float(np.min(np.linalg.norm(a + t[:, None] * d - q, axis=1)))
 
 
-def map_curves(model, statemap, *, method="shooting", options=None):
+def map_curves(model, statemap, *, method="shooting", options=None, harmonics=15, shooting=None):
     """Continue every located bifurcation of ``statemap`` across its plane.
 
     Parameters
@@ -43,6 +43,10 @@ def map_curves(model, statemap, *, method="shooting", options=None):
     method : {"shooting", "hb"}
     options : LocusOptions, optional
         Its ``omega`` range defaults to the map's.
+    harmonics : int
+        HB harmonics (``method="hb"``; a map's ``MapOptions.harmonics``).
+    shooting : ShootingOptions, optional
+        The period maps' tolerances (a map's ``MapOptions.cpnf.shooting``).
 
     Returns
     -------
@@ -72,7 +76,8 @@ def map_curves(model, statemap, *, method="shooting", options=None):
                    for c in curves):       # (a period-P orbit is a period-kP orbit too)
                 continue
             r = bifurcation_curve(model, (x0, y0), second=(statemap.y_name, (float(y[0]), float(y[-1]))),
-                                  kind=kind, method=method, period=period, options=opts, throw=False)
+                                  kind=kind, method=method, period=period, options=opts,
+                                  harmonics=harmonics, shooting=shooting, throw=False)
             if len(r) < 2 or any(c["kind"] == kind and all(
                     _distance(c, a, b, hx, hy) <= DUPLICATE_CELLS for a, b in zip(r.omega, r.value))
                     for c in curves):      # a start of another period that found a known curve

@@ -246,6 +246,8 @@ def state_map(model, x=("omega", None), y=("alpha", None), *, method="shooting",
     """
     method = method_name(method)
     xname, xg, yname, yg, opts = check_plane(model, x, y, method, direction, options, force)
+    if curves and xname != "omega":
+        raise ValueError(f"curves=True needs omega as the x axis, got x = {xname!r}")
     if (resume or overwrite) and store is None:
         raise ValueError("resume and overwrite need a store, got store=None")
     tasks = [RowTask(model.builder, model.params, xname, tuple(float(v) for v in xg), yname,
@@ -293,7 +295,8 @@ def state_map(model, x=("omega", None), y=("alpha", None), *, method="shooting",
         sm.message = damaged_rows_message(st, damaged)
     if curves:
         from .curves import map_curves
-        sm.curves = map_curves(model, sm, method="hb" if method == "harmonic_balance" else "shooting")
+        sm.curves = map_curves(model, sm, method="hb" if method == "harmonic_balance" else "shooting",
+                               harmonics=opts.harmonics, shooting=opts.cpnf.shooting)
         if st is not None:
             st.write_curves(sm.curves)
     return sm
