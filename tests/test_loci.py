@@ -204,6 +204,39 @@ def test_start_from_special_points_of_branches():
     assert h.omega[-1] == pytest.approx(pair.omega[-1], abs=1e-6)
 
 
+def test_spur_gear_fold_meets_grazing():
+    """The one-DOF spur gear's fold curve in (Omega, F_a) meets the grazing curve of the back
+    flank (lam_min = -b), where the period map is only C1 (its second derivatives, which the
+    fold system uses, are unbounded at grazing): the fold curve reports the grazing point
+    and ends there; the grazing curve, continued on its own, reports the fold at the same
+    point."""
+    from hbgear import continue_orbit
+    from hbgear.model.testbeds import spur1dof
+
+    m = spur1dof()
+    second = ("F_a", (0.005, 0.1))
+    br = continue_orbit(m, 1.3, 0.3, throw=False)
+    sn = [s for s in br.special_points if s.kind == "sn"][0]
+    f = bifurcation_curve(m, sn, second=second, kind="fold", throw=False)
+    assert not f.success
+    (fg,) = [sp for sp in f.special_points if sp.kind == "grazing"]
+    assert fg.data["boundary"] == "-b" and fg.data["extreme"] == "lam_min"
+    end = f.special_points[-1]
+    assert end.kind == "end" and end.data["reason"] == "the branch stops"
+    assert abs(end.p - fg.p) < 1e-3 and abs(end.data["omega"] - fg.data["omega"]) < 1e-3
+    with pytest.raises(LocusError, match="F_a"):
+        bifurcation_curve(m, sn, second=second, kind="fold")
+    m2 = m.replace(F_a=0.07)
+    br2 = continue_orbit(m2, 1.3, 0.3, throw=False)
+    gsp = [s for s in br2.special_points if s.kind == "grazing" and s.data["boundary"] == "-b"][0]
+    g = bifurcation_curve(m2, gsp, second=second, kind="grazing")
+    assert np.allclose(g.lam_min, -1.0, atol=1e-7)
+    (gf,) = [sp for sp in g.special_points if sp.kind == "fold"]
+    # both located by linear interpolation between the curves' points
+    assert gf.data["omega"] == pytest.approx(fg.data["omega"], abs=5e-3)
+    assert gf.p == pytest.approx(fg.p, abs=2e-3)
+
+
 def _on_grid(r, alpha):
     order = np.argsort(r.value)
     return np.interp(alpha, r.value[order], r.omega[order])

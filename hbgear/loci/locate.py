@@ -50,11 +50,20 @@ def _grazing_side(sp):
 
 
 def _shooting_points(eq, model, omega, opts, kind):
+    """The located points of the branches through the window, continued from both ends
+    (where several orbits coexist, a branch from one end may miss a fold that the other
+    reaches); the second branch only when the first finds none."""
     lo, hi = omega * (1 - opts.window), omega * (1 + opts.window)
-    br = continue_orbit(model, lo, hi, period=eq.period,
-                        options=CPNFOptions(shooting=eq.options, detect=SHOOTING_DETECT[kind]),
-                        throw=False)
-    return [(sp, sp.x) for sp in br.special_points if sp.data.get("located", True)] if br.p.size else []
+    out = []
+    for a, b in ((lo, hi), (hi, lo)):
+        br = continue_orbit(model, a, b, period=eq.period,
+                            options=CPNFOptions(shooting=eq.options, detect=SHOOTING_DETECT[kind]),
+                            throw=False)
+        out += [(sp, sp.x) for sp in br.special_points if sp.data.get("located", True)] \
+            if br.p.size else []
+        if out:
+            break
+    return out
 
 
 def is_trivial(eq, omega, value):
