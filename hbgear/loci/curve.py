@@ -27,6 +27,7 @@ from .options import (BOUNDARIES, EXTREMES, KINDS, METHOD_KINDS, METHODS, LocusE
                       LocusOptions, _pair)
 from .systems import BorderedLocus, GrazingLocus, HBPDLocus, NSLocus
 
+
 class _LeftPlane(Exception):
     pass
 
@@ -159,10 +160,9 @@ def bifurcation_curve(model, start, second=("alpha", (0.05, 0.55)), *, kind="fol
                          f"[{lo:g}, {hi:g}]")
     wlo, whi = opts.omega if opts.omega is not None else (found.omega / 2, found.omega * 2)
     trivial = is_trivial(eq, found.omega, found.value)
-    locus, y0 = _make_locus(kind, eq, trivial, opts, found)
     halves = []
-    for first_target in (hi, lo):
-        locus, _ = _make_locus(kind, eq, trivial, opts, found)
+    for first_target in (hi, lo):     # each half starts from the start's own bordering
+        locus, y0 = _make_locus(kind, eq, trivial, opts, found)
         y, p, target = y0, found.value, first_target
         points, stop = [], ("end of range", f"the start is at {name} = {p:g}")
         for _ in range(opts.max_legs):
