@@ -237,6 +237,32 @@ def test_spur_gear_fold_meets_grazing():
     assert gf.p == pytest.approx(fg.p, abs=2e-3)
 
 
+@pytest.mark.slow
+def test_gear_ns_locus_by_hill_agrees_with_shooting():
+    """The NS curve by HB (Hill's quadratic eigenproblem, H = 15, every DOF's harmonics)
+    against the shooting one: the same ends, the same turn in alpha, the same angles."""
+    m = preset("cpnf")
+    curves = [bifurcation_curve(m, (1.46, 0.45), second=("alpha", (0.05, 0.55)), kind="ns",
+                                method=method, harmonics=15) for method in ("shooting", "hb")]
+    ends = [sorted((r.omega[0], r.omega[-1])) for r in curves]
+    assert np.allclose(ends[0], ends[1], atol=1e-4), ends
+    tips = [min(r.value) for r in curves]
+    assert tips[0] == pytest.approx(tips[1], abs=1e-4)
+    for r in curves:
+        k = int(np.argmin(r.value))
+        for side in (slice(None, k + 1), slice(k, None)):
+            alpha = np.linspace(0.32, 0.54, 6)
+            w = np.interp(alpha, *_sorted(r.value[side], r.omega[side]))
+            other = curves[1] if r is curves[0] else curves[0]
+            j = int(np.argmin(other.value))
+            ws = [np.interp(alpha, *_sorted(other.value[s], other.omega[s]))
+                  for s in (slice(None, j + 1), slice(j, None))]
+            assert min(np.max(np.abs(w - x)) for x in ws) < 2e-3
+    for end in (0, 1):      # the multipliers' angle at each end of the curve
+        angles = [r.extra[0 if abs(r.omega[0] - ends[0][end]) < 1e-3 else -1, 0] for r in curves]
+        assert angles[0] == pytest.approx(angles[1], abs=1e-3)
+
+
 def _on_grid(r, alpha):
     order = np.argsort(r.value)
     return np.interp(alpha, r.value[order], r.omega[order])
@@ -319,8 +345,6 @@ def test_errors():
         bifurcation_curve(m, (1.0, 0.1), second=("eps", (0, 1)), kind="hopf")
     with pytest.raises(ValueError, match="method"):
         bifurcation_curve(m, (1.0, 0.1), second=("eps", (0, 1)), method="auto")
-    with pytest.raises(ValueError, match="not available"):
-        bifurcation_curve(m, (1.0, 0.1), second=("eps", (0, 1)), kind="ns", method="hb")
     with pytest.raises(ValueError, match="parameter of the model"):
         bifurcation_curve(m, (1.0, 0.1), second=("alpha", (0, 1)))
     with pytest.raises(ValueError, match="SpecialPoint"):

@@ -93,6 +93,8 @@ def assemble(eq, kind, name, points, stops, found, opts, status, message, t0, pr
     extra = np.array([y[nx + 1:][-1:] for y, _, _ in points]).reshape(m, -1) if m else np.zeros((0, 0))
     if kind in ("fold", "pd"):
         extra = np.zeros((m, 0))
+    elif kind == "ns":      # the multipliers' angle (HB: from the Hill exponent's frequency)
+        extra = np.array([[d.get("angle", e[0])] for (_, _, d), e in zip(points, extra)]).reshape(m, 1)
     mults, stable, lmin, lmax, dets, dets_pd = [], [], [], [], [], []
     for (y, p, d), X, w in zip(points, state, omega):
         ev = d.get("ev")

@@ -25,7 +25,7 @@ from .equations import HBEquations, ShootingEquations
 from .locate import is_trivial, locate_start
 from .options import (BOUNDARIES, EXTREMES, KINDS, METHOD_KINDS, METHODS, LocusError,
                       LocusOptions, _pair)
-from .systems import BorderedLocus, GrazingLocus, HBPDLocus, NSLocus
+from .systems import BorderedLocus, GrazingLocus, HBNSLocus, HBPDLocus, NSLocus
 
 
 class _LeftPlane(Exception):
@@ -61,7 +61,8 @@ def _make_locus(kind, eq, trivial, opts, start):
     if kind in ("fold", "pd"):
         return BorderedLocus(eq, trivial, opts, 1 if kind == "fold" else -1, y0, start.value), y0
     if kind == "ns":
-        loc = NSLocus(eq, trivial, opts, y0, start.value)
+        loc = (HBNSLocus(eq, opts, y0, start.value) if eq.method == "hb"
+               else NSLocus(eq, trivial, opts, y0, start.value))
         return loc, np.concatenate([y0, loc.start_extra])
     if trivial:
         raise ValueError("a grazing locus needs an orbit with a mesh, not the trivial orbit X = 0")
@@ -110,7 +111,7 @@ def bifurcation_curve(model, start, second=("alpha", (0.05, 0.55)), *, kind="fol
     kind : {"fold", "pd", "ns", "grazing"}
     method : {"shooting", "hb"}
         Periodic orbits of period ``P`` by shooting, or harmonic-balance solutions (AFT):
-        ``"hb"`` continues folds, period doubling and grazing.
+        every kind (PD through the balance of twice the period, NS by Hill's method).
     period : int
         ``P`` (shooting).
     harmonics, subharmonic, samples, aft
@@ -144,7 +145,9 @@ def bifurcation_curve(model, start, second=("alpha", (0.05, 0.55)), *, kind="fol
     if method == "shooting":
         eq = ShootingEquations(model, name, int(period), shooting or ShootingOptions())
     else:
-        eq = HBEquations(model, name, harmonics, subharmonic, samples, aft)
+        # Hill's eigenproblem of an NS locus needs every DOF's harmonics: no condensation
+        eq = HBEquations(model, name, harmonics, subharmonic, samples, aft,
+                         condense=False if kind == "ns" else None)
     found = locate_start(eq, model, start, name, kind, opts, extreme, boundary)
     if isinstance(found, str):
         msg = f"no {kind} point to start from: {found}"

@@ -205,17 +205,19 @@ class HBEquations(_Cached):
 
     method = "hb"
 
-    def __init__(self, model, second, harmonics=15, subharmonic=1, samples=None, aft="auto"):
+    def __init__(self, model, second, harmonics=15, subharmonic=1, samples=None, aft="auto",
+                 condense=None):
         super().__init__()
         self.model, self.second = model, second
         self.settings = (int(harmonics), int(subharmonic), samples, aft)
+        self.condense = condense
         self.mesh = model.mesh
         self.n = self.problem(getattr(model.params, second)).size
 
     def problem(self, value):
         H, nu, N, aft = self.settings
         return self._model(value, lambda v: make_problem(
-            self.model.replace(**{self.second: v}), "aft", H, nu, N, None, aft))
+            self.model.replace(**{self.second: v}), "aft", H, nu, N, self.condense, aft))
 
     def evaluate(self, X, omega, value, order=2):
         X = np.asarray(X, dtype=float)

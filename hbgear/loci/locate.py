@@ -107,7 +107,7 @@ def _hb_points(eq, model, omega, opts, value, kind):
     lo, hi = omega * (1 - opts.window), omega * (1 + opts.window)
     H, nu, N, aft = eq.settings
     res = frequency_response(model, omega=(lo, hi), method="aft", harmonics=H, subharmonic=nu,
-                             samples=N, aft=aft, options=FRCOptions(stability="hill" if kind == "pd" else False),
+                             samples=N, aft=aft, options=FRCOptions(stability="hill" if kind in ("pd", "ns") else False),
                              throw=False)
     pb = eq.problem(value)
     out = []

@@ -10,9 +10,9 @@ from ..errors import HbgearError
 
 KINDS = ("fold", "pd", "ns", "grazing")
 METHODS = ("shooting", "hb")
-# the kinds each method continues (HB: PD through the balance of the doubled period;
-# the NS of an HB solution is left to shooting)
-METHOD_KINDS = {"shooting": KINDS, "hb": ("fold", "pd", "grazing")}
+# the kinds each method continues (HB: PD through the balance of the doubled period,
+# NS through Hill's quadratic eigenproblem)
+METHOD_KINDS = {"shooting": KINDS, "hb": KINDS}
 # special-point kinds of branches that name a start of each locus kind
 START_KINDS = {"fold": ("fold", "sn"), "pd": ("pd",), "ns": ("ns",), "grazing": ("grazing",)}
 EXTREMES = ("lam_min", "lam_max")
