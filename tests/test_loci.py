@@ -429,14 +429,16 @@ def test_small_map_curves_follow_the_cell_boundaries(tmp_path):
 def test_hb_map_curves_bound_the_coexistence_region():
     """On an n/I map (harmonic balance, all stable solutions counted) both folds of the
     hysteresis bound the region of two stable solutions, and the grazing curve the 1/0
-    region: every curve lies within one cell of the label changes."""
+    region, and the NS curve's tip the region where the HB solutions turn unstable: every
+    curve lies within one cell of the label changes."""
     from hbgear.maps import state_map
     from hbgear.maps.curves import curve_disagreement
 
     m = preset("cpnf")
     sm = state_map(m, ("omega", np.linspace(1.35, 1.47, 13)), ("alpha", np.linspace(0.05, 0.3, 3)),
                    method="harmonic_balance", curves=True)
-    assert sorted(c["kind"] for c in sm.curves) == ["fold", "fold", "grazing"]
+    # and the tip of the NS curve (by Hill's method) at the top row
+    assert sorted(c["kind"] for c in sm.curves) == ["fold", "fold", "grazing", "ns"]
     for c in sm.curves:
         assert c["method"] == "hb" and c["success"]
         assert curve_disagreement(sm, c) == []

@@ -7,7 +7,8 @@ by shooting or by harmonic balance.  The package reads in the order of the compu
 
 - :mod:`~hbgear.loci.options`: :class:`LocusOptions`, the kinds, :class:`LocusError`;
 - :mod:`~hbgear.loci.equations`: the orbit equations at any parameter value;
-- :mod:`~hbgear.loci.systems`: the defining systems (extended residuals);
+- :mod:`~hbgear.loci.systems`: the defining systems (extended residuals), and
+  :mod:`~hbgear.loci.hbsystems` those of HB period doubling and Neimark-Sacker;
 - :mod:`~hbgear.loci.locate`: the start on a branch;
 - :mod:`~hbgear.loci.curve`: the continuation;
 - :mod:`~hbgear.loci.codim2`: stability, codimension-2 points, :class:`LocusResult`.

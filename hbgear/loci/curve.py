@@ -25,7 +25,8 @@ from .equations import HBEquations, ShootingEquations
 from .locate import is_trivial, locate_start
 from .options import (BOUNDARIES, EXTREMES, KINDS, METHOD_KINDS, METHODS, LocusError,
                       LocusOptions, _pair)
-from .systems import BorderedLocus, GrazingLocus, HBNSLocus, HBPDLocus, NSLocus
+from .hbsystems import HBNSLocus, HBPDLocus
+from .systems import BorderedLocus, GrazingLocus, NSLocus
 
 
 class _LeftPlane(Exception):
