@@ -133,7 +133,36 @@ def _special_overlay(ax, statemap, handles=None):
     return sorted(pts)
 
 
-def label_map(statemap, ax=None, *, title=None, boundaries=True):
+CURVE_STYLES = {"fold": dict(color="k", linestyle="-"), "pd": dict(color="#d62728", linestyle="-"),
+                "ns": dict(color="#1f77b4", linestyle="-."),
+                "grazing": dict(color="#ff7f0e", linestyle="--")}
+
+
+def plot_curves(curves, ax=None, *, handles=None, linewidth=1.4):
+    """Draw bifurcation curves: :class:`~hbgear.loci.LocusResult` objects or the dicts of
+    ``StateMap.curves`` (gid ``curve_<kind>``), styled by kind (:data:`CURVE_STYLES`).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    from matplotlib.lines import Line2D
+    ax = _axes(ax)
+    seen = set()
+    for c in curves:
+        if isinstance(c, dict):
+            kind, x, y = c["kind"], c["x"], c["y"]
+        else:
+            kind, x, y = c.kind, c.omega, c.value
+        style = CURVE_STYLES.get(kind, dict(color="k", linestyle=":"))
+        ax.plot(x, y, linewidth=linewidth, zorder=5, gid=f"curve_{kind}", **style)
+        if handles is not None and kind not in seen:
+            handles.append(Line2D([], [], linewidth=linewidth, label=f"{kind} curve", **style))
+        seen.add(kind)
+    return ax
+
+
+def label_map(statemap, ax=None, *, title=None, boundaries=True, curves=True):
     """Categorical map of the cells' labels (``I/P`` for ``shooting``, ``n/I`` for
     ``harmonic_balance``).
 
@@ -149,6 +178,8 @@ def label_map(statemap, ax=None, *, title=None, boundaries=True):
     ax : matplotlib.axes.Axes, optional
     title : str, optional
     boundaries : bool
+    curves : bool
+        Draw the map's bifurcation curves (``statemap.curves``, :func:`plot_curves`).
 
     Returns
     -------
@@ -173,6 +204,8 @@ def label_map(statemap, ax=None, *, title=None, boundaries=True):
     if boundaries:
         _special_overlay(ax, statemap, handles)
     ax.set_xlim(_cell_edges(statemap.x)[[0, -1]])
+    if curves and getattr(statemap, "curves", None):
+        plot_curves(statemap.curves, ax, handles=handles)
     ax.set_ylim(_cell_edges(statemap.y)[[0, -1]])
     ax.set_xlabel(_axis_name(statemap.x_name))
     ax.set_ylabel(_axis_name(statemap.y_name))
@@ -188,9 +221,12 @@ def label_map(statemap, ax=None, *, title=None, boundaries=True):
     return ax
 
 
-def metric_map(statemap, field="nmdc", ax=None, *, title=None, boundaries=True, cmap=MAP_CMAP):
+def metric_map(statemap, field="nmdc", ax=None, *, title=None, boundaries=True, cmap=MAP_CMAP,
+               curves=True):
     """Map of one metric of the cells (``nmdc``, ``bmdc``, ``dlc``, ``lam_min``, ``lam_max``)
     with a colour bar; cells without a periodic orbit (NaN: QP, C) are light grey.
+    With ``boundaries`` the bifurcation points located between cells are drawn as
+    markers, with ``curves`` the map's bifurcation curves (``statemap.curves``).
 
     Returns
     -------
@@ -209,10 +245,12 @@ def metric_map(statemap, field="nmdc", ax=None, *, title=None, boundaries=True, 
     cbar = ax.figure.colorbar(mesh, ax=ax)
     cbar.set_label(MAP_FIELDS[field])
     cbar.ax.set_gid(f"colorbar_{field}")
-    if boundaries:
-        handles = []
-        if _special_overlay(ax, statemap, handles):
-            ax.legend(handles=handles, loc="upper right", fontsize="x-small", framealpha=0.8)
+    handles = []
+    found = boundaries and _special_overlay(ax, statemap, handles)
+    if curves and getattr(statemap, "curves", None):
+        plot_curves(statemap.curves, ax, handles=handles if boundaries else None)
+    if found:
+        ax.legend(handles=handles, loc="upper right", fontsize="x-small", framealpha=0.8)
     ax.set_xlim(_cell_edges(statemap.x)[[0, -1]])
     ax.set_ylim(_cell_edges(statemap.y)[[0, -1]])
     ax.set_xlabel(_axis_name(statemap.x_name))
