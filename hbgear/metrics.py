@@ -17,12 +17,18 @@ state and the duty coefficients agree (e.g. state "0" implies nmdc == 0).
 
 A periodic cell is labelled ``"I/P"`` (``"1/1"``, ``"0*/1"``); a non-periodic
 cell is labelled ``"QP"`` or ``"C"`` (decided elsewhere, nothing computed here).
+
+A train with several meshes has the metrics of each mesh; its impact state ``I``
+(and so its ``I/P`` label) is the most severe of its meshes' states, in the order
+of :data:`IMPACT_STATES` (``"0" < "0*" < "1" < "1*" < "2"``): a train is free of
+impacts only when every mesh is, and it shows back-side impacts when any mesh does
+(:func:`train_state`, :func:`train_metrics`).
 """
 from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -428,7 +434,12 @@ class PeriodicMetrics:
 
     Attributes: ``period`` P; ``impact_state`` ("0", "0*", "1", "1*", "2") and
     its digit ``impact``; ``nmdc``, ``bmdc``, ``dlc``; refined ``lam_min``,
-    ``lam_max``; ``label`` "I/P".
+    ``lam_max``; ``label`` "I/P"; ``meshes``, the metrics of every mesh of the model
+    in model order (empty for metrics of a single mesh on their own).
+
+    For a model (:func:`train_metrics`), ``lam_min``, ``lam_max``, ``nmdc``, ``bmdc``
+    and ``dlc`` are the first mesh's, and ``impact_state``, ``impact`` and ``label``
+    are the train's (:func:`train_state`; the first mesh's for a single mesh).
     """
 
     period: int
@@ -440,11 +451,63 @@ class PeriodicMetrics:
     lam_min: float
     lam_max: float
     label: str
+    meshes: tuple = ()
 
     def to_dict(self):
-        """Plain-python (JSON-friendly) dict of the fields."""
-        return {key: (v.item() if isinstance(v, np.generic) else v)
-                for key, v in asdict(self).items()}
+        """Plain-python (JSON-friendly) dict of the fields (``meshes`` as
+        :func:`mesh_records`)."""
+        d = {key: (v.item() if isinstance(v, np.generic) else v)
+             for key, v in asdict(self).items() if key != "meshes"}
+        d["meshes"] = mesh_records(self)
+        return d
+
+
+# The keys of one mesh's record in the JSON outputs (``meshes`` lists).
+MESH_KEYS = ("lam_min", "lam_max", "impact_state", "nmdc", "bmdc", "dlc")
+
+
+def _plain(v):
+    v = v.item() if isinstance(v, np.generic) else v
+    return None if isinstance(v, float) and not math.isfinite(v) else v
+
+
+def mesh_record(m):
+    """One mesh's JSON record ``{lam_min, lam_max, impact_state, nmdc, bmdc, dlc}`` from its
+    :class:`PeriodicMetrics` (non-finite numbers become None)."""
+    return {key: _plain(getattr(m, key)) for key in MESH_KEYS}
+
+
+def mesh_records(m):
+    """The ``meshes`` list of a model's :class:`PeriodicMetrics`, one record per mesh in
+    model order (``[mesh_record(m)]`` when it holds no per-mesh metrics)."""
+    return [mesh_record(x) for x in (m.meshes or (m,))]
+
+
+def train_state(states):
+    """The impact state of a gear train from its meshes' states: the most severe one,
+    in the order of :data:`IMPACT_STATES` (``"0" < "0*" < "1" < "1*" < "2"``).
+
+    >>> train_state(["0", "1*", "1"])
+    '1*'
+    """
+    states = list(states)
+    for s in states:
+        if s not in IMPACT_STATES:
+            raise ValueError(f"impact states must be among {IMPACT_STATES}, got {s!r}")
+    if not states:
+        raise ValueError("train_state needs at least one mesh state, got none")
+    return max(states, key=IMPACT_STATES.index)
+
+
+def train_metrics(per_mesh):
+    """The metrics of a model from those of its meshes (model order): the first mesh's
+    values, the train's impact state and label (:func:`train_state`), and every mesh's
+    metrics in ``meshes``."""
+    per_mesh = tuple(replace(m, meshes=()) for m in per_mesh)
+    first = per_mesh[0]
+    state = train_state([m.impact_state for m in per_mesh])
+    return replace(first, impact_state=state, impact=int(state[0]),
+                   label=label(state, first.period), meshes=per_mesh)
 
 
 def _stiffness(k, shape):
@@ -521,3 +584,60 @@ def periodic_metrics(tau, lam, dlam, *, b, f_m, xi_h, k=None, period=1, omega=No
         nmdc=max(0.0, t_plus - t_minus) / float(span), bmdc=t_minus / float(span),
         dlc=float(_dlc(tau, lam, dlam, kk, b, xi_h, f_m)),
         lam_min=lam_min, lam_max=lam_max, label=label(state, period))
+
+
+def extremes(tau, lam, dlam):
+    """``(lam_min, lam_max)`` of the cubic Hermite interpolant of the samples (the
+    refined extremes of :func:`periodic_metrics`)."""
+    return _extremes(*_samples(tau, lam, dlam))
+
+
+def model_metrics(meshes, tau, x, *, omega, period, first=None, times=None,
+                  grazing_tol=GRAZING_TOL):
+    """The metrics of one periodic orbit of a model with one or several meshes.
+
+    Parameters
+    ----------
+    meshes : sequence of MeshInfo
+        The model's meshes (``System.meshes``), in model order.
+    tau : array_like, shape (N,)
+        Samples over one whole period ``P T`` (as :func:`periodic_metrics`).
+    x : array_like, shape (N, 2n)
+        The states ``[q, q']`` at ``tau``.
+    omega : float
+    period : int
+    first : PeriodicMetrics, optional
+        The first mesh's metrics when they were measured otherwise (from the
+        integrator's located events); computed from the samples if None.
+    times : sequence of (float, float) or None, optional
+        Per mesh, the time spent inside the backlash and on the back flank over the
+        orbit, measured by the integrator (None entries, or ``times=None``: from the
+        samples).  The extremes of the other meshes come from the samples.
+    grazing_tol : float
+
+    Returns
+    -------
+    PeriodicMetrics
+        :func:`train_metrics` of the per-mesh metrics.
+    """
+    x = np.asarray(x, dtype=float)
+    n = x.shape[1] // 2
+    out = []
+    for j, mesh in enumerate(meshes):
+        if j == 0 and first is not None:
+            out.append(first)
+            continue
+        lam, dlam = x[:, mesh.dof], x[:, n + mesh.dof]
+        k = mesh.stiffness(tau, omega)
+        run = times[j] if times is not None else None
+        if run is None:
+            out.append(periodic_metrics(tau, lam, dlam, b=mesh.b, f_m=mesh.f_m, xi_h=mesh.xi_h,
+                                        k=k, period=period, omega=omega,
+                                        grazing_tol=grazing_tol))
+        else:
+            lo, hi = extremes(tau, lam, dlam)
+            out.append(metrics_from_run(period=period, span=float(tau[-1] - tau[0]),
+                                        t_inside=run[0], t_back=run[1], lam_min=lo, lam_max=hi,
+                                        tau=tau, lam=lam, dlam=dlam, k=k, b=mesh.b,
+                                        f_m=mesh.f_m, xi_h=mesh.xi_h, grazing_tol=grazing_tol))
+    return train_metrics(out)

@@ -73,7 +73,7 @@ def _assemble(model, problem, method, segments, opts, b):
     lam_min, lam_max = _all_extremes(problem, Xs)
     mult = np.array(mults).reshape(m, n2)
     stable = np.array(stabs, dtype=bool).reshape(m)
-    impact = np.array([int(_metrics.impact_state(v, b)[0]) if b is not None else -1 for v in lam_min])
+    mesh_lo, mesh_hi, impact = _mesh_extremes(model, problem, np.array(Xfull), lam_min, lam_max, b)
     branch = np.array(branch)
     fold_idx = {sp.index for sp in specials if sp.kind == "fold"}
     specials += [sp for sp in _stability_changes(omegas, branch, stable, mult, opts.stability)
@@ -88,7 +88,28 @@ def _assemble(model, problem, method, segments, opts, b):
                      harmonics=getattr(getattr(problem, "fourier", None), "H", 1),
                      subharmonic=getattr(getattr(problem, "fourier", None), "nu", 1),
                      dof_names=tuple(model.dof_names), b=b, success=success, message=messages,
-                     system_name=model.name)
+                     system_name=model.name, mesh_info=tuple(model.meshes),
+                     mesh_lam_min=mesh_lo, mesh_lam_max=mesh_hi)
+
+
+def _mesh_extremes(model, problem, Xfull, lam_min, lam_max, b):
+    """Every mesh's extremes, shape (m, meshes) (None without a mesh), and the impact
+    states of the points: the train's most severe mesh (:func:`hbgear.metrics.train_state`)."""
+    if b is None or not model.meshes:
+        return None, None, np.full(lam_min.size, -1)
+    lo, hi = [lam_min], [lam_max]
+    m, n = lam_min.size, model.ndof
+    if m and len(model.meshes) > 1:
+        Q = Xfull.reshape(m, -1, n)
+        for mesh in model.meshes[1:]:
+            a, c = problem.fourier.extrema(Q[:, :, mesh.dof])
+            lo.append(np.asarray(a, dtype=float))
+            hi.append(np.asarray(c, dtype=float))
+    lo, hi = np.stack(lo, axis=1), np.stack(hi, axis=1)
+    impact = np.array([int(_metrics.train_state(_metrics.impact_state(v, mesh.b)
+                                                for v, mesh in zip(row, model.meshes))[0])
+                       for row in lo], dtype=int)
+    return lo, hi, impact
 
 
 @dataclass

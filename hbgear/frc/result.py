@@ -55,6 +55,12 @@ class FRCResult:
         0 for the curve continued up from ``lo``; 1 for the points only the
         continuation down from ``hi`` found; 2, 3, ... for the branches seeded inside
         an uncovered interval (both directions from the seed), points not already found.
+    mesh_info : tuple of MeshInfo
+        The model's meshes, in model order.
+    mesh_lam_min, mesh_lam_max : ndarray, shape (m, len(mesh_info)), or None
+        The extremes of every mesh's ``lam`` (column 0 is ``lam_min``, ``lam_max``).
+        ``impact_state`` is the train's: the most severe mesh's
+        (:func:`hbgear.metrics.train_state`); :attr:`meshes` has every mesh's metrics.
     special_points : list of SpecialPoint
         Folds, stability changes (``sn``, ``pd``, ``ns``), grazing and corners.
     unresolved : list of (float, float)
@@ -85,6 +91,10 @@ class FRCResult:
     system_name: str = ""
     verification: dict | None = None   # frequency_response(..., verify="shooting")
     unresolved: list = field(default_factory=list)
+    mesh_info: tuple = ()               # the model's meshes (System.meshes)
+    mesh_lam_min: np.ndarray | None = None   # (m, meshes): every mesh's extremes
+    mesh_lam_max: np.ndarray | None = None
+    _meshes: list | None = field(default=None, repr=False)
 
     @classmethod
     def empty(cls, model, method, problem, message):
@@ -125,6 +135,20 @@ class FRCResult:
         return self.harmonic_amplitudes()[:, self.subharmonic - 1]
 
     @property
+    def meshes(self):
+        """One record per mesh (model order): ``{lam_min, lam_max, impact_state, nmdc, bmdc,
+        dlc}``, each a list over the points (``impact_state`` as in
+        :func:`hbgear.metrics.impact_state`, e.g. ``"1*"``).
+
+        The duty coefficients and the load come from the reconstructed signal of each
+        point (:data:`MESH_SAMPLES` samples per period of ``Omega / nu``), computed on
+        first use.
+        """
+        if self._meshes is None:
+            self._meshes = _mesh_records(self)
+        return self._meshes
+
+    @property
     def folds(self):
         return [s for s in self.special_points if s.kind == "fold"]
 
@@ -159,8 +183,7 @@ class FRCResult:
             t = (omega - a) / (c - a)
             if not _stable_at(self.stable, self.multipliers, i, t):
                 continue
-            lm = self.lam_min[i] + t * (self.lam_min[i + 1] - self.lam_min[i])
-            states.append(int(impact_state(lm, self.b)[0]) if self.b is not None else -1)
+            states.append(int(_train_states(self, np.array([i]), np.array([t]))[0]))
         if not states:
             return "0/-", []
         states.sort(reverse=True)
@@ -223,6 +246,7 @@ class FRCResult:
             "X": self.X.tolist(),
             "special_points": [_sp_dict(s) for s in self.special_points],
             "unresolved": [[float(a), float(c)] for a, c in self.unresolved],
+            "meshes": self.meshes,
         }
 
     def save(self, path):
@@ -247,6 +271,7 @@ class FRCResult:
                   sps, d["method"], d["harmonics"], d["subharmonic"], tuple(d["dof_names"]),
                   d["b"], d["success"], d["message"], d["system"])
         out.unresolved = [tuple(v) for v in d.get("unresolved", [])]
+        out._meshes = d.get("meshes", [])
         return out
 
     def to_csv(self, path):
@@ -271,7 +296,7 @@ class FRCResult:
                 "omega": self.omega.tolist(), "lam_min": self.lam_min.tolist(),
                 "lam_max": self.lam_max.tolist(), "stable": [bool(v) for v in self.stable],
                 "impact_state": [int(v) for v in self.impact_state],
-                "branch": self.branch.tolist(),
+                "branch": self.branch.tolist(), "meshes": self.meshes,
                 "special_points": [{"kind": s.kind, "omega": float(s.p)} for s in self.special_points]}
 
     def plot(self, ax=None, **kwargs):
@@ -355,8 +380,64 @@ def _segment_states(res, q, tol):
     if not stable.any():
         return out
     qi, s, t = qi[stable], s[stable], t[stable]
-    lm = res.lam_min[s] + t * (res.lam_min[s + 1] - res.lam_min[s])
-    states = _impact_states(lm, res.b) if res.b is not None else np.full(lm.size, -1)
+    states = _train_states(res, s, t)
     for k in np.lexsort((-states, qi)):
         out[int(qi[k])].append(int(states[k]))
+    return out
+
+
+def _train_states(res, s, t):
+    """The impact states (ints) at fraction ``t`` of the segments ``s`` (arrays), from
+    ``lam_min`` interpolated linearly: of the train's most severe mesh when ``res`` has
+    several (:func:`hbgear.metrics.train_state`), -1 without a backlash."""
+    if res.b is None:
+        return np.full(np.size(s), -1)
+    cols = [(res.lam_min, res.b)]
+    if res.mesh_lam_min is not None and len(res.mesh_info) > 1:
+        cols = [(res.mesh_lam_min[:, j], mesh.b) for j, mesh in enumerate(res.mesh_info)]
+    out = None
+    for lam, b in cols:
+        lm = lam[s] + t * (lam[s + 1] - lam[s])
+        st = _impact_states(lm, b)
+        out = st if out is None else np.maximum(out, st)
+    return out
+
+
+# Samples per period of Omega / nu of the reconstructed signals behind FRCResult.meshes:
+# the Hermite interpolant of a signal with H harmonics errs by ~(pi H / N)^4 of it,
+# 1e-5 for H = 15 at N = 512.
+MESH_SAMPLES = 512
+
+
+def _mesh_records(res):
+    """The per-mesh records of :attr:`FRCResult.meshes` (empty without the model's meshes)."""
+    from ..metrics import periodic_metrics
+    if not res.mesh_info or res.omega.size == 0:
+        return []
+    m, n, H, nu = res.omega.size, res.n, int(res.harmonics), int(res.subharmonic)
+    Q = res.X.reshape(m, 2 * H + 1, n)
+    theta = 2 * np.pi * np.arange(MESH_SAMPLES + 1) / MESH_SAMPLES
+    k = np.arange(1, H + 1)
+    B = np.concatenate([np.ones((theta.size, 1)), np.stack(
+        [np.cos(np.outer(theta, k)), np.sin(np.outer(theta, k))], axis=2).reshape(theta.size, -1)], 1)
+    dB = np.concatenate([np.zeros((theta.size, 1)), np.stack(
+        [-k * np.sin(np.outer(theta, k)), k * np.cos(np.outer(theta, k))], axis=2).reshape(theta.size, -1)], 1)
+    lo = res.mesh_lam_min if res.mesh_lam_min is not None else res.lam_min[:, None]
+    hi = res.mesh_lam_max if res.mesh_lam_max is not None else res.lam_max[:, None]
+    out = []
+    for j, mesh in enumerate(res.mesh_info):
+        rec = {key: [] for key in ("lam_min", "lam_max", "impact_state", "nmdc", "bmdc", "dlc")}
+        for i in range(m):
+            w = float(res.omega[i]) / nu
+            tau = theta / w
+            lam, dlam = B @ Q[i, :, mesh.dof], w * (dB @ Q[i, :, mesh.dof])
+            pm = periodic_metrics(tau, lam, dlam, b=mesh.b, f_m=mesh.f_m, xi_h=mesh.xi_h,
+                                  k=mesh.stiffness(tau, float(res.omega[i])), period=nu)
+            rec["lam_min"].append(float(lo[i, j]))
+            rec["lam_max"].append(float(hi[i, j]))
+            rec["impact_state"].append(impact_state(float(lo[i, j]), mesh.b))
+            rec["nmdc"].append(pm.nmdc)
+            rec["bmdc"].append(pm.bmdc)
+            rec["dlc"].append(pm.dlc)
+        out.append(rec)
     return out

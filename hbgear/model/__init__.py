@@ -5,6 +5,7 @@ from .builder import Clearance, Mesh, build
 from .bevel import bevel_system, seed003_system
 from .design import BEVEL_DIMENSIONAL, SEED003, GearPairDesign, Geometry
 from .gear import LAM, gear_system, static_transmission_error
+from .idler import IdlerParams, idler
 from .params import CPNF, HB, MITER7, GearParams, check_omega, geometry_coefficients
 from .system import ELEMENT_KINDS, Element, Friction, Harmonic, MeshInfo, Modulation, System
 from .testbeds import (DuffingParams, MathieuParams, Spur1DofParams, duffing, mathieu,
@@ -16,6 +17,7 @@ PRESETS = {
     "duffing": (duffing, DuffingParams()),
     "mathieu": (mathieu, MathieuParams()),
     "bevel_dimensional": (bevel_system, BEVEL_DIMENSIONAL),
+    "idler": (idler, IdlerParams()),
 }
 # old names, kept: each gives the same builder and the same parameters as its target
 PRESET_ALIASES = {"cpnf": "miter7", "hb": "miter7", "seed003": "bevel_dimensional"}
@@ -45,7 +47,9 @@ def preset(name=DEFAULT_PRESET, **overrides) -> System:
     - ``bevel_dimensional`` (``seed003``): the straight bevel pair built from its
       physical data by :class:`GearPairDesign`, with tooth friction and bearing
       clearance; takes the dimensional fields of :class:`GearPairDesign`;
-    - ``spur1dof``, ``duffing``, ``mathieu``: the one-DOF test beds.
+    - ``spur1dof``, ``duffing``, ``mathieu``: the one-DOF test beds;
+    - ``idler``: the pinion-idler-gear train, two meshes in series
+      (:mod:`hbgear.model.idler`, built through :func:`build`).
 
     An alias builds exactly the system of its target."""
     builder, params = PRESETS[preset_name(name)]
@@ -54,7 +58,7 @@ def preset(name=DEFAULT_PRESET, **overrides) -> System:
 
 __all__ = ["BEVEL_DIMENSIONAL", "Clearance", "Mesh", "build", "CPNF", "DEFAULT_PRESET", "HB", "LAM", "MITER7", "PRESETS",
            "PRESET_ALIASES", "SEED003", "DuffingParams", "ELEMENT_KINDS", "Element", "Friction",
-           "GearPairDesign", "GearParams", "Geometry", "Harmonic",
+           "GearPairDesign", "GearParams", "Geometry", "Harmonic", "IdlerParams", "idler",
            "MathieuParams", "MeshInfo", "Modulation", "Spur1DofParams", "System", "bevel_system",
            "check_omega", "duffing", "gear_system", "geometry_coefficients", "mathieu", "preset",
            "preset_name", "preset_params", "seed003_system", "spur1dof",

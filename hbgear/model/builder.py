@@ -7,8 +7,11 @@ vectors and the excitation with sympy, lambdifies them once, and returns the
 :class:`~hbgear.model.system.System` at the default parameters.  ``system.replace``
 re-evaluates the compiled expressions for new parameter values (no sympy).
 
-Only one mesh per model: :class:`~hbgear.model.system.MeshInfo` (what the metrics
-read) describes a single mesh, and the engines follow it.
+A model may have several meshes (a pinion-idler-gear train, a two-stage reducer):
+each becomes a coordinate of the built system and a
+:class:`~hbgear.model.system.MeshInfo` of ``system.meshes``, in the order given.  The
+free rotation of a chain of meshed wheels is removed by taking the chain's relative
+mesh coordinates in place of its rotations.
 """
 from __future__ import annotations
 
@@ -51,6 +54,11 @@ class Mesh:
         coordinate is ``delta = displacement - e``.
     name : str
         Name of the mesh coordinate in the built system.
+    mean_load : sympy.Expr or float, optional
+        The mean mesh force ``f_m``, the scale of the dynamic load coefficient
+        (:mod:`hbgear.metrics`); by default the mean force on the mesh coordinate's
+        own equation (the dimensionless load of a single pair).  A train whose meshes
+        all carry the load ``f_m`` states it here.
     """
 
     displacement: object
@@ -59,6 +67,7 @@ class Mesh:
     damping: object = 0
     error: object = 0
     name: str = "delta"
+    mean_load: object = None
 
 
 @dataclass(frozen=True)
@@ -150,8 +159,10 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
         Instead of the energies: one equation ``lhs - rhs`` per coordinate, without
         the mesh and clearance forces (which enter along ``d displacement / dq``).
     meshes : sequence of Mesh
-        At most one (the engines and :class:`~hbgear.model.system.MeshInfo` follow
-        a single mesh; several raise ValueError).
+        The gear meshes, in the order of ``system.meshes``.  Each mesh coordinate
+        ``delta_j = displacement_j - e_j(t)`` is a coordinate of the built system:
+        either one of the given coordinates already (coefficient 1, no transmission
+        error) or a relative coordinate of the eliminated free mode.
     clearances : sequence of Clearance
     forces : dict, optional
         ``{coordinate: generalised force}``, a constant plus harmonics of
@@ -164,23 +175,26 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
         The time and the excitation frequency symbols (default: the symbols named
         ``t`` and ``Omega``); matched by name.
     eliminate_rigid : bool
-        Remove a free rigid-body mode (the free rotation of a torsional pair) by
-        taking the mesh displacement as a coordinate in place of the two rotations
-        it joins.  With ``False`` a free mode raises ValueError naming it.
+        Remove a free rigid-body mode (the free rotation of a torsional pair, of a
+        pinion-idler-gear chain) by taking the relative mesh coordinates as
+        coordinates in place of the ``m`` rotations the free mode moves: the
+        ``m - 1`` meshes that join them replace the first ``m - 1`` of them, the last
+        one is dropped.  With ``False`` a free mode raises ValueError naming it.
     name : str
 
     Returns
     -------
     System
-        Each equation divided by its own inertia (unit diagonal of ``M``); the mesh
-        coordinate ``delta = displacement - e(t)`` takes the place of the first
-        coordinate it eliminates, and ``system.mesh`` describes it.
+        Each equation divided by its own inertia (unit diagonal of ``M``); each mesh
+        coordinate ``delta = displacement - e(t)`` takes the place of a coordinate it
+        eliminates, and ``system.meshes`` describes the meshes (``system.mesh`` the
+        first).  A mesh's mean load ``f_m`` (the DLC's scale) is its ``mean_load``.
 
     Raises
     ------
     ValueError
-        For several meshes, unknown symbols, nonlinear terms outside the declared
-        elements, a singular mass matrix, a free mode that cannot be removed, a
+        For unknown symbols, nonlinear terms outside the declared elements, a singular
+        mass matrix, a free mode that cannot be removed (named in the message), a
         stiffness that can go negative.
 
     Examples
@@ -200,9 +214,6 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
     (1, 0)
     """
     sp = _sp()
-    if len(meshes) > 1:
-        raise ValueError(f"{len(meshes)} meshes given: the builder supports one mesh, "
-                         f"multi-mesh engines are not there yet")
     parameters = dict(parameters or {})
     t = sp.Symbol("t") if time is None else time
     W = sp.Symbol("Omega") if omega is None else omega
@@ -241,8 +252,7 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
                 raise ValueError(f"unknown function {fn} in {what}: not a coordinate")
         return expr
 
-    # ---- elements: the mesh force F and clearance forces G_e enter as symbols
-    Fsym = sp.Symbol("_mesh_force")
+    # ---- elements: the mesh forces F_j and clearance forces G_e enter as symbols
     elems = []
     for i, cl in enumerate(clearances):
         if cl.kind not in ELEMENT_KINDS:
@@ -250,13 +260,21 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
         elems.append((sp.Symbol(f"_element{i}"), canon(cl.displacement, f"clearance {i} displacement"),
                       canon(cl.stiffness, f"clearance {i} stiffness"),
                       canon(cl.gap, f"clearance {i} gap"), cl.kind))
-    mesh = None
-    if meshes:
-        m = meshes[0]
-        mesh = dict(disp=canon(m.displacement, "mesh displacement"),
-                    k=canon(m.stiffness, "mesh stiffness"), b=canon(m.half_backlash, "mesh half-backlash"),
-                    c=canon(m.damping, "mesh damping"), e=canon(m.error, "transmission error"),
-                    name=m.name)
+    mlist = []
+    for j, m in enumerate(meshes):
+        if not isinstance(m, Mesh):
+            raise ValueError(f"meshes[{j}] must be a Mesh, got {m!r}")
+        what = f"mesh {j} ({m.name})"
+        mlist.append(dict(disp=canon(m.displacement, f"{what} displacement"),
+                          k=canon(m.stiffness, f"{what} stiffness"),
+                          b=canon(m.half_backlash, f"{what} half-backlash"),
+                          c=canon(m.damping, f"{what} damping"),
+                          e=canon(m.error, f"{what} transmission error"), name=m.name,
+                          load=None if m.mean_load is None else canon(m.mean_load, f"{what} mean load"),
+                          F=sp.Symbol(f"_mesh_force{j}")))
+    if len({m["name"] for m in mlist}) != len(mlist):
+        raise ValueError(f"mesh names must differ, got {[m['name'] for m in mlist]}")
+    Fsyms = [m["F"] for m in mlist]
     forces = {(plain.get(k, k)): canon(v, f"force on {k}") for k, v in (forces or {}).items()}
     for k in forces:
         if k not in funcs:
@@ -279,8 +297,8 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
         rows = [sp.diff(sp.diff(L, f.diff(t)), t) - sp.diff(L, f) + sp.diff(R, f.diff(t))
                 for f in funcs]
     rows = [rows[i] - forces.get(f, 0) for i, f in enumerate(funcs)]
-    if mesh is not None:
-        rows = [r + w * Fsym for r, w in zip(rows, grad(mesh["disp"]))]
+    for m in mlist:
+        rows = [r + w * m["F"] for r, w in zip(rows, grad(m["disp"]))]
     for G, u, k, _, _ in elems:
         rows = [r + k * w * G for r, w in zip(rows, grad(u))]
 
@@ -294,7 +312,7 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
         return [sp.expand(e.subs(subs)) for e in exprs], q, qd, qdd
 
     srows, q, qd, qdd = to_symbols(rows, funcs)
-    state = q + qd + qdd + [Fsym] + [e[0] for e in elems]
+    state = q + qd + qdd + Fsyms + [e[0] for e in elems]
     lin = _linear_parts(srows, state, names, sp)
     Mm = sp.Matrix([[lin[i].get(v, 0) for v in qdd] for i in range(len(funcs))])
     Km = sp.Matrix([[lin[i].get(v, 0) for v in q] for i in range(len(funcs))])
@@ -318,9 +336,7 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
 
     # ---- free modes: no spring, no damper, no element sees them
     Cn = num(Cm)
-    dirs = []
-    if mesh is not None:
-        dirs.append(num(sp.Matrix([grad(mesh["disp"])])).ravel())
+    dirs = [num(sp.Matrix([grad(m["disp"])])).ravel() for m in mlist]
     dirs += [num(sp.Matrix([grad(u)])).ravel() for _, u, _, _, _ in elems]
     stack = np.vstack([Kn, Kn.T, Cn, Cn.T] + [d[None] for d in dirs])
     _, s, vt = np.linalg.svd(stack)
@@ -328,23 +344,31 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
     free = vt[rank:]
     dof_names = list(names)
     new_funcs = list(funcs)
-    if len(free) and not (eliminate_rigid and mesh is not None and len(free) == 1):
+    if len(free) and not (eliminate_rigid and mlist and len(free) == 1):
         hint = "" if eliminate_rigid else " (pass eliminate_rigid=True to remove it)"
+        why = "" if mlist or not eliminate_rigid else " (no mesh to eliminate it with)"
+        if eliminate_rigid and len(free) > 1:
+            why = " (the builder removes one free mode)"
         raise ValueError(f"free mode(s) {[_mode(v, names) for v in free]}: M or K is singular "
-                         f"and no spring or element restrains it{hint}")
-    if mesh is not None:
-        w = grad(mesh["disp"])
-        e_expr = mesh["e"]
-        if len(free):
-            mesh_dof, rows, new_funcs, dof_names = _eliminate(
-                free[0], Mn, rows, funcs, names, w, e_expr, mesh["name"], t, sp)
-        else:
-            wn = dirs[0]
-            nz = np.flatnonzero(wn)
-            if len(nz) != 1 or wn[nz[0]] != 1.0 or e_expr != 0:
-                raise ValueError("without a free mode to eliminate, the mesh displacement must "
-                                 "be one coordinate (coefficient 1) with no transmission error")
-            mesh_dof = int(nz[0])
+                         f"and no spring or element restrains it{hint}{why}")
+    chain = []
+    if len(free):
+        chain, rows, new_funcs, dof_names = _eliminate(free[0], Mn, rows, funcs, names,
+                                                       mlist, dirs, t, sp)
+    mesh_dofs = []
+    for j, m in enumerate(mlist):
+        if j in chain:
+            mesh_dofs.append(dof_names.index(m["name"]))
+            continue
+        wn = dirs[j]
+        nz = np.flatnonzero(wn)
+        if len(nz) != 1 or wn[nz[0]] != 1.0 or m["e"] != 0:
+            raise ValueError(f"mesh {j} ({m['name']}): without a free mode to eliminate, its "
+                             f"displacement must be one coordinate (coefficient 1) with no "
+                             f"transmission error")
+        mesh_dofs.append(int(nz[0]))
+    if len(set(mesh_dofs)) != len(mesh_dofs):
+        raise ValueError(f"two meshes read the same coordinate: {[dof_names[d] for d in mesh_dofs]}")
     # normalise each row by its own inertia
     diag = [sp.diff(r, f.diff(t, 2)) for r, f in zip(rows, new_funcs)]
     for d, nm in zip(diag, dof_names):
@@ -352,13 +376,13 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
             raise ValueError(f"the equation of {nm!r} has no inertia of its own (zero diagonal of M)")
     rows = [sp.expand(r / d) for r, d in zip(rows, diag)]
     srows, q, qd, qdd = to_symbols(rows, new_funcs)
-    lin = _linear_parts(srows, q + qd + qdd + [Fsym] + [e[0] for e in elems], dof_names, sp)
+    lin = _linear_parts(srows, q + qd + qdd + Fsyms + [e[0] for e in elems], dof_names, sp)
     n = len(new_funcs)
     M = [[lin[i].get(v, 0) for v in qdd] for i in range(n)]
     K = [[lin[i].get(v, 0) for v in q] for i in range(n)]
     C = [[lin[i].get(v, 0) for v in qd] for i in range(n)]
-    vecs = [[lin[i].get(Fsym, 0) for i in range(n)]] + [[lin[i].get(e[0], 0) for i in range(n)]
-                                                        for e in elems]
+    nvecs = [[lin[i].get(F, 0) for i in range(n)] for F in Fsyms]
+    vecs = [[lin[i].get(e[0], 0) for i in range(n)] for e in elems]
     # the remainder: -F(t)
     F = [-lin[i].get(None, 0) for i in range(n)]
     exprs = {"M": M, "K": K, "C": C}
@@ -375,17 +399,19 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
     exprs["Fmean"] = fmean
     keys = sorted(fterms)
     exprs["Fharm"] = [fterms[k] for k in keys]
-    if mesh is not None:
-        k0, kterms = _harmonics(mesh["k"], t, W, "the mesh stiffness")
+    exprs["mesh"], korders = [], []
+    for j, (m, dof) in enumerate(zip(mlist, mesh_dofs)):
+        what = f"the stiffness of mesh {j} ({m['name']})"
+        k0, kterms = _harmonics(m["k"], t, W, what)
         if any(p for _, p, _, _, _ in kterms):
-            raise ValueError("the mesh stiffness must not depend on Omega")
-        exprs["mesh"] = [k0, mesh["b"], mesh["c"],
-                         [[c, ph - (sp.pi / 2 if s else 0)] for _, _, c, ph, s in kterms]]
-        korders = [o for o, _, _, _, _ in kterms]
+            raise ValueError(f"{what} must not depend on Omega")
+        exprs["mesh"].append([k0, m["b"], m["c"],
+                              [[c, ph - (sp.pi / 2 if s else 0)] for _, _, c, ph, s in kterms]])
+        korders.append([o for o, _, _, _, _ in kterms])
         # the mesh damping sits in C on the mesh coordinate (delta' is a velocity)
         for i in range(n):
-            C[i][mesh_dof] = C[i][mesh_dof] + vecs[0][i] * mesh["c"]
-        exprs["nmesh"] = vecs[0]
+            C[i][dof] = C[i][dof] + nvecs[j][i] * m["c"]
+    exprs["nmesh"] = nvecs
     # element directions, in the new coordinates
     exprs["elems"] = []
     for j, (G, u, k, gap, kind) in enumerate(elems):
@@ -393,9 +419,11 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
         d = [sp.diff(uu, f) for f in new_funcs]
         if any(uu.has(f) for f in funcs if f not in new_funcs):
             raise ValueError(f"clearance {j} reads a coordinate the free mode elimination removed")
-        exprs["elems"].append([d, vecs[1 + j], gap])
+        exprs["elems"].append([d, vecs[j], gap])
     args = [psym[nm] for nm in parameters]
-    order = ["M", "C", "K", "Fmean", "Fharm", "mesh", "nmesh", "elems"]
+    exprs["loads"] = [fmean[dof] if m["load"] is None else m["load"]
+                      for m, dof in zip(mlist, mesh_dofs)]
+    order = ["M", "C", "K", "Fmean", "Fharm", "mesh", "nmesh", "elems", "loads"]
     flat = [exprs.get(k, []) for k in order]
     lambdified = sp.lambdify(args, flat, modules="numpy")
 
@@ -416,28 +444,31 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
         harmonics = tuple(Harmonic(order, arr(c), arr(s), omega_power=power)
                           for (power, order), (c, s) in zip(keys, v["Fharm"])
                           if np.any(arr(c)) or np.any(arr(s)))
-        elements, info = [], None
-        if mesh is not None:
-            k0, b, c, kt = v["mesh"]
-            terms = tuple((o, float(a), float(ph)) for o, (a, ph) in zip(korders, kt) if a != 0)
+        elements, infos = [], []
+        for j, (m, dof) in enumerate(zip(mlist, mesh_dofs)):
+            k0, b, c, kt = v["mesh"][j]
+            terms = tuple((o, float(a), float(ph)) for o, (a, ph) in zip(korders[j], kt) if a != 0)
             stiff = Modulation(float(k0), terms)
             if not k0 > 0 or stiff.minimum() <= 0:
                 raise ValueError(f"the mesh stiffness goes down to {stiff.minimum():.6g} (mean "
-                                 f"{float(k0):g}): it must stay > 0")
+                                 f"{float(k0):g}) for mesh {j} ({m['name']}): it must stay > 0")
+            if not float(b) > 0:
+                raise ValueError(f"the half-backlash of mesh {j} ({m['name']}) must be > 0, "
+                                 f"got {float(b):g}")
             e = np.zeros(n)
-            e[mesh_dof] = 1.0
-            nvec = arr(v["nmesh"])
+            e[dof] = 1.0
+            nvec = arr(v["nmesh"][j])
             elements.append(Element("deadzone", e, float(k0) * nvec, gap=float(b)))
             if terms:
                 elements.append(Element("deadzone", e, nvec, gap=float(b),
                                         modulation=Modulation(0.0, terms)))
-            info = MeshInfo(dof=mesh_dof, b=float(b), f_m=float(v["Fmean"][mesh_dof]),
-                            xi_h=float(c) / 2, stiffness=stiff)
+            infos.append(MeshInfo(dof=dof, b=float(b), f_m=float(v["loads"][j]), xi_h=float(c) / 2,
+                                  stiffness=stiff, name=m["name"]))
         for kind, (d, vec, gap) in zip(kinds, v["elems"]):
             elements.append(Element(kind, arr(d), arr(vec), gap=float(gap)))
         return System(M_, C_, K_, tuple(elements), arr(v["Fmean"]), harmonics,
-                      dof_names=tuple(dof_names), name=name, mesh=info, params=params,
-                      builder=make)
+                      dof_names=tuple(dof_names), name=name, meshes=tuple(infos),
+                      params=params, builder=make)
 
     for j, (_, _, k, _, _) in enumerate(elems):
         kv = float(sp.sympify(k).subs(defaults))
@@ -457,36 +488,49 @@ def _mode(v, names):
     return " + ".join(f"{c:.3g}*{n}" for c, n in zip(v, names) if abs(c) > MODE_TOLERANCE)
 
 
-def _eliminate(mode, Mn, rows, funcs, names, w, e_expr, mesh_name, t, sp):
-    """Replace the two coordinates of the free ``mode`` by the mesh coordinate
-    ``delta = w . q - e``: its equation is ``delta'' = w . q''`` with the two
-    accelerations taken from their own equations; the free mode drops out."""
+def _eliminate(mode, Mn, rows, funcs, names, meshes, dirs, t, sp):
+    """Replace the ``m`` coordinates the free ``mode`` moves by the ``m - 1`` mesh
+    coordinates ``delta_j = w_j . q - e_j`` of the meshes that join them (a chain of
+    wheels): the equation of each is ``delta_j'' = w_j . q'' - e_j''`` with the ``m``
+    accelerations taken from their own equations; the free mode drops out.
+
+    Returns the indices of the chain's meshes, the new rows, coordinates and names
+    (``delta_k`` in place of the ``k``-th moved coordinate, the last one dropped).
+    """
     U = [int(i) for i in np.flatnonzero(np.abs(mode) > MODE_TOLERANCE)]
     X = [i for i in range(len(names)) if i not in U]
     text = _mode(mode, names)
-    if len(U) != 2:
-        raise ValueError(f"cannot remove the free mode {text}: the mesh must join exactly "
-                         f"two otherwise unrestrained coordinates")
+    chain = [j for j, d in enumerate(dirs) if np.any(np.abs(d[U]) > MODE_TOLERANCE)]
+    need = len(U) - 1
+    if len(chain) != need or (need and np.linalg.matrix_rank(
+            np.array([dirs[j][U] for j in chain]), tol=MODE_TOLERANCE) != need):
+        found = [meshes[j]["name"] for j in chain]
+        raise ValueError(f"cannot remove the free mode {text}: its {len(U)} coordinates need "
+                         f"{need} independent meshes joining them, found {len(chain)} {found}")
     if np.any(Mn[np.ix_(X, U)] != 0):
         raise ValueError(f"cannot remove the free mode {text}: the other equations carry "
                          f"its accelerations (mass coupling)")
-    lam = sp.Function(mesh_name)(t)
+    lams = [sp.Function(meshes[j]["name"])(t) for j in chain]
     acc = [funcs[j].diff(t, 2) for j in U]
     MUU = sp.Matrix([[sp.expand(rows[i]).coeff(a) for a in acc] for i in U])
-    rest = sp.Matrix([sp.expand(rows[i] - sum(MUU[k, m] * acc[m] for m in range(2)))
+    rest = sp.Matrix([sp.expand(rows[i] - sum(MUU[k, m] * acc[m] for m in range(len(U))))
                       for k, i in enumerate(U)])
-    uddot = -MUU.inv() * rest
-    lam_row = (lam.diff(t, 2) - sum(w[i] * funcs[i].diff(t, 2) for i in X)
-               - sum(w[U[k]] * uddot[k] for k in range(2)) + sp.diff(e_expr, t, 2))
-    keep = [i for i in range(len(names)) if i != U[1]]
-    new_rows = [sp.expand(lam_row) if i == U[0] else rows[i] for i in keep]
+    uddot = -MUU.LUsolve(rest)
+    new_of = {}
+    for k, (j, lam) in enumerate(zip(chain, lams)):
+        w = [sp.diff(sp.expand(meshes[j]["disp"]), f) for f in funcs]
+        row = (lam.diff(t, 2) - sum(w[i] * funcs[i].diff(t, 2) for i in X)
+               - sum(w[U[m]] * uddot[m] for m in range(len(U))) + sp.diff(meshes[j]["e"], t, 2))
+        new_of[U[k]] = (sp.expand(row), lam, meshes[j]["name"])
+    keep = [i for i in range(len(names)) if i != U[-1]]
+    new_rows = [new_of[i][0] if i in new_of else rows[i] for i in keep]
     for r in new_rows:
         if any(r.has(funcs[j]) for j in U):
             raise ValueError(f"cannot remove the free mode {text}: the coordinates "
-                             f"{[names[j] for j in U]} enter elsewhere than through the mesh")
-    new_funcs = [lam if i == U[0] else funcs[i] for i in keep]
-    dof_names = [mesh_name if i == U[0] else names[i] for i in keep]
-    return keep.index(U[0]), new_rows, new_funcs, dof_names
+                             f"{[names[j] for j in U]} enter elsewhere than through the meshes")
+    new_funcs = [new_of[i][1] if i in new_of else funcs[i] for i in keep]
+    dof_names = [new_of[i][2] if i in new_of else names[i] for i in keep]
+    return chain, new_rows, new_funcs, dof_names
 
 
 def _linear_parts(rows, variables, names, sp):

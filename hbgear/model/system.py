@@ -329,14 +329,25 @@ class Friction:
 @dataclass(frozen=True)
 class MeshInfo:
     """What the metrics (impact state, NMDC, BMDC, DLC: :mod:`hbgear.metrics`) read from a
-    model: which DOF is ``lam``, the half-backlash, the mean load and the damping in the
-    mesh force ``k(tau) f(lam) + 2 xi_h lam'``."""
+    model about one mesh: which DOF is its ``lam``, the half-backlash, the mean load and the
+    damping in the mesh force ``k(tau) f(lam) + 2 xi_h lam'``.
+
+    The mesh coordinate is a DOF of the model: ``lam = q[dof]``, i.e. ``lam = w . q`` with
+    the unit direction ``w`` of :meth:`direction`.
+    """
 
     dof: int
     b: float
     f_m: float
     xi_h: float
     stiffness: Modulation = field(default_factory=Modulation)
+    name: str = "lam"
+
+    def direction(self, n):
+        """``w``, shape (n,): the unit vector with ``lam = w . q``."""
+        w = np.zeros(int(n))
+        w[self.dof] = 1.0
+        return w
 
 
 @dataclass(frozen=True, eq=False)
@@ -353,11 +364,18 @@ class System:
     dof_names : tuple of str
     name : str
     mesh : MeshInfo or None
-        Present for gear models; the metrics need it.
+        Present for gear models; the metrics need it.  With several meshes, the first
+        one (``meshes[0]``).
     params : object
         The parameter dataclass the system was built from.
     builder : callable or None
         ``builder(params) -> System``, used by :meth:`replace`.
+    friction : Friction or None
+    meshes : tuple of MeshInfo
+        Every mesh of a gear train, in model order (each its own ``lam`` DOF); defaults
+        to ``(mesh,)`` for one mesh, and ``mesh`` defaults to ``meshes[0]``.  The
+        metrics are computed per mesh and the impact state of the train is the most
+        severe mesh state (:func:`hbgear.metrics.train_state`).
     """
 
     M: np.ndarray
@@ -372,6 +390,7 @@ class System:
     params: object = None
     builder: object = None
     friction: Friction | None = None
+    meshes: tuple = ()
 
     def __post_init__(self):
         mats = []
@@ -400,10 +419,23 @@ class System:
             object.__setattr__(self, "dof_names", tuple(f"q{i}" for i in range(n)))
         if abs(np.linalg.det(mats[0])) < 1e-14:
             raise ValueError("M is singular")
-        if self.mesh is not None and self.mesh.stiffness.minimum() <= 0:
-            raise ValueError(f"mesh stiffness must stay > 0 over the period, got a minimum of "
-                             f"{self.mesh.stiffness.minimum():.6g} (mean {self.mesh.stiffness.mean:g},"
-                             f" harmonics {self.mesh.stiffness.harmonics!r})")
+        meshes = tuple(self.meshes)
+        if not meshes and self.mesh is not None:
+            meshes = (self.mesh,)
+        if meshes and self.mesh is None:
+            object.__setattr__(self, "mesh", meshes[0])
+        if meshes and meshes[0] != self.mesh:
+            raise ValueError("mesh must be the first of meshes")
+        object.__setattr__(self, "meshes", meshes)
+        for i, ms in enumerate(meshes):
+            if not isinstance(ms, MeshInfo):
+                raise ValueError(f"meshes[{i}] must be a MeshInfo, got {ms!r}")
+            if not 0 <= int(ms.dof) < n:
+                raise ValueError(f"mesh {i} ({ms.name}) reads DOF {ms.dof}, system has {n} DOFs")
+            if ms.stiffness.minimum() <= 0:
+                raise ValueError(f"mesh stiffness must stay > 0 over the period, got a minimum of "
+                                 f"{ms.stiffness.minimum():.6g} (mean {ms.stiffness.mean:g},"
+                                 f" harmonics {ms.stiffness.harmonics!r}) for mesh {i} ({ms.name})")
         fr = self.friction
         if fr is not None:
             if fr.damping.size != n:

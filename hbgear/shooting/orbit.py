@@ -167,7 +167,9 @@ class OrbitResult:
         Impact state, NMDC, BMDC and DLC (gear models, i.e. with ``system.mesh``).
     impact_state : int
         0, 1, 2 (-1 without a mesh); ``label`` is ``"I/P"`` (e.g. ``"1/1"``,
-        ``"0*/2"`` when grazing), None without a mesh.
+        ``"0*/2"`` when grazing), None without a mesh.  For a train with several
+        meshes, the most severe mesh's (:func:`hbgear.metrics.train_state`); the
+        per-mesh metrics are ``metrics.meshes``.
     lam_min, lam_max : float
         Extremes of ``lam`` (of the first DOF without a mesh) over the orbit.
     nmdc, bmdc, dlc : float
@@ -228,6 +230,7 @@ class OrbitResult:
                  period_mismatch=bool(self.period_mismatch))
         if self.metrics is not None:
             d["impact_label"] = self.metrics.impact_state
+        d["meshes"] = _metrics.mesh_records(self.metrics) if self.metrics is not None else []
         return d
 
 

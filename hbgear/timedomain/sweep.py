@@ -105,11 +105,13 @@ class SweepPoint:
     poincare: np.ndarray          # lam at tau = n T (the P distinct points if periodic)
     lam_min: float
     lam_max: float
-    impact_state: int              # 0, 1, 2 from lam_min over the recorded window (-1: no mesh)
+    impact_state: int              # 0, 1, 2 from lam_min over the recorded window (-1: no mesh);
+                                   # of a train: its most severe mesh (metrics.train_state)
     state: np.ndarray              # end state [q, q'] (phase 0)
     metrics: _metrics.PeriodicMetrics | None = None
     success: bool = True
     message: str = ""
+    meshes: list | None = None     # one record per mesh (hbgear.metrics.MESH_KEYS)
 
     @property
     def status(self):
@@ -132,6 +134,7 @@ class SweepPoint:
         if self.metrics is not None:
             d.update(nmdc=self.metrics.nmdc, bmdc=self.metrics.bmdc, dlc=self.metrics.dlc,
                      impact_label=self.metrics.impact_state)
+        d["meshes"] = list(self.meshes or [])
         if self.message:
             d["message"] = self.message
         return d
@@ -194,12 +197,6 @@ class SweepResult:
         return bifurcation_diagram(self, ax=ax, **kwargs)
 
 
-def _impact(system, lam_min):
-    if system.mesh is None:
-        return -1
-    return int(_metrics.impact_state(lam_min, system.mesh.b)[0])
-
-
 KINK_HALF_WIDTH = 1e-6   # samples at t_c -+ this * T bracket each switching instant t_c
 
 
@@ -220,13 +217,12 @@ def periodic_samples(flow, x0, period, samples_per_period, refine=True):
     tau = T * np.arange(period * samples_per_period + 1) / samples_per_period
     tau[-1] = period * T
     _, x = flow.advance(x0, 0.0, period * T, tau)
-    mesh = flow.system.mesh
-    if not refine or mesh is None:
+    meshes = flow.system.meshes
+    if not refine or not meshes:
         return tau, x
     n = flow.system.ndof
-    lam, dlam = x[:, mesh.dof], x[:, n + mesh.dof]
-    kinks = np.concatenate([_metrics.crossing_times(tau, lam, dlam, level)
-                            for level in (mesh.b, -mesh.b)])
+    kinks = np.concatenate([_metrics.crossing_times(tau, x[:, mesh.dof], x[:, n + mesh.dof], level)
+                            for mesh in meshes for level in (mesh.b, -mesh.b)])
     if kinks.size == 0:
         return tau, x
     d = KINK_HALF_WIDTH * T
@@ -270,27 +266,35 @@ def orbit_samples_and_metrics(flow, x0, period, samples_per_period):
     flow.reset(x0)
     flow.reset_region_times()
     _, x = flow.advance(x0, 0.0, span, tau, ext)
-    times = flow.region_times()[sw]
+    all_times = flow.region_times()
+    times = all_times[sw]
     lam, dlam = x[:, mesh.dof], x[:, n + mesh.dof]
     k = mesh.stiffness(tau, flow.omega)
     metrics = _metrics.metrics_from_run(period=period, span=span, t_inside=times[1],
                                         t_back=times[0], lam_min=float(ext[0]),
                                         lam_max=float(ext[1]), tau=tau, lam=lam, dlam=dlam,
                                         k=k, b=mesh.b, f_m=mesh.f_m, xi_h=mesh.xi_h)
-    return tau, x, metrics
+    return tau, x, _metrics.model_metrics(system.meshes, tau, x, omega=flow.omega, period=period,
+                                          first=metrics, times=_mesh_times(flow, all_times))
+
+
+def _mesh_times(flow, all_times):
+    """Per mesh of the flow's model, ``(t_inside, t_back)`` from the integrator's region
+    times, or None for a mesh without a switching surface of its own."""
+    n = flow.system.ndof
+    out = []
+    for mesh in flow.system.meshes:
+        s = flow.switch_index(mesh.direction(n), mesh.b)
+        out.append(None if s < 0 else (all_times[s][1], all_times[s][0]))
+    return out
 
 
 def orbit_metrics(system, omega, tau, x, period):
     """The metrics (I, NMDC, BMDC, DLC) of a periodic orbit from its samples (needs
     ``system.mesh``)."""
-    mesh = system.mesh
-    if mesh is None:
+    if system.mesh is None:
         return None
-    n = system.ndof
-    lam, dlam = x[:, mesh.dof], x[:, n + mesh.dof]
-    k = mesh.stiffness(tau, omega)
-    return _metrics.periodic_metrics(tau, lam, dlam, b=mesh.b, f_m=mesh.f_m, xi_h=mesh.xi_h,
-                                     k=k, period=period, omega=omega)
+    return _metrics.model_metrics(system.meshes, tau, x, omega=omega, period=period)
 
 
 def _point(system, omega, x, transient, opts):
@@ -300,8 +304,11 @@ def _point(system, omega, x, transient, opts):
         x, _ = flow.advance(x, 0.0, transient * T)
     R = opts.n_record
     ext = np.array([np.inf, -np.inf])
-    times = T * np.arange(R + 1)
-    x, section = flow.advance(x, 0.0, R * T, times, ext)
+    # a train also samples the record densely: the extremes of its other meshes
+    S = opts.samples_per_period if len(system.meshes) > 1 else 1
+    times = T * np.arange(R * S + 1) / S
+    x, dense = flow.advance(x, 0.0, R * T, times, ext)
+    section = dense[::S]
     P = detect_period(section[1:], opts.pmax, opts.period_rtol)
     lam = section[1:, system.mesh.dof if system.mesh is not None else 0]
     metrics = None
@@ -313,8 +320,28 @@ def _point(system, omega, x, transient, opts):
     else:
         lam_min, lam_max = float(ext[0]), float(ext[1])
         poincare = lam
-    impact = metrics.impact if metrics is not None else _impact(system, lam_min)
-    return SweepPoint(omega, P, np.array(poincare), lam_min, lam_max, impact, x, metrics)
+    if metrics is not None:
+        return SweepPoint(omega, P, np.array(poincare), lam_min, lam_max, metrics.impact, x,
+                          metrics, meshes=_metrics.mesh_records(metrics))
+    records = _record_meshes(system, times, dense, lam_min, lam_max)
+    impact = -1 if not records else int(_metrics.train_state(r["impact_state"] for r in records)[0])
+    return SweepPoint(omega, P, np.array(poincare), lam_min, lam_max, impact, x, None,
+                      meshes=records)
+
+
+def _record_meshes(system, tau, x, lam_min, lam_max):
+    """The ``meshes`` records of a point without a period: the extremes of each mesh over
+    the recorded window (the first mesh's from the integrator's located extrema, the
+    others' from the dense samples) and the impact state they give; no duty
+    coefficients or load (None)."""
+    n = system.ndof
+    out = []
+    for j, mesh in enumerate(system.meshes):
+        lo, hi = (lam_min, lam_max) if j == 0 else \
+            _metrics.extremes(tau, x[:, mesh.dof], x[:, n + mesh.dof])
+        out.append(dict(lam_min=lo, lam_max=hi, impact_state=_metrics.impact_state(lo, mesh.b),
+                        nmdc=None, bmdc=None, dlc=None))
+    return out
 
 
 def sweep(system, omega, *, direction="up", x0=None, options=None):
