@@ -70,12 +70,56 @@ def parse_range(text, name="--omega", need_count=True):
     return lo, hi
 
 
+def load_model_file(path):
+    """The ``model`` function of the Python file ``path``: ``model(**params)`` returns a
+    System (built with :func:`hbgear.model.build`); ValueError when the file is missing,
+    fails to import or defines no callable ``model``."""
+    import importlib.util
+    import os
+    if not os.path.isfile(path):
+        raise CliError(f"--model file {path!r} does not exist")
+    name = "_hbgear_user_model_" + "".join(c if c.isalnum() else "_" for c in
+                                            os.path.splitext(os.path.basename(path))[0])
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(module)
+    except Exception as err:
+        raise CliError(f"--model file {path!r} failed to load: {type(err).__name__}: {err}") from None
+    fn = getattr(module, "model", None)
+    if not callable(fn):
+        raise CliError(f"--model file {path!r} defines no function model(**params) returning "
+                       f"a System")
+    return fn
+
+
+def user_model(path, sets):
+    """The System of ``model(**sets)`` from the file ``path`` (:func:`load_model_file`),
+    with the parameters ``sets`` validated by the model's own parameter set."""
+    from ..model import System
+    fn = load_model_file(path)
+    system = fn()
+    if not isinstance(system, System):
+        raise CliError(f"model() of {path!r} must return a System, got {type(system).__name__}")
+    if sets:
+        if system.params is None or system.builder is None:
+            raise CliError(f"the model of {path!r} has no parameters to --set "
+                           f"(build it with hbgear.model.build)")
+        system = system.replace(**sets)
+    return system
+
+
 def build_model(args):
-    """The System and the frequency ``omega`` (or None) from ``--preset``/``--set``."""
+    """The System and the frequency ``omega`` (or None) from ``--preset``/``--model`` and
+    ``--set``."""
     sets = parse_sets(args.set)
     omega = sets.pop("omega", None)
     if omega is not None:
         omega = check_omega(omega)
+    if getattr(args, "model", None):
+        system = user_model(args.model, sets)
+        args.preset = system.name
+        return system, omega
     builder, _ = PRESETS[preset_name(args.preset)]
     params = preset_params(args.preset).replace(**sets)
     return builder(params), omega
@@ -104,8 +148,12 @@ def add_common(parser):
                         metavar="{" + ",".join(names) + "}",
                         help=f"parameter preset (default: {DEFAULT_PRESET}); the old names are "
                              f"aliases: {aliases}")
+    parser.add_argument("--model", metavar="FILE.py",
+                        help="a Python file whose model(**params) returns a System built with "
+                             "hbgear.model.build (in place of --preset); --set sets its parameters")
     parser.add_argument("--set", action="append", metavar="KEY=VALUE",
-                        help="override a parameter (repeatable); keys are the preset's field names and omega")
+                        help="override a parameter (repeatable); keys are the preset's (or the "
+                             "--model's) field names and omega")
     parser.add_argument("--json", action="store_true", help="print a JSON result on stdout and nothing else")
     parser.add_argument("--out", metavar="FILE", help="save the result (JSON, or CSV for .csv)")
     parser.add_argument("--rtol", type=float, default=1e-10, help="integrator relative tolerance")
