@@ -61,9 +61,12 @@ def assert_same(a, b):
     for omega in (0.7, 1.9):
         for xa, xb in zip(a.excitation(omega), b.excitation(omega)):
             np.testing.assert_allclose(xa, xb, rtol=0, atol=TOL)
-    assert a.mesh.dof == b.mesh.dof
+    assert len(a.meshes) == len(b.meshes) == 1 and a.mesh.dof == b.mesh.dof
     for f in ("b", "f_m", "xi_h"):
         assert abs(getattr(a.mesh, f) - getattr(b.mesh, f)) <= TOL
+    tau = np.linspace(0, 7, 29)
+    np.testing.assert_allclose(a.mesh.stiffness(tau, 1.3), b.mesh.stiffness(tau, 1.3),
+                               rtol=0, atol=TOL)
 
 
 def test_spur1dof_rebuilt_equals_the_preset():
@@ -92,6 +95,43 @@ def test_a_simulation_of_the_rebuilt_model_is_the_presets(miter):
     np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-9)
 
 
+def test_the_frcs_of_the_rebuilt_spur_gear_are_the_presets():
+    for method in ("df", "aft"):
+        a = hbgear.frequency_response(spur1dof_rebuilt(), (0.7, 1.1), method=method, harmonics=9)
+        b = hbgear.frequency_response(hbgear.preset("spur1dof"), (0.7, 1.1), method=method,
+                                      harmonics=9)
+        assert a.omega.size == b.omega.size
+        for name in ("omega", "X", "lam_min", "lam_max", "impact_state", "stable"):
+            np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-10,
+                                       err_msg=f"{method} {name}")
+        for ma, mb in zip(a.meshes, b.meshes):
+            for key in ma:
+                if key != "impact_state":
+                    np.testing.assert_allclose(ma[key], mb[key], rtol=0, atol=1e-10)
+
+
+def test_an_orbit_of_the_rebuilt_miter_gear_is_the_presets(miter):
+    rebuilt, preset = miter
+    a, b = (hbgear.periodic_orbit(s, 1.5) for s in (rebuilt, preset))
+    np.testing.assert_allclose(a.x0, b.x0, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(a.multipliers, b.multipliers, rtol=0, atol=1e-8)
+    assert a.label == b.label
+    (ma,), (mb,) = a.to_dict()["meshes"], b.to_dict()["meshes"]
+    assert ma["impact_state"] == mb["impact_state"]
+    for key in ("lam_min", "lam_max", "nmdc", "bmdc", "dlc"):
+        assert ma[key] == pytest.approx(mb[key], abs=1e-9)
+
+
+def test_the_idler_preset_is_the_builders():
+    from hbgear.model.idler import idler_description
+    d = idler_description()
+    built = build(d.pop("coordinates"), **d)
+    preset = hbgear.preset("idler")
+    for name in ("M", "C", "K", "mean_force"):
+        np.testing.assert_array_equal(getattr(built, name), getattr(preset, name))
+    assert built.meshes == preset.meshes
+
+
 def torsional_pair(**kw):
     th1, th2 = sp.Function("th1")(t), sp.Function("th2")(t)
     J1, J2, r1, r2, T0 = sp.symbols("J1 J2 r1 r2 T0")
@@ -115,10 +155,84 @@ def test_the_free_mode_is_named_when_it_is_kept():
         torsional_pair(eliminate_rigid=False)
 
 
-def test_several_meshes_are_refused():
+def wheels(count, meshes=None, **kw):
+    """``count`` wheels of masses 1, 2, ... in a chain of meshes ``u_j - u_{j+1}`` (or the
+    given pairs), loaded at the ends."""
+    u = [sp.Function(f"u{j + 1}")(t) for j in range(count)]
+    pairs = [(j, j + 1) for j in range(count - 1)] if meshes is None else meshes
+    ms = [Mesh(u[a] - u[b], damping=0.1, name=f"lam{k + 1}",
+               stiffness=1 + 0.2 * sp.cos(W * t - k), error=0.05 * sp.cos(W * t + k))
+          for k, (a, b) in enumerate(pairs)]
+    T = sum((j + 1) * v.diff(t) ** 2 for j, v in enumerate(u)) / 2
+    return build(u, kinetic=T, meshes=ms, forces={u[0]: 0.1, u[-1]: -0.1}, **kw)
+
+
+def test_a_chain_of_meshes_becomes_its_relative_coordinates():
+    s = wheels(4)
+    assert s.ndof == 3 and s.dof_names == ("lam1", "lam2", "lam3")
+    assert [m.dof for m in s.meshes] == [0, 1, 2] and [m.name for m in s.meshes] == list(s.dof_names)
+    # lam_k'' = u_k'' - u_{k+1}'', u_j'' = (F_{j-1} - F_j + load_j) / j: the force of mesh
+    # j enters lam_k along 1/k + 1/(k+1) (k = j), -1/(k+1) (k = j - 1), -1/k (k = j + 1)
+    N = np.zeros((3, 3))
+    for j in range(3):
+        N[j, j] = 1 / (j + 1) + 1 / (j + 2)
+        if j + 1 < 3:
+            N[j + 1, j] = -1 / (j + 2)
+        if j > 0:
+            N[j - 1, j] = -1 / (j + 1)
+    vectors = [e.vector for e in s.elements if e.modulation.mean != 0]
+    np.testing.assert_allclose(np.column_stack(vectors), N, atol=1e-14)
+    np.testing.assert_allclose(s.C, 0.1 * N, atol=1e-14)
+    np.testing.assert_allclose(s.mean_force, [0.1, 0, 0.1 / 4], atol=1e-14)
+    for k, m in enumerate(s.meshes):
+        assert m.stiffness.harmonics == ((1, 0.2, -float(k)),)
+
+
+def test_meshes_that_are_coordinates_already():
+    x, y = sp.Function("x")(t), sp.Function("y")(t)
+    s = build([x, y], kinetic=(x.diff(t) ** 2 + y.diff(t) ** 2) / 2, potential=(x - y) ** 2 / 2,
+              meshes=[Mesh(y, name="b", half_backlash=0.5), Mesh(x, name="a")],
+              forces={x: 0.1, y: 0.2})
+    assert [(m.dof, m.name, m.b) for m in s.meshes] == [(1, "b", 0.5), (0, "a", 1.0)]
+    assert [m.f_m for m in s.meshes] == [0.2, 0.1]
+
+
+def test_a_mesh_that_is_not_a_coordinate_is_named():
+    x, y = sp.Function("x")(t), sp.Function("y")(t)
+    with pytest.raises(ValueError, match=r"mesh 1 \(d\): without a free mode"):
+        build([x, y], kinetic=(x.diff(t) ** 2 + y.diff(t) ** 2) / 2, potential=(x ** 2 + y ** 2) / 2,
+              meshes=[Mesh(x, name="c"), Mesh(x + y, name="d")])
+
+
+def test_the_free_rotation_of_a_train_is_named_when_kept():
+    with pytest.raises(ValueError, match=r"free mode.*1\*u1 \+ 1\*u2 \+ 1\*u3.*eliminate_rigid=True"):
+        wheels(3, eliminate_rigid=False)
+
+
+def test_a_closed_loop_of_meshes_cannot_remove_its_free_mode():
+    with pytest.raises(ValueError, match=r"cannot remove the free mode 1\*u1 \+ 1\*u2 \+ 1\*u3: "
+                                         r"its 3 coordinates need 2 independent meshes joining "
+                                         r"them, found 3"):
+        wheels(3, meshes=[(0, 1), (1, 2), (2, 0)])
+
+
+def test_two_free_modes_are_named():
+    with pytest.raises(ValueError, match=r"free mode\(s\) .*u3.*removes one free mode"):
+        wheels(3, meshes=[(0, 1)])
+
+
+def test_mesh_names_must_differ():
     x = sp.Function("x")(t)
-    with pytest.raises(ValueError, match="multi-mesh engines are not there yet"):
+    with pytest.raises(ValueError, match=r"mesh names must differ, got \['delta', 'delta'\]"):
         build([x], kinetic=x.diff(t) ** 2 / 2, meshes=[Mesh(x), Mesh(x)])
+
+
+def test_the_stiffness_of_the_second_mesh_is_checked():
+    x, y = sp.Function("x")(t), sp.Function("y")(t)
+    with pytest.raises(ValueError, match=r"goes down to -0.1 .* mesh 1 \(b\)"):
+        build([x, y], kinetic=(x.diff(t) ** 2 + y.diff(t) ** 2) / 2,
+              meshes=[Mesh(x, name="a"), Mesh(y, name="b", stiffness=1 + 1.1 * sp.cos(W * t))],
+              forces={x: 0.1, y: 0.1})
 
 
 def one_dof(**kw):
