@@ -69,7 +69,7 @@ def test_help_lists_the_new_preset_names_and_the_aliases():
     out = subprocess.run([sys.executable, "-m", "hbgear", "simulate", "--help"], capture_output=True,
                          text=True, cwd=ROOT, env=dict(os.environ, PYTHONPATH=ROOT)).stdout
     text = " ".join(out.split())
-    assert "{miter7,spur1dof,duffing,mathieu,bevel_dimensional}" in text
+    assert "{miter7,spur1dof,duffing,mathieu,bevel_dimensional,idler}" in text
     assert "default: miter7" in text
     from hbgear.model import PRESET_ALIASES
     assert ", ".join(f"{a} = {n}" for a, n in PRESET_ALIASES.items()) in text

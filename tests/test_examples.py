@@ -47,3 +47,9 @@ def test_ni_planes_example_rejects_an_unknown_plane(tmp_path):
 def test_bifurcation_example(tmp_path):
     run("fig_bifurcation_alpha.py", "--points", "3", tmp=tmp_path)
     assert {"bifurcation_alpha_0.2.png", "bifurcation_alpha_0.4.png"} <= set(pngs(tmp_path))
+
+
+def test_idler_train_example(tmp_path):
+    out = run("idler_train.py", "--points", "2", tmp=tmp_path)
+    assert "FRC:" in out and "ns 2.1" in out and "I/P map: 2 x 2 cells" in out
+    assert pngs(tmp_path) == ["idler_frc.png", "idler_map.png"]

@@ -189,7 +189,9 @@ def test_grazing_orbit_and_to_dict():
     assert res.label == "0*/1" and res.impact == 0 and res.nmdc > 0
     d = res.to_dict()
     assert json.loads(json.dumps(d)) == d
-    assert all(type(v) in (int, float, str) for v in d.values())
+    assert all(type(v) in (int, float, str) for k, v in d.items() if k != "meshes")
+    assert d["meshes"] == [{k: d[k] for k in ("lam_min", "lam_max", "impact_state", "nmdc",
+                                              "bmdc", "dlc")}]
     assert isinstance(res, PeriodicMetrics)
 
 

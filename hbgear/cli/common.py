@@ -80,10 +80,10 @@ def load_model_file(path):
         raise CliError(f"--model file {path!r} does not exist")
     name = "_hbgear_user_model_" + "".join(c if c.isalnum() else "_" for c in
                                             os.path.splitext(os.path.basename(path))[0])
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
+    found = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(found)
     try:
-        spec.loader.exec_module(module)
+        found.loader.exec_module(module)
     except Exception as err:
         raise CliError(f"--model file {path!r} failed to load: {type(err).__name__}: {err}") from None
     fn = getattr(module, "model", None)

@@ -9,7 +9,7 @@ from ._common import BACKLASH_STYLE, IMPACT_COLORS, IMPACT_LABELS, SPECIAL_MARKE
 
 
 
-def frc(result, ax=None, *, quantity="lam_max", b=None, title=None, label=None):
+def frc(result, ax=None, *, quantity="lam_max", b=None, title=None, label=None, mesh=0):
     """A frequency-response curve: stable parts solid, unstable parts dashed,
     coloured by impact state, with the folds and bifurcations marked.
 
@@ -21,6 +21,9 @@ def frc(result, ax=None, *, quantity="lam_max", b=None, title=None, label=None):
         fundamental amplitude of ``lam`` (the last DOF of a gear).
     b : float, optional
         Draws ``+-b`` (taken from the result when not given).
+    mesh : int
+        Which mesh's ``lam`` of a train (its index in the model's meshes); the colour
+        is still the train's impact state.
 
     Returns
     -------
@@ -28,8 +31,13 @@ def frc(result, ax=None, *, quantity="lam_max", b=None, title=None, label=None):
     """
     ax = _axes(ax)
     w = np.asarray(result.omega)
-    names = {"lam_max": [result.lam_max], "lam_min": [result.lam_min],
-             "both": [result.lam_max, result.lam_min]}
+    lo, hi = result.lam_min, result.lam_max
+    if mesh:
+        count = 0 if result.mesh_lam_min is None else result.mesh_lam_min.shape[1]
+        if not 0 <= mesh < count:
+            raise ValueError(f"mesh must be in [0, {count}) for this result, got {mesh!r}")
+        lo, hi = result.mesh_lam_min[:, mesh], result.mesh_lam_max[:, mesh]
+    names = {"lam_max": [hi], "lam_min": [lo], "both": [hi, lo]}
     if quantity == "amplitude":
         series = [result.amplitude[:, -1]]
     elif quantity in names:
