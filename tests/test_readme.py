@@ -1,6 +1,7 @@
 """The README's examples run as they are written: the Python API blocks (in one process,
 in a scratch directory) and every command of the command-line block (slow: together
 they compute a 21 x 21 map, FRCs, continuations and sweeps)."""
+import json
 import os
 import re
 import shlex
@@ -61,8 +62,16 @@ def test_the_command_line_examples_run(tmp_path):
 @pytest.mark.slow
 def test_the_own_model_example_runs(tmp_path):
     blocks = re.findall(r"```python\n(.*?)```", _section("Your own model"), re.S)
-    assert len(blocks) == 1 and "build(" in blocks[0]
+    assert len(blocks) == 2 and all("build(" in b for b in blocks)
     code = blocks[0] + "\nassert pair.dof_names == ('x1', 'x2', 'delta') and frc.success\n"
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=_env(),
                          capture_output=True, text=True, timeout=900)
     assert out.returncode == 0, out.stderr[-3000:]
+    # the user's train file, through the command of the section
+    (tmp_path / "train.py").write_text(blocks[1])
+    (cmd,) = [line.split("  #")[0].strip() for line in _section("Your own model").splitlines()
+              if line.startswith("hbgear ")]
+    out = subprocess.run([sys.executable, "-m", "hbgear"] + shlex.split(cmd)[1:], cwd=tmp_path,
+                         env=_env(), capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert [m["impact_state"] for m in json.loads(out.stdout)["meshes"]] != []
