@@ -299,3 +299,25 @@ def test_idler_state_maps_label_the_train(idler):
         assert [p.label for p in pts] == sm.label[i].tolist()
     hb = hbgear.state_map(idler, ("omega", omega), ("alpha", alpha), method="harmonic_balance")
     assert hb.success and all(lab.startswith("1/") for lab in hb.label.ravel())
+
+
+def test_idler_neimark_sacker_point_by_shooting_and_by_hill(idler):
+    from hbgear.frc import FRCOptions
+    br = hbgear.continue_orbit(idler, 2.0, 2.3)
+    kinds = {sp.kind: sp.p for sp in br.special_points}
+    assert set(kinds) == {"grazing", "ns"}, br.special_points
+    hb = hbgear.frequency_response(idler, (2.0, 2.3), options=FRCOptions(locate_stability=1e-4))
+    hkinds = {sp.kind: sp.p for sp in hb.special_points}
+    assert hkinds["ns"] == pytest.approx(kinds["ns"], abs=1e-3)
+    # the grazing of the first mesh's lam_min at +b, by both methods
+    assert hkinds["grazing"] == pytest.approx(kinds["grazing"], abs=1e-3)
+
+
+def test_the_frc_marks_the_grazing_of_the_second_mesh(idler):
+    res = hbgear.frequency_response(idler, (0.6, 0.8))
+    second = [sp for sp in res.special_points if sp.kind == "grazing" and sp.data.get("mesh") == 1]
+    assert second
+    for sp in second:
+        i = sp.index
+        lo = res.mesh_lam_min[i:i + 2, 1] - 1.0
+        assert lo[0] * lo[1] <= 0 and sp.bracket[0] <= sp.p <= sp.bracket[1]

@@ -79,6 +79,11 @@ def _assemble(model, problem, method, segments, opts, b):
     specials += [sp for sp in _stability_changes(omegas, branch, stable, mult, opts.stability)
                  if not (sp.kind == "sn" and fold_idx & {sp.index - 1, sp.index, sp.index + 1})]
     specials += _grazing_points(omegas, branch, lam_min, lam_max, b)
+    for j in range(1, 0 if mesh_lo is None else mesh_lo.shape[1]):     # a train's other meshes
+        for sp in _grazing_points(omegas, branch, mesh_lo[:, j], mesh_hi[:, j],
+                                  model.meshes[j].b):
+            sp.data["mesh"] = j
+            specials.append(sp)
     specials.sort(key=lambda s: (s.index, s.p))
     success = all(br.success for br, _ in segments)
     messages = "; ".join(f"branch {k}: {br.stop_reason}" for k, (br, _) in enumerate(segments))
@@ -274,7 +279,9 @@ def _stability_changes(omega, branch, stable, mult, computed):
 
 
 def _grazing_points(omega, branch, lam_min, lam_max, b):
-    """``lam_min`` or ``lam_max`` crossing ``+-b`` between consecutive points (linear interpolation)."""
+    """``lam_min`` or ``lam_max`` crossing ``+-b`` between consecutive points (linear
+    interpolation); of the first mesh, or of the mesh whose extremes are given (the
+    caller tags the other meshes of a train with ``data["mesh"]``)."""
     if b is None:
         return []
     out = []
