@@ -309,3 +309,10 @@ def test_parameters_replace_is_validated():
 def dataclasses_frozen_error():
     import dataclasses
     return dataclasses.FrozenInstanceError
+
+
+def test_a_mesh_named_like_a_kept_coordinate_is_refused():
+    x, th1, th2 = (sp.Function(n)(t) for n in ("x", "th1", "th2"))
+    with pytest.raises(ValueError, match=r"mesh coordinate name\(s\) \['x'\] already name"):
+        build([x, th1, th2], kinetic=(x.diff(t) ** 2 + th1.diff(t) ** 2 + th2.diff(t) ** 2) / 2,
+              potential=x ** 2 / 2, meshes=[Mesh(th1 - th2 + x, name="x")])

@@ -12,7 +12,7 @@ import hbgear
 from hbgear import metrics
 from hbgear.frc.driver import make_problem
 from hbgear.hb.hill import hill
-from hbgear.model import Element, MeshInfo, Modulation, System
+from hbgear.model import MeshInfo, Modulation, System
 from hbgear.model.idler import IdlerParams
 from hbgear.solve import solve
 from hbgear.timedomain import SweepOptions, sweep
@@ -121,17 +121,16 @@ def test_train_state_is_the_most_severe_mesh():
         metrics.train_state([])
 
 
-def _two_mesh(lam2_mean):
-    """A linear 2-DOF system whose second mesh sits at ``lam2_mean`` (sinusoids of known
-    extremes): the metrics per mesh have closed forms."""
+def _two_mesh():
+    """A linear 2-DOF model with two meshes (the metrics read only the samples)."""
     meshes = (MeshInfo(0, 1.0, 0.1, 0.0), MeshInfo(1, 1.0, 0.1, 0.0, name="lam2"))
     return System(np.eye(2), np.zeros((2, 2)), np.eye(2), (), [0, 0], meshes=meshes)
 
 
-@pytest.mark.parametrize("mean2, state2, train", [(1.5, "0", "0"), (0.5, "1", "1"),
+@pytest.mark.parametrize("mean2, state2, train", [(1.5, "0", "0"), (0.8, "1", "1"),
                                                    (-1.0, "2", "2")])
 def test_model_metrics_per_mesh_and_the_train(mean2, state2, train):
-    s = _two_mesh(mean2)
+    s = _two_mesh()
     w, N = 1.0, 400
     tau = 2 * np.pi * np.arange(N + 1) / N
     lam1, lam2 = 1.5 + 0.3 * np.cos(tau), mean2 + 0.3 * np.cos(tau)
@@ -142,9 +141,9 @@ def test_model_metrics_per_mesh_and_the_train(mean2, state2, train):
     assert m.lam_min == pytest.approx(1.2, abs=1e-7)                   # the first mesh's
     assert m.meshes[1].lam_min == pytest.approx(mean2 - 0.3, abs=1e-7)
     assert m.meshes[1].lam_max == pytest.approx(mean2 + 0.3, abs=1e-7)
-    if mean2 == 0.5:                # lam2 < 1 for |theta| > arccos(5/3 ...): closed form
-        inside = 1 - np.arccos((1.0 - 0.5) / 0.3) / np.pi if 0.5 / 0.3 <= 1 else 1.0
-        assert m.meshes[1].nmdc == pytest.approx(inside, abs=1e-6)
+    if mean2 == 0.8:    # 0.8 + 0.3 cos(theta) < b = 1 where cos(theta) < 2/3
+        assert m.meshes[1].nmdc == pytest.approx(1 - np.arccos(2 / 3) / np.pi, abs=1e-6)
+        assert m.meshes[0].nmdc == 0.0
     recs = m.to_dict()["meshes"]
     assert [sorted(r) for r in recs] == [sorted(metrics.MESH_KEYS)] * 2
 
@@ -152,7 +151,7 @@ def test_model_metrics_per_mesh_and_the_train(mean2, state2, train):
 def test_system_meshes_and_mesh_agree():
     one = hbgear.preset("spur1dof")
     assert one.meshes == (one.mesh,)
-    two = _two_mesh(1.5)
+    two = _two_mesh()
     assert two.mesh is two.meshes[0]
     with pytest.raises(ValueError, match="reads DOF 2"):
         System(np.eye(2), np.zeros((2, 2)), np.eye(2), (), [0, 0],

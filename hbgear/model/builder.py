@@ -510,6 +510,10 @@ def _eliminate(mode, Mn, rows, funcs, names, meshes, dirs, t, sp):
     if np.any(Mn[np.ix_(X, U)] != 0):
         raise ValueError(f"cannot remove the free mode {text}: the other equations carry "
                          f"its accelerations (mass coupling)")
+    clash = [meshes[j]["name"] for j in chain if meshes[j]["name"] in [names[i] for i in X]]
+    if clash:
+        raise ValueError(f"mesh coordinate name(s) {clash} already name coordinates: "
+                         f"give the meshes other names")
     lams = [sp.Function(meshes[j]["name"])(t) for j in chain]
     acc = [funcs[j].diff(t, 2) for j in U]
     MUU = sp.Matrix([[sp.expand(rows[i]).coeff(a) for a in acc] for i in U])
