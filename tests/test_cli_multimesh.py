@@ -129,3 +129,9 @@ def test_set_checks_the_model_parameters(model_file, capsys):
     with pytest.raises(SystemExit):
         main(["simulate", "--model", model_file, "--set", "omega=1", "--set", "m9=1"])
     assert "unknown parameter(s) ['m9']" in capsys.readouterr().err
+
+
+def test_simulate_prints_every_mesh(capsys):
+    assert main(["simulate", "--preset", "idler", "--set", "omega=1.0", "--transient", "200"]) == 0
+    out = capsys.readouterr().out
+    assert "mesh lam1: state 1" in out and "mesh lam2: state 1" in out

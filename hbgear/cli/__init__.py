@@ -12,9 +12,13 @@ Sub-commands::
     hbgear map --preset miter7 --plane omega:alpha --grid 1.2:1.7:21,0.05:0.55:21 \\
         --workers 2 --out STORE
     hbgear plot STORE --field label --out map.png
+    hbgear orbit --preset idler --set omega=1.0 --json   # a train of two meshes
+    hbgear sweep --model train.py --set alpha=0.3 --omega 0.5:2.5:41 --json
 
-Parameters come from ``--preset NAME`` and repeatable ``--set key=value``
-(the field names of the preset's parameter dataclass, plus ``omega``).
+Parameters come from ``--preset NAME`` (or ``--model FILE.py``, a file whose
+``model(**params)`` returns a System built with :func:`hbgear.model.build`) and
+repeatable ``--set key=value`` (the field names of the model's parameter dataclass,
+plus ``omega``).
 The old preset names ``cpnf``, ``hb`` (both ``miter7``) and ``seed003``
 (``bevel_dimensional``) are accepted as aliases.
 ``--json`` prints one machine-readable result on stdout and nothing else;

@@ -36,6 +36,12 @@ def cmd_simulate(args):
         if pt.metrics is not None:
             m = pt.metrics
             print(f"  NMDC {m.nmdc:.4f}  BMDC {m.bmdc:.4f}  DLC {m.dlc:.4f}")
+        if len(system.meshes) > 1:
+            for mesh, r in zip(system.meshes, pt.meshes):
+                duty = "" if r["nmdc"] is None else \
+                    f"  NMDC {r['nmdc']:.4f}  BMDC {r['bmdc']:.4f}  DLC {r['dlc']:.4f}"
+                print(f"  mesh {mesh.name}: state {r['impact_state']}, lam in "
+                      f"[{r['lam_min']:.6g}, {r['lam_max']:.6g}]{duty}")
     return 0
 
 
