@@ -354,7 +354,7 @@ def build(coordinates, *, kinetic=None, potential=0, dissipation=0, equations=No
     chain = []
     if len(free):
         chain, rows, new_funcs, dof_names = _eliminate(free[0], Mn, rows, funcs, names,
-                                                       mlist, dirs, t, sp)
+                                                       mlist, dirs[:len(mlist)], t, sp)
     mesh_dofs = []
     for j, m in enumerate(mlist):
         if j in chain:
