@@ -320,3 +320,16 @@ def test_the_frc_marks_the_grazing_of_the_second_mesh(idler):
         i = sp.index
         lo = res.mesh_lam_min[i:i + 2, 1] - 1.0
         assert lo[0] * lo[1] <= 0 and sp.bracket[0] <= sp.p <= sp.bracket[1]
+
+
+def test_the_frc_duty_coefficients_per_mesh_match_the_reconstructed_signal(idler):
+    res = hbgear.frequency_response(idler, (0.9, 1.1))
+    problem = make_problem(idler, "aft", res.harmonics)
+    for i in (0, res.omega.size // 2, res.omega.size - 1):
+        w = res.omega[i]
+        tau = np.linspace(0, 2 * np.pi / w, 40001)
+        q, _ = problem.reconstruct(problem.restrict(res.X[i]), tau, w)
+        for j, mesh in enumerate(idler.meshes):
+            inside = np.mean(np.abs(q[:-1, mesh.dof]) < mesh.b)       # the duty by counting
+            assert res.meshes[j]["nmdc"][i] == pytest.approx(inside, abs=1e-4)
+            assert res.meshes[j]["lam_min"][i] == pytest.approx(q[:, mesh.dof].min(), abs=1e-7)

@@ -94,7 +94,7 @@ class FRCResult:
     mesh_info: tuple = ()               # the model's meshes (System.meshes)
     mesh_lam_min: np.ndarray | None = None   # (m, meshes): every mesh's extremes
     mesh_lam_max: np.ndarray | None = None
-    _meshes: list | None = field(default=None, repr=False)
+    _meshes: list | None = field(default=None, init=False, repr=False)   # .meshes, cached
 
     @classmethod
     def empty(cls, model, method, problem, message):
@@ -417,11 +417,13 @@ def _mesh_records(res):
     m, n, H, nu = res.omega.size, res.n, int(res.harmonics), int(res.subharmonic)
     Q = res.X.reshape(m, 2 * H + 1, n)
     theta = 2 * np.pi * np.arange(MESH_SAMPLES + 1) / MESH_SAMPLES
+    # the harmonic-major basis [1, cos(theta), sin(theta), cos(2 theta), ...] and its derivative
     k = np.arange(1, H + 1)
-    B = np.concatenate([np.ones((theta.size, 1)), np.stack(
-        [np.cos(np.outer(theta, k)), np.sin(np.outer(theta, k))], axis=2).reshape(theta.size, -1)], 1)
-    dB = np.concatenate([np.zeros((theta.size, 1)), np.stack(
-        [-k * np.sin(np.outer(theta, k)), k * np.cos(np.outer(theta, k))], axis=2).reshape(theta.size, -1)], 1)
+    c, s = np.cos(np.outer(theta, k)), np.sin(np.outer(theta, k))
+    B = np.ones((theta.size, 2 * H + 1))
+    dB = np.zeros((theta.size, 2 * H + 1))
+    B[:, 1::2], B[:, 2::2] = c, s
+    dB[:, 1::2], dB[:, 2::2] = -k * s, k * c
     lo = res.mesh_lam_min if res.mesh_lam_min is not None else res.lam_min[:, None]
     hi = res.mesh_lam_max if res.mesh_lam_max is not None else res.lam_max[:, None]
     out = []
