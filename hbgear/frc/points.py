@@ -73,12 +73,17 @@ def _assemble(model, problem, method, segments, opts, b):
     lam_min, lam_max = _all_extremes(problem, Xs)
     mult = np.array(mults).reshape(m, n2)
     stable = np.array(stabs, dtype=bool).reshape(m)
-    impact = np.array([int(_metrics.impact_state(v, b)[0]) if b is not None else -1 for v in lam_min])
+    mesh_lo, mesh_hi, impact = _mesh_extremes(model, problem, np.array(Xfull), lam_min, lam_max, b)
     branch = np.array(branch)
     fold_idx = {sp.index for sp in specials if sp.kind == "fold"}
     specials += [sp for sp in _stability_changes(omegas, branch, stable, mult, opts.stability)
                  if not (sp.kind == "sn" and fold_idx & {sp.index - 1, sp.index, sp.index + 1})]
     specials += _grazing_points(omegas, branch, lam_min, lam_max, b)
+    for j in range(1, 0 if mesh_lo is None else mesh_lo.shape[1]):     # a train's other meshes
+        for sp in _grazing_points(omegas, branch, mesh_lo[:, j], mesh_hi[:, j],
+                                  model.meshes[j].b):
+            sp.data["mesh"] = j
+            specials.append(sp)
     specials.sort(key=lambda s: (s.index, s.p))
     success = all(br.success for br, _ in segments)
     messages = "; ".join(f"branch {k}: {br.stop_reason}" for k, (br, _) in enumerate(segments))
@@ -88,7 +93,28 @@ def _assemble(model, problem, method, segments, opts, b):
                      harmonics=getattr(getattr(problem, "fourier", None), "H", 1),
                      subharmonic=getattr(getattr(problem, "fourier", None), "nu", 1),
                      dof_names=tuple(model.dof_names), b=b, success=success, message=messages,
-                     system_name=model.name)
+                     system_name=model.name, mesh_info=tuple(model.meshes),
+                     mesh_lam_min=mesh_lo, mesh_lam_max=mesh_hi)
+
+
+def _mesh_extremes(model, problem, Xfull, lam_min, lam_max, b):
+    """Every mesh's extremes, shape (m, meshes) (None without a mesh), and the impact
+    states of the points: the train's most severe mesh (:func:`hbgear.metrics.train_state`)."""
+    if b is None or not model.meshes:
+        return None, None, np.full(lam_min.size, -1)
+    lo, hi = [lam_min], [lam_max]
+    m, n = lam_min.size, model.ndof
+    if m and len(model.meshes) > 1:
+        Q = Xfull.reshape(m, -1, n)
+        for mesh in model.meshes[1:]:
+            a, c = problem.fourier.extrema(Q[:, :, mesh.dof])
+            lo.append(np.asarray(a, dtype=float))
+            hi.append(np.asarray(c, dtype=float))
+    lo, hi = np.stack(lo, axis=1), np.stack(hi, axis=1)
+    impact = np.array([int(_metrics.train_state(_metrics.impact_state(v, mesh.b)
+                                                for v, mesh in zip(row, model.meshes))[0])
+                       for row in lo], dtype=int)
+    return lo, hi, impact
 
 
 @dataclass
@@ -253,7 +279,9 @@ def _stability_changes(omega, branch, stable, mult, computed):
 
 
 def _grazing_points(omega, branch, lam_min, lam_max, b):
-    """``lam_min`` or ``lam_max`` crossing ``+-b`` between consecutive points (linear interpolation)."""
+    """``lam_min`` or ``lam_max`` crossing ``+-b`` between consecutive points (linear
+    interpolation); of the first mesh, or of the mesh whose extremes are given (the
+    caller tags the other meshes of a train with ``data["mesh"]``)."""
     if b is None:
         return []
     out = []
