@@ -1,6 +1,7 @@
 """The explorer page (hbgear.report) without a browser: self-contained, the data it holds
 equal to the store's and the files', its orbits solved again equal to the map's cells,
 its size, and the refused inputs."""
+import dataclasses
 import json
 import re
 
@@ -194,7 +195,8 @@ def test_lam_is_found_among_the_dofs(files):
     f = FRCResult.load(files["frc"])
     n = f.n
     X = f.X.reshape(f.omega.size, -1, n)
-    g = FRCResult(**{**f.__dict__, "X": np.concatenate([0.5 * X, X], axis=2).reshape(
+    kept = {k.name: getattr(f, k.name) for k in dataclasses.fields(f) if k.init}
+    g = FRCResult(**{**kept, "X": np.concatenate([0.5 * X, X], axis=2).reshape(
         f.omega.size, -1), "dof_names": ("a", "b")})
     assert lam_dof(g) == 1
 
