@@ -242,6 +242,36 @@ def test_tangent_columns_on_the_grid_equal_the_switching_kernel(name, omega, kw)
 
 
 @pytest.mark.skipif(get_backend() != "numba", reason="the grid propagators are on the compiled path")
+@pytest.mark.parametrize("omega,alpha", [(1.5, 0.2), (1.62, 0.4)])
+def test_propagators_from_the_observable_split_equal_the_full_build(omega, alpha):
+    # the step propagators built from the 4 observed tangent columns and the exact flow on the
+    # unobservable subspace (Flow.use_split) against the build from all 14 columns, and the
+    # monodromy over 5 periods on them against the switching kernel alone at tight tolerance
+    from hbgear.hb.reduction import observable_split
+    system = preset("cpnf", alpha=alpha)
+    split = observable_split(system)
+    n2 = 2 * system.ndof
+    assert split is not None and split.basis.shape == (n2, 4)
+    T = 2 * np.pi / omega
+    x, _ = Flow(system, omega).advance(static_state(system), 0.0, 200 * T)
+    y0 = np.concatenate([x, np.eye(n2).ravel()])
+    full = Flow(system, omega, ncol=n2, grid_tangents=True)
+    fast = Flow(system, omega, ncol=n2, grid_tangents=True).use_split(split)
+    assert fast.with_columns(0).split is split and fast.at_omega(omega + 0.01).split is split
+    slow = Flow(system, omega, IntegratorOptions(propagator=False, rtol=1e-12, atol=1e-14),
+                ncol=n2)
+    full.advance(y0, 0.0, 5 * T)
+    yf, _ = fast.advance(y0, 0.0, 5 * T)
+    ys, _ = slow.advance(y0, 0.0, 5 * T)
+    (Pf, cf, hf), (Pg, cg, hg) = full._gridbox[0], fast._gridbox[0]
+    assert hf.tolist() == hg.tolist() == [0, 1, 1]
+    assert np.max(np.abs(Pf - Pg)) < 1e-12 and np.max(np.abs(cf - cg)) < 1e-12
+    Mf, Ms = yf[n2:].reshape(n2, n2), ys[n2:].reshape(n2, n2)
+    assert np.max(np.abs(Mf - Ms)) < 1e-7 * max(1.0, np.max(np.abs(Ms)))
+    assert np.max(np.abs(yf[:n2] - ys[:n2])) < 1e-8
+
+
+@pytest.mark.skipif(get_backend() != "numba", reason="the grid propagators are on the compiled path")
 def test_propagators_are_built_only_for_the_regions_visited():
     # in permanent contact (the 0/1 orbit near Omega = 1.3, alpha = 0.1) only region +1 is built;
     # a run that then separates builds region 0 mid-run, with the outputs before and after

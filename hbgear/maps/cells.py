@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..hb.reduction import observable_split
 from ..shooting.corrector import inverse_jacobian
 from ..shooting.stepping import correct_step, predict
 from ..shooting.tracer import trace
@@ -235,7 +236,7 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
     system, omega = task.system(xv), task.omega(xv)
     integ = shooting.integrator
     flow = Flow(system, omega, IntegratorOptions(rtol=integ.rtol, atol=integ.atol), ncol=1,
-                grid_tangents=True)
+                grid_tangents=True).use_split(observable_split(system))
     f0 = flow.with_columns(0)
     T = flow.period
     R = 2 * shooting.pmax

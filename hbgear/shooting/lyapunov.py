@@ -27,6 +27,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from ..hb.reduction import observable_split
 from ..defaults import TRANSIENT   # periods discarded before the estimate
 from ..metrics import CHAOTIC_LABEL, QUASI_PERIODIC_LABEL
 from ..model.params import check_omega
@@ -40,7 +41,10 @@ ZERO_TOL = 2e-3        # |lambda| below this (per unit tau) counts as zero: a bo
 SIGMAS = 3.0           # ... or below this many standard errors
 PERIODIC_LABEL = "P"
 CLEAR_FACTOR = 3.0     # an adaptive run stops once |lambda| > 3 bands (C or P) or < band / 3 (QP)
-RENORM = 10            # periods between renormalisations of the tangent (growth <= e^(10 T lambda))
+RENORM = 10            # periods between renormalisations of the tangent at least ...
+RENORM_TIME = 120.0    # ... or as many as fit in this time (tau; at most RENORM_MAX periods): the
+RENORM_MAX = 50        # growth between renormalisations stays below e^(120 |lambda|), far from
+                       # overflow for |lambda| < 5, and fewer, longer integrations cost less
 
 
 @dataclass
@@ -205,7 +209,8 @@ def lyapunov_exponent(system, omega, x0=None, *, options=None, throw=True, trans
         raise ValueError(f"x0 must be a finite array of shape ({n2},), got {np.shape(x0)}")
     min_p = opts.periods if opts.min_periods is None else opts.min_periods
     try:
-        flow = Flow(system, omega, opts.integrator, ncol=1, grid_tangents=True)
+        flow = Flow(system, omega, opts.integrator, ncol=1,
+                    grid_tangents=True).use_split(observable_split(system))
         if opts.transient:
             flow0 = flow.with_columns(0)    # shares the grid propagators with the tangent flow
             x, _ = flow0.advance(x, 0.0, opts.transient * flow.period)
@@ -222,7 +227,7 @@ def lyapunov_exponent(system, omega, x0=None, *, options=None, throw=True, trans
 
 
 def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_TOL, seed=0,
-                      min_periods=None, tangent=None):
+                      min_periods=None, tangent=None, check_every=None):
     """The exponent from state ``x`` (already on the attractor) on ``flow``.
 
     ``flow`` is a :class:`~hbgear.timedomain.Flow` with one tangent column
@@ -231,6 +236,9 @@ def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_
     own transient.  ``tangent`` (shape (2n,), nonzero) starts the tangent
     vector instead of a random one: the final tangent of a neighbouring
     parameter value is already aligned with the most expanding direction.
+    ``check_every`` (a multiple of ``blocks``) tests the label every that many periods
+    after ``min_periods`` instead of at doubled lengths: the run stops at the first
+    length where the label is clear.
     """
     n2 = 2 * flow.n
     T = flow.period
@@ -240,10 +248,11 @@ def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_
         v = np.random.default_rng(seed).standard_normal(n2)
     y = np.concatenate([np.asarray(x, dtype=float), v / np.linalg.norm(v)])
     logs = np.empty(periods)
+    renorm = min(RENORM_MAX, max(RENORM, int(RENORM_TIME / T)))
     done, target = 0, min_periods
     while True:
         while done < target:
-            k = min(RENORM, target - done)
+            k = min(renorm, target - done)
             y, ys = flow.advance(y, 0.0, k * T, T * np.arange(1, k + 1))
             norms = np.linalg.norm(ys[:, n2:], axis=1)
             logs[done:done + k] = np.log(norms / np.concatenate([[1.0], norms[:-1]]))
@@ -254,7 +263,7 @@ def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_
         stderr = float(np.std(per_block, ddof=1) / math.sqrt(blocks))
         if done >= periods or _clear(exponent, stderr, zero_tol):
             break
-        target = min(periods, 2 * done)
+        target = min(periods, 2 * done if check_every is None else done + check_every)
         target -= target % blocks
     return LyapunovResult(exponent, stderr, classify(exponent, stderr, zero_tol), done, blocks,
                           per_block, y[:n2].copy(), y[n2:].copy(),

@@ -85,9 +85,9 @@ class PeriodMap:
             self.observable = observable_split(system)
             jac = integrator if jacobian is None else jacobian
             base = Flow(system, self.omega, jac, ncol=self._ntan() + (1 if param is not None else 0),
-                        sensitivity=param, grid_tangents=grid_tangents)
-            state = base.with_columns(0) if jac == integrator else Flow(system, self.omega,
-                                                                         integrator)
+                        sensitivity=param, grid_tangents=grid_tangents).use_split(self.observable)
+            state = base.with_columns(0) if jac == integrator else Flow(
+                system, self.omega, integrator).use_split(self.observable)
             self.split = state.options != base.options   # the state is integrated on its own
             self._flows = {0: state}
             self._add_tangent_flows(base)

@@ -176,3 +176,45 @@ def build(P, I, N, dt, rtol, atol, counters, Phi, c, region):
                 Phi[ri, j, i, col] = y[n2 * (col + 1) + i]
     I[oreg] = saved
     return 0
+
+
+def build_split(P, I, N, dt, rtol, atol, counters, Phi, c, region, basis, null):
+    """:func:`build` with ``o`` tangent columns instead of ``2n``: where every linearisation
+    is ``A_0`` on a subspace ``N`` (the unobservable subspace of the elements, the same in
+    every region), the step propagator is ``Phi = Y Qo^T + null``, with ``Y`` the columns
+    started along the orthonormal basis ``Qo`` (``basis``, shape (2n, o)) of ``N``'s
+    complement and ``null = Qn e^{A_nn dt} Qn^T`` (shape (2n, 2n)) the exact flow on ``N``
+    over one step (:class:`hbgear.hb.reduction.ObservableSplit`).  Returns the kernel status."""
+    n = I[_k.I_N]
+    n2 = 2 * n
+    o = basis.shape[1]
+    m = n2 * (o + 1)
+    oreg = I[_k.I_REG]
+    no_w = np.empty((0, n))
+    no_gap = np.empty(0)
+    no_t = np.empty(0)
+    no_y = np.empty((0, m))
+    ext = np.empty(2)
+    saved = I[oreg]
+    ri = region + 1
+    I[oreg] = region
+    h = dt
+    for j in range(N):
+        y = np.zeros(m)
+        for col in range(o):
+            for i in range(n2):
+                y[n2 * (col + 1) + i] = basis[i, col]
+        status, h = _k.integrate(P, I, y, j * dt, (j + 1) * dt, o, rtol, atol, h, dt,
+                                 no_t, no_y, -1, ext, no_w, no_gap, 100000, counters)
+        if status != 0:
+            I[oreg] = saved
+            return status
+        for i in range(n2):
+            c[ri, j, i] = y[i]
+            for l in range(n2):
+                acc = null[i, l]
+                for col in range(o):
+                    acc += y[n2 * (col + 1) + i] * basis[l, col]
+                Phi[ri, j, i, l] = acc
+    I[oreg] = saved
+    return 0

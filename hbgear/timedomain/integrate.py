@@ -161,6 +161,19 @@ class Flow:
         self._grid_ok = self._grid_usable(self.ncol)
         self._gridbox = [None]   # (Phi, c), shared by the flows of with_columns
         self.dt = self.period / GRID_STEPS
+        self.split = None        # an invariant split of the linearisations (use_split)
+
+    def use_split(self, split):
+        """Build the grid propagators from fewer tangent columns.
+
+        ``split`` (an :class:`hbgear.hb.reduction.ObservableSplit` or None) has ``basis``
+        ``Qo`` (2n, o), orthonormal, and ``null_part(t)``: on the complement of ``Qo``
+        every linearisation of the model is the time-invariant ``A_0``, whose flow
+        ``null_part`` is exact, so each step propagator needs ``o`` tangent columns
+        instead of ``2n`` (:func:`hbgear.timedomain._propagator.build_split`; 4 of 14 on
+        the gear).  Kept by :meth:`with_columns` and :meth:`at_omega`.  Returns the flow."""
+        self.split = split
+        return self
 
     @property
     def size(self):
@@ -377,8 +390,14 @@ class Flow:
             first = int(np.searchsorted(out_index, base, side="left"))
             region = int(self.regions[0])
             saved = self.regions.copy()
-            st = prop.build(self.P, self.I, GRID_STEPS, self.dt, PROPAGATOR_RTOL,
-                            PROPAGATOR_RTOL * 1e-2, self.counters, Phi, c, region)
+            if self.split is None:
+                st = prop.build(self.P, self.I, GRID_STEPS, self.dt, PROPAGATOR_RTOL,
+                                PROPAGATOR_RTOL * 1e-2, self.counters, Phi, c, region)
+            else:
+                st = prop.build_split(self.P, self.I, GRID_STEPS, self.dt, PROPAGATOR_RTOL,
+                                      PROPAGATOR_RTOL * 1e-2, self.counters, Phi, c, region,
+                                      np.ascontiguousarray(self.split.basis),
+                                      np.ascontiguousarray(self.split.null_part(self.dt)))
             self.regions[:] = saved
             if st != STATUS_OK:
                 raise integration_error(st, float((k0 + base) * self.dt))
