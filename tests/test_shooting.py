@@ -401,6 +401,19 @@ def test_lyapunov_exponent_labels_quasi_periodic_and_chaotic_motion():
     assert gear.label == "QP"
 
 
+def test_lyapunov_exponent_does_not_depend_on_the_renormalisation_interval(monkeypatch):
+    # the tangent is rescaled every RENORM_TIME (about 28 periods at Omega = 1.5) or every
+    # RENORM = 10 periods: the logarithms of the growth, and so the exponent, are the same
+    from hbgear.shooting import lyapunov as _ly
+    system = preset("cpnf", alpha=0.45)
+    long = lyapunov_exponent(system, 1.45, periods=400, blocks=20)
+    monkeypatch.setattr(_ly, "RENORM_TIME", 0.0)
+    short = lyapunov_exponent(system, 1.45, periods=400, blocks=20)
+    assert long.label == short.label
+    assert abs(long.exponent - short.exponent) <= 1e-9 * max(1.0, abs(short.exponent))
+    assert np.allclose(long.blocks_exponent, short.blocks_exponent, rtol=1e-8, atol=1e-10)
+
+
 def test_adaptive_lyapunov_run_stops_early_only_when_the_label_is_clear():
     one = np.ones(1)
     ueda = System(np.eye(1), [[0.05]], [[0.0]], (Element("cubic", one, one),), [0.0],

@@ -227,7 +227,7 @@ def lyapunov_exponent(system, omega, x0=None, *, options=None, throw=True, trans
 
 
 def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_TOL, seed=0,
-                      min_periods=None, tangent=None, check_every=None):
+                      min_periods=None, tangent=None):
     """The exponent from state ``x`` (already on the attractor) on ``flow``.
 
     ``flow`` is a :class:`~hbgear.timedomain.Flow` with one tangent column
@@ -236,9 +236,6 @@ def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_
     own transient.  ``tangent`` (shape (2n,), nonzero) starts the tangent
     vector instead of a random one: the final tangent of a neighbouring
     parameter value is already aligned with the most expanding direction.
-    ``check_every`` (a multiple of ``blocks``) tests the label every that many periods
-    after ``min_periods`` instead of at doubled lengths: the run stops at the first
-    length where the label is clear.
     """
     n2 = 2 * flow.n
     T = flow.period
@@ -263,7 +260,7 @@ def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_
         stderr = float(np.std(per_block, ddof=1) / math.sqrt(blocks))
         if done >= periods or _clear(exponent, stderr, zero_tol):
             break
-        target = min(periods, 2 * done if check_every is None else done + check_every)
+        target = min(periods, 2 * done)
         target -= target % blocks
     return LyapunovResult(exponent, stderr, classify(exponent, stderr, zero_tol), done, blocks,
                           per_block, y[:n2].copy(), y[n2:].copy(),
