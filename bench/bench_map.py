@@ -25,6 +25,9 @@ cell).
 
     python bench/bench_map.py [--n 21] [--workers 2] [--brute 8] [--save PATH]
         [--reference PATH] [--no-brute]
+
+The harmonic-balance ``n/I`` planes have their own bench, ``bench/bench_hb_map.py``
+(``--plane alpha --rows 501 --no-per-row`` for a 501 x 501 plane).
 """
 import argparse
 import collections
