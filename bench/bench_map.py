@@ -127,7 +127,7 @@ def main(argv=None):
     c0, p0 = children_cpu(), time.process_time()
     t = time.perf_counter()
     sm = state_map(model, ("omega", omega), ("alpha", alpha), method="shooting",
-                   workers=args.workers, force=cells > 250_000)
+                   workers=args.workers)
     t_map = time.perf_counter() - t
     cpu_map = (children_cpu() - c0) if args.workers > 1 else (time.process_time() - p0)
     row_wall = float(np.sum(sm.seconds))
