@@ -141,50 +141,20 @@ def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, o
     return 0
 
 
-def build(P, I, N, dt, rtol, atol, counters, Phi, c, region):
+def build(P, I, N, dt, rtol, atol, counters, Phi, c, region, basis, null):
     """Fill ``Phi[region + 1], c[region + 1]`` of :func:`propagate` (one switching surface).
 
-    The region is integrated frozen (no switching surfaces passed to the
-    kernel) with the ``2n`` tangent columns of the identity, over each of the
-    ``N`` grid steps.  Returns the kernel status.
+    The region is integrated frozen (no switching surfaces passed to the kernel) over
+    each of the ``N`` grid steps, from zero (which gives ``c``) with ``o`` tangent
+    columns started along the orthonormal columns of ``basis`` (shape (2n, o)); the step
+    propagator is ``Phi = Y basis^T + null``.  With ``basis`` the identity and ``null``
+    zero that is the plain ``2n``-column build.  Where every linearisation is ``A_0`` on
+    a subspace ``N`` (the unobservable subspace of the elements, the same in every
+    region), ``basis = Qo`` spans ``N``'s complement and ``null = Qn e^{A_nn dt} Qn^T``
+    (shape (2n, 2n)) is the exact flow on ``N`` over one step
+    (:class:`hbgear.hb.reduction.ObservableSplit`): 4 columns instead of 14 on the gear.
+    Returns the kernel status.
     """
-    n = I[_k.I_N]
-    n2 = 2 * n
-    m = n2 * (n2 + 1)
-    oreg = I[_k.I_REG]
-    no_w = np.empty((0, n))
-    no_gap = np.empty(0)
-    no_t = np.empty(0)
-    no_y = np.empty((0, m))
-    ext = np.empty(2)
-    saved = I[oreg]
-    ri = region + 1
-    I[oreg] = region
-    h = dt
-    for j in range(N):
-        y = np.zeros(m)
-        for col in range(n2):
-            y[n2 * (col + 1) + col] = 1.0
-        status, h = _k.integrate(P, I, y, j * dt, (j + 1) * dt, n2, rtol, atol, h, dt,
-                                 no_t, no_y, -1, ext, no_w, no_gap, 100000, counters)
-        if status != 0:
-            I[oreg] = saved
-            return status
-        for i in range(n2):
-            c[ri, j, i] = y[i]
-            for col in range(n2):
-                Phi[ri, j, i, col] = y[n2 * (col + 1) + i]
-    I[oreg] = saved
-    return 0
-
-
-def build_split(P, I, N, dt, rtol, atol, counters, Phi, c, region, basis, null):
-    """:func:`build` with ``o`` tangent columns instead of ``2n``: where every linearisation
-    is ``A_0`` on a subspace ``N`` (the unobservable subspace of the elements, the same in
-    every region), the step propagator is ``Phi = Y Qo^T + null``, with ``Y`` the columns
-    started along the orthonormal basis ``Qo`` (``basis``, shape (2n, o)) of ``N``'s
-    complement and ``null = Qn e^{A_nn dt} Qn^T`` (shape (2n, 2n)) the exact flow on ``N``
-    over one step (:class:`hbgear.hb.reduction.ObservableSplit`).  Returns the kernel status."""
     n = I[_k.I_N]
     n2 = 2 * n
     o = basis.shape[1]

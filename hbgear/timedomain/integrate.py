@@ -170,10 +170,19 @@ class Flow:
         ``Qo`` (2n, o), orthonormal, and ``null_part(t)``: on the complement of ``Qo``
         every linearisation of the model is the time-invariant ``A_0``, whose flow
         ``null_part`` is exact, so each step propagator needs ``o`` tangent columns
-        instead of ``2n`` (:func:`hbgear.timedomain._propagator.build_split`; 4 of 14 on
+        instead of ``2n`` (:func:`hbgear.timedomain._propagator.build`; 4 of 14 on
         the gear).  Kept by :meth:`with_columns` and :meth:`at_omega`.  Returns the flow."""
         self.split = split
         return self
+
+    def _build_basis(self):
+        """``(basis, null)`` of the propagator build: the split's ``Qo`` and its exact flow
+        over one grid step, or the identity and zero without a split."""
+        n2 = 2 * self.n
+        if self.split is None:
+            return np.eye(n2), np.zeros((n2, n2))
+        return (np.ascontiguousarray(self.split.basis),
+                np.ascontiguousarray(self.split.null_part(self.dt)))
 
     @property
     def size(self):
@@ -390,14 +399,9 @@ class Flow:
             first = int(np.searchsorted(out_index, base, side="left"))
             region = int(self.regions[0])
             saved = self.regions.copy()
-            if self.split is None:
-                st = prop.build(self.P, self.I, GRID_STEPS, self.dt, PROPAGATOR_RTOL,
-                                PROPAGATOR_RTOL * 1e-2, self.counters, Phi, c, region)
-            else:
-                st = prop.build_split(self.P, self.I, GRID_STEPS, self.dt, PROPAGATOR_RTOL,
-                                      PROPAGATOR_RTOL * 1e-2, self.counters, Phi, c, region,
-                                      np.ascontiguousarray(self.split.basis),
-                                      np.ascontiguousarray(self.split.null_part(self.dt)))
+            st = prop.build(self.P, self.I, GRID_STEPS, self.dt, PROPAGATOR_RTOL,
+                            PROPAGATOR_RTOL * 1e-2, self.counters, Phi, c, region,
+                            *self._build_basis())
             self.regions[:] = saved
             if st != STATUS_OK:
                 raise integration_error(st, float((k0 + base) * self.dt))
