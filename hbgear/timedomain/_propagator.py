@@ -141,16 +141,24 @@ def propagate(Phi, c, y, k0, nsteps, P, I, sw_w, sw_gap, rtol, atol, dt, hbox, o
     return 0
 
 
-def build(P, I, N, dt, rtol, atol, counters, Phi, c, region):
+def build(P, I, N, dt, rtol, atol, counters, Phi, c, region, basis, null):
     """Fill ``Phi[region + 1], c[region + 1]`` of :func:`propagate` (one switching surface).
 
-    The region is integrated frozen (no switching surfaces passed to the
-    kernel) with the ``2n`` tangent columns of the identity, over each of the
-    ``N`` grid steps.  Returns the kernel status.
+    The region is integrated frozen (no switching surfaces passed to the kernel) over
+    each of the ``N`` grid steps, from zero (which gives ``c``) with ``o`` tangent
+    columns started along the orthonormal columns of ``basis`` (shape (2n, o)); the step
+    propagator is ``Phi = Y basis^T + null``.  With ``basis`` the identity and ``null``
+    zero that is the plain ``2n``-column build.  Where every linearisation is ``A_0`` on
+    a subspace ``N`` (the unobservable subspace of the elements, the same in every
+    region), ``basis = Qo`` spans ``N``'s complement and ``null = Qn e^{A_nn dt} Qn^T``
+    (shape (2n, 2n)) is the exact flow on ``N`` over one step
+    (:class:`hbgear.hb.reduction.ObservableSplit`): 4 columns instead of 14 on the gear.
+    Returns the kernel status.
     """
     n = I[_k.I_N]
     n2 = 2 * n
-    m = n2 * (n2 + 1)
+    o = basis.shape[1]
+    m = n2 * (o + 1)
     oreg = I[_k.I_REG]
     no_w = np.empty((0, n))
     no_gap = np.empty(0)
@@ -163,16 +171,20 @@ def build(P, I, N, dt, rtol, atol, counters, Phi, c, region):
     h = dt
     for j in range(N):
         y = np.zeros(m)
-        for col in range(n2):
-            y[n2 * (col + 1) + col] = 1.0
-        status, h = _k.integrate(P, I, y, j * dt, (j + 1) * dt, n2, rtol, atol, h, dt,
+        for col in range(o):
+            for i in range(n2):
+                y[n2 * (col + 1) + i] = basis[i, col]
+        status, h = _k.integrate(P, I, y, j * dt, (j + 1) * dt, o, rtol, atol, h, dt,
                                  no_t, no_y, -1, ext, no_w, no_gap, 100000, counters)
         if status != 0:
             I[oreg] = saved
             return status
         for i in range(n2):
             c[ri, j, i] = y[i]
-            for col in range(n2):
-                Phi[ri, j, i, col] = y[n2 * (col + 1) + i]
+            for l in range(n2):
+                acc = null[i, l]
+                for col in range(o):
+                    acc += y[n2 * (col + 1) + i] * basis[l, col]
+                Phi[ri, j, i, l] = acc
     I[oreg] = saved
     return 0
