@@ -4,7 +4,7 @@ Renders the explorer pages of a map store and of an FRC file in headless Chromiu
 (``pip install -e ".[browser]"`` and ``apt-get install chromium chromium-driver``)
 and saves three PNGs: the maps with the readout, a selected cell's orbit panels and
 slices, and the FRC page.  Without ``--map``/``--frc`` it computes a 41 x 41 map of
-the miter gear (about a minute) and an FRC (about ten seconds) first::
+the miter gear with its bifurcation curves (about a minute) and an FRC (about ten seconds) first::
 
     python docs/_screenshots.py [--map STORE] [--frc FRC.json] [--out docs/_static]
 """
@@ -16,12 +16,11 @@ import tempfile
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.dirname(HERE))
+from hbgear.cli import main
+from hbgear.maps import load_map
+from hbgear.report import browser, write_report
 
-from hbgear.cli import main  # noqa: E402
-from hbgear.maps import load_map  # noqa: E402
-from hbgear.report import browser, write_report  # noqa: E402
+HERE = os.path.dirname(os.path.abspath(__file__))
 
 WINDOW = (1480, 2400)        # tall enough for a whole map page
 COLOURS = 256                # palette of the saved PNGs (they stay well under 300 KB)
@@ -74,7 +73,7 @@ def shoot_frc(driver, page, out):
 
 def main_(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--map", help="a map store (default: compute a 41 x 41 one)")
+    p.add_argument("--map", help="a map store (default: compute a 41 x 41 one, with its curves)")
     p.add_argument("--frc", help="an FRC file (default: compute one)")
     p.add_argument("--out", default=os.path.join(HERE, "_static"))
     args = p.parse_args(argv)
@@ -85,7 +84,8 @@ def main_(argv=None):
     store = args.map or os.path.join(tmp, "store")
     if not args.map:
         main(["map", "--preset", "miter7", "--plane", "omega:alpha", "--grid",
-              "1.2:1.7:41,0.05:0.55:41", "--workers", "2", "--out", store, "--quiet"])
+              "1.2:1.7:41,0.05:0.55:41", "--workers", "2", "--curves", "--out", store,
+              "--quiet"])
     frc = args.frc or os.path.join(tmp, "frc.json")
     if not args.frc:
         main(["frc", "--preset", "miter7", "--set", "alpha=0.1", "--omega", "1.2:1.7",
