@@ -21,6 +21,7 @@ AXIS_NAMES = {"omega": r"excitation frequency $\Omega$",
 SLICE_STYLES = {"nmdc": dict(color="#1f77b4", marker="o"), "bmdc": dict(color="#d62728", marker="s"),
                 "dlc": dict(color="#2ca02c", marker="^"), "lam_min": dict(color="0.4", marker="v"),
                 "lam_max": dict(color="0.2", marker="^")}
+LEGEND_ROWS = 16   # a longer label legend goes into two columns: it stays within the axes' height
 
 
 def _is_hb(statemap):
@@ -210,8 +211,8 @@ def label_map(statemap, ax=None, *, title=None, boundaries=True, curves=True):
     ax.set_xlabel(_axis_name(statemap.x_name))
     ax.set_ylabel(_axis_name(statemap.y_name))
     leg = ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small",
-                    title="n/I" if _is_hb(statemap) else "I/P",
-                    framealpha=0.9)
+                    title="n/I" if _is_hb(statemap) else "I/P", framealpha=0.9,
+                    ncol=1 if len(handles) <= LEGEND_ROWS else 2)
     leg.set_gid("label_legend")
     if title is None:
         ny, nx = statemap.label.shape
