@@ -98,6 +98,7 @@ def cmd_continue(args):
         for b in branch.all_branches():
             for sp in b.special_points:
                 print(f"  P={b.period:<3} {sp.kind:<8} {param} = {sp.p:.7f}"
+                      + (f"  mesh {sp.data['mesh']}" if "mesh" in sp.data else "")
                       + ("" if sp.data.get("located", True) else "  (not located)"))
     return 0 if branch.success else 1
 

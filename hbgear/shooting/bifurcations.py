@@ -17,6 +17,9 @@ kind       test function                                   event
            :math:`\\lambda_{max} \\mp b`                     dead-zone boundary
 =========  ==============================================  ======================================
 
+The grazing points are looked for on every mesh of a gear train (the extremes of each
+mesh's :math:`\\lambda_j`), each marked with its mesh index ``data["mesh"]``.
+
 A sign change between two points is located on the segment joining them:
 the orbit at fraction :math:`\\sigma` solves :math:`G = 0` together with the
 hyperplane :math:`d \\cdot (z - z_a - \\sigma d) = 0`, :math:`z = (X_0/S, p)`,
@@ -40,6 +43,7 @@ import numpy as np
 
 from ..continuation import SpecialPoint
 from ..timedomain import IntegrationError
+from .branch import mesh_extremes
 from .orbit import floquet
 from .periodmap import OMEGA
 from .tracer import trace
@@ -234,6 +238,40 @@ def _locate_count(seg, ev, na, xtol):
     return pt[0], pt[1], hi - lo <= xtol
 
 
+def _grazing_points(ev, branch, seg, i, xtol, meshes, shooting):
+    """The grazing points between branch points ``i`` and ``i + 1``: an extreme of a mesh's
+    ``lam`` crossing ``+b`` or ``-b``, located by Brent on the segment.  The first mesh's
+    extremes come from the period map's located extrema; the other meshes' of a train from
+    samples of the orbit (:func:`~hbgear.shooting.branch.mesh_extremes`), and every point
+    of a train carries its mesh index in ``data["mesh"]``."""
+    out = []
+    if len(meshes) > 1:
+        lo, hi = branch.mesh_array("lam_min"), branch.mesh_array("lam_max")
+    else:
+        lo, hi = branch.lam_min[:, None], branch.lam_max[:, None]
+    for m, mesh in enumerate(meshes):
+        b = mesh.b
+        ea, eb = (lo[i, m], hi[i, m]), (lo[i + 1, m], hi[i + 1, m])
+        for j, name in enumerate(("lam_min", "lam_max")):
+            for level, label in ((b, "+b"), (-b, "-b")):
+                fa, fb = ea[j] - level, eb[j] - level
+                if not fa * fb < 0:
+                    continue
+                if m == 0:
+                    def f(x, q, j=j, level=level):
+                        v = ev.value(x, q, 1)
+                        return (v.lam_min, v.lam_max)[j] - level
+                else:
+                    def f(x, q, j=j, level=level, m=m):
+                        return mesh_extremes(ev.family, x, q, shooting)[m, j] - level
+                x, pp, ok = _locate_root(seg, f, fa, fb, xtol)
+                extra = {"extreme": name, "boundary": label}
+                if len(meshes) > 1:
+                    extra["mesh"] = m
+                out.append(_make_point(ev, "grazing", seg, i, x, pp, ok, extra))
+    return out
+
+
 def detect_special_points(ev, branch, folds, opts):
     """SN, PD, NS and grazing points of ``branch``, located, in branch order.
 
@@ -253,6 +291,7 @@ def detect_special_points(ev, branch, folds, opts):
     kinds = opts.detect
     fam = ev.family
     mesh = fam.system.mesh
+    meshes = fam.system.meshes
     scale = branch.scale if branch.scale is not None else np.ones(branch.x.shape[1])
     fold_at = {sp.index: sp for sp in folds}
     out = []
@@ -286,19 +325,7 @@ def detect_special_points(ev, branch, folds, opts):
             x, pp, ok = _locate_count(seg, ev, unstable_count(mua), xtol)
             found.append(_make_point(ev, "ns", seg, i, x, pp, ok, {}))
         if "grazing" in kinds and mesh is not None:
-            b = mesh.b
-            ea = (branch.lam_min[i], branch.lam_max[i])
-            eb = (branch.lam_min[i + 1], branch.lam_max[i + 1])
-            for j, name in enumerate(("lam_min", "lam_max")):
-                for level, label in ((b, "+b"), (-b, "-b")):
-                    fa, fb = ea[j] - level, eb[j] - level
-                    if fa * fb < 0:
-                        def f(x, q, j=j, level=level):
-                            v = ev.value(x, q, 1)
-                            return (v.lam_min, v.lam_max)[j] - level
-                        x, pp, ok = _locate_root(seg, f, fa, fb, xtol)
-                        found.append(_make_point(ev, "grazing", seg, i, x, pp, ok,
-                                                 {"extreme": name, "boundary": label}))
+            found.extend(_grazing_points(ev, branch, seg, i, xtol, meshes, sh))
         sgn = 1.0 if p[i + 1] >= p[i] else -1.0
         found.sort(key=lambda sp: sgn * sp.p)
         out.extend(found)

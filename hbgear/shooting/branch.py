@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import continuation as _cont
 from .. import metrics as _metrics
-from ..timedomain import IntegrationError, orbit_samples_and_metrics
+from ..timedomain import IntegrationError, orbit_samples_and_metrics, periodic_samples
 from .orbit import floquet, is_stable
 from .periodmap import OMEGA
 
@@ -38,8 +38,16 @@ class OrbitBranch:
         Floquet multipliers, by decreasing modulus.
     stable : ndarray of bool, shape (m,)
     lam_min, lam_max, nmdc, bmdc, dlc : ndarray, shape (m,)
+        The first mesh's (of a gear train: see ``meshes``).
     impact_state : ndarray of int, shape (m,)
+        The train's: its most severe mesh (:func:`hbgear.metrics.train_state`).
     label : list of str or None
+    meshes : list of list of dict
+        Per point, one record per mesh of the model (model order; empty for a model
+        without a mesh): :data:`hbgear.metrics.MESH_KEYS` ``lam_min``, ``lam_max``,
+        ``impact_state`` (e.g. ``"1*"``), ``nmdc``, ``bmdc``, ``dlc`` (None where not
+        computed: ``ShootingOptions(metrics=False)``).  :meth:`mesh_array` gives one
+        key as an array.
     nit : ndarray of int, shape (m,)
         Corrector iterations of each point.
     special_points : list of SpecialPoint
@@ -74,9 +82,21 @@ class OrbitBranch:
     children: list = field(default_factory=list)
     scale: np.ndarray | None = None
     origin: object = None      # the PD SpecialPoint a switched branch starts from
+    meshes: list = field(default_factory=list)
 
     def __len__(self):
         return self.p.size
+
+    def mesh_array(self, key):
+        """One key of the per-mesh records as an array of shape (m, meshes): floats (NaN
+        for None) for the numbers, str for ``impact_state``."""
+        if key not in _metrics.MESH_KEYS:
+            raise ValueError(f"key must be one of {_metrics.MESH_KEYS}, got {key!r}")
+        rows = [[r[key] for r in pt] for pt in self.meshes]
+        if key == "impact_state":
+            return np.array(rows, dtype=str).reshape(len(rows), -1)
+        return np.array([[np.nan if v is None else v for v in r] for r in rows],
+                        dtype=float).reshape(len(rows), -1)
 
     def all_branches(self):
         """This branch and its descendants, depth first."""
@@ -99,6 +119,7 @@ class OrbitBranch:
             bmdc=nums(self.bmdc), dlc=nums(self.dlc),
             multipliers=[[[float(m.real), float(m.imag)] for m in row] for row in self.multipliers],
             special_points=[special_point_dict(sp) for sp in self.special_points],
+            meshes=[[dict(r) for r in pt] for pt in self.meshes],
             branches=[c.to_dict() for c in self.children])
 
 
@@ -174,6 +195,21 @@ class PointData:
     nmdc: float = float("nan")
     bmdc: float = float("nan")
     dlc: float = float("nan")
+    meshes: list = field(default_factory=list)   # one MESH_KEYS record per mesh
+
+
+def mesh_extremes(family, x, p, shooting):
+    """``(lam_min, lam_max)`` of every mesh of the orbit from ``x`` at ``p``, shape
+    (meshes, 2): the Hermite-refined extremes of ``shooting.samples_per_period`` samples
+    per period (:func:`hbgear.metrics.extremes`), as the train's metrics measure them."""
+    pm = family.at(p)
+    flow = pm.flow(0)
+    flow.reset(x)
+    tau, xs = periodic_samples(flow, x, family.period, shooting.samples_per_period,
+                               refine=False)
+    n = pm.system.ndof
+    return np.array([_metrics.extremes(tau, xs[:, m.dof], xs[:, n + m.dof])
+                     for m in pm.system.meshes]).reshape(-1, 2)
 
 
 def point_data(ev, x, p, shooting, value=None):
@@ -199,9 +235,20 @@ def point_data(ev, x, p, shooting, value=None):
         d.lam_min, d.lam_max = m.lam_min, m.lam_max
         d.impact_state, d.label = m.impact, m.label
         d.nmdc, d.bmdc, d.dlc = m.nmdc, m.bmdc, m.dlc
-    else:
-        state = _metrics.impact_state(d.lam_min, mesh.b)
-        d.impact_state, d.label = int(state[0]), _metrics.label(state, fam.period)
+        d.meshes = _metrics.mesh_records(m)
+        return d
+    first = dict(lam_min=d.lam_min, lam_max=d.lam_max,
+                 impact_state=_metrics.impact_state(d.lam_min, mesh.b), nmdc=None, bmdc=None,
+                 dlc=None)
+    d.meshes = [first]
+    if len(system.meshes) > 1:     # the other meshes' extremes from samples of the orbit
+        ext = mesh_extremes(fam, x, p, shooting)
+        for j, m in enumerate(system.meshes[1:], start=1):
+            d.meshes.append(dict(lam_min=float(ext[j, 0]), lam_max=float(ext[j, 1]),
+                                 impact_state=_metrics.impact_state(ext[j, 0], m.b),
+                                 nmdc=None, bmdc=None, dlc=None))
+    state = _metrics.train_state(r["impact_state"] for r in d.meshes)
+    d.impact_state, d.label = int(state[0]), _metrics.label(state, fam.period)
     return d
 
 
@@ -219,7 +266,8 @@ def assemble(family, xs, ps, nits, data, reason, msg, status, method, scale):
         label=[d.label for d in data], nmdc=np.array([d.nmdc for d in data]),
         bmdc=np.array([d.bmdc for d in data]), dlc=np.array([d.dlc for d in data]),
         nit=np.asarray(nits, dtype=int), special_points=[], success=status >= 0, status=status,
-        message=msg, stop_reason=reason, method=method, scale=scale)
+        message=msg, stop_reason=reason, method=method, scale=scale,
+        meshes=[d.meshes for d in data])
 
 
 def empty_branch(param, period, msg, method):
