@@ -5,7 +5,7 @@
     hbgear map --preset miter7 --plane omega:alpha --grid 1.2:1.7:101,0.05:0.55:101 \\
         --method shooting --workers 2 --out STORE [--resume | --overwrite] [--force] \\
         [--scheduler tcp://host:8786] [--json]
-    hbgear plot STORE --field label|nmdc|bmdc|dlc --out FIG.png [--slice ALPHA]
+    hbgear plot STORE --field label|nmdc|bmdc|dlc --out FIG.png [--slice ALPHA] [--mesh J]
 
 ``--out STORE`` of ``map`` is the store directory of
 :func:`hbgear.maps.state_map` (one file per finished row, so an interrupted
@@ -215,19 +215,33 @@ def cmd_plot(args):
         sm = load_map(args.store)
     except ValueError as err:
         raise CliError(f"STORE: {err}") from None
-    if args.slice is not None:
-        if not math.isfinite(args.slice):
-            raise CliError(f"--slice must be finite, got {args.slice!r}")
-        fields = ("nmdc", "bmdc", "dlc") if args.field == "label" else (args.field,)
-        ax = plots.map_slice(sm, args.slice, fields=fields, title=args.title)
-    elif args.field == "label":
-        ax = plots.label_map(sm, title=args.title)
-    else:
-        ax = plots.metric_map(sm, args.field, title=args.title)
+    mesh = args.mesh
+    if mesh is not None:
+        if args.field == "label" and args.slice is None:
+            raise CliError("--mesh draws a metric of one mesh: give --field nmdc|bmdc|dlc|... "
+                           "or --slice (the label is the train's)")
+        count = len(sm.meshes) if sm.meshes else 1
+        if not 0 <= mesh < count:
+            raise CliError(f"--mesh must be in 0..{count - 1} (the map's meshes), got {mesh}")
+    try:
+        if args.slice is not None:
+            if not math.isfinite(args.slice):
+                raise CliError(f"--slice must be finite, got {args.slice!r}")
+            fields = ("nmdc", "bmdc", "dlc") if args.field == "label" else (args.field,)
+            ax = plots.map_slice(sm, args.slice, fields=fields, title=args.title, mesh=mesh)
+        elif args.field == "label":
+            ax = plots.label_map(sm, title=args.title)
+        else:
+            ax = plots.metric_map(sm, args.field, title=args.title, mesh=mesh)
+    except ValueError as err:      # a store without the per-mesh fields
+        raise CliError(f"--mesh {mesh}: {err}") from None
     path = plots.save(ax, args.out)
     if args.json:
-        print_json({"store": args.store, "field": args.field, "figure": path,
-                     "shape": list(sm.shape), "labels": sm.labels()})
+        out = {"store": args.store, "field": args.field, "figure": path,
+               "shape": list(sm.shape), "labels": sm.labels()}
+        if mesh is not None:
+            out["mesh"] = mesh
+        print_json(out)
     else:
         print(f"figure: {path}")
     return 0
@@ -287,6 +301,9 @@ def add_plot_parser(sub):
     p.add_argument("--out", required=True, metavar="FIG.png", help="figure file")
     p.add_argument("--slice", type=float, default=None, metavar="Y",
                    help="draw the metrics along the row nearest Y instead of the map")
+    p.add_argument("--mesh", type=int, default=None, metavar="J",
+                   help="draw the metric of mesh J (0, 1, ... in model order) of a gear train "
+                        "(default: the first mesh's)")
     p.add_argument("--title", default=None)
     p.add_argument("--json", action="store_true", help="print a JSON summary and nothing else")
     p.set_defaults(func=cmd_plot)

@@ -33,7 +33,8 @@ or ``P`` when negative (periodic above ``pmax``).
 Special points found between two cells (kind, position, bracket) are placed
 by linear interpolation between the cells: of the critical multiplier's
 modulus for ``pd``, ``sn`` and ``ns``, of ``lam_min`` for ``grazing``
-(a change of the impact state).  With ``MapOptions(locate=True)`` each is
+(a change of the impact state), on every mesh of a gear train (each grazing point
+names its mesh).  With ``MapOptions(locate=True)`` each is
 located instead to ``CPNFOptions.locate_tol`` by a short pseudo-arclength
 continuation over its bracket (:func:`hbgear.shooting.tracer.trace`).
 """
@@ -78,6 +79,7 @@ class Track:
     cell: int = -1           # index of the last cell
 
     ts: list = field(default_factory=list)   # tangents dX/dp of the cells (None where unknown)
+    meshes: tuple = ()       # per mesh of a train, (lam_min, impact) at the last cell
 
     def predict(self, p):
         """The orbit at ``p`` extrapolated from the last (up to three) cells
@@ -90,6 +92,7 @@ class Track:
         del self.ps[:-3], self.xs[:-3], self.ts[:-3]
         self.H = inverse_jacobian(orbit.monodromy)
         self.mu, self.lam_min, self.impact = orbit.multipliers, orbit.lam_min, orbit.impact_state
+        self.meshes = _mesh_states(orbit)
         self.pmap = pmap
 
 
@@ -99,7 +102,8 @@ class RowState:
 
     orbits: dict = field(default_factory=dict)      # cell index -> OrbitResult
     labels: dict = field(default_factory=dict)      # cell index -> "QP" | "C" | "P" | "failed"
-    special: list = field(default_factory=list)     # (kind, p, period, lo, hi, from cell)
+    special: list = field(default_factory=list)     # (kind, p, period, lo, hi, from cell,
+                                                    #  mesh of a grazing point or -1)
     counts: dict = field(default_factory=lambda: dict(steps=0, tracks=0, switches=0,
                                                       transients=0, lyapunov=0))
 
@@ -280,17 +284,31 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
     return None, ly.label, x, ly.tangent
 
 
-def _grazing(gap, track, xv, orbit, lo, hi):
-    """A grazing point between the last cell and ``orbit`` when the impact state changed."""
-    a, b = track.impact, orbit.impact_state
-    if gap is None or a == b or a < 0 or b < 0:
-        return None
-    level = gap if {a, b} <= {0, 1} else -gap
-    la, lb = track.lam_min, orbit.lam_min
-    frac = (level - la) / (lb - la) if lb != la else 0.5
-    frac = min(max(frac, 0.0), 1.0)
+def _mesh_states(orbit):
+    """``(lam_min, impact)`` of every mesh of the orbit (the orbit's own when it has no
+    per-mesh metrics)."""
+    m = orbit.metrics
+    if m is None:
+        return ((orbit.lam_min, orbit.impact_state),)
+    return tuple((x.lam_min, x.impact) for x in (m.meshes or (m,)))
+
+
+def _grazing(gaps, track, xv, orbit, lo, hi):
+    """The grazing points between the last cell and ``orbit``: one for every mesh whose
+    impact state changed, at the crossing of its ``lam_min`` (linear interpolation)."""
+    out = []
+    new = _mesh_states(orbit)
+    if not gaps or len(new) != len(track.meshes):
+        return out
     p0 = track.ps[-1]
-    return ("grazing", p0 + frac * (xv - p0), orbit.period, lo, hi, track.cell)
+    for m, (gap, (la, a), (lb, b)) in enumerate(zip(gaps, track.meshes, new)):
+        if a == b or a < 0 or b < 0:
+            continue
+        level = gap if {a, b} <= {0, 1} else -gap
+        frac = (level - la) / (lb - la) if lb != la else 0.5
+        frac = min(max(frac, 0.0), 1.0)
+        out.append(("grazing", p0 + frac * (xv - p0), orbit.period, lo, hi, track.cell, m))
+    return out
 
 
 def sweep_row(task, order):
@@ -301,7 +319,7 @@ def sweep_row(task, order):
     st = RowState()
     track = None
     row_system = task.system()
-    gap = row_system.mesh.b if row_system.mesh is not None else None
+    gaps = [mesh.b for mesh in row_system.meshes]
     prev = static_state(row_system)
     transient = shooting.transient
     tangent = None     # the last Lyapunov tangent, carried to the next non-periodic cell
@@ -314,9 +332,7 @@ def sweep_row(task, order):
             lo, hi = min(p0, xv), max(p0, xv)
             cand, pm, tangent_x = _step(task, track, xv, shooting)
             if cand is not None and cand.success:
-                g = _grazing(gap, track, xv, cand, lo, hi)
-                if g is not None:
-                    st.special.append(g)
+                st.special.extend(_grazing(gaps, track, xv, cand, lo, hi))
             if cand is not None and cand.stable:
                 orbit = cand
                 if orbit.period != track.period:    # it became periodic with a divisor
@@ -324,11 +340,12 @@ def sweep_row(task, order):
                 track.push(xv, orbit, pm, j, tangent_x)
             else:
                 if cand is None:
-                    st.special.append(("sn", 0.5 * (p0 + xv), track.period, lo, hi, track.cell))
+                    st.special.append(("sn", 0.5 * (p0 + xv), track.period, lo, hi, track.cell,
+                                       -1))
                 else:
                     kind, frac = _critical(track.mu, cand.multipliers)
                     st.special.append((kind, p0 + frac * (xv - p0), track.period, lo, hi,
-                                       track.cell))
+                                       track.cell, -1))
                     if kind == "pd" and 2 * track.period <= shooting.pmax:
                         orbit, pm2 = _doubled(task, xv, cand, shooting)
                         if orbit is not None:
@@ -374,7 +391,7 @@ def _locate(task, st, opts):
                                 ds_max=min(opts.cpnf.ds_max, LOCATE_DS_FRACTION))
     grid = np.asarray(task.xgrid, dtype=float)
     for sp in st.special:
-        kind, p, period, lo, hi, cell = sp
+        kind, p, period, lo, hi, cell, mesh = sp
         orbit = st.orbits.get(cell)
         if orbit is None or orbit.period != period:
             out.append(sp)
@@ -389,9 +406,10 @@ def _locate(task, st, opts):
         except (ValueError, IntegrationError):
             out.append(sp)
             continue
-        found = [q for q in br.special_points if q.kind == kind and lo <= q.p <= hi]
+        found = [q for q in br.special_points if q.kind == kind and lo <= q.p <= hi
+                 and (mesh < 0 or q.data.get("mesh", 0) == mesh)]
         if found:
-            out.extend((kind, float(q.p), period, lo, hi, cell) for q in found)
+            out.extend((kind, float(q.p), period, lo, hi, cell, mesh) for q in found)
         else:
             out.append(sp)
     return out

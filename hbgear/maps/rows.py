@@ -30,6 +30,9 @@ from .options import OMEGA, method_name
 LABEL_WIDTH = 24         # characters of a stored label ("2/1-0", "1*/2", "QP")
 NAN = float("nan")
 FAILED = "failed"          # label of a cell whose integrations all failed
+# per-mesh cell fields, stored as "mesh_" + name with shape (nx, meshes)
+MESH_FIELDS = ("lam_min", "lam_max", "impact", "impact_state", "nmdc", "bmdc", "dlc")
+STATE_WIDTH = 2            # characters of a stored impact state ("1*")
 
 
 @dataclass(frozen=True)
@@ -91,12 +94,17 @@ class RowTask:
         self.__dict__.update(state)
 
 
-def _empty_row(nx, n2):
-    return dict(label=np.full(nx, "", dtype=f"<U{LABEL_WIDTH}"), period=np.zeros(nx, int),
-                impact=np.full(nx, -1, int), n=np.zeros(nx, int),
-                nmdc=np.full(nx, NAN), bmdc=np.full(nx, NAN), dlc=np.full(nx, NAN),
-                lam_min=np.full(nx, NAN), lam_max=np.full(nx, NAN),
-                state=np.full((nx, n2), NAN))
+def _empty_row(nx, n2, nm=1):
+    row = dict(label=np.full(nx, "", dtype=f"<U{LABEL_WIDTH}"), period=np.zeros(nx, int),
+               impact=np.full(nx, -1, int), n=np.zeros(nx, int),
+               nmdc=np.full(nx, NAN), bmdc=np.full(nx, NAN), dlc=np.full(nx, NAN),
+               lam_min=np.full(nx, NAN), lam_max=np.full(nx, NAN),
+               state=np.full((nx, n2), NAN))
+    for key in MESH_FIELDS:
+        row["mesh_" + key] = (np.full((nx, nm), -1, int) if key == "impact" else
+                              np.full((nx, nm), "", dtype=f"<U{STATE_WIDTH}")
+                              if key == "impact_state" else np.full((nx, nm), NAN))
+    return row
 
 
 def _record(row, j, orbit):
@@ -107,6 +115,10 @@ def _record(row, j, orbit):
     for key in ("nmdc", "bmdc", "dlc", "lam_min", "lam_max"):
         row[key][j] = getattr(orbit, key)
     row["state"][j] = orbit.x0
+    m = orbit.metrics
+    for k, mm in enumerate(() if m is None else (m.meshes or (m,))):
+        for key in MESH_FIELDS:
+            row["mesh_" + key][j, k] = getattr(mm, key)
 
 
 def _fill(row, st):
@@ -148,7 +160,7 @@ def _merge(row, up, down):
 def cpnf_row(task):
     """The cells of one ``shooting`` row (:mod:`hbgear.maps.cells`)."""
     grid = np.asarray(task.xgrid, dtype=float)
-    row = _empty_row(grid.size, 2 * task.system().ndof)
+    row = _empty_row(grid.size, 2 * task.system().ndof, len(task.system().meshes))
     up, down = np.arange(grid.size), np.arange(grid.size)[::-1]
     if task.direction == "both":
         sweeps = [sweep_row(task, up), sweep_row(task, down)]
@@ -157,13 +169,14 @@ def cpnf_row(task):
         sweeps = [sweep_row(task, up if task.direction == "up" else down)]
         _fill(row, sweeps[0])
     lo, hi = float(grid[0]), float(grid[-1])
-    special = {(k, round(p, 12), q, a, b) for st in sweeps for k, p, q, a, b, _ in st.special
+    special = {(k, round(p, 12), q, a, b, m) for st in sweeps for k, p, q, a, b, _, m in st.special
                if lo <= p <= hi}
     special = sorted(special, key=lambda s: (s[1], s[0], s[2]))
     row["sp_kind"] = np.array([s[0] for s in special], dtype="<U16")
     row["sp_p"] = np.array([s[1] for s in special], dtype=float)
     row["sp_period"] = np.array([s[2] for s in special], dtype=int)
     row["sp_bracket"] = np.array([(s[3], s[4]) for s in special], dtype=float).reshape(-1, 2)
+    row["sp_mesh"] = np.array([s[5] for s in special], dtype=int)
     for key in sweeps[0].counts:
         row["n_" + key] = np.array(sum(st.counts[key] for st in sweeps))
     return row
@@ -174,7 +187,7 @@ def hb_row(task):
     opts = task.options
     grid = np.asarray(task.xgrid, dtype=float)
     system = task.system()
-    row = _empty_row(grid.size, 2 * system.ndof)
+    row = _empty_row(grid.size, 2 * system.ndof, len(system.meshes))
     frc = frequency_response(system, (float(grid[0]), float(grid[-1])), method="aft",
                              harmonics=opts.harmonics, options=opts.frc, throw=False)
     if frc.omega.size == 0:
@@ -213,8 +226,12 @@ def compute_row(task):
         ``label`` (nx,) str, ``period``, ``impact``, ``n`` (nx,) int,
         ``nmdc``, ``bmdc``, ``dlc``, ``lam_min``, ``lam_max`` (nx,) float,
         ``state`` (nx, 2n) float (the orbit's state at phase 0, NaN if none),
-        ``sp_kind``, ``sp_p``, ``sp_period`` (k,) the special points in the
-        row's range, ``index``, ``y`` and ``seconds`` (the wall time).
+        the per-mesh fields ``mesh_lam_min``, ``mesh_lam_max``, ``mesh_impact``,
+        ``mesh_impact_state`` (str, ``""`` if none), ``mesh_nmdc``, ``mesh_bmdc``,
+        ``mesh_dlc`` (nx, meshes) (:data:`MESH_FIELDS`; NaN and -1 where no orbit, and for
+        ``harmonic_balance`` rows), ``sp_kind``, ``sp_p``, ``sp_period`` (k,) the special
+        points in the row's range (``shooting``: ``sp_mesh``, the mesh of a grazing point,
+        -1 for the others), ``index``, ``y`` and ``seconds`` (the wall time).
     """
     t0 = time.perf_counter()
     row = cpnf_row(task) if method_name(task.method) == "shooting" else hb_row(task)

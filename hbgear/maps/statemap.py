@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import SUCCESS
 from .options import check_plane, method_name
-from .rows import RowTask, compute_row
+from .rows import MESH_FIELDS, RowTask, compute_row
 from .store import RowStore, manifest
 
 CELL_FIELDS = ("label", "period", "impact", "n", "nmdc", "bmdc", "dlc", "lam_min", "lam_max",
@@ -50,7 +50,15 @@ class StateMap:
         Stable solutions found at the cell (``shooting``: 1 or 0).
     nmdc, bmdc, dlc, lam_min, lam_max : ndarray, shape (ny, nx)
         Duty and load metrics of the cell's orbit (NaN for QP/C and for
-        ``harmonic_balance``).
+        ``harmonic_balance``); of the first mesh for a gear train (``impact`` and
+        ``label`` are the train's).
+    meshes : list of dict
+        Per mesh of the model (model order), a dict of ndarrays of shape (ny, nx):
+        ``lam_min``, ``lam_max``, ``impact`` (int, -1 when none), ``impact_state``
+        (str such as ``"1*"``, ``""`` when none), ``nmdc``, ``bmdc``, ``dlc``
+        (:data:`hbgear.maps.rows.MESH_FIELDS`; NaN where the cell has no periodic orbit,
+        and for ``harmonic_balance``).  Empty for a map stored before the per-mesh
+        fields; :meth:`mesh_field` reads them with the first mesh's fallback.
     state : ndarray, shape (ny, nx, 2n)
         The orbit's state ``[q, q']`` at phase 0 (NaN when none).
     special_points : list of list of dict
@@ -97,10 +105,32 @@ class StateMap:
     message: str = ""
     recomputed_rows: list = field(default_factory=list)
     curves: list = field(default_factory=list)
+    meshes: list = field(default_factory=list)
 
     @property
     def shape(self):
         return self.label.shape
+
+    def mesh_field(self, name, mesh=0):
+        """The ``(ny, nx)`` array of one per-mesh field (:attr:`meshes`) of mesh ``mesh``.
+
+        A map without per-mesh fields (stored before them) gives the first mesh's
+        ``lam_min``, ``lam_max``, ``nmdc``, ``bmdc``, ``dlc`` from the map's own arrays
+        and raises ValueError otherwise.
+        """
+        if name not in MESH_FIELDS:
+            raise ValueError(f"name must be one of {MESH_FIELDS}, got {name!r}")
+        if isinstance(mesh, bool) or not isinstance(mesh, (int, np.integer)) or mesh < 0:
+            raise ValueError(f"mesh must be an integer >= 0, got {mesh!r}")
+        if self.meshes:
+            if mesh >= len(self.meshes):
+                raise ValueError(f"mesh must be < {len(self.meshes)} (the model's meshes), "
+                                 f"got {mesh!r}")
+            return self.meshes[mesh][name]
+        if mesh == 0 and name in ("lam_min", "lam_max", "nmdc", "bmdc", "dlc"):
+            return getattr(self, name)
+        raise ValueError(f"this map has no per-mesh fields (stored before them): mesh={mesh!r}, "
+                         f"field {name!r} -- compute it again")
 
     def labels(self):
         """The distinct labels present, sorted."""
@@ -109,10 +139,19 @@ class StateMap:
     def to_json_cells(self):
         """The cells as JSON-ready dicts (``hbgear map --json``): ``omega`` (the x
         axis), the second parameter, ``label``, ``period``, ``impact_state``,
-        ``nmdc``, ``bmdc``, ``dlc`` (None for NaN); ``harmonic_balance`` cells add ``n``."""
+        ``nmdc``, ``bmdc``, ``dlc`` (None for NaN), ``meshes`` (one record per mesh,
+        :data:`hbgear.metrics.MESH_KEYS`: ``lam_min``, ``lam_max``, ``impact_state`` as
+        ``"1*"``, ``nmdc``, ``bmdc``, ``dlc``, None where absent; empty for a map stored
+        before the per-mesh fields); ``harmonic_balance`` cells add ``n``."""
         def num(v):
             v = float(v)
             return v if math.isfinite(v) else None
+
+        def record(m, i, j):
+            r = {key: num(m[key][i, j]) for key in ("lam_min", "lam_max", "nmdc", "bmdc", "dlc")}
+            r["impact_state"] = str(m["impact_state"][i, j]) or None
+            return {key: r[key] for key in ("lam_min", "lam_max", "impact_state", "nmdc",
+                                            "bmdc", "dlc")}
         cells = []
         for i, yv in enumerate(self.y):
             for j, xv in enumerate(self.x):
@@ -120,6 +159,7 @@ class StateMap:
                      "label": str(self.label[i, j]), "period": int(self.period[i, j]),
                      "impact_state": int(self.impact[i, j]), "nmdc": num(self.nmdc[i, j]),
                      "bmdc": num(self.bmdc[i, j]), "dlc": num(self.dlc[i, j])}
+                d["meshes"] = [record(m, i, j) for m in self.meshes]
                 if self.method == "harmonic_balance":
                     d["n"] = int(self.n[i, j])
                 cells.append(d)
@@ -132,15 +172,23 @@ def _assemble(xname, xg, yname, yg, method, direction, rows):
     for key in CELL_FIELDS:
         out[key] = np.stack([rows[i][key] for i in range(ny)])
     out["label"] = out["label"].astype(object)
+    meshes = []
+    if all("mesh_impact" in rows[i] for i in range(ny)):   # not in a store written before them
+        per = {key: np.stack([rows[i]["mesh_" + key] for i in range(ny)]) for key in MESH_FIELDS}
+        meshes = [{key: per[key][:, :, k] for key in MESH_FIELDS}
+                  for k in range(per["impact"].shape[2])]
     special = []
     for i in range(ny):
         r = rows[i]
         brackets = r.get("sp_bracket")
+        sp_mesh = r.get("sp_mesh")
         pts = []
         for m, (k, p, q) in enumerate(zip(r["sp_kind"], r["sp_p"], r["sp_period"])):
             d = {"kind": str(k), xname: float(p), "period": int(q)}
             if brackets is not None and len(brackets) > m:
                 d["bracket"] = [float(brackets[m][0]), float(brackets[m][1])]
+            if len(meshes) > 1 and sp_mesh is not None and len(sp_mesh) > m and sp_mesh[m] >= 0:
+                d["mesh"] = int(sp_mesh[m])     # the mesh of a train's grazing point
             pts.append(d)
         special.append(pts)
     counts = {}
@@ -149,7 +197,8 @@ def _assemble(xname, xg, yname, yg, method, direction, rows):
             counts[key[2:]] = np.array([int(rows[i][key]) for i in range(ny)])
     seconds = np.array([float(rows[i]["seconds"]) for i in range(ny)])
     return StateMap(xname, np.array(xg), yname, np.array(yg), method, direction,
-                    special_points=special, counts=counts, seconds=seconds, **out)
+                    special_points=special, counts=counts, seconds=seconds, meshes=meshes,
+                    **out)
 
 
 class _Serial:

@@ -221,12 +221,22 @@ def label_map(statemap, ax=None, *, title=None, boundaries=True, curves=True):
     return ax
 
 
+def _metric(statemap, field, mesh):
+    """The ``(ny, nx)`` values of ``field``: the map's own (the first mesh's), or mesh
+    ``mesh``'s of a gear train (:meth:`~hbgear.maps.StateMap.mesh_field`)."""
+    if mesh is None:
+        return np.asarray(getattr(statemap, field), dtype=float)
+    return np.asarray(statemap.mesh_field(field, mesh), dtype=float)
+
+
 def metric_map(statemap, field="nmdc", ax=None, *, title=None, boundaries=True, cmap=MAP_CMAP,
-               curves=True):
+               curves=True, mesh=None):
     """Map of one metric of the cells (``nmdc``, ``bmdc``, ``dlc``, ``lam_min``, ``lam_max``)
     with a colour bar; cells without a periodic orbit (NaN: QP, C) are light grey.
     With ``boundaries`` the bifurcation points located between cells are drawn as
     markers, with ``curves`` the map's bifurcation curves (``statemap.curves``).
+    ``mesh``: the index of the mesh of a gear train whose metric is drawn (None: the
+    map's own arrays, the first mesh's).
 
     Returns
     -------
@@ -238,7 +248,7 @@ def metric_map(statemap, field="nmdc", ax=None, *, title=None, boundaries=True, 
         raise ValueError(f"field must be one of {list(MAP_FIELDS)}, got {field!r}")
     plt = _pyplot()
     ax = _axes(ax)
-    values = np.ma.masked_invalid(np.asarray(getattr(statemap, field), dtype=float))
+    values = np.ma.masked_invalid(_metric(statemap, field, mesh))
     cm = plt.get_cmap(cmap).with_extremes(bad=MAP_BAD_COLOR)
     mesh = ax.pcolormesh(_cell_edges(statemap.x), _cell_edges(statemap.y), values, cmap=cm,
                          shading="flat", gid=f"metric_{field}", edgecolors="none")
@@ -255,8 +265,9 @@ def metric_map(statemap, field="nmdc", ax=None, *, title=None, boundaries=True, 
     ax.set_ylim(_cell_edges(statemap.y)[[0, -1]])
     ax.set_xlabel(_axis_name(statemap.x_name))
     ax.set_ylabel(_axis_name(statemap.y_name))
+    of = "" if mesh is None else f" of mesh {mesh}"
     ax.set_title(title if title is not None else
-                 f"{MAP_FIELDS[field]} (grey: no periodic orbit)")
+                 f"{MAP_FIELDS[field]}{of} (grey: no periodic orbit)")
     return ax
 
 
@@ -297,8 +308,9 @@ def chart(statemap, fields=("label", "nmdc", "dlc"), *, title=None, figsize=None
 
 
 def map_slice(statemap, y_value, ax=None, *, fields=("nmdc", "bmdc", "dlc"), title=None,
-              boundaries=True):
-    """The metrics against the first parameter (``Omega``) along the row nearest ``y_value``.
+              boundaries=True, mesh=None):
+    """The metrics against the first parameter (``Omega``) along the row nearest ``y_value``
+    (of mesh ``mesh`` of a gear train; None: the map's own arrays, the first mesh's).
 
     Lines have gid ``"slice_<field>"``; with ``boundaries`` the row's bifurcation
     points are dotted vertical lines (gid ``"special_<kind>"``).
@@ -322,7 +334,7 @@ def map_slice(statemap, y_value, ax=None, *, fields=("nmdc", "bmdc", "dlc"), tit
     ax = _axes(ax)
     x = np.asarray(statemap.x, dtype=float)
     for f in fields:
-        ax.plot(x, np.asarray(getattr(statemap, f), dtype=float)[i], markersize=3, lw=1.2,
+        ax.plot(x, _metric(statemap, f, mesh)[i], markersize=3, lw=1.2,
                 label=MAP_FIELDS[f], gid=f"slice_{f}", **SLICE_STYLES.get(f, {}))
     if boundaries and statemap.special_points:
         seen = set()
