@@ -12,6 +12,7 @@ from hbgear import FRCOptions, continue_orbit, frequency_response, periodic_orbi
 from hbgear.continuation import ContinuationOptions
 from hbgear.maps import MapOptions, StateMap, load_map, state_map
 from hbgear.timedomain import Flow, IntegratorOptions
+from hbgear.metrics import MESH_KEYS
 
 OMEGA = ("omega", np.linspace(1.40, 1.60, 5))
 ALPHA = ("alpha", np.linspace(0.1, 0.3, 3))
@@ -74,7 +75,14 @@ def test_cpnf_map_shape_and_labels(cpnf_map):
     assert len(cells) == 15
     json.dumps(cells)
     assert set(cells[0]) == {"omega", "alpha", "label", "period", "impact_state", "nmdc",
-                             "bmdc", "dlc"}
+                             "bmdc", "dlc", "meshes"}
+    for c in cells:            # the one mesh's record is the cell's own metrics
+        (m,) = c["meshes"]
+        assert set(m) == set(MESH_KEYS)
+        assert [m[k] for k in ("nmdc", "bmdc", "dlc")] == [c[k] for k in ("nmdc", "bmdc", "dlc")]
+        assert (m["impact_state"] is None) == (c["impact_state"] == -1)
+        if m["impact_state"] is not None:
+            assert int(m["impact_state"][0]) == c["impact_state"]
 
 
 def _on_orbit(model, omega, x0, period, x, atol=1e-6):

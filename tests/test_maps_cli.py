@@ -46,7 +46,7 @@ def test_map_json_one_object_per_cell(store, capsys):
     cells = json.loads(out)                  # stdout holds the JSON and nothing else
     assert isinstance(cells, list) and len(cells) == 6
     for c in cells:
-        assert set(c) == KEYS
+        assert set(c) == KEYS | {"meshes"} and len(c["meshes"]) == 1
         assert isinstance(c["label"], str) and isinstance(c["period"], int)
         if c["label"] in ("QP", "C"):
             assert c["period"] == 0

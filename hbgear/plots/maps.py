@@ -249,6 +249,7 @@ def metric_map(statemap, field="nmdc", ax=None, *, title=None, boundaries=True, 
     plt = _pyplot()
     ax = _axes(ax)
     values = np.ma.masked_invalid(_metric(statemap, field, mesh))
+    of = "" if mesh is None else f" of mesh {mesh}"
     cm = plt.get_cmap(cmap).with_extremes(bad=MAP_BAD_COLOR)
     mesh = ax.pcolormesh(_cell_edges(statemap.x), _cell_edges(statemap.y), values, cmap=cm,
                          shading="flat", gid=f"metric_{field}", edgecolors="none")
@@ -265,7 +266,6 @@ def metric_map(statemap, field="nmdc", ax=None, *, title=None, boundaries=True, 
     ax.set_ylim(_cell_edges(statemap.y)[[0, -1]])
     ax.set_xlabel(_axis_name(statemap.x_name))
     ax.set_ylabel(_axis_name(statemap.y_name))
-    of = "" if mesh is None else f" of mesh {mesh}"
     ax.set_title(title if title is not None else
                  f"{MAP_FIELDS[field]}{of} (grey: no periodic orbit)")
     return ax
