@@ -1,6 +1,7 @@
 """The boundary curves of a state map: every bifurcation the rows locate between cells is
 continued across the plane as a curve (:func:`hbgear.loci.bifurcation_curve`), the
-duplicates merged (:func:`map_curves`).
+duplicates merged (:func:`map_curves`).  The grazing loci follow the first mesh's
+``lam``: the grazing points of a train's other meshes (``"mesh"`` >= 1) start no curve.
 
 A curve is stored with the map as a dict (``StateMap.curves``, the store's
 ``curves.json``)::
@@ -70,6 +71,8 @@ def map_curves(model, statemap, *, method="shooting", options=None, harmonics=15
         for sp in row:
             kind = MAP_KINDS.get(sp.get("kind"))
             if kind is None or kind not in METHOD_KINDS[method]:
+                continue
+            if sp.get("mesh", 0) != 0:      # the grazing loci follow the first mesh only
                 continue
             x0, y0, period = float(sp[statemap.x_name]), float(y[i]), int(sp.get("period", 1) or 1)
             if any(c["kind"] == kind and _distance(c, x0, y0, hx, hy) <= DUPLICATE_CELLS
