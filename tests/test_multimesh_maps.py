@@ -54,7 +54,7 @@ def test_the_continuation_locates_the_grazing_of_the_second_mesh(branch):
 
 def test_the_located_grazing_against_the_three_wheel_integration(branch):
     """At the located Omega the orbit from the located state, integrated by scipy in the
-    three wheels' own coordinates, is periodic and its lam2 touches +b (to 1e-4)."""
+    three wheels' own coordinates, is periodic and its lam2 touches +b (to 1e-6)."""
     (sp,) = [s for s in branch.special_points if s.kind == "grazing"]
     p, w = IdlerParams(), sp.p
     lam0, dlam0 = sp.x[:2], sp.x[2:]
@@ -66,7 +66,7 @@ def test_the_located_grazing_against_the_three_wheel_integration(branch):
     tau = np.linspace(0.0, T, 20001)
     lam = _three_wheels(p, w, u, v, T, tau)
     assert np.max(np.abs(lam[:, -1] - lam0)) < 1e-6            # the orbit closes
-    assert lam[1].min() == pytest.approx(p.b, abs=1e-4)
+    assert lam[1].min() == pytest.approx(p.b, abs=1e-6)      # (5.7e-10 measured)
     assert lam[0].min() > p.b + 1e-3
 
 
