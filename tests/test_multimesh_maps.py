@@ -177,3 +177,12 @@ def test_plotted_mesh_metric_is_that_mesh_s(store):
     np.testing.assert_array_equal(np.ma.filled(quad.get_array(), np.nan).ravel(),
                                   sm.meshes[1]["nmdc"].ravel())
     assert "mesh 1" in ax.get_title()
+
+
+def test_the_second_mesh_grazing_starts_no_first_mesh_locus(idler, store):
+    """The grazing loci follow the first mesh: a map whose only special point is the second
+    mesh's grazing gets no boundary curve from it (it would trace lam1's grazing instead)."""
+    from hbgear.maps.curves import map_curves
+    _, sm = store
+    assert [sp["mesh"] for sp in sm.special_points[0]] == [1]
+    assert map_curves(idler, sm) == []
