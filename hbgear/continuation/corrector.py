@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg.lapack import dgesv, dgetrf, dgetrs
+from scipy.linalg.lapack import dgesv
 
 from ..solve import (ARMIJO_C, BACKTRACK_FACTOR, MAX_BACKTRACK, PIVOT_RTOL, SolverOptions, _rms,
                      solve)
@@ -107,10 +107,13 @@ class _Arc:
         the bordered Jacobian ``J`` at ``y``, or None where ``solve`` would fail."""
         opts = self.corrector
         n1 = y_pred.size
+        res, scale = self.res, self.scale
 
-        def bordered(y):
+        def bordered(y):            # self.G inlined: the same operations
+            R, Rx, Rp = res(scale * y[:-1], y[-1])
             J = np.empty((n1, n1))
-            R, _ = self.G(y, out=J)
+            np.multiply(Rx, scale, out=J[:-1, :-1])
+            J[:-1, -1] = Rp
             J[-1] = t
             F = np.empty(n1)
             F[:-1] = R
@@ -127,12 +130,12 @@ class _Arc:
         for nit in range(1, opts.max_iter + 1):
             if not _all_finite(J):
                 return None
-            lu, piv, info = dgetrf(J)
+            lu, _, d, info = dgesv(J, F)        # dgetrf and dgetrs in one LAPACK call
             u = np.abs(np.diagonal(lu))
             umax = u.max()
             if info != 0 or not (umax > 0 and u.min() > PIVOT_RTOL * umax):
                 return None
-            d = -dgetrs(lu, piv, F)[0]
+            d = -d
             # |d|_inf <= xtol (1 + |y|_inf) cannot hold while |d|_2 / sqrt(n) > xtol (1 + |y|_2)
             # (two dot products screen the exact test of the costlier max-abs reductions)
             if (math.sqrt(float(d @ d) / n1) <= opts.xtol * (1.0 + math.sqrt(float(y @ y)))

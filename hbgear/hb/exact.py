@@ -52,6 +52,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._backend import get_backend
+
 BRACKET_SAMPLES_PER_HARMONIC = 16   # grid of the root brackets: 16 points per period of the
                                     # highest harmonic keep the secant start within ~1e-3 rad
 MIN_BRACKET_SAMPLES = 256           # at least 256 cells per period for few harmonics
@@ -271,16 +273,20 @@ class ExactForce:
     def harmonics(self, U):
         """Force harmonics and the Galerkin sums of the slopes: :meth:`harmonics_numpy`, by
         the compiled kernel (:mod:`hbgear.hb._exact_kernel`) when numba is the backend."""
-        fn = _kernel()
+        fn = _KERNEL[0] if _KERNEL and get_backend() == "numba" else _kernel()
         if fn is None:
             return self.harmonics_numpy(U)
-        fo, g = self.fourier, _grid(self.fourier)
+        fo = self.fourier
         if self._packed is None:
+            g = _grid(fo)
             first = [m[0] for m in self._groups]
             group_of = np.empty(len(self.elements), dtype=np.int64)
             for j, members in enumerate(self._groups):
                 group_of[members] = j
             self._first = np.array(first, dtype=np.int64)
+            # the groups' inputs: a copy of one column (the gear's one mesh) is cheaper than
+            # the fancy index, and the same numbers
+            self._one = first[0] if len(first) == 1 else None
             self._packed = (g.theta, g.Bt, g.dBt, float(g.h),
                             np.array([self.elements[i].code for i in first], dtype=np.int64),
                             np.array([float(self.elements[i].gap) for i in first]), group_of,
@@ -289,7 +295,9 @@ class ExactForce:
         E = len(self.elements)
         fh = np.empty((fo.size, E))
         v = np.empty((2 * fo.size, E))
-        fn(np.ascontiguousarray(U[:, self._first]), *self._packed, fh, v)
+        j = self._one
+        Ug = U[:, j:j + 1].copy() if j is not None else np.ascontiguousarray(U[:, self._first])
+        fn(Ug, *self._packed, fh, v)
         return fh, v
 
     def harmonics_numpy(self, U):
