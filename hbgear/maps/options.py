@@ -38,6 +38,9 @@ HB_MONODROMY_RTOL = 1e-5  # the HB rows' multipliers to about 1e-5 (a stability 
 HB_CORRECTOR_TOL = 1e-9   # the HB rows' corrector (hbgear.frc: 1e-12): 10 % faster; 6 of those
                           # 6012 cells differ, each a stability boundary that moved within
                           # HB_LOCATE_STABILITY across a cell centre
+HB_FOLD_TOL = 1e-4        # |dp/ds| at which the HB rows' folds count as located (hbgear.frc: 1e-8):
+                          # the labels do not read the folds, their Omega is second order in it
+                          # (the same to 1e-7 on 6 rows of the alpha plane), 5 % fewer residuals
 LYAPUNOV_PERIODS = 1000   # longest run of the QP/C classification (hbgear.shooting.lyapunov):
                           # a bounded tangent then reads below its zero band (2e-3 per tau)
 LYAPUNOV_MIN_PERIODS = 200  # shortest run: enough when the label is clear (C or converging P)
@@ -53,7 +56,8 @@ def _default_cpnf():
 def _default_frc():
     # the monodromy stability (0.4 ms per point on the invariant subspace) is cheaper than
     # Hill's at 4 harmonics and more accurate (Hill at 7 harmonics: about 2.5 ms); hbgear.frc
-    continuation = dataclasses.replace(FRCOptions().continuation, tol=HB_CORRECTOR_TOL)
+    continuation = dataclasses.replace(FRCOptions().continuation, tol=HB_CORRECTOR_TOL,
+                                       fold_tol=HB_FOLD_TOL)
     return FRCOptions(stability="monodromy", locate_stability=HB_LOCATE_STABILITY,
                       unbounded_ratio=HB_UNBOUNDED_RATIO, monodromy_rtol=HB_MONODROMY_RTOL,
                       continuation=continuation)
