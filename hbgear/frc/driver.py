@@ -186,12 +186,14 @@ def _continue(problem, X0, p0, p_end, options, b):
         return problem.residual(x, p)
 
     inside = [False]
+    sampled = [None, None]        # the last point's sampled lam_min, for the point data
 
     def step_hook(x, p):
         """Shrink the step once on entering the grazing band (the DF is only C1 there)."""
         if b is None or options.grazing_band == 0:
             return 1.0
         lo, hi = _lam_extremes(problem, x)
+        sampled[:] = [x, lo]
         d = min(abs(lo - b), abs(lo + b), abs(hi - b), abs(hi + b)) / b
         entering = d < options.grazing_band and not inside[0]
         inside[0] = d < options.grazing_band
@@ -202,13 +204,17 @@ def _continue(problem, X0, p0, p_end, options, b):
         x0 = max(float(np.max(np.abs(X0))), np.finfo(float).tiny)
         copts = dataclasses.replace(copts, max_norm=options.unbounded_ratio * x0,
                                     large_norm=min(LARGE_RATIO, options.unbounded_ratio) * x0)
-    def expand_hook(x, p):
-        """The full vector, recovered right after the corrector's last residual (cached)."""
-        return {"X_full": problem.expand(x, p)}
+    def point_hook(x, p):
+        """The full vector, recovered right after the corrector's last residual (cached),
+        and the sampled ``lam_min`` the step hook found at the same point."""
+        d = {"X_full": problem.expand(x, p)} if condensed else {}
+        if sampled[0] is x:
+            d["lam_min_sampled"] = sampled[1]
+        return d
 
     condensed = getattr(problem, "full", problem) is not problem
     return continuation(residual, X0, p0, p_end, options=copts, step_hook=step_hook,
-                        point_hook=expand_hook if condensed else None)
+                        point_hook=point_hook)
 
 
 def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=FRC_HARMONICS,

@@ -50,7 +50,8 @@ def _assemble(model, problem, method, segments, opts, b):
             d = br.data[i] if i < len(br.data) else {}
             xf = d["X_full"] if "X_full" in d else _full(problem, br.x[i], br.p[i])
             mu, st = stability(br.x[i], xf, float(br.p[i])) if stability else (no_mult, False)
-            pts.append(_Pt(br.x[i], float(br.p[i]), br.tangent[i], xf, mu, st, int(i)))
+            pts.append(_Pt(br.x[i], float(br.p[i]), br.tangent[i], xf, mu, st, int(i),
+                           d.get("lam_min_sampled")))
         if stability and opts.locate_stability is not None:
             pts = _refine(problem, br, pts, opts, b, stability)
         remap = {}
@@ -129,6 +130,7 @@ class _Pt:
     mu: np.ndarray
     stable: bool
     orig: int | None
+    lo: float | None = None     # the sampled lam_min (_lam_extremes), when already known
 
 
 MAX_BISECTIONS = 12     # per stability or impact-state change: 2^-12 of a segment
@@ -147,8 +149,10 @@ def _refine(problem, br, pts, opts, b, stability):
     residual = problem.residual
 
     def key(pt):
-        lo = _lam_extremes(problem, pt.x)[0]
-        return pt.stable, (_metrics.impact_state(lo, b)[0] if b is not None else None)
+        if b is None:
+            return pt.stable, None
+        lo = pt.lo if pt.lo is not None else _lam_extremes(problem, pt.x)[0]
+        return pt.stable, _metrics.impact_state(lo, b)[0]
 
     out = [pts[0]] if pts else []
     keys = [key(pts[0])] if pts else []
