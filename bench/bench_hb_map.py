@@ -17,9 +17,13 @@
    an independent one: a local FRC can miss a branch that the map's full-range rows
    find (alpha = 0.42, Omega = 0.5); the independent check is the time-domain census of
    ``tests/test_crosscheck_ni.py``.  Its time is reported too.
+4. With ``--save FILE`` the map's ``label``, ``n`` and ``impact`` arrays go to ``FILE``
+   (``.npz``), and with ``--compare FILE`` the cells whose label, ``n`` or impact state
+   differ from a saved run's are listed: the check that a change of the code leaves the
+   labels alone (run once on each tree, the same arguments).
 
     python bench/bench_hb_map.py [--plane alpha] [--omega 501] [--rows 24] [--workers 2]
-        [--sample 20] [--seed 0] [--no-check]
+        [--sample 20] [--seed 0] [--no-check] [--save FILE] [--compare FILE]
 """
 import argparse
 import os
@@ -50,6 +54,19 @@ def shares(labels):
     return ", ".join(f"{vals[i]} {100.0 * counts[i] / labels.size:.1f} %" for i in order[:8])
 
 
+def compare(ref, sm, omega, values, plane):
+    """Print the cells whose label, ``n`` or impact state differ from the saved run ``ref``."""
+    if ref["label"].shape != sm.label.shape or not np.allclose(ref["values"], values):
+        print(f"--compare: the saved run has another grid ({ref['label'].shape})")
+        return
+    diff = np.argwhere((ref["label"] != np.asarray(sm.label, dtype=str)) | (ref["n"] != sm.n)
+                       | (ref["impact"] != sm.impact))
+    print(f"against the saved run: {len(diff)} of {sm.label.size} cells differ")
+    for i, j in diff:
+        print(f"  {plane} = {values[i]:.4g}, Omega = {omega[j]:.4f}: "
+              f"{ref['label'][i, j]} -> {sm.label[i, j]}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--plane", default="alpha", choices=sorted(PLANES))
@@ -61,6 +78,8 @@ def main(argv=None):
     ap.add_argument("--no-check", action="store_true", help="skip the fine-FRC comparison")
     ap.add_argument("--no-per-row", action="store_true",
                     help="skip the per-row timing in one process (for --rows 501)")
+    ap.add_argument("--save", metavar="FILE", help="save label, n and impact (.npz)")
+    ap.add_argument("--compare", metavar="FILE", help="list the cells that differ from a saved run")
     args = ap.parse_args(argv)
     if args.omega < 2 or args.rows < 1 or args.workers < 1 or args.sample < 1:
         ap.error("need --omega >= 2 and --rows, --workers, --sample >= 1")
@@ -83,6 +102,11 @@ def main(argv=None):
     unknown = int(np.sum(sm.n < 0))
     if unknown:
         print(f"cells labelled unknown (Omega not covered by the curve): {unknown}")
+    if args.save:
+        np.savez(args.save, label=np.asarray(sm.label, dtype=str), n=sm.n, impact=sm.impact,
+                 omega=omega, values=values)
+    if args.compare:
+        compare(np.load(args.compare), sm, omega, values, args.plane)
 
     opts = MapOptions()
     per_row, notes = [], []
