@@ -316,6 +316,8 @@ def test_the_frc_marks_the_grazing_of_the_second_mesh(idler):
     res = hbgear.frequency_response(idler, (0.6, 0.8))
     second = [sp for sp in res.special_points if sp.kind == "grazing" and sp.data.get("mesh") == 1]
     assert second
+    # on a train every grazing point names its mesh (the first mesh's too), as on a branch
+    assert all(sp.data["mesh"] in (0, 1) for sp in res.special_points if sp.kind == "grazing")
     for sp in second:
         i = sp.index
         lo = res.mesh_lam_min[i:i + 2, 1] - 1.0

@@ -79,8 +79,13 @@ def _assemble(model, problem, method, segments, opts, b):
     fold_idx = {sp.index for sp in specials if sp.kind == "fold"}
     specials += [sp for sp in _stability_changes(omegas, branch, stable, mult, opts.stability)
                  if not (sp.kind == "sn" and fold_idx & {sp.index - 1, sp.index, sp.index + 1})]
-    specials += _grazing_points(omegas, branch, lam_min, lam_max, b)
-    for j in range(1, 0 if mesh_lo is None else mesh_lo.shape[1]):     # a train's other meshes
+    first = _grazing_points(omegas, branch, lam_min, lam_max, b)
+    specials += first
+    meshes = 0 if mesh_lo is None else mesh_lo.shape[1]
+    if meshes > 1:              # a train: every grazing point names its mesh, as on a branch
+        for sp in first:
+            sp.data["mesh"] = 0
+    for j in range(1, meshes):
         for sp in _grazing_points(omegas, branch, mesh_lo[:, j], mesh_hi[:, j],
                                   model.meshes[j].b):
             sp.data["mesh"] = j
@@ -285,7 +290,7 @@ def _stability_changes(omega, branch, stable, mult, computed):
 def _grazing_points(omega, branch, lam_min, lam_max, b):
     """``lam_min`` or ``lam_max`` crossing ``+-b`` between consecutive points (linear
     interpolation); of the first mesh, or of the mesh whose extremes are given (the
-    caller tags the other meshes of a train with ``data["mesh"]``)."""
+    caller tags each grazing point of a train with its mesh, ``data["mesh"]``)."""
     if b is None:
         return []
     out = []
