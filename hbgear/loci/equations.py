@@ -76,6 +76,21 @@ class _Cached:
         self._evals.append((key, v))
         del self._evals[:-EVAL_CACHE]
 
+    def _cached(self, X, omega, value, order, compute):
+        """``compute(X)`` (an :class:`Evaluation`, or None on failure), unless an evaluation
+        of at least ``order`` at the same point is cached; counted in ``nfev``."""
+        X = np.asarray(X, dtype=float)
+        key = (order, float(omega), float(value), X)
+        hit = self._lookup(key)
+        if hit is not None:
+            return hit
+        out = compute(X)
+        if out is None:
+            return None
+        self.nfev += 1
+        self._store((order, float(omega), float(value), X.copy()), out)
+        return out
+
 
 class ShootingEquations(_Cached):
     """The period map of ``model`` with ``second = value``, period ``P``.
@@ -107,20 +122,14 @@ class ShootingEquations(_Cached):
 
     def evaluate(self, X, omega, value, order=2):
         """:class:`Evaluation` at ``X``, or None where the integration fails."""
-        X = np.asarray(X, dtype=float)
-        key = (order, float(omega), float(value), X)
-        hit = self._lookup(key)
-        if hit is not None:
-            return hit
-        try:
-            v = self.family(value).at(omega)(X, order)
-        except (IntegrationError, ValueError):
-            return None
-        self.nfev += 1
-        out = Evaluation(X - v.x1, np.eye(self.n) - v.monodromy, None if order < 2 else -v.dphi_dp,
-                         v.lam_min, v.lam_max)
-        self._store((order, float(omega), float(value), X.copy()), out)
-        return out
+        def compute(X):
+            try:
+                v = self.family(value).at(omega)(X, order)
+            except (IntegrationError, ValueError):
+                return None
+            return Evaluation(X - v.x1, np.eye(self.n) - v.monodromy,
+                              None if order < 2 else -v.dphi_dp, v.lam_min, v.lam_max)
+        return self._cached(X, omega, value, order, compute)
 
     def b(self, value):
         """The backlash ``b`` of the model at ``value`` (array-like: each)."""
@@ -220,19 +229,14 @@ class HBEquations(_Cached):
             self.model.replace(**{self.second: v}), "aft", H, nu, N, self.condense, aft))
 
     def evaluate(self, X, omega, value, order=2):
-        X = np.asarray(X, dtype=float)
-        key = (order, float(omega), float(value), X)
-        hit = self._lookup(key)
-        if hit is not None:
-            return hit
-        try:
-            R, J, dR = self.problem(value).residual(X, omega)
-        except (ValueError, FloatingPointError):
-            return None
-        self.nfev += 1
-        out = Evaluation(R, J, dR)
-        self._store((order, float(omega), float(value), X.copy()), out)
-        return out
+        """:class:`Evaluation` (residual, Jacobian, ``dR/dOmega``) at ``X``, or None where
+        the residual fails."""
+        def compute(X):
+            try:
+                return Evaluation(*self.problem(value).residual(X, omega))
+            except (ValueError, FloatingPointError):
+                return None
+        return self._cached(X, omega, value, order, compute)
 
     def b(self, value):
         """The backlash ``b`` of the model at ``value`` (array-like: each)."""

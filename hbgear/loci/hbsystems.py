@@ -77,13 +77,9 @@ class HBPDLocus(Locus):
         return np.append(ev.G, g), Fy
 
     def accept(self, y, p):
-        info = getattr(self, "info", None)
-        if info is None or info["p"] != p or not np.array_equal(info["y"], y):
-            if self.full(y, p) is None:
-                return {}
-            info = self.info
-        self.b, self.c = info["w"], info["v"]
-        return {"ev": info["ev"]}
+        """Re-border on the point's null vectors; the point's data."""
+        info = self._rebordered(y, p)
+        return {} if info is None else {"ev": info["ev"]}
 
 
 class HBNSLocus(Locus):

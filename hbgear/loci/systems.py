@@ -116,6 +116,17 @@ class Locus:
         self.last = (y.copy(), float(p), F)
         return F, Fy, Fp
 
+    def _rebordered(self, y, p):
+        """Re-border on the null vectors of the point ``(y, p)`` (computed again unless the
+        last :meth:`full` was there): its ``info``, or None where it cannot be evaluated."""
+        info = getattr(self, "info", None)
+        if info is None or info["p"] != p or not np.array_equal(info["y"], y):
+            if self.full(y, p) is None:
+                return None
+            info = self.info
+        self.b, self.c = info["w"], info["v"]
+        return info
+
     def _orbit_rows(self, ev):
         """``[G_X, G_Omega]`` rows (none for a trivial orbit)."""
         if self.trivial:
@@ -183,12 +194,9 @@ class BorderedLocus(Locus):
 
     def accept(self, y, p):
         """Re-border on the point's null vectors; the point's data."""
-        info = getattr(self, "info", None)
-        if info is None or info["p"] != p or not np.array_equal(info["y"], y):
-            if self.full(y, p) is None:
-                return {}
-            info = self.info
-        self.b, self.c = info["w"], info["v"]
+        info = self._rebordered(y, p)
+        if info is None:
+            return {}
         return {"quadratic": info["quadratic"], "transversal": info["transversal"],
                 "ev": info["ev"]}
 
