@@ -29,6 +29,11 @@ FRC_AFT_CHOICES = ("auto", "exact", "sampled")
 
 CPNF_METHODS = ("natural", "arclength")   # the predictor of the CPNF continuation
 
+LOCUS_KINDS = ("fold", "pd", "ns", "grazing")   # the bifurcations a locus continues
+LOCUS_METHODS = ("shooting", "hb")              # ... by shooting or by harmonic balance
+LOCUS_EXTREMES = ("lam_min", "lam_max")         # a grazing locus follows one extreme of lam
+LOCUS_BOUNDARIES = ("+b", "-b")                 # ... at one flank's boundary
+
 MAP_METHODS = ("shooting", "harmonic_balance")   # I/P maps by CPNF shooting, n/I maps by HB
 MAP_METHOD_ALIASES = {"cpnf": "shooting", "hb": "harmonic_balance"}   # the old names, kept
 MAP_DIRECTIONS = ("up", "down", "both")   # the sweep direction of a map's rows
@@ -37,6 +42,7 @@ REPORT_ORBITS = 200      # orbits a map's explorer page precomputes besides the 
                          # ~2-10 ms each for the period-1 gear orbits, a few seconds in all
                          # (BENCHMARKS.md, the design-chart explorer)
 
-__all__ = ["CPNF_METHODS", "FRC_AFT", "FRC_AFT_CHOICES", "FRC_HARMONICS", "FRC_METHODS", "FRC_SUBHARMONIC", "MAP_DIRECTIONS",
+__all__ = ["CPNF_METHODS", "FRC_AFT", "FRC_AFT_CHOICES", "FRC_HARMONICS", "FRC_METHODS", "FRC_SUBHARMONIC",
+           "LOCUS_BOUNDARIES", "LOCUS_EXTREMES", "LOCUS_KINDS", "LOCUS_METHODS", "MAP_DIRECTIONS",
            "MAP_METHOD_ALIASES", "MAP_METHODS", "MAX_CELLS", "PERIOD_RTOL", "REPORT_ORBITS", "PMAX", "SAMPLES_PER_PERIOD",
            "STABILITY_TOL", "TRANSIENT", "TRANSIENT_NEXT"]

@@ -6,8 +6,8 @@ The solver knows nothing about harmonic balance: ``fun`` is any residual
 Each iteration takes the quasi-Newton direction :math:`d_k = -H_k r_k`,
 :math:`H_k \\approx J(x_k)^{-1}`, then a backtracking line search on the norm
 of the residual (Armijo condition on :math:`\\|r\\|`, Dennis & Schnabel 1996,
-section 6.3). The Jacobian :math:`J_0` of the last refresh is LU-factored and
-the good-Broyden rank-one updates (Broyden 1965)
+section 6.3). The Jacobian :math:`J_0` of the last refresh is inverted (LAPACK's
+``gesv`` through :mod:`numpy.linalg`) and the good-Broyden rank-one updates (Broyden 1965)
 
 .. math::
 
@@ -20,8 +20,8 @@ section 7.3): :math:`H_{k+1} = (I + a_k b_k^T) H_k` with
 
 .. math:: H_k = (I + a_{k-1} b_{k-1}^T) \\cdots (I + a_0 b_0^T)\\, J_0^{-1}.
 
-Applying :math:`H_k` costs one LU solve plus :math:`O(k n)`. The Jacobian is
-refreshed (re-evaluated and re-factored) when convergence stalls, i.e. when
+Applying :math:`H_k` costs one product with :math:`J_0^{-1}` plus :math:`O(k n)`. The
+Jacobian is refreshed (re-evaluated and re-inverted) when convergence stalls, i.e. when
 :math:`\\|r_{k+1}\\| > \\rho \\|r_k\\|` (``stall_ratio``), when the line search
 fails along a Broyden direction, when the update is ill-defined, or every
 ``refresh_every`` updates. After ``max_refresh`` stall refreshes the solver
@@ -37,7 +37,6 @@ import numbers
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg.lapack import dgetrf, dgetrs
 
 # --------------------------------------------------------------- status codes
 # (defined in hbgear.errors, the package's one table of status codes)
@@ -70,9 +69,9 @@ BACKTRACK_FACTOR = 0.5
 # Forward-difference step relative to max(|x_j|, 1): sqrt(eps) balances the
 # O(h) truncation error with the O(eps/h) round-off (Dennis & Schnabel 5.4).
 FD_REL_STEP = float(np.sqrt(np.finfo(float).eps))
-# An LU pivot ratio min|u_ii| / max|u_ii| below this means J is singular to
-# working precision (a few ulp of relative information left).
-PIVOT_RTOL = 10 * float(np.finfo(float).eps)
+# A reciprocal condition number (infinity norm) below this means J is singular to working
+# precision (a few ulp of relative information left).
+SINGULAR_RCOND = 10 * float(np.finfo(float).eps)
 # |s^T H y| <= this * |s| |H y| makes the Sherman-Morrison update blow up:
 # refresh the Jacobian instead of dividing by round-off.
 BROYDEN_DENOM_RTOL = 1e-12
@@ -235,21 +234,51 @@ class _Problem:
         return J
 
 
-class _InverseJacobian:
-    """:math:`H = (I + a_{k-1} b_{k-1}^T) \\cdots (I + a_0 b_0^T) J_0^{-1}`.
+def _norm_inf(J):
+    """The infinity norm of a matrix (the largest row sum of ``|J|``)."""
+    return float(np.abs(J).sum(axis=1).max())
 
-    The LU factors come from LAPACK's ``getrf`` directly (the scipy wrappers cost more
-    than the factorisation at the sizes of a continuation)."""
+
+def newton_direction(J, r):
+    """The solution ``d`` of ``J d = r`` by LAPACK's ``gesv`` (:func:`numpy.linalg.solve`),
+    or None where ``J`` is singular to working precision.
+
+    Singular means: LAPACK meets a zero pivot, ``d`` is not finite, or ``d`` proves the
+    reciprocal condition number of ``J`` below :data:`SINGULAR_RCOND`
+    (:math:`\\|J\\|_\\infty \\|d\\|_\\infty / \\|r\\|_\\infty` is a lower bound of
+    :math:`\\kappa_\\infty(J)`, since :math:`\\|d\\| \\le \\|J^{-1}\\| \\|r\\|`).  The step is
+    then not to be trusted, whatever the residual.
+    """
+    try:
+        with np.errstate(all="ignore"):
+            d = np.linalg.solve(J, r)
+    except np.linalg.LinAlgError:
+        return None
+    dn = float(np.abs(d).max())
+    if not math.isfinite(dn):
+        return None
+    if dn > 0.0 and _norm_inf(J) * dn * SINGULAR_RCOND > float(np.abs(r).max()):
+        return None
+    return d
+
+
+class _InverseJacobian:
+    """:math:`H = (I + a_{k-1} b_{k-1}^T) \\cdots (I + a_0 b_0^T) J_0^{-1}`, with
+    :math:`J_0^{-1}` from LAPACK (:func:`numpy.linalg.inv`).  ``singular``: the inversion
+    met a zero pivot, or :math:`1/\\kappa_\\infty(J_0)` is below :data:`SINGULAR_RCOND`."""
 
     def __init__(self, J0):
-        lu, piv, info = dgetrf(J0)
-        self.lu, self.piv = lu, piv
-        u = np.abs(np.diagonal(lu))
-        self.singular = info != 0 or not (u.max() > 0 and u.min() > PIVOT_RTOL * u.max())
+        try:
+            with np.errstate(all="ignore"):
+                self.inv = np.linalg.inv(J0)
+            rcond_bad = _norm_inf(J0) * _norm_inf(self.inv) * SINGULAR_RCOND
+            self.singular = not (math.isfinite(rcond_bad) and rcond_bad < 1.0)
+        except np.linalg.LinAlgError:
+            self.inv, self.singular = None, True
         self.a, self.b = [], []
 
     def apply(self, v):
-        w = dgetrs(self.lu, self.piv, v)[0]
+        w = self.inv @ v
         for a, b in zip(self.a, self.b):
             w = w + a * (b @ w)
         return w
@@ -258,7 +287,7 @@ class _InverseJacobian:
         w = v
         for a, b in zip(reversed(self.a), reversed(self.b)):
             w = w + b * (a @ w)
-        return dgetrs(self.lu, self.piv, w, trans=1)[0]
+        return w @ self.inv
 
     def update(self, s, y):
         """Good-Broyden update; return False if ill-defined (refresh instead)."""
@@ -352,11 +381,16 @@ def solve(fun, x0, jac=None, *, options=None):
             J_last = prob.jacobian(x, r, J_here)
             if not _finite(J_last):
                 return result(NON_FINITE, f"non-finite Jacobian at iteration {state['nit']}")
-            H = _InverseJacobian(J_last)
-            if H.singular:
+            if newton:          # a fresh Jacobian every iteration: one solve, no inverse
+                d = newton_direction(J_last, r)
+                singular = d is None
+            else:
+                H = _InverseJacobian(J_last)
+                singular = H.singular
+            if singular:
                 return result(SINGULAR_JACOBIAN, f"singular Jacobian at iteration {state['nit']}")
             fresh, need_refresh, since_refresh = True, False, 0
-        d = -H.apply(r)
+        d = -d if newton else -H.apply(r)
         if fresh and np.max(np.abs(d)) <= opts.xtol * (1.0 + np.max(np.abs(x))):
             xt = x + d
             rt, Jt = prob.residual(xt)

@@ -77,7 +77,10 @@ def cmd_locus(args):
 
 def add_locus_parser(sub):
     """Register ``hbgear locus`` on the argparse sub-parsers ``sub``."""
-    from ..loci import BOUNDARIES, EXTREMES, KINDS, METHODS
+    from ..defaults import LOCUS_BOUNDARIES as BOUNDARIES
+    from ..defaults import LOCUS_EXTREMES as EXTREMES
+    from ..defaults import LOCUS_KINDS as KINDS
+    from ..defaults import LOCUS_METHODS as METHODS
 
     p = sub.add_parser("locus", help="two-parameter continuation of a fold, PD, NS or grazing point")
     add_common(p)

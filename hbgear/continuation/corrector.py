@@ -6,9 +6,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg.lapack import dgesv
 
-from ..solve import (ARMIJO_C, BACKTRACK_FACTOR, MAX_BACKTRACK, PIVOT_RTOL, SolverOptions, _rms,
+from ..solve import (ARMIJO_C, BACKTRACK_FACTOR, MAX_BACKTRACK, SolverOptions, _rms, newton_direction,
                      solve)
 from ..solve import _finite as _all_finite
 from .options import _finite
@@ -65,9 +64,8 @@ def _null_vector(A, t_ref):
     B[:-1], B[-1] = A, t_ref
     e = np.zeros(n + 1)
     e[-1] = 1.0
-    with np.errstate(all="ignore"):
-        z, info = dgesv(B, e, overwrite_a=True, overwrite_b=True)[2:]  # LAPACK, no wrapper cost
-    if info != 0 or not math.isfinite(float(z @ z)):
+    z = newton_direction(B, e)
+    if z is None:
         z = np.linalg.svd(A)[2][-1]
     z = z / math.sqrt(float(z @ z))
     return -z if z @ t_ref < 0 else z
@@ -130,10 +128,8 @@ class _Arc:
         for nit in range(1, opts.max_iter + 1):
             if not _all_finite(J):
                 return None
-            lu, _, d, info = dgesv(J, F)        # dgetrf and dgetrs in one LAPACK call
-            u = np.abs(np.diagonal(lu))
-            umax = u.max()
-            if info != 0 or not (umax > 0 and u.min() > PIVOT_RTOL * umax):
+            d = newton_direction(J, F)
+            if d is None:                      # singular to working precision
                 return None
             d = -d
             # |d|_inf <= xtol (1 + |y|_inf) cannot hold while |d|_2 / sqrt(n) > xtol (1 + |y|_2)

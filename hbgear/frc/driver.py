@@ -30,12 +30,10 @@ from ..hb.aft import JACOBIAN_COPIES
 from ..hb.fourier import default_samples, fourier_bytes
 from ..hb.hill import hill_bytes
 from ..solve import solve
-from ..timedomain import Flow, IntegrationError, static_state
 from .branches import DUPLICATE_TOL, _asymptote, _joined, _merge, _open_intervals, _subtract
 from .options import GRAZING_FACTOR, LARGE_RATIO, METHODS, FRCError, FRCOptions, _check_range
 from .points import _assemble, _lam_extremes
 from .result import FRCResult
-from .verify import verify_by_shooting
 
 def check_frc_memory(model, method="aft", harmonics=FRC_HARMONICS, samples=None,
                      stability="hill"):
@@ -166,6 +164,8 @@ TRANSIENT_GUESS_PERIODS = 400   # transient behind the last-resort starting gues
 def _time_domain_guess(problem, omega):
     """Harmonics of the attractor reached by a transient from the static state: the
     last-resort guess for a start that the linear and DF guesses miss."""
+    # here: the time domain loads only where an FRC needs it (a cheap first start)
+    from ..timedomain import Flow, IntegrationError, static_state
     try:
         flow = Flow(problem.system, omega)
     except ValueError:          # an element the time integrator does not support
@@ -319,6 +319,7 @@ def frequency_response(model, omega=(0.2, 2.5), *, method="aft", harmonics=FRC_H
         raise FRCError(f"frequency response over Omega in [{lo:g}, {hi:g}]: {result.message}",
                        result)
     if verify == "shooting":
+        from .verify import verify_by_shooting   # here: shooting loads only to verify
         result.verification = verify_by_shooting(model, result, every=int(verify_every))
     return result
 

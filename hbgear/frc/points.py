@@ -14,7 +14,6 @@ from ..continuation import SpecialPoint, point_between
 from ..hb import hill
 from ..hb.hill import STABILITY_TOL
 from ..hb.reduction import invariant_split
-from ..timedomain import Flow, IntegratorOptions
 from .options import MONODROMY_RTOL
 from .result import FRCResult
 
@@ -213,6 +212,7 @@ def _stability_function(model, problem, opts):
         return None
     nu = getattr(getattr(problem, "fourier", None), "nu", 1)
     if opts.stability == "monodromy":
+        from ..timedomain import Flow, IntegratorOptions   # here: loaded for monodromies only
         split = invariant_split(model)
         try:
             # one packed model for the whole curve, re-targeted to each frequency (at_omega)
@@ -250,6 +250,7 @@ def _monodromy_multipliers(model, X, omega, nu, base=None, split=None):
     one per basis vector of ``split`` (:func:`hbgear.hb.reduction.invariant_split`: the
     columns then start along the invariant subspace, and the other multipliers are
     those of the time-invariant quotient)."""
+    from ..timedomain import Flow, IntegratorOptions   # here: loaded for monodromies only
     n2 = 2 * model.ndof
     if base is None:
         base = Flow(model, 1.0, IntegratorOptions(rtol=MONODROMY_RTOL, atol=MONODROMY_RTOL * 1e-2),

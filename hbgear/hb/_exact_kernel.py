@@ -49,8 +49,9 @@ def _newton(U, level, th, lo, hi, derivative, max_iter, tol):
             lo = th
         else:
             hi = th
-        new = th - f / df if df != 0.0 else lo - 1.0
-        if not (lo < new < hi):
+        step = f / df if df != 0.0 else np.inf
+        new = th - step
+        if not (abs(step) < tol or lo < new < hi):     # a converged step is always taken
             new = 0.5 * (lo + hi)
         done = abs(new - th) < tol
         th = new

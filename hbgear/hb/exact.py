@@ -87,41 +87,116 @@ def _grid(fourier):
     return g
 
 
-def _series(U, th, k):
-    """``u``, ``u'`` and ``u''`` of the series ``U`` (2H+1,) at the phases ``th``."""
-    kt = np.outer(th, k)
-    c, s = np.cos(kt), np.sin(kt)
-    a, b = U[1::2], U[2::2]
-    u = U[0] + c @ a + s @ b
-    du = s @ (-k * a) + c @ (k * b)
-    ddu = -(c @ (k * k * a) + s @ (k * k * b))
-    return u, du, ddu
+def _coefficients(U, k):
+    """``(U_0, C)`` of the series ``U`` (2H+1,): its mean and the complex coefficients
+    :math:`c_k = a_k - i b_k` of :math:`u, u', u''` as the columns of ``C`` (H, 3), so that
+    :math:`(u, u', u'') = U_0 e_0 + \\operatorname{Re}\\, e^{ik\\theta} C`."""
+    c = U[1::2] - 1j * U[2::2]
+    C = np.empty((k.size, 3), dtype=complex)
+    C[:, 0] = c
+    C[:, 1] = (1j * k) * c
+    C[:, 2] = -(k * k) * c
+    return float(U[0]), C
 
 
-def _newton(U, level, th, lo, hi, k, derivative=False):
+def _series(coef, th, k):
+    """``u``, ``u'`` and ``u''`` at the phases ``th`` of the series with the
+    :func:`_coefficients` ``coef``."""
+    U0, C = coef
+    R = (np.exp(1j * np.multiply.outer(th, k)) @ C).real
+    return U0 + R[:, 0], R[:, 1], R[:, 2]
+
+
+def _newton(coef, level, th, lo, hi, k, derivative=False):
     """Safeguarded Newton on ``u - level = 0`` (or ``u' = 0``) from ``th`` in the brackets
-    ``[lo, hi]`` (the function changes sign across each): a step that leaves the bracket
-    (or a zero slope) bisects instead, and every iterate shrinks the bracket.  Each root
-    stops on its own once its step falls below :data:`NEWTON_TOL`."""
+    ``[lo, hi]`` (the function changes sign across each; ``level`` a number or one per
+    root): a step that leaves the bracket (or a zero slope) bisects instead, and every
+    iterate shrinks the bracket.  Each root stops on its own once its step falls below
+    :data:`NEWTON_TOL` (a step that small is taken even where it leaves the bracket, whose
+    ends at the root are rounded values of the function's sign)."""
     th, lo, hi = th.copy(), lo.copy(), hi.copy()
-    u, du, _ = _series(U, lo, k)
+    level = np.broadcast_to(np.asarray(level, dtype=float), th.shape)
+    u, du, _ = _series(coef, lo, k)
     s_lo = np.sign(du if derivative else u - level)
     act = np.arange(th.size)
     for _ in range(NEWTON_MAX_ITER):
         t, a, b = th[act], lo[act], hi[act]
-        u, du, ddu = _series(U, t, k)
-        f, df = (du, ddu) if derivative else (u - level, du)
+        u, du, ddu = _series(coef, t, k)
+        f, df = (du, ddu) if derivative else (u - level[act], du)
         left = np.sign(f) == s_lo[act]
         a, b = np.where(left, t, a), np.where(left, b, t)
         ok = df != 0.0
-        new = t - np.where(ok, f / np.where(ok, df, 1.0), 0.0)
-        new = np.where(ok & (new > a) & (new < b), new, 0.5 * (a + b))
+        step = np.where(ok, f / np.where(ok, df, 1.0), np.inf)
+        new = t - step
+        # a step below the tolerance converges the root wherever the rounded bracket lies
+        new = np.where((np.abs(step) < NEWTON_TOL) | ((new > a) & (new < b)), new, 0.5 * (a + b))
         new = np.where(f == 0.0, t, new)
         lo[act], hi[act], th[act] = a, b, new
         act = act[(np.abs(new - t) >= NEWTON_TOL) & (f != 0.0)]
         if not act.size:
             break
     return th
+
+
+PLAIN_NEWTON_STEPS = 5     # plain Newton steps from the secant start before the safeguarded
+                           # iteration takes over: 3-4 reach NEWTON_TOL from ~1e-3 rad
+
+
+def _polish(coef, level, th, lo, hi, k):
+    """The roots of ``u - level`` in the brackets ``[lo, hi]`` from the starts ``th``: plain
+    Newton steps on all of them at once, and :func:`_newton` (safeguarded) for any root
+    whose steps do not fall below :data:`NEWTON_TOL` within :data:`PLAIN_NEWTON_STEPS` or
+    that leaves its bracket.  Both converge to the bracketed root (to rounding)."""
+    t = th
+    for _ in range(PLAIN_NEWTON_STEPS):
+        u, du, _ = _series(coef, t, k)
+        with np.errstate(all="ignore"):
+            step = (u - level) / du
+        t = t - step
+        if not np.abs(step).max() >= NEWTON_TOL:       # (a NaN step goes on, and fails below)
+            break
+    bad = ~((np.abs(step) < NEWTON_TOL) & (t >= lo) & (t <= hi))
+    if np.any(bad):
+        lv = np.broadcast_to(np.asarray(level, dtype=float), th.shape)
+        t[bad] = _newton(coef, lv[bad], th[bad], lo[bad], hi[bad], k)
+    return t
+
+
+def _roots(U, levels, fourier):
+    """The roots in :math:`[0, 2\\pi]` of :math:`u(\\theta) = \\text{level}`, sorted, for
+    each of ``levels`` (one Newton iteration for all of them)."""
+    g = _grid(fourier)
+    coef = _coefficients(U, g.k)
+    levels = np.asarray(levels, dtype=float)
+    u = U @ g.Bt
+    V = u[None, :] - levels[:, None]                          # (levels, M+1)
+    found = [[g.theta[V[j] == 0.0]] for j in range(levels.size)]
+    jl, i = np.nonzero(V[:, :-1] * V[:, 1:] < 0.0)
+    if i.size:
+        lo, hi = g.theta[i], g.theta[i + 1]
+        v0, v1 = V[jl, i], V[jl, i + 1]
+        th = _polish(coef, levels[jl], lo + (hi - lo) * v0 / (v0 - v1), lo, hi, g.k)
+        for j in range(levels.size):
+            found[j].append(th[jl == j])
+    # sub-cell excursions: u' changes sign in a cell with no sign change of u - level
+    dv = U @ g.dBt
+    turn = np.flatnonzero(dv[:-1] * dv[1:] < 0.0)
+    if turn.size:
+        bound = 0.5 * g.h * g.h * np.sum(g.k * g.k * np.hypot(U[1::2], U[2::2]))
+        for j in range(levels.size):
+            vj = V[j]
+            c = turn[(vj[turn] * vj[turn + 1] > 0.0)
+                     & (np.minimum(np.abs(vj[turn]), np.abs(vj[turn + 1])) <= bound)]
+            if not c.size:
+                continue                                      # (can reach the level)
+            lo, hi = g.theta[c], g.theta[c + 1]
+            te = _newton(coef, 0.0, 0.5 * (lo + hi), lo, hi, g.k, derivative=True)
+            hit = (_series(coef, te, g.k)[0] - levels[j]) * vj[c] < 0.0
+            if np.any(hit):
+                lo, hi, te = lo[hit], hi[hit], te[hit]
+                found[j].append(_newton(coef, levels[j], 0.5 * (lo + te), lo, te, g.k))
+                found[j].append(_newton(coef, levels[j], 0.5 * (te + hi), te, hi, g.k))
+    return [np.sort(np.concatenate(f)) for f in found]
 
 
 def crossings(U, level, fourier):
@@ -142,30 +217,25 @@ def crossings(U, level, fourier):
     -------
     ndarray
     """
+    return _roots(U, [level], fourier)[0]
+
+
+def _level_arcs(U, levels, above, fourier):
+    """``(alpha, beta, which)``: the arcs of one period where ``u > level`` (``above``) or
+    ``u < level``, for each of ``levels``, ``which`` the index of an arc's level; the
+    arcs are classified at their midpoints (one series evaluation for all)."""
+    two_pi = 2.0 * np.pi
+    alpha, beta, which = [], [], []
+    for j, r in enumerate(_roots(U, levels, fourier)):
+        edges = np.concatenate([[0.0], r, [two_pi]])    # sorted; a repeated edge is an empty arc
+        alpha.append(edges[:-1])
+        beta.append(edges[1:])
+        which.append(np.full(edges.size - 1, j))
+    alpha, beta, which = np.concatenate(alpha), np.concatenate(beta), np.concatenate(which)
     g = _grid(fourier)
-    v = U @ g.Bt - level
-    roots = [g.theta[v == 0.0]]
-    i = np.flatnonzero(v[:-1] * v[1:] < 0.0)
-    if i.size:
-        lo, hi = g.theta[i], g.theta[i + 1]
-        th = lo + (hi - lo) * v[i] / (v[i] - v[i + 1])
-        roots.append(_newton(U, level, th, lo, hi, g.k))
-    # sub-cell excursions: u' changes sign in a cell with no sign change of u - level
-    dv = U @ g.dBt
-    j = np.flatnonzero((dv[:-1] * dv[1:] < 0.0) & (v[:-1] * v[1:] > 0.0))
-    if j.size:
-        bound = 0.5 * g.h * g.h * np.sum(g.k * g.k * np.hypot(U[1::2], U[2::2]))
-        j = j[np.minimum(np.abs(v[j]), np.abs(v[j + 1])) <= bound]   # can reach the level
-    if j.size:
-        lo, hi = g.theta[j], g.theta[j + 1]
-        te = _newton(U, level, 0.5 * (lo + hi), lo, hi, g.k, derivative=True)
-        ue = _series(U, te, g.k)[0] - level
-        hit = ue * v[j] < 0.0
-        if np.any(hit):
-            lo, hi, te = lo[hit], hi[hit], te[hit]
-            roots.append(_newton(U, level, 0.5 * (lo + te), lo, te, g.k))
-            roots.append(_newton(U, level, 0.5 * (te + hi), te, hi, g.k))
-    return np.sort(np.concatenate(roots))
+    d = _series(_coefficients(U, g.k), 0.5 * (alpha + beta), g.k)[0] - np.asarray(levels)[which]
+    on = np.where(np.asarray(above)[which], d > 0.0, d < 0.0)
+    return alpha[on], beta[on], which[on]
 
 
 def arcs(U, level, above, fourier):
@@ -176,24 +246,22 @@ def arcs(U, level, above, fourier):
     alpha, beta : ndarray, shape (K,)
         The arcs' ends, ``0 <= alpha < beta <= 2 pi``.
     """
-    edges = np.unique(np.concatenate([[0.0, 2.0 * np.pi], crossings(U, level, fourier)]))
-    alpha, beta = edges[:-1], edges[1:]
-    g = _grid(fourier)
-    u_mid = _series(U, 0.5 * (alpha + beta), g.k)[0] - level
-    on = u_mid > 0.0 if above else u_mid < 0.0
-    return alpha[on], beta[on]
+    return _level_arcs(U, [level], [above], fourier)[:2]
 
 
-def arc_coefficients(alpha, beta, Q):
-    """:math:`\\hat\\chi_q`, ``q = -Q..Q`` (index ``q + Q``), of the indicator of the arcs."""
+def arc_coefficients(alpha, beta, Q, weights=None):
+    """:math:`\\hat\\chi_q`, ``q = -Q..Q`` (index ``q + Q``), of the indicator of the arcs;
+    with ``weights`` (R, K), the R weighted sums of the arcs' indicators (R, 2Q+1)."""
+    w = np.ones((1, alpha.size)) if weights is None else np.atleast_2d(weights)
     q = np.arange(1, Q + 1)
-    pos = (np.exp(-1j * np.outer(alpha, q)) - np.exp(-1j * np.outer(beta, q))).sum(axis=0)
+    ends = np.exp(-1j * np.multiply.outer(np.concatenate([alpha, beta]), q))
+    pos = w @ (ends[:alpha.size] - ends[alpha.size:])
     pos /= 2j * np.pi * q
-    out = np.empty(2 * Q + 1, dtype=complex)
-    out[Q + 1:] = pos
-    out[:Q] = np.conj(pos[::-1])
-    out[Q] = np.sum(beta - alpha) / (2.0 * np.pi)
-    return out
+    out = np.empty((w.shape[0], 2 * Q + 1), dtype=complex)
+    out[:, Q + 1:] = pos
+    out[:, :Q] = np.conj(pos[:, ::-1])
+    out[:, Q] = w @ (beta - alpha) / (2.0 * np.pi)
+    return out[0] if weights is None else out
 
 
 def modulation_coefficients(modulation, nu):
@@ -251,6 +319,8 @@ class ExactForce:
         p = np.arange(2 * H + 1)[:, None]
         l = np.arange(-L, L + 1)[None, :]
         self._conv = p - l + self.Q                        # (2H+1, 2L+1)
+        # s_{p-k}, p = 0..H, k = -H..H: index p - k + 2H of s_{-2H..2H}
+        self._product = np.arange(H + 1)[:, None] - np.arange(-H, H + 1)[None, :] + 2 * H
         self._groups = {}
         for i, e in enumerate(system.elements):
             self._groups.setdefault((e.kind, e.gap, e.direction.tobytes()), []).append(i)
@@ -264,11 +334,13 @@ class ExactForce:
             one = np.zeros(2 * Q + 1, dtype=complex)
             one[Q] = 1.0
             return one, np.zeros_like(one)
-        up = arc_coefficients(*arcs(U, e.gap, True, self.fourier), Q)
         if e.kind == "unilateral":
+            up = arc_coefficients(*arcs(U, e.gap, True, self.fourier), Q)
             return up, up
-        down = arc_coefficients(*arcs(U, -e.gap, False, self.fourier), Q)
-        return up + down, up - down
+        alpha, beta, which = _level_arcs(U, [e.gap, -e.gap], [True, False], self.fourier)
+        sign = np.where(which == 0, 1.0, -1.0)
+        chi, sgn = arc_coefficients(alpha, beta, Q, np.stack([np.ones_like(sign), sign]))
+        return chi, sgn
 
     def harmonics(self, U):
         """Force harmonics and the Galerkin sums of the slopes: :meth:`harmonics_numpy`, by
@@ -330,13 +402,17 @@ class ExactForce:
                 s[:, i] = chi_c @ self.m_hat[i]
                 t[:, i] = sgn_c @ self.m_hat[i]
         v = N * np.concatenate([s.real, -s.imag])
-        G = fo.galerkin_sums(v)                               # (E, 2H+1, 2H+1)
-        fh = np.einsum("ejk,ke->je", G, U)
+        # (m chi u)^_p = sum_k s_{p-k} u_k, p = 0..H, k = -H..H, from the two-sided s and u
+        s2 = np.concatenate([np.conj(s[:0:-1]), s])            # s_{-2H..2H}
+        Uh = np.empty((2 * H + 1, E), dtype=complex)           # u_{-H..H}
+        Uh[H] = U[0]
+        Uh[H + 1:] = 0.5 * (U[1::2] - 1j * U[2::2])
+        Uh[:H] = np.conj(Uh[:H:-1])
         gaps = np.array([float(e.gap) if e.kind != "linear" else 0.0 for e in self.elements])
-        c = np.empty((2 * H + 1, E))
-        c[0] = t[0].real
-        c[1::2], c[2::2] = 2.0 * t[1:].real, -2.0 * t[1:].imag
-        fh -= gaps * c
+        prod = np.einsum("pke,ke->pe", s2[self._product], Uh) - gaps * t
+        fh = np.empty((2 * H + 1, E))
+        fh[0] = prod[0].real
+        fh[1::2], fh[2::2] = 2.0 * prod[1:].real, -2.0 * prod[1:].imag
         return fh, v
 
 

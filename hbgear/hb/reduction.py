@@ -40,7 +40,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg.lapack import dgeev
 
 from .friction import active_friction, friction_factors
 
@@ -71,14 +70,11 @@ class Reduction:
 
 
 def eigvals(A):
-    """Eigenvalues of a small real square matrix, by LAPACK's ``dgeev`` directly (the
-    numpy wrapper costs more than the decomposition at these sizes); complex array."""
+    """Eigenvalues of a small real square matrix (LAPACK's ``dgeev`` through
+    :func:`numpy.linalg.eigvals`); complex array."""
     if A.size == 0:
         return np.zeros(0, dtype=complex)
-    wr, wi, _, _, info = dgeev(A, compute_vl=0, compute_vr=0)
-    if info != 0:
-        return np.linalg.eigvals(A)            # its error handling, if LAPACK failed
-    return wr + 1j * wi
+    return np.linalg.eigvals(A).astype(complex, copy=False)
 
 
 def _orth(V, tol):

@@ -6,17 +6,17 @@ import math
 import numbers
 from dataclasses import dataclass
 
+from ..defaults import LOCUS_BOUNDARIES as BOUNDARIES
+from ..defaults import LOCUS_EXTREMES as EXTREMES
+from ..defaults import LOCUS_KINDS as KINDS
+from ..defaults import LOCUS_METHODS as METHODS
 from ..errors import HbgearError
 
-KINDS = ("fold", "pd", "ns", "grazing")
-METHODS = ("shooting", "hb")
 # the kinds each method continues (HB: PD through the balance of the doubled period,
 # NS through Hill's quadratic eigenproblem)
 METHOD_KINDS = {"shooting": KINDS, "hb": KINDS}
 # special-point kinds of branches that name a start of each locus kind
 START_KINDS = {"fold": ("fold", "sn"), "pd": ("pd",), "ns": ("ns",), "grazing": ("grazing",)}
-EXTREMES = ("lam_min", "lam_max")
-BOUNDARIES = ("+b", "-b")
 
 
 class LocusError(HbgearError):
