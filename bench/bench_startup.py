@@ -8,7 +8,12 @@ the least disturbed by other load on the machine):
 3. the cold CLI: ``python -m hbgear frc --preset hb --omega 0.2:2.5 --method aft
    --harmonics 15 --json`` (interpreter start, imports, model build, numba's cache
    load of the AFT kernel, the FRC);
-4. the same FRC in a warm process: one warm-up call, then the second call timed.
+4. the same FRC in a warm process, on its compiled kernels (a fresh process starts in
+   numpy, :func:`hbgear._backend.use_compiled`): one warm-up call, then the second timed.
+
+Every subprocess runs with Python's bytecode cache on (``PYTHONDONTWRITEBYTECODE`` dropped
+from its environment) after one untimed run of each command, as a user's shell has it:
+otherwise every cold start would compile hbgear's sources.
 
 It prints both ratios and whether the targets hold: ``import hbgear`` at most
 :data:`IMPORT_TARGET` times the floor, the cold CLI at most :data:`CLI_TARGET` times
@@ -31,6 +36,8 @@ FRC_ARGS = ["frc", "--preset", "hb", "--omega", "0.2:2.5", "--method", "aft",
 WARM_CODE = """
 import json, time
 import hbgear
+import hbgear._backend
+hbgear._backend.compile_now()   # a warm process: its compiled kernels loaded and used
 def once():
     t0 = time.perf_counter()
     hbgear.frequency_response(hbgear.preset("hb"), (0.2, 2.5), method="aft", harmonics=15,
@@ -41,10 +48,13 @@ print(json.dumps(once()))
 """
 
 
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def wall(cmd):
     """Wall-clock seconds of the subprocess ``cmd`` (its output discarded)."""
     t0 = time.perf_counter()
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, env=ENV)
     return time.perf_counter() - t0
 
 
@@ -53,11 +63,14 @@ def measure(repeats):
     so that a change of the machine's load touches all of them alike."""
     py = sys.executable
     out = {"numpy_scipy_linalg": [], "import_hbgear": [], "cli_cold": [], "frc_warm": []}
+    wall([py, "-m", "hbgear", *FRC_ARGS])      # untimed: bytecode and numba's caches written
+    subprocess.run([py, "-c", WARM_CODE], check=True, capture_output=True, env=ENV)
     for _ in range(repeats):
         out["numpy_scipy_linalg"].append(wall([py, "-c", "import numpy, scipy.linalg"]))
         out["import_hbgear"].append(wall([py, "-c", "import hbgear"]))
         out["cli_cold"].append(wall([py, "-m", "hbgear", *FRC_ARGS]))
-        res = subprocess.run([py, "-c", WARM_CODE], check=True, capture_output=True, text=True)
+        res = subprocess.run([py, "-c", WARM_CODE], check=True, capture_output=True, text=True,
+                             env=ENV)
         out["frc_warm"].append(json.loads(res.stdout.strip().splitlines()[-1]))
     return out
 

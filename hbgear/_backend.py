@@ -7,6 +7,11 @@ imports and ``"scipy"`` otherwise; the environment variable ``HBGEAR_NO_NUMBA=1`
 :func:`set_backend`, forces the fallback.  Both paths give the same answers to the
 tolerance asked for (the tests hold each kernel equal to its numpy reference).
 
+The harmonic-balance residuals start in numpy in a fresh process and change to their
+compiled kernels once these pay (:func:`use_compiled`): loading numba and its cached
+kernels takes about 0.8 s, longer than a whole FRC of the gear in numpy, so a short run
+never loads numba and a long one loses at most that much.
+
 Kernels are plain Python that numba compiles on first use (:func:`jit_functions`),
 with numba's on-disk cache, so ``import hbgear`` compiles nothing.  numba keys a
 cached function on its own source file only; a kernel that calls another module's
@@ -22,7 +27,13 @@ import os
 import sys
 
 BACKENDS = ("numba", "scipy")
-_STATE = {"backend": None}
+_STATE = {"backend": None, "numpy_calls": 0}
+# numpy evaluations a process makes where a compiled kernel could serve, before it loads
+# numba's kernels: about 0.6 s of the condensed AFT residuals of the gear presets (0.3 ms
+# per evaluation, two per residual), about what loading numba and the cached kernels costs
+# (0.8 s; BENCHMARKS.md, start-up).  A run that needs fewer never pays numba's start; one
+# that needs more pays at most about twice the least it could have (the ski-rental rule).
+COMPILE_AFTER = 2000
 STAMP_SUFFIX = ".sha256"   # <module>.sha256 in the module's __pycache__: hash of its sources
 
 
@@ -60,6 +71,30 @@ def set_backend(name):
                          "(pip install numba)")
     _STATE["backend"] = name
     return name
+
+
+def use_compiled():
+    """Whether a function with both forms runs its compiled kernel now (else its numpy form).
+
+    No with the ``scipy`` backend.  With ``numba``: yes once numba is loaded in this process
+    (any kernel loaded it: the others then come from numba's cache in milliseconds), or once
+    this process has answered no :data:`COMPILE_AFTER` times; each no counts one numpy
+    evaluation.  The two forms agree to rounding (the tests hold every kernel to its numpy
+    form), so the answer moves the numbers by rounding only; :func:`compile_now` makes a long
+    run start compiled.
+    """
+    if get_backend() != "numba":
+        return False
+    if sys.modules.get("numba") is not None or _STATE["numpy_calls"] >= COMPILE_AFTER:
+        return True
+    _STATE["numpy_calls"] += 1
+    return False
+
+
+def compile_now():
+    """Answer yes to every later :func:`use_compiled` (with the numba backend): for runs long
+    enough that the kernels pay from the start, such as a map's rows."""
+    _STATE["numpy_calls"] = max(_STATE["numpy_calls"], COMPILE_AFTER)
 
 
 def source_digest(paths):
@@ -119,5 +154,5 @@ def jit_functions(module, names, sources=()):
     return module
 
 
-__all__ = ["BACKENDS", "get_backend", "invalidate_stale_cache", "jit_functions",
-           "numba_available", "set_backend"]
+__all__ = ["BACKENDS", "COMPILE_AFTER", "compile_now", "get_backend", "invalidate_stale_cache",
+           "jit_functions", "numba_available", "set_backend", "use_compiled"]

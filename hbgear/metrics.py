@@ -577,7 +577,9 @@ def periodic_metrics(tau, lam, dlam, *, b, f_m, xi_h, k=None, period=1, omega=No
             raise ValueError(f"omega={omega!r}: span tau[-1] - tau[0] = {span!r} differs "
                              f"from period*2*pi/omega = {expected!r}")
     lam_min, lam_max = _extremes(tau, lam, dlam)
-    t_plus, t_minus = _time_below(tau, lam, dlam, b), _time_below(tau, lam, dlam, -b)
+    # no time below a level the interpolant's minimum stays above (the sum would be 0.0 too)
+    t_plus = _time_below(tau, lam, dlam, b) if lam_min <= b else 0.0
+    t_minus = _time_below(tau, lam, dlam, -b) if lam_min <= -b else 0.0
     state = impact_state(lam_min, b, grazing_tol)
     return PeriodicMetrics(
         period=period, impact_state=state, impact=int(state[0]),

@@ -174,7 +174,7 @@ def test_newton_stops_each_root_on_its_own(monkeypatch):
     series = exact._series
     monkeypatch.setattr(exact, "_series", lambda *a: calls.append(1) or series(*a))
     U, k = np.array([0.0, 0.0, 1.0]), np.array([1.0])
-    th = exact._newton(exact._coefficients(U, k), 0.0, np.array([0.0, 3.1]),
+    th = exact._newton(exact._coefficients(U, exact._powers(k)), 0.0, np.array([0.0, 3.1]),
                        np.array([-0.1, 3.0]), np.array([0.1, 3.3]), k)
     assert th[0] == 0.0 and abs(th[1] - np.pi) < 1e-15
     assert len(calls) <= 8 < exact.NEWTON_MAX_ITER

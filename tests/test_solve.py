@@ -177,3 +177,30 @@ def test_bad_options(kwargs, name):
     with pytest.raises(ValueError, match=name) as info:
         SolverOptions(**kwargs)
     assert repr(value) in str(info.value)
+
+
+# ------------------------------------------------- singular to working precision
+def test_newton_direction_solves_and_refuses_singular_systems():
+    from hbgear.solve import SINGULAR_RCOND, newton_direction
+
+    J = np.array([[4.0, 1.0], [2.0, 3.0]])
+    r = np.array([1.0, -2.0])
+    np.testing.assert_allclose(newton_direction(J, r), np.linalg.solve(J, r), rtol=0, atol=0)
+    assert newton_direction(np.array([[1.0, 1.0], [1.0, 1.0]]), r) is None      # zero pivot
+    ill = np.diag([1.0, 1e-17])                      # 1/cond = 1e-17 < SINGULAR_RCOND
+    assert SINGULAR_RCOND > 1e-17
+    assert newton_direction(ill, np.array([1.0, 1.0])) is None                 # d proves it
+    # a right-hand side the small pivot never sees gives a trustworthy step
+    np.testing.assert_array_equal(newton_direction(ill, np.array([1.0, 0.0])), [1.0, 0.0])
+    assert newton_direction(np.array([[np.inf, 0.0], [0.0, 1.0]]), r) is None
+    np.testing.assert_array_equal(newton_direction(J, np.zeros(2)), [0.0, 0.0])
+
+
+def test_broyden_refuses_an_ill_conditioned_first_jacobian():
+    # the Jacobian's condition number is 1e17: singular to working precision
+    res = solve(lambda x: np.array([x[0] - 1.0, 1e-17 * x[1] + 1.0]), [0.0, 0.0],
+                lambda x: np.diag([1.0, 1e-17]))
+    assert not res.success and res.status == SINGULAR_JACOBIAN
+    res = solve(lambda x: np.array([x[0] - 1.0, 1e-17 * x[1] + 1.0]), [0.0, 0.0],
+                lambda x: np.diag([1.0, 1e-17]), options=SolverOptions(method="newton"))
+    assert not res.success and res.status == SINGULAR_JACOBIAN

@@ -15,6 +15,7 @@ import pytest
 
 import hbgear
 from hbgear.model import CPNF, HB, derivation
+from hbgear.model import preset as preset_model
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 HEAVY = ("matplotlib", "sympy", "numba", "scipy.integrate", "scipy.optimize")
@@ -38,6 +39,76 @@ def test_import_loads_no_matplotlib_and_no_engine_dependency():
 
 def test_building_the_parser_loads_no_matplotlib():
     assert loaded_after("import hbgear.cli\nhbgear.cli.make_parser().parse_args(['frc', '--omega', '1:2'])") == []
+
+
+def loaded_modules(code, prefixes):
+    """The modules under ``prefixes`` in ``sys.modules`` after ``code`` in a fresh interpreter."""
+    probe = (f"{code}\nimport sys, json\n"
+             f"print(json.dumps(sorted(m for m in sys.modules "
+             f"if any(m == p or m.startswith(p + '.') for p in {tuple(prefixes)!r}))))")
+    env = dict(os.environ, PYTHONPATH=ROOT)
+    env.pop("HBGEAR_NO_NUMBA", None)
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True,
+                         check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+ENGINES = ("hbgear.continuation", "hbgear.frc", "hbgear.hb", "hbgear.loci", "hbgear.maps",
+           "hbgear.shooting", "hbgear.timedomain", "numba", "scipy")
+
+
+def test_the_parser_loads_no_engine_and_no_scipy():
+    code = "import hbgear.cli\nhbgear.cli.make_parser().parse_args(['locus', '--start', 'omega=1', '--param', 'alpha:0:1'])"
+    assert loaded_modules(code, ENGINES) == []
+
+
+def test_a_short_hb_frc_runs_in_numpy_without_numba_or_scipy():
+    """A fresh process's first FRC starts in numpy (hbgear._backend.use_compiled): no numba,
+    no scipy, no time domain is imported for it."""
+    code = ("import hbgear\nr = hbgear.frequency_response(hbgear.preset('hb'), (0.2, 2.5), "
+            "method='aft', harmonics=15)\nassert r.success and r.omega.size > 50")
+    assert loaded_modules(code, ("numba", "scipy", "hbgear.timedomain", "hbgear.shooting")) == []
+
+
+def test_the_numpy_start_and_the_switch_to_the_kernels_give_the_compiled_curve():
+    """The FRC of a fresh process (numpy residuals, then the compiled kernels once they pay:
+    here after 300 evaluations, inside the curve) equals the compiled FRC to rounding."""
+    from hbgear import _backend
+    from hbgear.frc import frequency_response
+
+    if not _backend.numba_available():
+        pytest.skip("needs numba")
+    code = ("import json, hbgear, hbgear._backend as b\nb.COMPILE_AFTER = {n}\n"
+            "r = hbgear.frequency_response(hbgear.preset('hb'), (0.2, 2.5), method='aft', "
+            "harmonics=15)\nprint(json.dumps([r.omega.tolist(), r.lam_min.tolist(), "
+            "'numba' in __import__('sys').modules]))")
+    env = dict(os.environ, PYTHONPATH=ROOT)
+    env.pop("HBGEAR_NO_NUMBA", None)
+    ref = frequency_response(preset_model("hb"), (0.2, 2.5), method="aft", harmonics=15)
+    for n, switched in ((10 ** 9, False), (300, True)):
+        out = subprocess.run([sys.executable, "-c", code.format(n=n)], env=env,
+                             capture_output=True, text=True, check=True)
+        omega, lam_min, loaded = json.loads(out.stdout.strip().splitlines()[-1])
+        assert loaded is switched
+        assert len(omega) == ref.omega.size
+        np.testing.assert_allclose(omega, ref.omega, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(lam_min, ref.lam_min, rtol=0, atol=1e-9)
+
+
+def test_use_compiled_answers_no_until_the_kernels_pay():
+    code = ("import sys, hbgear._backend as b\nb.COMPILE_AFTER = 5\n"
+            "answers = [b.use_compiled() for _ in range(7)]\n"
+            "print(answers == [False] * 5 + [True] * 2 if b.get_backend() == 'numba' "
+            "else answers == [False] * 7, 'numba' in sys.modules)")
+    env = dict(os.environ, PYTHONPATH=ROOT)
+    env.pop("HBGEAR_NO_NUMBA", None)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.split() == ["True", "False"]      # (the caller loads numba, not the rule)
+    env["HBGEAR_NO_NUMBA"] = "1"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.split() == ["True", "False"]
 
 
 def test_building_a_gear_model_needs_no_sympy():

@@ -42,7 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .condensation import compiled_condensed, compiled_residual, condensed_residual, permuted_blocks
+from .condensation import (PENDING, compiled_residual, condensed_residual, kernel_applies,
+                           permuted_blocks, resolved_kernel)
 from .._memory import check_memory
 from .exact import ExactForce, supported
 from .fourier import Fourier, SettingNames, _check_int, alias, default_samples, fourier_bytes
@@ -209,7 +210,10 @@ class HBProblem:
             self._Vp = self._V[:, perm]
             if self._fric is not None:
                 self._fric.permute(perm)
-        self._kernel = compiled_condensed(self) if condense else None
+        # the compiled condensed residual, loaded on first use where it pays
+        # (hbgear._backend.use_compiled): PENDING until then, None where it cannot serve
+        self._kernel = PENDING if condense and kernel_applies(self) else None
+        resolved_kernel(self)
 
     def __repr__(self):
         o = self.options
@@ -327,7 +331,7 @@ class HBProblem:
         """``(X_full, R, dR/dX, dR/dOmega)`` of the condensed problem: the Schur complement
         of :func:`hbgear.hb.condensation.condensed_residual`, by the compiled kernel when
         there is one (:func:`~hbgear.hb.condensation.compiled_residual`)."""
-        residual = condensed_residual if self._kernel is None else compiled_residual
+        residual = condensed_residual if resolved_kernel(self) is None else compiled_residual
         X, R, J, dR = residual(self, Xs, omega)
         self._last_expanded = (Xs.copy(), float(omega), X)     # expand() at the same point
         return X, R, J, dR

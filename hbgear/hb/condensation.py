@@ -143,18 +143,23 @@ def condensed_residual(problem, Xs, omega):
     return X.ravel(), to_real(R).ravel(), J, to_real(dR).ravel()
 
 
-def compiled_condensed(problem):
-    """``(kernel, arguments)`` of the compiled condensed residual for ``problem``, or None
-    where the numpy form must serve: without numba (or with the ``scipy`` backend of
-    :mod:`hbgear.timedomain.backend` selected), without the modal inverse of the linear
-    DOFs, with an element kind the kernel does not know, or with friction (the kernel
-    has no friction term)."""
+def kernel_applies(problem):
+    """Whether the compiled condensed residual can serve ``problem``: not without numba (or
+    with the ``scipy`` backend of :mod:`hbgear._backend` selected), without the modal
+    inverse of the linear DOFs, with an element kind the kernel does not know, or with
+    friction (the kernel has no friction term)."""
     from .._backend import get_backend
-    from . import _aft_kernel
+    from ..model.elements import KINDS
     if problem._modal is None or get_backend() != "numba" or problem._fric is not None:
+        return False
+    return all(e.kind in KINDS for e in problem.system.elements)   # (every kind of the table)
+
+
+def compiled_condensed(problem):
+    """``(kernel, arguments)`` of the compiled condensed residual for ``problem`` (loading
+    the kernel), or None where the numpy form must serve (:func:`kernel_applies`)."""
+    if not kernel_applies(problem):
         return None
-    if any(e.kind not in _aft_kernel.KIND_CODES for e in problem.system.elements):
-        return None                                 # (every kind of the table is known today)
     fn = _kernel_function()
     fo = problem.fourier
     dft, idx1, idx2, weight = fo._galerkin_tables()
@@ -207,6 +212,18 @@ def _kernel_function():
         _KERNEL.append(_aft_kernel.condensed_harmonics)
     return _KERNEL[0]
 
+
+
+PENDING = "pending"   # HBProblem._kernel where the kernel applies and is not loaded yet
+
+
+def resolved_kernel(problem):
+    """``problem._kernel`` resolved now: the ``(kernel, arguments)`` where it applies and
+    :func:`hbgear._backend.use_compiled` says yes, None where the numpy form serves."""
+    from .._backend import use_compiled
+    if problem._kernel is PENDING and use_compiled():
+        problem._kernel = compiled_condensed(problem)
+    return None if problem._kernel is PENDING else problem._kernel
 
 
 def compiled_residual(problem, Xs, omega):

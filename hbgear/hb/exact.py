@@ -50,9 +50,11 @@ so that the residuals and the compiled condensation take either form unchanged.
 """
 from __future__ import annotations
 
+import cmath
+
 import numpy as np
 
-from .._backend import get_backend
+from .._backend import get_backend, use_compiled
 
 BRACKET_SAMPLES_PER_HARMONIC = 16   # grid of the root brackets: 16 points per period of the
                                     # highest harmonic keep the secant start within ~1e-3 rad
@@ -77,6 +79,7 @@ class _Grid:
         self.Bt = np.ascontiguousarray(B.T)
         self.dBt = np.ascontiguousarray(dB.T)
         self.k = np.arange(1, H + 1, dtype=float)
+        self.kpow = _powers(self.k)
         self.h = 2.0 * np.pi / M
 
 
@@ -87,16 +90,20 @@ def _grid(fourier):
     return g
 
 
-def _coefficients(U, k):
+def _powers(k):
+    """The factors ``[1, i k, -k^2]`` (H, 3) that take a series' complex coefficients to
+    those of :math:`u, u', u''`."""
+    out = np.empty((k.size, 3), dtype=complex)
+    out[:, 0], out[:, 1], out[:, 2] = 1.0, 1j * k, -(k * k)
+    return out
+
+
+def _coefficients(U, kpow):
     """``(U_0, C)`` of the series ``U`` (2H+1,): its mean and the complex coefficients
     :math:`c_k = a_k - i b_k` of :math:`u, u', u''` as the columns of ``C`` (H, 3), so that
-    :math:`(u, u', u'') = U_0 e_0 + \\operatorname{Re}\\, e^{ik\\theta} C`."""
-    c = U[1::2] - 1j * U[2::2]
-    C = np.empty((k.size, 3), dtype=complex)
-    C[:, 0] = c
-    C[:, 1] = (1j * k) * c
-    C[:, 2] = -(k * k) * c
-    return float(U[0]), C
+    :math:`(u, u', u'') = U_0 e_0 + \\operatorname{Re}\\, e^{ik\\theta} C`; ``kpow`` the
+    :func:`_powers` of the orders."""
+    return float(U[0]), (U[1::2] - 1j * U[2::2])[:, None] * kpow
 
 
 def _series(coef, th, k):
@@ -144,58 +151,78 @@ PLAIN_NEWTON_STEPS = 5     # plain Newton steps from the secant start before the
 
 def _polish(coef, level, th, lo, hi, k):
     """The roots of ``u - level`` in the brackets ``[lo, hi]`` from the starts ``th``: plain
-    Newton steps on all of them at once, and :func:`_newton` (safeguarded) for any root
-    whose steps do not fall below :data:`NEWTON_TOL` within :data:`PLAIN_NEWTON_STEPS` or
-    that leaves its bracket.  Both converge to the bracketed root (to rounding)."""
-    t = th
-    for _ in range(PLAIN_NEWTON_STEPS):
-        u, du, _ = _series(coef, t, k)
-        with np.errstate(all="ignore"):
-            step = (u - level) / du
-        t = t - step
-        if not np.abs(step).max() >= NEWTON_TOL:       # (a NaN step goes on, and fails below)
-            break
-    bad = ~((np.abs(step) < NEWTON_TOL) & (t >= lo) & (t <= hi))
-    if np.any(bad):
-        lv = np.broadcast_to(np.asarray(level, dtype=float), th.shape)
-        t[bad] = _newton(coef, lv[bad], th[bad], lo[bad], hi[bad], k)
-    return t
+    Newton steps on each root (scalar arithmetic: a few roots, where array calls would cost
+    more than the sums), and :func:`_newton` (safeguarded) for any root whose steps do not
+    fall below :data:`NEWTON_TOL` within :data:`PLAIN_NEWTON_STEPS` or that leaves its
+    bracket.  Both converge to the bracketed root (to rounding)."""
+    U0, C = coef
+    c0, c1 = C[:, 0].tolist(), C[:, 1].tolist()
+    levels = np.broadcast_to(np.asarray(level, dtype=float), th.shape)
+    out = th.copy()
+    bad = []
+    for r, (t, lv, a, b) in enumerate(zip(th.tolist(), levels.tolist(), lo.tolist(), hi.tolist())):
+        done = False
+        for _ in range(PLAIN_NEWTON_STEPS):
+            z1 = cmath.exp(1j * t)                  # u, u' by the powers of e^{i theta}
+            z, f, df = z1, U0 - lv, 0.0
+            for a0, a1 in zip(c0, c1):
+                f += (a0 * z).real
+                df += (a1 * z).real
+                z *= z1
+            if df == 0.0:
+                break
+            step = f / df
+            t -= step
+            if abs(step) < NEWTON_TOL:
+                done = a <= t <= b
+                break
+        if done:
+            out[r] = t
+        else:
+            bad.append(r)
+    if bad:
+        out[bad] = _newton(coef, levels[bad], th[bad], lo[bad], hi[bad], k)
+    return out
 
 
 def _roots(U, levels, fourier):
     """The roots in :math:`[0, 2\\pi]` of :math:`u(\\theta) = \\text{level}`, sorted, for
     each of ``levels`` (one Newton iteration for all of them)."""
     g = _grid(fourier)
-    coef = _coefficients(U, g.k)
+    coef = _coefficients(U, g.kpow)
     levels = np.asarray(levels, dtype=float)
-    u = U @ g.Bt
-    V = u[None, :] - levels[:, None]                          # (levels, M+1)
-    found = [[g.theta[V[j] == 0.0]] for j in range(levels.size)]
-    jl, i = np.nonzero(V[:, :-1] * V[:, 1:] < 0.0)
+    nl = levels.size
+    V = (U @ g.Bt)[None, :] - levels[:, None]                  # (levels, M+1)
+    P = V[:, :-1] * V[:, 1:]
+    jl, i = np.nonzero(P < 0.0)           # level-major, cells ascending: each level's sorted
+    th = np.empty(0)
     if i.size:
         lo, hi = g.theta[i], g.theta[i + 1]
         v0, v1 = V[jl, i], V[jl, i + 1]
         th = _polish(coef, levels[jl], lo + (hi - lo) * v0 / (v0 - v1), lo, hi, g.k)
-        for j in range(levels.size):
-            found[j].append(th[jl == j])
+    ends = np.searchsorted(jl, np.arange(nl + 1))
+    found = [[th[ends[j]:ends[j + 1]]] for j in range(nl)]
+    extra = False
+    if not V.all():                                            # a grid point on a level
+        for j, m in zip(*np.nonzero(V == 0.0)):
+            found[j].append(g.theta[m:m + 1])
+        extra = True
     # sub-cell excursions: u' changes sign in a cell with no sign change of u - level
     dv = U @ g.dBt
     turn = np.flatnonzero(dv[:-1] * dv[1:] < 0.0)
     if turn.size:
         bound = 0.5 * g.h * g.h * np.sum(g.k * g.k * np.hypot(U[1::2], U[2::2]))
-        for j in range(levels.size):
-            vj = V[j]
-            c = turn[(vj[turn] * vj[turn + 1] > 0.0)
-                     & (np.minimum(np.abs(vj[turn]), np.abs(vj[turn + 1])) <= bound)]
-            if not c.size:
-                continue                                      # (can reach the level)
+        near = (P[:, turn] > 0.0) & (np.minimum(np.abs(V[:, turn]), np.abs(V[:, turn + 1])) <= bound)
+        for j, jt in zip(*np.nonzero(near)):                   # (can reach the level)
+            c = turn[jt:jt + 1]
             lo, hi = g.theta[c], g.theta[c + 1]
             te = _newton(coef, 0.0, 0.5 * (lo + hi), lo, hi, g.k, derivative=True)
-            hit = (_series(coef, te, g.k)[0] - levels[j]) * vj[c] < 0.0
-            if np.any(hit):
-                lo, hi, te = lo[hit], hi[hit], te[hit]
+            if (_series(coef, te, g.k)[0][0] - levels[j]) * V[j, c[0]] < 0.0:
                 found[j].append(_newton(coef, levels[j], 0.5 * (lo + te), lo, te, g.k))
                 found[j].append(_newton(coef, levels[j], 0.5 * (te + hi), te, hi, g.k))
+                extra = True
+    if not extra:
+        return [f[0] for f in found]
     return [np.sort(np.concatenate(f)) for f in found]
 
 
@@ -220,20 +247,21 @@ def crossings(U, level, fourier):
     return _roots(U, [level], fourier)[0]
 
 
-def _level_arcs(U, levels, above, fourier):
+def _level_arcs(U, levels, above, fourier, roots=None):
     """``(alpha, beta, which)``: the arcs of one period where ``u > level`` (``above``) or
     ``u < level``, for each of ``levels``, ``which`` the index of an arc's level; the
-    arcs are classified at their midpoints (one series evaluation for all)."""
+    arcs are classified at their midpoints (one series evaluation for all).  ``roots``:
+    the levels' :func:`_roots`, when known."""
     two_pi = 2.0 * np.pi
     alpha, beta, which = [], [], []
-    for j, r in enumerate(_roots(U, levels, fourier)):
+    for j, r in enumerate(_roots(U, levels, fourier) if roots is None else roots):
         edges = np.concatenate([[0.0], r, [two_pi]])    # sorted; a repeated edge is an empty arc
         alpha.append(edges[:-1])
         beta.append(edges[1:])
         which.append(np.full(edges.size - 1, j))
     alpha, beta, which = np.concatenate(alpha), np.concatenate(beta), np.concatenate(which)
     g = _grid(fourier)
-    d = _series(_coefficients(U, g.k), 0.5 * (alpha + beta), g.k)[0] - np.asarray(levels)[which]
+    d = _series(_coefficients(U, g.kpow), 0.5 * (alpha + beta), g.k)[0] - np.asarray(levels)[which]
     on = np.where(np.asarray(above)[which], d > 0.0, d < 0.0)
     return alpha[on], beta[on], which[on]
 
@@ -330,22 +358,29 @@ class ExactForce:
     def _chi(self, U, e):
         """``(chi, chi_+ - chi_-)`` two-sided, orders ``-Q..Q``, of the input ``U``."""
         Q = self.Q
+        chi, sgn = np.zeros(2 * Q + 1, dtype=complex), np.zeros(2 * Q + 1, dtype=complex)
         if e.kind == "linear":
-            one = np.zeros(2 * Q + 1, dtype=complex)
-            one[Q] = 1.0
-            return one, np.zeros_like(one)
-        if e.kind == "unilateral":
-            up = arc_coefficients(*arcs(U, e.gap, True, self.fourier), Q)
-            return up, up
-        alpha, beta, which = _level_arcs(U, [e.gap, -e.gap], [True, False], self.fourier)
-        sign = np.where(which == 0, 1.0, -1.0)
-        chi, sgn = arc_coefficients(alpha, beta, Q, np.stack([np.ones_like(sign), sign]))
+            chi[Q] = 1.0
+            return chi, sgn
+        levels = [e.gap] if e.kind == "unilateral" else [e.gap, -e.gap]
+        roots = _roots(U, levels, self.fourier)
+        if not any(r.size for r in roots):     # no crossing: one state the whole period
+            u0 = U[0] + U[1::2].sum()          # u(0)
+            up, down = float(u0 > e.gap), float(len(levels) == 2 and u0 < -e.gap)
+            chi[Q], sgn[Q] = up + down, up - down
+            return chi, sgn
+        alpha, beta, which = _level_arcs(U, levels, [True, False][:len(levels)], self.fourier,
+                                         roots)
+        weights = np.ones((2, which.size))
+        weights[1, which == 1] = -1.0                          # chi_- counts against sgn
+        chi, sgn = arc_coefficients(alpha, beta, Q, weights)
         return chi, sgn
 
     def harmonics(self, U):
         """Force harmonics and the Galerkin sums of the slopes: :meth:`harmonics_numpy`, by
-        the compiled kernel (:mod:`hbgear.hb._exact_kernel`) when numba is the backend."""
-        fn = _KERNEL[0] if _KERNEL and get_backend() == "numba" else _kernel()
+        the compiled kernel (:mod:`hbgear.hb._exact_kernel`) where it pays
+        (:func:`hbgear._backend.use_compiled`)."""
+        fn = _kernel() if use_compiled() else None
         if fn is None:
             return self.harmonics_numpy(U)
         fo = self.fourier
@@ -422,7 +457,6 @@ _KERNEL = []
 def _kernel():
     """The numba-compiled :func:`hbgear.hb._exact_kernel.harmonics` (compiled, or loaded from
     numba's cache, once), or None without numba (or with the ``scipy`` backend)."""
-    from .._backend import get_backend
     if get_backend() != "numba":
         return None
     if not _KERNEL:

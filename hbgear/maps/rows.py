@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._backend import compile_now
 from ..frc import frequency_response
 from .cells import sweep_row
 from .options import OMEGA, method_name
@@ -184,6 +185,7 @@ def cpnf_row(task):
 
 def hb_row(task):
     """The ``n/I`` cells of one ``harmonic_balance`` row from one frequency response."""
+    compile_now()        # a map is a long run: its rows use the compiled kernels from the start
     opts = task.options
     grid = np.asarray(task.xgrid, dtype=float)
     system = task.system()
