@@ -347,12 +347,17 @@ class ExactForce:
         p = np.arange(2 * H + 1)[:, None]
         l = np.arange(-L, L + 1)[None, :]
         self._conv = p - l + self.Q                        # (2H+1, 2L+1)
-        # s_{p-k}, p = 0..H, k = -H..H: index p - k + 2H of s_{-2H..2H}
-        self._product = np.arange(H + 1)[:, None] - np.arange(-H, H + 1)[None, :] + 2 * H
         self._groups = {}
         for i, e in enumerate(system.elements):
             self._groups.setdefault((e.kind, e.gap, e.direction.tobytes()), []).append(i)
         self._groups = list(self._groups.values())
+        # per group: its members, their modulations' coefficients as columns, and the gap
+        # (0 for the linear kind) of the force's constant part
+        self._group_modulations = [
+            (members, np.ascontiguousarray(self.m_hat[members].T),
+             float(system.elements[members[0]].gap)
+             if system.elements[members[0]].kind != "linear" else 0.0)
+            for members in self._groups]
         self._packed = None
 
     def _chi(self, U, e):
@@ -429,22 +434,23 @@ class ExactForce:
         E = len(self.elements)
         s = np.empty((2 * H + 1, E), dtype=complex)          # (m chi)^_p, p = 0..2H
         t = np.empty((H + 1, E), dtype=complex)              # (m (chi+ - chi-))^_p, p = 0..H
-        for members in self._groups:
-            e = self.elements[members[0]]
-            chi, sgn = self._chi(U[:, members[0]], e)
-            chi_c, sgn_c = chi[self._conv], sgn[self._conv[:H + 1]]
-            for i in members:
-                s[:, i] = chi_c @ self.m_hat[i]
-                t[:, i] = sgn_c @ self.m_hat[i]
-        v = N * np.concatenate([s.real, -s.imag])
-        # (m chi u)^_p = sum_k s_{p-k} u_k, p = 0..H, k = -H..H, from the two-sided s and u
-        s2 = np.concatenate([np.conj(s[:0:-1]), s])            # s_{-2H..2H}
-        Uh = np.empty((2 * H + 1, E), dtype=complex)           # u_{-H..H}
+        Uh = np.empty((2 * H + 1, E), dtype=complex)         # u_{-H..H}
         Uh[H] = U[0]
         Uh[H + 1:] = 0.5 * (U[1::2] - 1j * U[2::2])
         Uh[:H] = np.conj(Uh[:H:-1])
-        gaps = np.array([float(e.gap) if e.kind != "linear" else 0.0 for e in self.elements])
-        prod = np.einsum("pke,ke->pe", s2[self._product], Uh) - gaps * t
+        prod = np.empty((H + 1, E), dtype=complex)           # (m g(u))^_p, p = 0..H
+        for members, m_t, gap in self._group_modulations:
+            e = self.elements[members[0]]
+            chi, sgn = self._chi(U[:, members[0]], e)
+            sg = chi[self._conv] @ m_t                           # (2H+1, |members|)
+            tg = sgn[self._conv[:H + 1]] @ m_t
+            s[:, members], t[:, members] = sg, tg
+            # (m chi u)^_p = sum_k s_{p-k} u_k, p = 0..H, k = -H..H: a convolution of the
+            # two-sided s_{-2H..2H} and u_{-H..H}, read at p + 3H
+            s2 = np.concatenate([np.conj(sg[:0:-1]), sg])
+            for c, i in enumerate(members):
+                prod[:, i] = np.convolve(s2[:, c], Uh[:, i])[3 * H:4 * H + 1] - gap * tg[:, c]
+        v = N * np.concatenate([s.real, -s.imag])
         fh = np.empty((2 * H + 1, E))
         fh[0] = prod[0].real
         fh[1::2], fh[2::2] = 2.0 * prod[1:].real, -2.0 * prod[1:].imag
