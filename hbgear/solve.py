@@ -236,28 +236,28 @@ class _Problem:
 
 def _norm_inf(J):
     """The infinity norm of a matrix (the largest row sum of ``|J|``)."""
-    return float(np.abs(J).sum(axis=1).max())
+    return float(np.add.reduce(np.abs(J), axis=1).max())
 
 
 def newton_direction(J, r):
     """The solution ``d`` of ``J d = r`` by LAPACK's ``gesv`` (:func:`numpy.linalg.solve`),
-    or None where ``J`` is singular to working precision.
+    or None where ``J`` (n, n) is singular to working precision.
 
     Singular means: LAPACK meets a zero pivot, ``d`` is not finite, or ``d`` proves the
-    reciprocal condition number of ``J`` below :data:`SINGULAR_RCOND`
-    (:math:`\\|J\\|_\\infty \\|d\\|_\\infty / \\|r\\|_\\infty` is a lower bound of
-    :math:`\\kappa_\\infty(J)`, since :math:`\\|d\\| \\le \\|J^{-1}\\| \\|r\\|`).  The step is
-    then not to be trusted, whatever the residual.
+    reciprocal condition number of ``J`` below :data:`SINGULAR_RCOND`:
+    :math:`\\|J\\|_F \\|d\\|_2 / (\\sqrt{n}\\, \\|r\\|_2)` is a lower bound of
+    :math:`\\kappa_2(J) = \\|J\\|_2 \\|J^{-1}\\|_2`, since
+    :math:`\\|J\\|_F \\le \\sqrt{n}\\, \\|J\\|_2` and :math:`\\|d\\|_2 \\le \\|J^{-1}\\|_2 \\|r\\|_2`.
+    Such a step is not to be trusted, whatever the residual.
     """
     try:
-        with np.errstate(all="ignore"):
-            d = np.linalg.solve(J, r)
+        d = np.linalg.solve(J, r)
     except np.linalg.LinAlgError:
         return None
-    dn = float(np.abs(d).max())
-    if not math.isfinite(dn):
+    dd = float(d @ d)
+    if not math.isfinite(dd):
         return None
-    if dn > 0.0 and _norm_inf(J) * dn * SINGULAR_RCOND > float(np.abs(r).max()):
+    if dd > 0.0 and float(np.vdot(J, J)) * dd * SINGULAR_RCOND ** 2 > J.shape[0] * float(r @ r):
         return None
     return d
 
