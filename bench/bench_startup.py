@@ -25,6 +25,7 @@ and numba's cache built (run the command once first)::
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -39,10 +40,10 @@ import hbgear
 import hbgear._backend
 hbgear._backend.compile_now()   # a warm process: its compiled kernels loaded and used
 def once():
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     hbgear.frequency_response(hbgear.preset("hb"), (0.2, 2.5), method="aft", harmonics=15,
                               throw=False)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 once()                      # warm-up: imports, numba's cache load, first allocations
 print(json.dumps(once()))
 """
@@ -53,25 +54,39 @@ ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 
 def wall(cmd):
     """Wall-clock seconds of the subprocess ``cmd`` (its output discarded)."""
+    return timed(cmd)[0]
+
+
+def timed(cmd):
+    """``(wall, cpu)`` seconds of the subprocess ``cmd``: its CPU time (user + system) is
+    steadier than the wall time on a loaded machine."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, env=ENV)
-    return time.perf_counter() - t0
+    t1 = time.perf_counter()
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return t1 - t0, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
 
 def measure(repeats):
     """``{name: [seconds, ...]}`` for the four measurements, interleaved repeat by repeat
     so that a change of the machine's load touches all of them alike."""
     py = sys.executable
-    out = {"numpy_scipy_linalg": [], "import_hbgear": [], "cli_cold": [], "frc_warm": []}
+    out = {"numpy_scipy_linalg": [], "import_hbgear": [], "cli_cold": [], "frc_warm": [],
+           "cli_cold_cpu": [], "frc_warm_cpu": []}
     wall([py, "-m", "hbgear", *FRC_ARGS])      # untimed: bytecode and numba's caches written
     subprocess.run([py, "-c", WARM_CODE], check=True, capture_output=True, env=ENV)
     for _ in range(repeats):
         out["numpy_scipy_linalg"].append(wall([py, "-c", "import numpy, scipy.linalg"]))
         out["import_hbgear"].append(wall([py, "-c", "import hbgear"]))
-        out["cli_cold"].append(wall([py, "-m", "hbgear", *FRC_ARGS]))
+        w, c = timed([py, "-m", "hbgear", *FRC_ARGS])
+        out["cli_cold"].append(w)
+        out["cli_cold_cpu"].append(c)
         res = subprocess.run([py, "-c", WARM_CODE], check=True, capture_output=True, text=True,
                              env=ENV)
-        out["frc_warm"].append(json.loads(res.stdout.strip().splitlines()[-1]))
+        w, c = json.loads(res.stdout.strip().splitlines()[-1])
+        out["frc_warm"].append(w)
+        out["frc_warm_cpu"].append(c)
     return out
 
 
@@ -85,21 +100,25 @@ def main(argv=None):
     median = {k: sorted(v)[len(v) // 2] for k, v in times.items()}
     r_import = best["import_hbgear"] / best["numpy_scipy_linalg"]
     r_cli = best["cli_cold"] / best["frc_warm"]
+    r_cpu = best["cli_cold_cpu"] / best["frc_warm_cpu"]
     if args.json:
         print(json.dumps(dict(times=times, min=best, median=median, import_ratio=r_import,
-                              cli_ratio=r_cli), indent=1))
+                              cli_ratio=r_cli, cli_cpu_ratio=r_cpu), indent=1))
         return 0
     print(f"{'':28}{'min':>8}{'median':>9}   (s, {args.repeats} fresh subprocesses each; "
           f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')})")
     for key, label in (("numpy_scipy_linalg", "import numpy, scipy.linalg"),
                        ("import_hbgear", "import hbgear"),
                        ("cli_cold", "cold CLI frc (hb, aft, H=15)"),
-                       ("frc_warm", "same FRC, warm process")):
+                       ("frc_warm", "same FRC, warm process"),
+                       ("cli_cold_cpu", "cold CLI, CPU time"),
+                       ("frc_warm_cpu", "warm FRC, CPU time")):
         print(f"{label:28}{best[key]:8.3f}{median[key]:9.3f}")
     print(f"import hbgear / numpy+scipy.linalg = {r_import:.2f} (target <= {IMPORT_TARGET}: "
           f"{'holds' if r_import <= IMPORT_TARGET else 'MISSED'})")
     print(f"cold CLI / warm FRC              = {r_cli:.2f} (target <= {CLI_TARGET}: "
           f"{'holds' if r_cli <= CLI_TARGET else 'MISSED'})")
+    print(f"  the same in CPU time           = {r_cpu:.2f} (steadier where the machine is loaded)")
     return 0
 
 
