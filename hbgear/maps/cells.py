@@ -41,6 +41,7 @@ continuation over its bracket (:func:`hbgear.shooting.tracer.trace`).
 from __future__ import annotations
 
 import dataclasses
+import os as _os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -52,6 +53,7 @@ from ..shooting.tracer import trace
 from ..shooting.bifurcations import (CELL_SWITCH_RUNGS, PERIOD_SEPARATION, SWITCH_AMPLITUDES,
                                       critical_kind, detect_special_points, pd_eigenvector)
 from ..shooting.lyapunov import estimate_exponent
+from ..shooting.observed import observed_system
 from ..shooting.orbit import CONVERGED, LOOSE_PERIOD_RTOL, NewtonOutcome, newton, orbit_result
 from ..shooting.periodmap import OMEGA, ParameterFamily, PeriodMap
 from ..timedomain import Flow, IntegrationError, IntegratorOptions, detect_period, static_state
@@ -235,17 +237,51 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
     period detection: a ``QP`` or ``C`` exponent rules out a stable periodic orbit, so such
     a cell needs no Poincare section.
 
-    Returns ``((orbit, pmap) or None, label or None, end state, Lyapunov tangent)``."""
+    The transients, sections and Lyapunov runs are integrated on the observed system
+    (:func:`hbgear.shooting.observed.observed_system`) where the model has one: its motion
+    is the full one's observed coordinates, exactly, at a fraction of the cost; the
+    exponent is the full system's (the larger of the observed one and
+    :attr:`~hbgear.shooting.observed.ObservedSystem.floor`).  A state handed on (a shooting
+    guess, the end state) is ``start`` with its observed coordinates replaced: the shooting
+    Newton's iterates of the observed coordinates do not depend on the rest, which its first
+    step solves for (the map is affine in it).
+
+    Returns ``((orbit, pmap) or None, label or None, end state, Lyapunov tangent)``; the
+    tangent is one of the integrated (observed) system."""
     shooting = opts.cpnf.shooting
     system, omega = task.system(xv), task.omega(xv)
     integ = shooting.integrator
-    flow = Flow(system, omega, IntegratorOptions(rtol=integ.rtol, atol=integ.atol), ncol=1,
-                grid_tangents=True).use_split(observable_split(system))
+    start = np.asarray(start, dtype=float)
+    red = observed_system(system)
+    iopts = IntegratorOptions(rtol=integ.rtol, atol=integ.atol)
+    full_flow = None
+    if red is None:
+        flow = Flow(system, omega, iopts, ncol=1, grid_tangents=True).use_split(
+            observable_split(system))
+        floor, x = None, start
+
+        def full(a):
+            return a
+    else:
+        flow = Flow(red.system, omega, iopts, ncol=1, grid_tangents=True)
+        floor, x = red.floor, red.reduce(start)
+        if _os.environ.get("QPC_MODE") == "transients":
+            full_flow = Flow(system, omega, iopts, ncol=1, grid_tangents=True).use_split(
+                observable_split(system))
+
+        def full(a):
+            return red.lift(a, start)
     f0 = flow.with_columns(0)
+
+    def lyap(x, **kw):
+        if full_flow is None:
+            return estimate_exponent(flow, x, floor=floor, **kw)
+        ly = estimate_exponent(full_flow, full(x), **kw)
+        ly.state = red.reduce(ly.state)
+        return ly
     T = flow.period
     R = 2 * shooting.pmax
     try:
-        x = np.asarray(start, dtype=float)
         # the transient in chunks of 2 pmax periods, ending early once a chunk's Poincare
         # section repeats to the tight tolerance (the attractor is then periodic and reached)
         done = 0
@@ -260,29 +296,29 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
             # a short run first: a clear QP or C needs nothing else; a negative or unclear
             # exponent sends the cell to the period detection, then to the full run
             short = opts.lyapunov_min_periods
-            ly = estimate_exponent(flow, x, periods=short, min_periods=short, tangent=tangent)
+            ly = lyap(x, periods=short, min_periods=short, tangent=tangent)
             x, tangent = ly.state, ly.tangent
             if ly.label != "P" and ly.clear:
-                return None, ly.label, x, ly.tangent
+                return None, ly.label, full(x), ly.tangent
             ly = None
         for attempt in range(2):
             x, section = f0.advance(x, 0.0, R * T, T * np.arange(R + 1))
             P = detect_period(section[1:], shooting.pmax, shooting.period_rtol) or \
                 detect_period(section[1:], shooting.pmax, LOOSE_PERIOD_RTOL)
             if P:
-                orbit, pm = _solve(task, xv, P, x, shooting)
+                orbit, pm = _solve(task, xv, P, full(x), shooting)
                 if orbit is not None and orbit.stable:
                     return (orbit, pm), None, orbit.x0, None
             if attempt:
                 break
-            ly = estimate_exponent(flow, x, periods=opts.lyapunov_periods,
-                                   min_periods=opts.lyapunov_min_periods, tangent=tangent)
+            ly = lyap(x, periods=opts.lyapunov_periods,
+                      min_periods=opts.lyapunov_min_periods, tangent=tangent)
             x = ly.state
             if ly.label != "P":   # a negative exponent: converging, look for the period again
-                return None, ly.label, x, ly.tangent
+                return None, ly.label, full(x), ly.tangent
     except IntegrationError:
         return None, None, None, None
-    return None, ly.label, x, ly.tangent
+    return None, ly.label, full(x), ly.tangent
 
 
 def _mesh_states(orbit):

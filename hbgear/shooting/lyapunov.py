@@ -227,7 +227,7 @@ def lyapunov_exponent(system, omega, x0=None, *, options=None, throw=True, trans
 
 
 def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_TOL, seed=0,
-                      min_periods=None, tangent=None):
+                      min_periods=None, tangent=None, floor=None):
     """The exponent from state ``x`` (already on the attractor) on ``flow``.
 
     ``flow`` is a :class:`~hbgear.timedomain.Flow` with one tangent column
@@ -236,6 +236,11 @@ def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_
     own transient.  ``tangent`` (shape (2n,), nonzero) starts the tangent
     vector instead of a random one: the final tangent of a neighbouring
     parameter value is already aligned with the most expanding direction.
+
+    ``floor`` (None or a float) is the largest exponent of a part of the motion the flow
+    does not carry: on the observed system of :func:`hbgear.shooting.observed.observed_system`,
+    the real parts of the unobservable eigenvalues (:attr:`ObservedSystem.floor`).  The
+    full system's exponent is then the larger of the two, and so is each block's.
     """
     n2 = 2 * flow.n
     T = flow.period
@@ -257,6 +262,9 @@ def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_
             done += k
         per_block = logs[:done].reshape(blocks, -1).sum(axis=1) / (done // blocks * T)
         exponent = float(logs[:done].sum() / (done * T))
+        if floor is not None:
+            per_block = np.maximum(per_block, floor)
+            exponent = max(exponent, float(floor))
         stderr = float(np.std(per_block, ddof=1) / math.sqrt(blocks))
         if done >= periods or _clear(exponent, stderr, zero_tol):
             break
