@@ -299,6 +299,22 @@ def test_options_validation():
         MapOptions(carry_transient=-1)
     with pytest.raises(ValueError, match="locate must be a bool"):
         MapOptions(locate="yes")
+    with pytest.raises(ValueError, match="observed must be a bool"):
+        MapOptions(observed=1)
+
+
+def test_observed_seeds_give_the_same_labels_away_from_the_thresholds():
+    """MapOptions(observed=True): the non-periodic cells' transients and Lyapunov runs on the
+    gear's 4 observed states label a row through a period-2, a torus and a period-1 band as
+    the full model does (cells next to the torus's edges, where the finite-time exponent
+    sits near a threshold, are left out of the grid)."""
+    row = ("omega", [1.20, 1.23, 1.25, 1.26, 1.27, 1.28, 1.34, 1.38]), ("alpha", [0.2])
+    full = state_map(preset("miter7"), *row)
+    obs = state_map(preset("miter7"), *row, options=MapOptions(observed=True))
+    assert list(full.label[0]) == ["0/1", "1/2"] + ["QP"] * 4 + ["0/1"] * 2
+    np.testing.assert_array_equal(obs.label, full.label)
+    orbits = full.period > 0
+    np.testing.assert_allclose(obs.state[orbits], full.state[orbits], atol=1e-7)
 
 
 @pytest.fixture(scope="module")

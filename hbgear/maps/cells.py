@@ -41,7 +41,6 @@ continuation over its bracket (:func:`hbgear.shooting.tracer.trace`).
 from __future__ import annotations
 
 import dataclasses
-import os as _os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -237,8 +236,9 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
     period detection: a ``QP`` or ``C`` exponent rules out a stable periodic orbit, so such
     a cell needs no Poincare section.
 
-    The transients, sections and Lyapunov runs are integrated on the observed system
-    (:func:`hbgear.shooting.observed.observed_system`) where the model has one: its motion
+    With ``MapOptions(observed=True)`` the transients, sections and Lyapunov runs are
+    integrated on the observed system (:func:`hbgear.shooting.observed.observed_system`)
+    where the model has one: its motion
     is the full one's observed coordinates, exactly, at a fraction of the cost; the
     exponent is the full system's (the larger of the observed one and
     :attr:`~hbgear.shooting.observed.ObservedSystem.floor`).  A state handed on (a shooting
@@ -247,14 +247,13 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
     step solves for (the map is affine in it).
 
     Returns ``((orbit, pmap) or None, label or None, end state, Lyapunov tangent)``; the
-    tangent is one of the integrated (observed) system."""
+    tangent is one of the integrated system (the observed one with ``observed``)."""
     shooting = opts.cpnf.shooting
     system, omega = task.system(xv), task.omega(xv)
     integ = shooting.integrator
     start = np.asarray(start, dtype=float)
-    red = observed_system(system)
+    red = observed_system(system) if opts.observed else None
     iopts = IntegratorOptions(rtol=integ.rtol, atol=integ.atol)
-    full_flow = None
     if red is None:
         flow = Flow(system, omega, iopts, ncol=1, grid_tangents=True).use_split(
             observable_split(system))
@@ -265,20 +264,10 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
     else:
         flow = Flow(red.system, omega, iopts, ncol=1, grid_tangents=True)
         floor, x = red.floor, red.reduce(start)
-        if _os.environ.get("QPC_MODE") == "transients":
-            full_flow = Flow(system, omega, iopts, ncol=1, grid_tangents=True).use_split(
-                observable_split(system))
 
         def full(a):
             return red.lift(a, start)
     f0 = flow.with_columns(0)
-
-    def lyap(x, **kw):
-        if full_flow is None:
-            return estimate_exponent(flow, x, floor=floor, **kw)
-        ly = estimate_exponent(full_flow, full(x), **kw)
-        ly.state = red.reduce(ly.state)
-        return ly
     T = flow.period
     R = 2 * shooting.pmax
     try:
@@ -296,7 +285,8 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
             # a short run first: a clear QP or C needs nothing else; a negative or unclear
             # exponent sends the cell to the period detection, then to the full run
             short = opts.lyapunov_min_periods
-            ly = lyap(x, periods=short, min_periods=short, tangent=tangent)
+            ly = estimate_exponent(flow, x, periods=short, min_periods=short, tangent=tangent,
+                                   floor=floor)
             x, tangent = ly.state, ly.tangent
             if ly.label != "P" and ly.clear:
                 return None, ly.label, full(x), ly.tangent
@@ -311,8 +301,9 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
                     return (orbit, pm), None, orbit.x0, None
             if attempt:
                 break
-            ly = lyap(x, periods=opts.lyapunov_periods,
-                      min_periods=opts.lyapunov_min_periods, tangent=tangent)
+            ly = estimate_exponent(flow, x, periods=opts.lyapunov_periods,
+                                   min_periods=opts.lyapunov_min_periods, tangent=tangent,
+                                   floor=floor)
             x = ly.state
             if ly.label != "P":   # a negative exponent: converging, look for the period again
                 return None, ly.label, full(x), ly.tangent

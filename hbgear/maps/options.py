@@ -89,6 +89,16 @@ class MapOptions:
         Options of the ``harmonic_balance`` rows' frequency responses.
     omega : float or None
         The fixed excitation frequency when neither axis is ``"omega"``.
+    observed : bool
+        Integrate the transients, Poincare sections and Lyapunov runs of the cells with no
+        followed orbit on the observed system
+        (:func:`hbgear.shooting.observed.observed_system`: the gear's 4 observed states
+        instead of 14; the periodic orbits are still solved on the full model).  The motion
+        is the same, the exponents' limits are the same, but a run's finite-time
+        estimate and its block scatter are not (the full tangent's norm includes the lightly
+        damped unobservable modes), so the labels of cells where the exponent is near the
+        classification's thresholds can differ.  About 1.3x faster on the 7-DOF gear's
+        ``cpnf`` map (BENCHMARKS.md).
     """
 
     cpnf: CPNFOptions = field(default_factory=_default_cpnf)
@@ -99,6 +109,7 @@ class MapOptions:
     harmonics: int = HB_HARMONICS
     frc: FRCOptions = field(default_factory=_default_frc)
     omega: float | None = None
+    observed: bool = False
 
     def __post_init__(self):
         if not isinstance(self.cpnf, CPNFOptions):
@@ -116,8 +127,9 @@ class MapOptions:
         if self.lyapunov_min_periods > self.lyapunov_periods:
             raise ValueError(f"lyapunov_min_periods must be <= lyapunov_periods, got "
                              f"{self.lyapunov_min_periods!r} > {self.lyapunov_periods!r}")
-        if not isinstance(self.locate, bool):
-            raise ValueError(f"locate must be a bool, got {self.locate!r}")
+        for name in ("locate", "observed"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
         if self.omega is not None and not (isinstance(self.omega, (int, float)) and
                                            math.isfinite(self.omega) and self.omega > 0):
             raise ValueError(f"omega must be None or finite and > 0, got {self.omega!r}")
