@@ -237,11 +237,11 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
     a cell needs no Poincare section.
 
     With ``MapOptions(observed=True)`` the transients, sections and Lyapunov runs are
-    integrated on the observed system (:func:`hbgear.shooting.observed.observed_system`)
+    integrated on the observed system (:func:`hbgear.shooting.observed_system`)
     where the model has one: its motion
     is the full one's observed coordinates, exactly, at a fraction of the cost; the
     exponent is the full system's (the larger of the observed one and
-    :attr:`~hbgear.shooting.observed.ObservedSystem.floor`).  A state handed on (a shooting
+    :attr:`~hbgear.shooting.ObservedSystem.floor`).  A state handed on (a shooting
     guess, the end state) is ``start`` with its observed coordinates replaced: the shooting
     Newton's iterates of the observed coordinates do not depend on the rest, which its first
     step solves for (the map is affine in it).

@@ -92,7 +92,7 @@ class MapOptions:
     observed : bool
         Integrate the transients, Poincare sections and Lyapunov runs of the cells with no
         followed orbit on the observed system
-        (:func:`hbgear.shooting.observed.observed_system`: the gear's 4 observed states
+        (:func:`hbgear.shooting.observed_system`: the gear's 4 observed states
         instead of 14; the periodic orbits are still solved on the full model).  The motion
         is the same, the exponents' limits are the same, but a run's finite-time
         estimate and its block scatter are not (the full tangent's norm includes the lightly

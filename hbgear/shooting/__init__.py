@@ -9,15 +9,19 @@ Bifurcation and Non-Meshing Dynamic Characteristics of Miter Gear Systems*).
   (tangent predictor from the sensitivity equation; natural or pseudo-arclength).
 - :mod:`hbgear.shooting.bifurcations` -- SN, PD, NS and grazing points, PD branch switching.
 - :func:`lyapunov_exponent` -- the largest Lyapunov exponent, ``QP`` or ``C``.
+- :func:`observed_system` -- the closed dynamics of the observed coordinates as a system of
+  its own (the gear's 4 of 14 states), for transients and Lyapunov runs.
 """
 from .bifurcations import psi_pd, psi_sn, switch_at_pd, unstable_count
 from .branch import OrbitBranch
 from .cpnf import CPNFOptions, continue_orbit
 from .lyapunov import LyapunovOptions, LyapunovResult, lyapunov_exponent
+from .observed import ObservedSystem, observed_system
 from .orbit import OrbitResult, ShootingError, ShootingOptions, floquet, periodic_orbit
 from .periodmap import ParameterFamily, PeriodMap
 
-__all__ = ["CPNFOptions", "LyapunovOptions", "LyapunovResult", "OrbitBranch", "OrbitResult", "ParameterFamily",
+__all__ = ["CPNFOptions", "LyapunovOptions", "LyapunovResult", "ObservedSystem", "OrbitBranch", "OrbitResult",
+           "ParameterFamily",
            "PeriodMap", "ShootingError", "ShootingOptions", "continue_orbit", "floquet",
-           "lyapunov_exponent", "periodic_orbit", "psi_pd", "psi_sn", "switch_at_pd",
+           "lyapunov_exponent", "observed_system", "periodic_orbit", "psi_pd", "psi_sn", "switch_at_pd",
            "unstable_count"]

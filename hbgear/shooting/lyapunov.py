@@ -238,7 +238,7 @@ def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_
     parameter value is already aligned with the most expanding direction.
 
     ``floor`` (None or a float) is the largest exponent of a part of the motion the flow
-    does not carry: on the observed system of :func:`hbgear.shooting.observed.observed_system`,
+    does not carry: on the observed system of :func:`hbgear.shooting.observed_system`,
     the real parts of the unobservable eigenvalues (:attr:`ObservedSystem.floor`).  The
     full system's exponent is then the larger of the two, and so is each block's.
     """
