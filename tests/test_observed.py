@@ -72,8 +72,9 @@ def test_observed_flow_is_the_full_flows_observed_coordinates_on_a_contact_losin
 
 
 def test_observed_flow_against_solve_ivp_on_the_full_model():
-    """Independent: scipy's Radau-free RK of the full second-order model (its own field from
-    the model's matrices and elements), projected, against the observed system's kernel."""
+    """Independent: scipy's DOP853 on the full second-order model (its field from the model's
+    matrices, forces and elements, no kernel), projected, against the observed system's
+    kernel."""
     system, x0 = _contact_losing()
     red = observed_system(system)
     omega, n = OMEGA, system.ndof
