@@ -121,8 +121,8 @@ def _observed(system):
     project = np.zeros((2 * m, 2 * n))
     project[:m, :n] = Pq
     project[m:, n:] = Pq
-    A0 = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ system.K, -Minv @ system.C]])
-    floor = float(np.max(np.linalg.eigvals(Qn.T @ A0 @ Qn).real))
+    # the largest real part on N, from the split's exact flow there: ln |eig(e^{A_nn})|
+    floor = float(np.max(np.log(np.abs(np.linalg.eigvals(split.exp_null(1.0))))))
     return ObservedSystem(reduced, project, floor)
 
 
