@@ -452,6 +452,16 @@ def test_a_manifest_with_the_old_names_reads_as_the_new_ones():
     assert _current_names({"method": "shooting"}) == {"method": "shooting"}
 
 
+def test_a_store_written_before_the_observed_option_resumes(tmp_path):
+    from hbgear.maps import MapOptions
+    from hbgear.maps.store import _current_names
+    new = repr(MapOptions())
+    old = new.replace(", observed=False", "")
+    assert old != new and _current_names({"options": old})["options"] == new
+    on = repr(MapOptions(observed=True))
+    assert _current_names({"options": on})["options"] == on     # a stored value is kept
+
+
 def _truncate(path, keep=0.5):
     data = path.read_bytes()
     path.write_bytes(data[:int(len(data) * keep)])

@@ -47,6 +47,9 @@ CHECKSUM_CHUNK = 1 << 20  # bytes read at a time when hashing a row file
 # what a damaged .npz raises on np.load or on reading an array: a truncated or garbled zip
 # (BadZipFile, EOFError, zlib.error), a short read (OSError), a bad array header (ValueError)
 ROW_LOAD_ERRORS = (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError, zlib.error)
+# MapOptions fields added since a store may have been written, as their default's repr
+# (the last fields of MapOptions, in order): a store written before them resumes
+ADDED_OPTION_FIELDS = ("observed=False",)
 # builders renamed since a store may have been written: old -> new
 BUILDER_ALIASES = {"hbgear.model.seed003.seed003_system": "hbgear.model.bevel.bevel_system"}
 
@@ -72,6 +75,13 @@ def _current_names(found):
     model = found.get("model")
     if isinstance(model, dict) and model.get("builder") in BUILDER_ALIASES:
         found["model"] = dict(model, builder=BUILDER_ALIASES[model["builder"]])
+    opts = found.get("options")
+    if isinstance(opts, str):      # fields added to MapOptions since, at their defaults
+        for tail in ADDED_OPTION_FIELDS:
+            name = tail.split("=")[0] + "="
+            if opts.startswith("MapOptions(") and opts.endswith(")") and name not in opts:
+                opts = opts[:-1] + ", " + tail + ")"
+        found["options"] = opts
     return found
 
 
