@@ -12,10 +12,12 @@
    periods from the static equilibrium, then period detection up to 32 and the
    metrics), run serially in this process; its 2-worker rate is taken as ``workers``
    times the serial one (ideal scaling, favourable to brute force).
-3. Labels: ``--save PATH`` writes the map's labels (``.npz``: ``label``, ``omega``,
-   ``alpha``, ``period``); ``--reference PATH`` compares them with a saved map of the
-   same grid (e.g. made by an older version of the package): the number of cells alike
-   and, per reference label class, which labels the differing cells have now.
+3. Labels: ``--save PATH`` writes the map's labels (``.npz``, compressed: the label
+   ``classes`` and each cell's ``index``, with ``omega`` and ``alpha``); ``--reference
+   PATH`` compares them with a saved map of the same grid (e.g. made by an older version
+   of the package): the number of cells alike and, per reference label class, which
+   labels the differing cells have now.  ``bench/reference/`` keeps the labels of the
+   101 x 101 and 501 x 501 maps of commit 04af8ac for that comparison.
 
 Prints the wall time, cells per second, CPU per cell, the brute-force time per cell
 and its estimate for the whole map, the speed-up, and how many sub-grid cells brute
@@ -75,14 +77,29 @@ def children_cpu():
     return ru.ru_utime + ru.ru_stime
 
 
+def save_labels(path, label, omega, alpha):
+    """Write a map's labels compactly (``.npz``): the label classes and each cell's index."""
+    classes, index = np.unique(np.asarray(label, dtype=str), return_inverse=True)
+    np.savez_compressed(path, classes=classes, index=index.reshape(np.shape(label)).astype(np.uint16),
+                        omega=omega, alpha=alpha)
+
+
+def load_labels(path):
+    """``(label, omega, alpha)`` of a file of :func:`save_labels` (or of the older form with
+    a ``label`` array)."""
+    ref = np.load(path, allow_pickle=False)
+    label = ref["label"] if "label" in ref.files else ref["classes"][ref["index"]]
+    return label.astype(str), ref["omega"], ref["alpha"]
+
+
 def compare(label, ref_path, omega, alpha):
     """Print the agreement of ``label`` with the labels saved at ``ref_path``."""
-    ref = np.load(ref_path, allow_pickle=False)
-    if ref["label"].shape != label.shape or not (np.allclose(ref["omega"], omega)
-                                                  and np.allclose(ref["alpha"], alpha)):
-        print(f"reference {ref_path}: another grid ({ref['label'].shape}), not compared")
+    ref_label, ref_omega, ref_alpha = load_labels(ref_path)
+    if ref_label.shape != label.shape or not (np.allclose(ref_omega, omega)
+                                              and np.allclose(ref_alpha, alpha)):
+        print(f"reference {ref_path}: another grid ({ref_label.shape}), not compared")
         return
-    old, new = ref["label"].astype(str), label.astype(str)
+    old, new = ref_label, label.astype(str)
     diff = old != new
     print(f"labels against {ref_path}: {int((~diff).sum())} / {old.size} alike, "
           f"{int(diff.sum())} differ")
@@ -143,8 +160,7 @@ def main(argv=None):
     sec = np.asarray(sm.seconds)
     print(f"rows: min/median/max {sec.min():.3f}/{np.median(sec):.3f}/{sec.max():.3f} s")
     if args.save:
-        np.savez(args.save, label=sm.label.astype(str), omega=omega, alpha=alpha,
-                 period=sm.period)
+        save_labels(args.save, sm.label, omega, alpha)
         print(f"labels saved to {args.save}")
 
     if not args.no_brute:

@@ -51,6 +51,7 @@ so that the residuals and the compiled condensation take either form unchanged.
 from __future__ import annotations
 
 import cmath
+import math
 
 import numpy as np
 
@@ -188,10 +189,15 @@ def _polish(coef, level, th, lo, hi, k):
 def _roots(U, levels, fourier):
     """The roots in :math:`[0, 2\\pi]` of :math:`u(\\theta) = \\text{level}`, sorted, for
     each of ``levels`` (one Newton iteration for all of them)."""
-    g = _grid(fourier)
-    coef = _coefficients(U, g.kpow)
     levels = np.asarray(levels, dtype=float)
     nl = levels.size
+    # |u - U_0| <= A, the sum of the harmonics' amplitudes: a level farther than A from the
+    # mean is never reached (the common case away from contact loss: no grid needed)
+    reach = math.fsum(np.hypot(U[1::2], U[2::2]).tolist())
+    if all(abs(float(U[0]) - lv) > reach * (1.0 + 1e-12) for lv in levels.tolist()):
+        return [np.empty(0) for _ in range(nl)]
+    g = _grid(fourier)
+    coef = _coefficients(U, g.kpow)
     V = (U @ g.Bt)[None, :] - levels[:, None]                  # (levels, M+1)
     P = V[:, :-1] * V[:, 1:]
     jl, i = np.nonzero(P < 0.0)           # level-major, cells ascending: each level's sorted
