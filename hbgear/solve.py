@@ -38,6 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _lapack
+
 # --------------------------------------------------------------- status codes
 # (defined in hbgear.errors, the package's one table of status codes)
 from .errors import (LINE_SEARCH_FAILED, MAX_ITER_REACHED, NON_FINITE,  # noqa: E402
@@ -240,7 +242,7 @@ def _norm_inf(J):
 
 
 def newton_direction(J, r):
-    """The solution ``d`` of ``J d = r`` by LAPACK's ``gesv`` (:func:`numpy.linalg.solve`),
+    """The solution ``d`` of ``J d = r`` by LAPACK's ``gesv`` (:func:`hbgear._lapack.solve`),
     or None where ``J`` (n, n) is singular to working precision.
 
     Singular means: LAPACK meets a zero pivot, ``d`` is not finite, or ``d`` proves the
@@ -251,7 +253,7 @@ def newton_direction(J, r):
     Such a step is not to be trusted, whatever the residual.
     """
     try:
-        d = np.linalg.solve(J, r)
+        d = _lapack.solve(J, r)
     except np.linalg.LinAlgError:
         return None
     dd = float(d @ d)

@@ -15,7 +15,7 @@ ROOT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
 
 # lowest first: a module may import from its own layer and the layers before it
 LAYERS = [
-    ("base", ["hbgear._backend", "hbgear.defaults", "hbgear.errors", "hbgear._memory",
+    ("base", ["hbgear._backend", "hbgear._lapack", "hbgear.defaults", "hbgear.errors", "hbgear._memory",
               "hbgear._validate"]),
     ("model", ["hbgear.model", "hbgear.metrics"]),
     ("plots", ["hbgear.plots"]),      # draws arrays and result objects; imports no engine

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._backend import use_compiled
 from .linear import real_block_diagonal, to_complex, to_real
 
 MODAL_COND_MAX = 1e6    # eigenvector condition number above which the linear DOFs' dynamic
@@ -220,8 +221,9 @@ PENDING = "pending"   # HBProblem._kernel where the kernel applies and is not lo
 def resolved_kernel(problem):
     """``problem._kernel`` resolved now: the ``(kernel, arguments)`` where it applies and
     :func:`hbgear._backend.use_compiled` says yes, None where the numpy form serves."""
-    from .._backend import use_compiled
-    if problem._kernel is PENDING and use_compiled():
+    if problem._kernel is not PENDING:
+        return problem._kernel
+    if use_compiled():
         problem._kernel = compiled_condensed(problem)
     return None if problem._kernel is PENDING else problem._kernel
 

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _lapack
 from .friction import active_friction, friction_factors
 
 RANK_RTOL = 1e-9    # a Krylov or projection direction below this (relative to |A0|, |B|)
@@ -70,11 +71,11 @@ class Reduction:
 
 
 def eigvals(A):
-    """Eigenvalues of a small real square matrix (LAPACK's ``dgeev`` through
-    :func:`numpy.linalg.eigvals`); complex array."""
+    """Eigenvalues of a small real square matrix (LAPACK's ``dgeev``,
+    :func:`hbgear._lapack.eigvals`); complex array."""
     if A.size == 0:
         return np.zeros(0, dtype=complex)
-    return np.linalg.eigvals(A).astype(complex, copy=False)
+    return _lapack.eigvals(A)
 
 
 def _orth(V, tol):
