@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._backend import use_compiled
-from .linear import real_block_diagonal, to_complex, to_real
+from .linear import Excitation, add_real_block_diagonal, to_complex, to_real
 
 MODAL_COND_MAX = 1e6    # eigenvector condition number above which the linear DOFs' dynamic
                         # stiffness is inverted directly (the modal form would lose digits)
@@ -104,10 +104,10 @@ def condensed_residual(problem, Xs, omega):
     fr = problem._fric
     if fr is not None:
         Vp, Vpj, W = fr.Vp, fr.Vpj, fr.Wj
+    c = _constants(problem)
     w = omega / fo.nu
-    Z = K + (1j * w) * kC - (w * w) * k2M                       # (H+1, n, n), S first
-    F, dF = problem._excitation(omega)
-    F, dF = F[:, perm], dF[:, perm]
+    Z = K + w * c["iC"] - (w * w) * k2M                         # (H+1, n, n), S first
+    F, dF = Excitation.combine(c["mean"], c["terms"], omega)   # (permuted)
     xs = to_complex(Q)
     r0 = Z[:, :, :ns] @ xs[:, :, None]
     r0 = r0[:, :, 0] + to_complex(fh) @ Vp - F        # residual with x_L = 0
@@ -118,7 +118,7 @@ def condensed_residual(problem, Xs, omega):
         Zi = np.linalg.inv(Z[:, ns:, ns:])
     else:                                                        # Z_LL(i k w)^{-1}
         lam, Pm, Qm = problem._modal
-        d = 1.0 / ((1j * w) * np.arange(fo.H + 1)[:, None] - lam[None, :])
+        d = 1.0 / (w * c["ik"] - lam)
         Zi = (Pm[None] * d[:, None, :]) @ Qm
     G = Z[:, :ns, ns:] @ Zi                                      # (H+1, |S|, l)
     rl = r0[:, ns:, None]
@@ -132,9 +132,10 @@ def condensed_residual(problem, Xs, omega):
     Jc = Vt @ rows
     if fr is not None:                    # the viscous friction's rows, mixed the same way
         Jc += w * (fr.Kc[:, :ns] - G @ fr.Kc[:, ns:])
-    J = real_block_diagonal(schur) + to_real(Jc).reshape(problem.size, problem.size)
+    J = to_real(Jc).reshape(problem.size, problem.size)
+    add_real_block_diagonal(J, schur)
     x = np.concatenate([xs, xl], axis=1)
-    dZ = (1j * kC - (2.0 * w) * k2M) / fo.nu
+    dZ = c["iC_nu"] - w * c["k2M_2nu"]
     dfull = (dZ @ x[:, :, None])[:, :, 0] - dF
     if fr is not None:
         dfull += KX / fo.nu
@@ -154,6 +155,23 @@ def kernel_applies(problem):
     if problem._modal is None or get_backend() != "numba" or problem._fric is not None:
         return False
     return all(e.kind in KINDS for e in problem.system.elements)   # (every kind of the table)
+
+
+def _constants(problem):
+    """The frequency-independent arrays of :func:`condensed_residual` for ``problem``
+    (made once): ``i k C``, its and ``2 k^2 M``'s quotients by ``nu``, ``i k`` as a column
+    and the excitation's terms in the permuted DOF order."""
+    c = problem.__dict__.get("_condensed_constants")
+    if c is None:
+        fo = problem.fourier
+        _, kC, k2M, perm = problem._perm_blocks
+        exc = problem._excitation
+        c = problem.__dict__["_condensed_constants"] = dict(
+            iC=1j * kC, iC_nu=(1j / fo.nu) * kC, k2M_2nu=(2.0 / fo.nu) * k2M,
+            ik=1j * np.arange(fo.H + 1, dtype=float)[:, None],
+            mean=np.ascontiguousarray(exc.mean[:, perm]),
+            terms={p: np.ascontiguousarray(Fp[:, perm]) for p, Fp in exc.terms.items()})
+    return c
 
 
 def compiled_condensed(problem):

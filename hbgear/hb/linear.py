@@ -155,6 +155,21 @@ def real_block_diagonal(Zc):
     return out.reshape((2 * H1 - 1) * p, (2 * H1 - 1) * q)
 
 
+def add_real_block_diagonal(J, Zc):
+    """``J += real_block_diagonal(Zc)``, in place (``J`` C-contiguous, of that shape)."""
+    H1, p, q = Zc.shape
+    J4 = J.reshape(2 * H1 - 1, p, 2 * H1 - 1, q)
+    J4[0, :, 0, :] += Zc[0].real
+    c = np.arange(1, H1) * 2 - 1
+    s = c + 1
+    a, b = Zc[1:].real, Zc[1:].imag
+    J4[c, :, c, :] += a
+    J4[c, :, s, :] += b
+    J4[s, :, c, :] -= b
+    J4[s, :, s, :] += a
+    return J
+
+
 def harmonic_stiffness(M, C, K, fourier, omega):
     """Complex dynamic stiffness of every harmonic and its ``Omega``-derivative.
 
@@ -196,7 +211,8 @@ class Excitation:
                       {p: to_real(Fp).ravel() for p, Fp in self.terms.items()})
 
     @staticmethod
-    def _combine(mean, terms, omega):
+    def combine(mean, terms, omega):
+        """``F`` and ``dF/dOmega`` from the mean and the terms ``{power: coefficients}``."""
         F, dF = mean.copy(), np.zeros_like(mean)
         for p, Fp in terms.items():
             F += omega ** p * Fp
@@ -206,8 +222,8 @@ class Excitation:
 
     def __call__(self, omega):
         """``F`` and ``dF/dOmega``, each of shape (H+1, n) complex."""
-        return self._combine(self.mean, self.terms, omega)
+        return self.combine(self.mean, self.terms, omega)
 
     def real(self, omega):
         """``F`` and ``dF/dOmega`` in the real layout, each of shape ((2H+1) n,)."""
-        return self._combine(*self._real, omega)
+        return self.combine(*self._real, omega)
