@@ -29,10 +29,11 @@ import sys
 BACKENDS = ("numba", "scipy")
 _STATE = {"backend": None, "numpy_calls": 0}
 # numpy evaluations a process makes where a compiled kernel could serve, before it loads
-# numba's kernels: about 0.6 s of the condensed AFT residuals of the gear presets (0.3 ms
-# per evaluation, two per residual), about what loading numba and the cached kernels costs
-# (0.8 s; BENCHMARKS.md, start-up).  A run that needs fewer never pays numba's start; one
-# that needs more pays at most about twice the least it could have (the ski-rental rule).
+# numba's kernels: 1000 condensed exact-AFT residuals of the gear (two evaluations each,
+# 0.37 ms in numpy against 0.05 ms compiled), about two FRCs of the gear or 0.8 s of their
+# work in numpy, what loading numba and the cached kernels costs (0.8 s; BENCHMARKS.md,
+# start-up).  A run that needs fewer never pays numba's start; one that needs more pays
+# at most about twice the least it could have (the ski-rental rule).
 COMPILE_AFTER = 2000
 STAMP_SUFFIX = ".sha256"   # <module>.sha256 in the module's __pycache__: hash of its sources
 
