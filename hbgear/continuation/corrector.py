@@ -32,6 +32,8 @@ def _checked(residual, n):
             if a.shape != shape:
                 raise ValueError(f"residual(x, p) returned {name} of shape {a.shape}, expected {shape}")
         return tuple(arrays)
+    # a compiled Newton of the corrector that the residual offers (see _Arc._newton)
+    res.bordered_newton = getattr(residual, "bordered_newton", None)
     return res
 
 
@@ -102,8 +104,18 @@ class _Arc:
         """Newton's method with backtracking on the bordered system ``[R; t . (y - y_pred)]``:
         :func:`hbgear.solve.solve` with ``method="newton"`` (the same steps, tests and
         line search), inlined for the continuation's inner loop.  ``(y, J, nit)`` with
-        the bordered Jacobian ``J`` at ``y``, or None where ``solve`` would fail."""
+        the bordered Jacobian ``J`` at ``y``, or None where ``solve`` would fail.
+
+        A residual with a ``bordered_newton(y_pred, t, scale, tol, xtol, max_iter)``
+        attribute (the condensed HB problem with its compiled kernels:
+        :meth:`hbgear.hb.HBProblem.bordered_newton`) runs this iteration compiled; it
+        returns ``NotImplemented`` where it cannot, and this loop serves."""
         opts = self.corrector
+        fast = getattr(self.res, "bordered_newton", None)
+        if fast is not None:        # the same iteration compiled, where the residual has one
+            out = fast(y_pred, t, self.scale, opts.tol, opts.xtol, opts.max_iter)
+            if out is not NotImplemented:
+                return out
         n1 = y_pred.size
         res, scale = self.res, self.scale
 

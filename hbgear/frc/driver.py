@@ -184,6 +184,7 @@ def _time_domain_guess(problem, omega):
 def _continue(problem, X0, p0, p_end, options, b):
     def residual(x, p):
         return problem.residual(x, p)
+    residual.bordered_newton = getattr(problem, "bordered_newton", None)   # compiled corrector
 
     inside = [False]
     sampled = [None, None]        # the last point's sampled lam_min, for the point data

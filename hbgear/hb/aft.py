@@ -42,8 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .condensation import (PENDING, compiled_residual, condensed_residual, kernel_applies,
-                           permuted_blocks, resolved_kernel)
+from .condensation import (PENDING, bordered_newton, compiled_residual, condensed_residual,
+                           kernel_applies, permuted_blocks, resolved_kernel)
 from .._memory import check_memory
 from .exact import ExactForce, supported
 from .fourier import Fourier, SettingNames, _check_int, alias, default_samples, fourier_bytes
@@ -335,6 +335,12 @@ class HBProblem:
         X, R, J, dR = residual(self, Xs, omega)
         self._last_expanded = (Xs.copy(), float(omega), X)     # expand() at the same point
         return X, R, J, dR
+
+    def bordered_newton(self, y_pred, t, scale, tol, xtol, max_iter):
+        """The continuation corrector's Newton iteration, compiled where this problem's
+        condensed residual runs compiled (:func:`hbgear.hb.condensation.bordered_newton`;
+        ``NotImplemented`` otherwise)."""
+        return bordered_newton(self, y_pred, t, scale, tol, xtol, max_iter)
 
     def expand(self, X, omega):
         """The full harmonic vector (all ``n`` DOFs) of a solution ``X`` of this problem.

@@ -246,6 +246,72 @@ def resolved_kernel(problem):
     return None if problem._kernel is PENDING else problem._kernel
 
 
+def bordered_newton(problem, y_pred, t, scale, tol, xtol, max_iter):
+    """The corrector's Newton iteration on the bordered system of a continuation step, run
+    compiled (:func:`hbgear.hb._newton_kernel.bordered_newton`): ``(y, J, nit)``, None where
+    it fails as the corrector's Python loop would, or ``NotImplemented`` where the compiled
+    condensed residual does not serve ``problem`` (:func:`resolved_kernel`).
+
+    ``y_pred`` (n+1,) the predicted point in the continuation's scaled coordinates
+    ``[x / scale, p]``, ``t`` the tangent, ``scale`` (n,); ``tol``, ``xtol`` and
+    ``max_iter`` the corrector's :class:`~hbgear.solve.SolverOptions` fields.
+    """
+    kernel = resolved_kernel(problem)
+    if kernel is None:
+        return NotImplemented
+    from ..solve import ARMIJO_C, BACKTRACK_FACTOR, MAX_BACKTRACK, SINGULAR_RCOND
+    newton, evaluate = _newton_functions(problem._exact is not None)
+    fo, n = problem.fourier, problem.size
+    b = problem.__dict__.get("_newton_buffers")
+    if b is None:
+        E = len(problem.system.elements)
+        if problem._exact is not None:
+            eargs = problem._exact.packed()
+            one = -1 if problem._exact._one is None else int(problem._exact._one)
+            first = problem._exact._first
+        else:
+            eargs, one, first = (), -1, np.zeros(0, dtype=np.int64)
+        b = problem.__dict__["_newton_buffers"] = dict(
+            static=(float(fo.nu), np.ascontiguousarray(problem._W.T), one, first, eargs),
+            work=(np.empty((fo.size, E)), np.empty((2 * fo.size, E)),
+                  np.empty((fo.size, problem.n)), np.empty(n), np.empty((n, n)), np.empty(n),
+                  np.empty(n + 1), np.empty((n + 1, n + 1)), np.empty(n + 1),
+                  np.empty((n + 1, n + 1)), np.empty((fo.size, problem.n)), np.empty(n + 1)))
+    fh, v, X, R, J, dR, F, Jb, Ft, Jt, Xt, y_out = b["work"]
+    scale = np.ascontiguousarray(scale, dtype=float)
+    nit = newton(evaluate, np.ascontiguousarray(y_pred, dtype=float),
+                 np.ascontiguousarray(t, dtype=float), scale, float(tol), float(xtol),
+                 int(max_iter), MAX_BACKTRACK, ARMIJO_C, BACKTRACK_FACTOR, SINGULAR_RCOND,
+                 *b["static"], kernel[1], fh, v, X, R, J, dR, F, Jb, Ft, Jt, Xt, y_out)
+    if nit < 0:
+        return None
+    y = y_out.copy()
+    # expand() at the corrected point reads the full harmonics the kernel left in X
+    problem._last_expanded = (scale * y[:-1], float(y[-1]), X.reshape(-1).copy())
+    return y, Jb.copy(), int(nit)
+
+
+_NEWTON = {}
+
+
+def _newton_functions(exact):
+    """``(bordered_newton, evaluate)`` of :mod:`hbgear.hb._newton_kernel`, compiled (or loaded
+    from numba's cache) once, after the kernels they call."""
+    if not _NEWTON:
+        from .._backend import jit_functions
+        from ..model import elements
+        from . import _aft_kernel, _exact_kernel, _newton_kernel
+        from .exact import _kernel
+        _kernel_function()
+        _kernel()
+        jit_functions(_newton_kernel, ("_border", "_rms", "eval_exact", "eval_sampled",
+                                       "bordered_newton"),
+                      sources=[_aft_kernel.__file__, _exact_kernel.__file__, elements.__file__])
+        _NEWTON.update(newton=_newton_kernel.bordered_newton, exact=_newton_kernel.eval_exact,
+                       sampled=_newton_kernel.eval_sampled)
+    return _NEWTON["newton"], _NEWTON["exact" if exact else "sampled"]
+
+
 def compiled_residual(problem, Xs, omega):
     """:func:`condensed_residual` by the compiled kernel (:mod:`hbgear.hb._aft_kernel`),
     with the ``(kernel, arguments)`` of :func:`compiled_condensed` in ``problem._kernel``."""

@@ -387,15 +387,12 @@ class ExactForce:
         chi, sgn = arc_coefficients(alpha, beta, Q, weights)
         return chi, sgn
 
-    def harmonics(self, U):
-        """Force harmonics and the Galerkin sums of the slopes: :meth:`harmonics_numpy`, by
-        the compiled kernel (:mod:`hbgear.hb._exact_kernel`) where it pays
-        (:func:`hbgear._backend.use_compiled`)."""
-        fn = _kernel() if use_compiled() else None
-        if fn is None:
-            return self.harmonics_numpy(U)
-        fo = self.fourier
+    def packed(self):
+        """The compiled kernel's arguments after the groups' inputs (made once), with
+        ``self._first``, the groups' first elements, and ``self._one``, the one group's
+        element when there is one group (None otherwise)."""
         if self._packed is None:
+            fo = self.fourier
             g = _grid(fo)
             first = [m[0] for m in self._groups]
             group_of = np.empty(len(self.elements), dtype=np.int64)
@@ -410,6 +407,17 @@ class ExactForce:
                             np.array([float(self.elements[i].gap) for i in first]), group_of,
                             np.ascontiguousarray(self.m_hat), int(self.L), float(fo.N),
                             NEWTON_MAX_ITER, NEWTON_TOL)
+        return self._packed
+
+    def harmonics(self, U):
+        """Force harmonics and the Galerkin sums of the slopes: :meth:`harmonics_numpy`, by
+        the compiled kernel (:mod:`hbgear.hb._exact_kernel`) where it pays
+        (:func:`hbgear._backend.use_compiled`)."""
+        fn = _kernel() if use_compiled() else None
+        if fn is None:
+            return self.harmonics_numpy(U)
+        fo = self.fourier
+        self.packed()
         E = len(self.elements)
         fh = np.empty((fo.size, E))
         v = np.empty((2 * fo.size, E))
