@@ -35,21 +35,24 @@ from .. import __version__
 from . import demo, frc, locus, maps, report, shooting, timedomain
 
 
-def make_parser():
+# the sub-commands in the order of the help, each with the function that registers it
+COMMANDS = {"demo": demo.add_demo_parser, "simulate": timedomain.add_simulate_parser,
+            "frc": frc.add_frc_parser, "orbit": shooting.add_orbit_parser,
+            "continue": shooting.add_continue_parser, "locus": locus.add_locus_parser,
+            "map": maps.add_map_parser, "plot": maps.add_plot_parser,
+            "sweep": timedomain.add_sweep_parser, "report": report.add_report_parser}
+
+
+def make_parser(only=None):
+    """The ``hbgear`` parser; with ``only`` (a sub-command's name) just that sub-command,
+    the parser a command line naming it needs (building the others costs a few
+    milliseconds of a cold start)."""
     parser = argparse.ArgumentParser(prog="hbgear", description=__doc__.split("\n")[0])
     parser.add_argument("--version", action="version", version=f"hbgear {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-
-    demo.add_demo_parser(sub)
-    timedomain.add_simulate_parser(sub)
-    frc.add_frc_parser(sub)
-    shooting.add_orbit_parser(sub)
-    shooting.add_continue_parser(sub)
-    locus.add_locus_parser(sub)
-    maps.add_map_parser(sub)
-    maps.add_plot_parser(sub)
-    timedomain.add_sweep_parser(sub)
-    report.add_report_parser(sub)
+    for name, add in COMMANDS.items():
+        if only is None or name == only:
+            add(sub)
     return parser
 
 
@@ -67,7 +70,8 @@ def run(parser, argv=None):
 
 
 def main(argv=None):
-    return run(make_parser(), argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    return run(make_parser(argv[0] if argv and argv[0] in COMMANDS else None), argv)
 
 
 if __name__ == "__main__":
