@@ -19,34 +19,34 @@ import numpy as np
 from . import _aft_kernel, _exact_kernel
 
 
-def eval_exact(y, y_pred, t, scale, nu, Wt, one, first, eargs, cargs, fh, v, X, R, J, dR, F, Jb):
-    """The bordered residual ``F`` and Jacobian ``Jb`` at ``y`` with the exact AFT (and the
-    full harmonics ``X`` of the condensed problem)."""
+def evaluate(exact, y, y_pred, t, scale, nu, Wt, one, first, eargs, cargs, fh, v, X, R, J, dR,
+             F, Jb):
+    """The bordered residual ``F`` and Jacobian ``Jb`` at ``y`` (and the full harmonics ``X``
+    of the condensed problem), by the exact AFT (``exact``: the force harmonics from
+    :func:`hbgear.hb._exact_kernel.harmonics` with ``eargs``, then
+    :func:`~hbgear.hb._aft_kernel.condensed_harmonics`) or the sampled one
+    (:func:`~hbgear.hb._aft_kernel.condensed`); ``cargs`` the sampled kernel's arguments
+    either way (the exact path takes its share).  One signature for both, so that numba
+    compiles and caches one function."""
     n = y.shape[0] - 1
     ns = Wt.shape[0]
     x = scale * y[:n]
     Q = x.reshape(n // ns, ns)
-    U = Q @ Wt                                                  # (2H+1, E)
-    if one >= 0:
-        Ug = U[:, one:one + 1].copy()
+    if exact:
+        U = Q @ Wt                                              # (2H+1, E)
+        if one >= 0:
+            Ug = U[:, one:one + 1].copy()
+        else:
+            Ug = np.empty((U.shape[0], first.shape[0]))
+            for j in range(first.shape[0]):
+                Ug[:, j] = U[:, first[j]]
+        _exact_kernel.harmonics(Ug, *eargs, fh, v)
+        _aft_kernel.condensed_harmonics(Q, y[n], nu, fh, v, cargs[3], cargs[4], cargs[5],
+                                        cargs[11], cargs[12], cargs[13], cargs[14], cargs[15],
+                                        cargs[16], cargs[17], cargs[18], cargs[19], cargs[20],
+                                        cargs[21], cargs[22], X, R, J, dR)
     else:
-        Ug = np.empty((U.shape[0], first.shape[0]))
-        for j in range(first.shape[0]):
-            Ug[:, j] = U[:, first[j]]
-    _exact_kernel.harmonics(Ug, *eargs, fh, v)
-    _aft_kernel.condensed_harmonics(Q, y[n], nu, fh, v, *cargs, X, R, J, dR)
-    _border(y, y_pred, t, scale, R, J, dR, F, Jb)
-
-
-def eval_sampled(y, y_pred, t, scale, nu, Wt, one, first, eargs, cargs, fh, v, X, R, J, dR, F,
-                 Jb):
-    """:func:`eval_exact` with the sampled AFT (``Wt``, ``one``, ``first``, ``eargs``, ``fh``
-    and ``v`` unused)."""
-    n = y.shape[0] - 1
-    ns = Wt.shape[0]
-    x = scale * y[:n]
-    Q = x.reshape(n // ns, ns)
-    _aft_kernel.condensed(Q, y[n], nu, *cargs, X, R, J, dR)
+        _aft_kernel.condensed(Q, y[n], nu, *cargs, X, R, J, dR)
     _border(y, y_pred, t, scale, R, J, dR, F, Jb)
 
 
@@ -68,20 +68,21 @@ def _rms(F):
     return math.sqrt((F @ F) / F.shape[0])
 
 
-def bordered_newton(evaluate, y_pred, t, scale, tol, xtol, max_iter, max_backtrack, armijo,
+def bordered_newton(exact, y_pred, t, scale, tol, xtol, max_iter, max_backtrack, armijo,
                     factor, rcond, nu, Wt, one, first, eargs, cargs, fh, v, X, R, J, dR, F, Jb,
                     Ft, Jt, Xt, y_out):
     """Newton's method with backtracking on the bordered system; the number of iterations,
     or -1 where the corrector's Python loop would return None.
 
     On success ``y_out`` holds the corrected point, ``Jb`` the bordered Jacobian there and
-    ``X`` its full harmonics.  ``evaluate`` is :func:`eval_exact` or :func:`eval_sampled`;
-    ``F``, ``Jb``, ``Ft``, ``Jt`` (n+1,), (n+1, n+1) and ``X``, ``Xt`` the buffers of the
-    current and the trial point.
+    ``X`` its full harmonics.  ``exact`` and the arguments after ``rcond`` are
+    :func:`evaluate`'s; ``F``, ``Jb``, ``Ft``, ``Jt`` (n+1,), (n+1, n+1) and ``X``, ``Xt``
+    the buffers of the current and the trial point.
     """
     n1 = y_pred.shape[0]
     y = y_pred.copy()
-    evaluate(y, y_pred, t, scale, nu, Wt, one, first, eargs, cargs, fh, v, X, R, J, dR, F, Jb)
+    evaluate(exact, y, y_pred, t, scale, nu, Wt, one, first, eargs, cargs, fh, v, X, R, J, dR,
+             F, Jb)
     norm = _rms(F)
     if not math.isfinite(norm):
         return -1
@@ -104,8 +105,8 @@ def bordered_newton(evaluate, y_pred, t, scale, tol, xtol, max_iter, max_backtra
         if (math.sqrt(dd / n1) <= xtol * (1.0 + math.sqrt(y @ y))
                 and np.abs(d).max() <= xtol * (1.0 + np.abs(y).max())):
             yt = y + d
-            evaluate(yt, y_pred, t, scale, nu, Wt, one, first, eargs, cargs, fh, v, Xt, R, J,
-                     dR, Ft, Jt)
+            evaluate(exact, yt, y_pred, t, scale, nu, Wt, one, first, eargs, cargs, fh, v, Xt,
+                     R, J, dR, Ft, Jt)
             if math.isfinite(_rms(Ft)):
                 y_out[:] = yt
                 Jb[:, :] = Jt
@@ -117,8 +118,8 @@ def bordered_newton(evaluate, y_pred, t, scale, tol, xtol, max_iter, max_backtra
         yt = y
         for _ in range(max_backtrack + 1):
             yt = y + alpha * d
-            evaluate(yt, y_pred, t, scale, nu, Wt, one, first, eargs, cargs, fh, v, Xt, R, J,
-                     dR, Ft, Jt)
+            evaluate(exact, yt, y_pred, t, scale, nu, Wt, one, first, eargs, cargs, fh, v, Xt,
+                     R, J, dR, Ft, Jt)
             nt = _rms(Ft)
             if math.isfinite(nt) and nt <= (1.0 - armijo * alpha) * norm:
                 accepted = True

@@ -175,8 +175,9 @@ def _constants(problem):
 
 
 def compiled_condensed(problem):
-    """``(kernel, arguments)`` of the compiled condensed residual for ``problem`` (loading
-    the kernel), or None where the numpy form must serve (:func:`kernel_applies`)."""
+    """``(kernel, arguments, sampled_arguments)`` of the compiled condensed residual for
+    ``problem`` (loading the kernel; the last, the sampled kernel's arguments, serve the
+    compiled corrector), or None where the numpy form must serve (:func:`kernel_applies`)."""
     if not kernel_applies(problem):
         return None
     fn = _kernel_function()
@@ -204,8 +205,8 @@ def compiled_condensed(problem):
             np.ascontiguousarray(exc.mean[:, perm], dtype=complex), powers, Fterms,
             np.ascontiguousarray(perm, dtype=np.int64))
     if problem._exact is not None:    # the forces come in as harmonics: drop the sample tables
-        return _KERNEL[1], (args[3], args[4], args[5]) + args[11:]
-    return fn, args
+        return _KERNEL[1], (args[3], args[4], args[5]) + args[11:], args
+    return fn, args, args
 
 
 _KERNEL = []
@@ -237,7 +238,7 @@ PENDING = "pending"   # HBProblem._kernel where the kernel applies and is not lo
 
 
 def resolved_kernel(problem):
-    """``problem._kernel`` resolved now: the ``(kernel, arguments)`` where it applies and
+    """``problem._kernel`` resolved now: the :func:`compiled_condensed` triple where it applies and
     :func:`hbgear._backend.use_compiled` says yes, None where the numpy form serves."""
     if problem._kernel is not PENDING:
         return problem._kernel
@@ -260,7 +261,7 @@ def bordered_newton(problem, y_pred, t, scale, tol, xtol, max_iter):
     if kernel is None:
         return NotImplemented
     from ..solve import ARMIJO_C, BACKTRACK_FACTOR, MAX_BACKTRACK, SINGULAR_RCOND
-    newton, evaluate = _newton_functions(problem._exact is not None)
+    newton = _newton_function()
     fo, n = problem.fourier, problem.size
     b = problem.__dict__.get("_newton_buffers")
     if b is None:
@@ -269,8 +270,8 @@ def bordered_newton(problem, y_pred, t, scale, tol, xtol, max_iter):
             eargs = problem._exact.packed()
             one = -1 if problem._exact._one is None else int(problem._exact._one)
             first = problem._exact._first
-        else:
-            eargs, one, first = (), -1, np.zeros(0, dtype=np.int64)
+        else:                       # unused, of the exact path's types (one signature)
+            eargs, one, first = _NO_EXACT, -1, np.zeros(0, dtype=np.int64)
         b = problem.__dict__["_newton_buffers"] = dict(
             static=(float(fo.nu), np.ascontiguousarray(problem._W.T), one, first, eargs),
             work=(np.empty((fo.size, E)), np.empty((2 * fo.size, E)),
@@ -279,10 +280,10 @@ def bordered_newton(problem, y_pred, t, scale, tol, xtol, max_iter):
                   np.empty((n + 1, n + 1)), np.empty((fo.size, problem.n)), np.empty(n + 1)))
     fh, v, X, R, J, dR, F, Jb, Ft, Jt, Xt, y_out = b["work"]
     scale = np.ascontiguousarray(scale, dtype=float)
-    nit = newton(evaluate, np.ascontiguousarray(y_pred, dtype=float),
+    nit = newton(problem._exact is not None, np.ascontiguousarray(y_pred, dtype=float),
                  np.ascontiguousarray(t, dtype=float), scale, float(tol), float(xtol),
                  int(max_iter), MAX_BACKTRACK, ARMIJO_C, BACKTRACK_FACTOR, SINGULAR_RCOND,
-                 *b["static"], kernel[1], fh, v, X, R, J, dR, F, Jb, Ft, Jt, Xt, y_out)
+                 *b["static"], kernel[2], fh, v, X, R, J, dR, F, Jb, Ft, Jt, Xt, y_out)
     if nit < 0:
         return None
     y = y_out.copy()
@@ -291,12 +292,16 @@ def bordered_newton(problem, y_pred, t, scale, tol, xtol, max_iter):
     return y, Jb.copy(), int(nit)
 
 
-_NEWTON = {}
+_NEWTON = []
+# the exact kernel's arguments for a sampled problem: never read, of the same types
+_NO_EXACT = (np.zeros(2), np.zeros((1, 2)), np.zeros((1, 2)), 0.0, np.zeros(1, dtype=np.int64),
+             np.zeros(1), np.zeros(1, dtype=np.int64), np.zeros((1, 1), dtype=complex), 0, 0.0,
+             0, 0.0)
 
 
-def _newton_functions(exact):
-    """``(bordered_newton, evaluate)`` of :mod:`hbgear.hb._newton_kernel`, compiled (or loaded
-    from numba's cache) once, after the kernels they call."""
+def _newton_function():
+    """:func:`hbgear.hb._newton_kernel.bordered_newton`, compiled (or loaded from numba's
+    cache) once, after the kernels it calls."""
     if not _NEWTON:
         from .._backend import jit_functions
         from ..model import elements
@@ -304,18 +309,16 @@ def _newton_functions(exact):
         from .exact import _kernel
         _kernel_function()
         _kernel()
-        jit_functions(_newton_kernel, ("_border", "_rms", "eval_exact", "eval_sampled",
-                                       "bordered_newton"),
+        jit_functions(_newton_kernel, ("_border", "_rms", "evaluate", "bordered_newton"),
                       sources=[_aft_kernel.__file__, _exact_kernel.__file__, elements.__file__])
-        _NEWTON.update(newton=_newton_kernel.bordered_newton, exact=_newton_kernel.eval_exact,
-                       sampled=_newton_kernel.eval_sampled)
-    return _NEWTON["newton"], _NEWTON["exact" if exact else "sampled"]
+        _NEWTON.append(_newton_kernel.bordered_newton)
+    return _NEWTON[0]
 
 
 def compiled_residual(problem, Xs, omega):
     """:func:`condensed_residual` by the compiled kernel (:mod:`hbgear.hb._aft_kernel`),
     with the ``(kernel, arguments)`` of :func:`compiled_condensed` in ``problem._kernel``."""
-    fn, args = problem._kernel
+    fn, args = problem._kernel[:2]
     fo = problem.fourier
     Q = Xs.reshape(fo.size, problem.dofs.size)
     X = np.empty((fo.size, problem.n))
