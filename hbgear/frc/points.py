@@ -236,12 +236,11 @@ def _stability_function(model, problem, opts):
 def _state_at_zero(model, X, omega, nu):
     """``[q(0), q'(0)]`` of a harmonic-major solution vector."""
     Q = np.asarray(X).reshape(-1, model.ndof)      # [q0, qc1, qs1, ...] at theta = 0:
-    c = np.zeros(Q.shape[0])                       # q(0) = q0 + sum qc_k,
-    c[0] = 1.0                                     # q'(0) = w sum k qs_k
-    c[1::2] = 1.0
-    s = np.zeros(Q.shape[0])
-    s[2::2] = (omega / nu) * np.arange(1, (Q.shape[0] - 1) // 2 + 1)
-    return np.concatenate([c @ Q, s @ Q])
+    H = (Q.shape[0] - 1) // 2                      # q(0) = q0 + sum qc_k,
+    out = np.empty(2 * model.ndof)                 # q'(0) = w sum k qs_k
+    out[:model.ndof] = Q[0] + Q[1::2].sum(axis=0)
+    out[model.ndof:] = (omega / nu) * (np.arange(1.0, H + 1.0) @ Q[2::2])
+    return out
 
 
 def _monodromy_multipliers(model, X, omega, nu, base=None, split=None):
