@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
-from ..solve import (ARMIJO_C, BACKTRACK_FACTOR, MAX_BACKTRACK, SolverOptions, _rms, newton_direction,
-                     solve)
+from ..solve import (ARMIJO_C, BACKTRACK_FACTOR, MAX_BACKTRACK, SolverOptions, _rms,
+                     newton_direction, solve)
 from ..solve import _finite as _all_finite
 from .options import _finite
 
