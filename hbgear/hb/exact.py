@@ -357,6 +357,17 @@ class ExactForce:
         for i, e in enumerate(system.elements):
             self._groups.setdefault((e.kind, e.gap, e.direction.tobytes()), []).append(i)
         self._groups = list(self._groups.values())
+        # m_p, p = 0..2H (columns: elements), and the Galerkin rows of the multiplication
+        # by m: (m u)^_p = sum_k m_{p-k} u_k, p = 0..H, k = -H..H (index k + H)
+        self._mpad = np.zeros((2 * H + 1, len(mods)), dtype=complex)
+        self._mu = np.zeros((len(mods), H + 1, 2 * H + 1), dtype=complex)
+        for i in range(len(mods)):
+            for l in range(-L, L + 1):
+                if 0 <= l <= 2 * H:
+                    self._mpad[l, i] = self.m_hat[i, L + l]
+                for p in range(H + 1):
+                    if -H <= p - l <= H:
+                        self._mu[i, p, p - l + H] = self.m_hat[i, L + l]
         # per group: its members, their modulations' coefficients as columns, and the gap
         # (0 for the linear kind) of the force's constant part
         self._group_modulations = [
@@ -367,19 +378,18 @@ class ExactForce:
         self._packed = None
 
     def _chi(self, U, e):
-        """``(chi, chi_+ - chi_-)`` two-sided, orders ``-Q..Q``, of the input ``U``."""
+        """``(chi, chi_+ - chi_-)`` two-sided, orders ``-Q..Q``, of the input ``U``; two
+        numbers where the contact state does not change over the period (the constant
+        indicators)."""
         Q = self.Q
-        chi, sgn = np.zeros(2 * Q + 1, dtype=complex), np.zeros(2 * Q + 1, dtype=complex)
         if e.kind == "linear":
-            chi[Q] = 1.0
-            return chi, sgn
+            return 1.0, 0.0
         levels = [e.gap] if e.kind == "unilateral" else [e.gap, -e.gap]
         roots = _roots(U, levels, self.fourier)
-        if not any(r.size for r in roots):     # no crossing: one state the whole period
-            u0 = U[0] + U[1::2].sum()          # u(0)
+        if not any(r.size for r in roots):     # no crossing: one state the whole period,
+            u0 = U[0] + U[1::2].sum()          # read at u(0); the constants themselves
             up, down = float(u0 > e.gap), float(len(levels) == 2 and u0 < -e.gap)
-            chi[Q], sgn[Q] = up + down, up - down
-            return chi, sgn
+            return up + down, up - down
         alpha, beta, which = _level_arcs(U, levels, [True, False][:len(levels)], self.fourier,
                                          roots)
         weights = np.ones((2, which.size))
@@ -456,6 +466,13 @@ class ExactForce:
         for members, m_t, gap in self._group_modulations:
             e = self.elements[members[0]]
             chi, sgn = self._chi(U[:, members[0]], e)
+            if np.isscalar(chi):        # one contact state all period: chi, sgn constants
+                sg = chi * self._mpad[:, members]
+                tg = sgn * self._mpad[:H + 1, members]
+                s[:, members], t[:, members] = sg, tg
+                for c, i in enumerate(members):      # (m chi u)^ = chi (m u)^
+                    prod[:, i] = chi * (self._mu[i] @ Uh[:, i]) - gap * tg[:, c]
+                continue
             sg = chi[self._conv] @ m_t                           # (2H+1, |members|)
             tg = sgn[self._conv[:H + 1]] @ m_t
             s[:, members], t[:, members] = sg, tg

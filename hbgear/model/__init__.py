@@ -1,27 +1,67 @@
 """Models: parameters, the sympy derivation of the 7-DOF gear, and the generic system type."""
 from __future__ import annotations
 
-from .builder import Clearance, Mesh, build
-from .bevel import bevel_system, seed003_system
-from .design import BEVEL_DIMENSIONAL, SEED003, GearPairDesign, Geometry
+import importlib
+from collections.abc import Mapping
+
 from .gear import LAM, gear_system, static_transmission_error
-from .idler import IdlerParams, idler
 from .params import CPNF, HB, MITER7, GearParams, check_omega, geometry_coefficients
 from .system import ELEMENT_KINDS, Element, Friction, Harmonic, MeshInfo, Modulation, System
-from .testbeds import (DuffingParams, MathieuParams, Spur1DofParams, duffing, mathieu,
-                       spur1dof)
 
-PRESETS = {
-    "miter7": (gear_system, MITER7),
-    "spur1dof": (spur1dof, Spur1DofParams()),
-    "duffing": (duffing, DuffingParams()),
-    "mathieu": (mathieu, MathieuParams()),
-    "bevel_dimensional": (bevel_system, BEVEL_DIMENSIONAL),
-    "idler": (idler, IdlerParams()),
-}
-# old names, kept: each gives the same builder and the same parameters as its target
+# the other models' modules load on first use (PEP 562): a gear preset needs none of them
+_LAZY = {"Clearance": "builder", "Mesh": "builder", "build": "builder",
+         "bevel_system": "bevel", "seed003_system": "bevel",
+         "BEVEL_DIMENSIONAL": "design", "SEED003": "design", "GearPairDesign": "design",
+         "Geometry": "design", "IdlerParams": "idler", "idler": "idler",
+         "DuffingParams": "testbeds", "MathieuParams": "testbeds", "Spur1DofParams": "testbeds",
+         "duffing": "testbeds", "mathieu": "testbeds", "spur1dof": "testbeds"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
+
+class _Presets(Mapping):
+    """``{name: (builder, default parameters)}``, each entry's module imported on first use."""
+
+    def __init__(self, entries):
+        self._entries = dict(entries)           # name -> (builder name, parameters name)
+        self._resolved = {}
+
+    def __getitem__(self, name):
+        if name not in self._resolved:
+            builder, params = self._entries[name]
+            value = globals()[params] if params in globals() else __getattr__(params)
+            self._resolved[name] = (__getattr__(builder) if builder in _LAZY else globals()[builder],
+                                    value() if isinstance(value, type) else value)
+        return self._resolved[name]
+
+    def __iter__(self):
+        return iter(self._entries)
+
+    def __len__(self):
+        return len(self._entries)
+
+
 PRESET_ALIASES = {"cpnf": "miter7", "hb": "miter7", "seed003": "bevel_dimensional"}
-PRESETS.update({old: PRESETS[new] for old, new in PRESET_ALIASES.items()})
+_PRESET_ENTRIES = {
+    "miter7": ("gear_system", "MITER7"),
+    "spur1dof": ("spur1dof", "Spur1DofParams"),
+    "duffing": ("duffing", "DuffingParams"),
+    "mathieu": ("mathieu", "MathieuParams"),
+    "bevel_dimensional": ("bevel_system", "BEVEL_DIMENSIONAL"),
+    "idler": ("idler", "IdlerParams"),
+}
+_PRESET_ENTRIES.update({old: _PRESET_ENTRIES[new] for old, new in PRESET_ALIASES.items()})
+PRESETS = _Presets(_PRESET_ENTRIES)
 DEFAULT_PRESET = "miter7"
 
 
