@@ -537,7 +537,7 @@ def metrics_from_run(*, period, span, t_inside, t_back, lam_min, lam_max, tau, l
 
 
 def periodic_metrics(tau, lam, dlam, *, b, f_m, xi_h, k=None, period=1, omega=None,
-                     grazing_tol=GRAZING_TOL):
+                     grazing_tol=GRAZING_TOL, extremes=None):
     """Impact state, duty coefficients and load of one periodic orbit.
 
     Parameters
@@ -560,6 +560,10 @@ def periodic_metrics(tau, lam, dlam, *, b, f_m, xi_h, k=None, period=1, omega=No
         Excitation frequency; if given, ``tau[-1] - tau[0]`` must equal
         :math:`2 \\pi P/\\omega` to a relative :data:`SPAN_RTOL`.
     grazing_tol : float in [0, 1), optional
+    extremes : (float, float), optional
+        ``(lam_min, lam_max)`` of the orbit where the caller knows them more exactly than
+        the samples' interpolant (from a harmonic series, say); by default the refined
+        extremes of the interpolant (:func:`extremes`).
 
     Returns
     -------
@@ -576,7 +580,7 @@ def periodic_metrics(tau, lam, dlam, *, b, f_m, xi_h, k=None, period=1, omega=No
         if abs(span - expected) > SPAN_RTOL * expected:
             raise ValueError(f"omega={omega!r}: span tau[-1] - tau[0] = {span!r} differs "
                              f"from period*2*pi/omega = {expected!r}")
-    lam_min, lam_max = _extremes(tau, lam, dlam)
+    lam_min, lam_max = _extremes(tau, lam, dlam) if extremes is None else map(float, extremes)
     # no time below a level the interpolant's minimum stays above (the sum would be 0.0 too)
     t_plus = _time_below(tau, lam, dlam, b) if lam_min <= b else 0.0
     t_minus = _time_below(tau, lam, dlam, -b) if lam_min <= -b else 0.0

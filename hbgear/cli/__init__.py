@@ -31,16 +31,18 @@ from __future__ import annotations
 import argparse
 import sys
 
+import importlib
+
 from .. import __version__
-from . import demo, frc, locus, maps, report, shooting, timedomain
 
-
-# the sub-commands in the order of the help, each with the function that registers it
-COMMANDS = {"demo": demo.add_demo_parser, "simulate": timedomain.add_simulate_parser,
-            "frc": frc.add_frc_parser, "orbit": shooting.add_orbit_parser,
-            "continue": shooting.add_continue_parser, "locus": locus.add_locus_parser,
-            "map": maps.add_map_parser, "plot": maps.add_plot_parser,
-            "sweep": timedomain.add_sweep_parser, "report": report.add_report_parser}
+# the sub-commands in the order of the help: the module (hbgear.cli.<module>) and the
+# function that registers each; a command line imports only its own command's module
+COMMANDS = {"demo": ("demo", "add_demo_parser"), "simulate": ("timedomain", "add_simulate_parser"),
+            "frc": ("frc", "add_frc_parser"), "orbit": ("shooting", "add_orbit_parser"),
+            "continue": ("shooting", "add_continue_parser"),
+            "locus": ("locus", "add_locus_parser"), "map": ("maps", "add_map_parser"),
+            "plot": ("maps", "add_plot_parser"), "sweep": ("timedomain", "add_sweep_parser"),
+            "report": ("report", "add_report_parser")}
 
 
 def make_parser(only=None):
@@ -50,9 +52,9 @@ def make_parser(only=None):
     parser = argparse.ArgumentParser(prog="hbgear", description=__doc__.split("\n")[0])
     parser.add_argument("--version", action="version", version=f"hbgear {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    for name, add in COMMANDS.items():
+    for name, (module, add) in COMMANDS.items():
         if only is None or name == only:
-            add(sub)
+            getattr(importlib.import_module(f"{__name__}.{module}"), add)(sub)
     return parser
 
 

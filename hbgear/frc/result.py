@@ -434,7 +434,8 @@ def _mesh_records(res):
             tau = theta / w
             lam, dlam = B @ Q[i, :, mesh.dof], w * (dB @ Q[i, :, mesh.dof])
             pm = periodic_metrics(tau, lam, dlam, b=mesh.b, f_m=mesh.f_m, xi_h=mesh.xi_h,
-                                  k=mesh.stiffness(tau, float(res.omega[i])), period=nu)
+                                  k=mesh.stiffness(tau, float(res.omega[i])), period=nu,
+                                  extremes=(lo[i, j], hi[i, j]))    # the series' own
             rec["lam_min"].append(float(lo[i, j]))
             rec["lam_max"].append(float(hi[i, j]))
             rec["impact_state"].append(impact_state(float(lo[i, j]), mesh.b))
