@@ -41,16 +41,23 @@ def test_building_the_parser_loads_no_matplotlib():
     assert loaded_after("import hbgear.cli\nhbgear.cli.make_parser().parse_args(['frc', '--omega', '1:2'])") == []
 
 
+def fresh(code, no_numba=False):
+    """The standard output of ``code`` run in a fresh interpreter on this tree, with the
+    default backend (or ``HBGEAR_NO_NUMBA=1``)."""
+    env = dict(os.environ, PYTHONPATH=ROOT)
+    env.pop("HBGEAR_NO_NUMBA", None)
+    if no_numba:
+        env["HBGEAR_NO_NUMBA"] = "1"
+    return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                          text=True, check=True).stdout
+
+
 def loaded_modules(code, prefixes):
     """The modules under ``prefixes`` in ``sys.modules`` after ``code`` in a fresh interpreter."""
     probe = (f"{code}\nimport sys, json\n"
              f"print(json.dumps(sorted(m for m in sys.modules "
              f"if any(m == p or m.startswith(p + '.') for p in {tuple(prefixes)!r}))))")
-    env = dict(os.environ, PYTHONPATH=ROOT)
-    env.pop("HBGEAR_NO_NUMBA", None)
-    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True,
-                         check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return json.loads(fresh(probe).strip().splitlines()[-1])
 
 
 ENGINES = ("hbgear.continuation", "hbgear.frc", "hbgear.hb", "hbgear.loci", "hbgear.maps",
@@ -82,13 +89,9 @@ def test_the_numpy_start_and_the_switch_to_the_kernels_give_the_compiled_curve()
             "r = hbgear.frequency_response(hbgear.preset('hb'), (0.2, 2.5), method='aft', "
             "harmonics=15)\nprint(json.dumps([r.omega.tolist(), r.lam_min.tolist(), "
             "'numba' in __import__('sys').modules]))")
-    env = dict(os.environ, PYTHONPATH=ROOT)
-    env.pop("HBGEAR_NO_NUMBA", None)
     ref = frequency_response(preset_model("hb"), (0.2, 2.5), method="aft", harmonics=15)
     for n, switched in ((10 ** 9, False), (300, True)):
-        out = subprocess.run([sys.executable, "-c", code.format(n=n)], env=env,
-                             capture_output=True, text=True, check=True)
-        omega, lam_min, loaded = json.loads(out.stdout.strip().splitlines()[-1])
+        omega, lam_min, loaded = json.loads(fresh(code.format(n=n)).strip().splitlines()[-1])
         assert loaded is switched
         assert len(omega) == ref.omega.size
         np.testing.assert_allclose(omega, ref.omega, rtol=0, atol=1e-9)
@@ -100,15 +103,8 @@ def test_use_compiled_answers_no_until_the_kernels_pay():
             "answers = [b.use_compiled() for _ in range(7)]\n"
             "print(answers == [False] * 5 + [True] * 2 if b.get_backend() == 'numba' "
             "else answers == [False] * 7, 'numba' in sys.modules)")
-    env = dict(os.environ, PYTHONPATH=ROOT)
-    env.pop("HBGEAR_NO_NUMBA", None)
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                         check=True)
-    assert out.stdout.split() == ["True", "False"]      # (the caller loads numba, not the rule)
-    env["HBGEAR_NO_NUMBA"] = "1"
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                         check=True)
-    assert out.stdout.split() == ["True", "False"]
+    assert fresh(code).split() == ["True", "False"]      # (the caller loads numba, not the rule)
+    assert fresh(code, no_numba=True).split() == ["True", "False"]
 
 
 def test_building_a_gear_model_needs_no_sympy():
