@@ -42,6 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _lapack
+from ..model.system import cached_on
 from .friction import active_friction, friction_factors
 
 RANK_RTOL = 1e-9    # a Krylov or projection direction below this (relative to |A0|, |B|)
@@ -259,12 +260,7 @@ def observable_split(system):
     """The :class:`ObservableSplit` of ``system``, or None where it saves nothing (every
     direction is observed) or is not used (tooth friction).  Computed once per system
     (kept on the object: a system is immutable)."""
-    cached = system.__dict__.get("_observable_split", False)
-    if cached is not False:
-        return cached
-    split = _observable_split(system)
-    object.__setattr__(system, "_observable_split", split)
-    return split
+    return cached_on(system, "_observable_split", _observable_split)
 
 
 def _observable_split(system):

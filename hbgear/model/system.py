@@ -48,6 +48,19 @@ MODULATION_GRID_PER_ORDER = 64
 MODULATION_NEWTON_STEPS = 6   # quadratic convergence from the grid point: far below round-off
 
 
+def cached_on(system, key, compute):
+    """``compute(system)``, computed once per system and kept on it under ``key`` (a system
+    is immutable, so a result derived from it stays valid; None is kept too)."""
+    found = system.__dict__.get(key, _MISSING)
+    if found is _MISSING:
+        found = compute(system)
+        object.__setattr__(system, key, found)
+    return found
+
+
+_MISSING = object()
+
+
 def modulation_minimum(mean, harmonics):
     """The minimum over one period of ``mean + sum_l a_l cos(l theta + phi_l)``.
 

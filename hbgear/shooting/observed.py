@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..hb.reduction import observable_split
-from ..model.system import Element, Harmonic, MeshInfo, System
+from ..model.system import Element, Harmonic, MeshInfo, System, cached_on
 
 SUBSPACE_TOL = 1e-9     # |x - Q Q^T x| below this (relative) counts as in the subspace
 
@@ -71,12 +71,7 @@ def observed_system(system):
     """The :class:`ObservedSystem` of ``system``, or None where there is nothing to drop, the
     unobservable subspace is not of the form ``S x S``, a mesh's ``lam`` is not an observed
     coordinate, or the system has tooth friction.  Computed once per system (kept on it)."""
-    cached = system.__dict__.get("_observed_system", False)
-    if cached is not False:
-        return cached
-    out = _observed(system)
-    object.__setattr__(system, "_observed_system", out)
-    return out
+    return cached_on(system, "_observed_system", _observed)
 
 
 def _in_span(Q, X):
