@@ -18,7 +18,7 @@ and a command that needs only the model never imports the engines.
 from __future__ import annotations
 
 import importlib
-from typing import TYPE_CHECKING
+TYPE_CHECKING = False   # typing.TYPE_CHECKING, without importing typing (a cold start)
 
 __version__ = "0.1.0"
 

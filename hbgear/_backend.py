@@ -20,8 +20,6 @@ any of the sources it depends on changed.
 """
 from __future__ import annotations
 
-import glob
-import hashlib
 import importlib.util
 import os
 import sys
@@ -100,6 +98,7 @@ def compile_now():
 
 def source_digest(paths):
     """SHA-256 of the files ``paths``, in order."""
+    import hashlib              # (here: only a kernel's first load needs it, not a cold start)
     h = hashlib.sha256()
     for path in paths:
         with open(path, "rb") as fh:
@@ -115,6 +114,7 @@ def invalidate_stale_cache(module_file, sources):
     ``__pycache__/<module>.sha256``; a read-only install is left alone (numba then
     compiles in memory).
     """
+    import glob
     here = os.path.dirname(os.path.abspath(module_file))
     name = os.path.splitext(os.path.basename(module_file))[0]
     digest = source_digest(sources)

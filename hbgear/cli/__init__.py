@@ -29,9 +29,9 @@ The old preset names ``cpnf``, ``hb`` (both ``miter7``) and ``seed003``
 from __future__ import annotations
 
 import argparse
-import sys
-
 import importlib
+import os
+import sys
 
 from .. import __version__
 
@@ -45,13 +45,30 @@ COMMANDS = {"demo": ("demo", "add_demo_parser"), "simulate": ("timedomain", "add
             "report": ("report", "add_report_parser")}
 
 
+class _Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose help formatter reads the terminal's width itself:
+    argparse's own imports :mod:`shutil` (with its compression modules) for it, on every
+    ``add_argument`` of a cold start.  The width is ``shutil.get_terminal_size``'s: the
+    ``COLUMNS`` variable, else the terminal's, else 80."""
+
+    def _get_formatter(self):
+        try:
+            width = int(os.environ["COLUMNS"])
+        except (KeyError, ValueError):
+            try:
+                width = os.get_terminal_size(sys.__stdout__.fileno()).columns
+            except (AttributeError, ValueError, OSError):
+                width = 80
+        return self.formatter_class(prog=self.prog, width=max(width, 1) - 2)
+
+
 def make_parser(only=None):
     """The ``hbgear`` parser; with ``only`` (a sub-command's name) just that sub-command,
     the parser a command line naming it needs (building the others costs a few
     milliseconds of a cold start)."""
-    parser = argparse.ArgumentParser(prog="hbgear", description=__doc__.split("\n")[0])
+    parser = _Parser(prog="hbgear", description=__doc__.split("\n")[0])
     parser.add_argument("--version", action="version", version=f"hbgear {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name, (module, add) in COMMANDS.items():
         if only is None or name == only:
             getattr(importlib.import_module(f"{__name__}.{module}"), add)(sub)

@@ -4,7 +4,7 @@ step length and angle control, locates the folds between points and assembles th
 from __future__ import annotations
 
 import numbers
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 

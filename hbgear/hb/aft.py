@@ -178,7 +178,7 @@ class HBProblem:
             if fr is not None:
                 read |= fr.damping != 0.0          # the friction's normal load reads d . q'
             self.dofs = np.flatnonzero(read)
-            self._L = np.setdiff1d(all_dofs, self.dofs)
+            self._L = all_dofs[~read]            # (sorted, as self.dofs)
             condense = bool(self._L.size)       # nothing to eliminate: the plain residual
             self.full = HBProblem(system, H, nu=nu, N=self.options.N, aft=aft)
         else:

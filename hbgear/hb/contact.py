@@ -89,7 +89,9 @@ def contact_arcs(U, fourier, b, one_sided=False):
             if np.max(np.abs(step)) < 1e-15:
                 break
         roots.append(th)
-    edges = np.unique(np.concatenate([[0.0, 2.0 * np.pi], *roots]))
+    edges = np.sort(np.concatenate([[0.0, 2.0 * np.pi], *roots]))
+    # np.unique's result, without its import of numpy.ma on first use (a cold start)
+    edges = edges[np.concatenate(([True], edges[1:] != edges[:-1]))]
     alpha, beta = edges[:-1], edges[1:]
     u_mid = fourier.basis(0.5 * (alpha + beta))[0] @ U
     on = (u_mid > b) if one_sided else (np.abs(u_mid) > b)

@@ -155,18 +155,41 @@ def real_block_diagonal(Zc):
     return out.reshape((2 * H1 - 1) * p, (2 * H1 - 1) * q)
 
 
+_BLOCK_INDEX = {}
+
+
+def _block_index(H1, p, q):
+    """``(dest, src, sign)`` of :func:`add_real_block_diagonal` for blocks of shape
+    ``(H1, p, q)``: the flat positions in ``J`` and in the float view of ``Zc`` (``Re, Im``
+    interleaved), with the sign of each entry, made once per shape."""
+    key = (H1, p, q)
+    if key not in _BLOCK_INDEX:
+        n = 2 * H1 - 1
+        i, j = np.arange(p)[:, None], np.arange(q)[None, :]
+        dest, src, sign = [], [], []
+
+        def put(row, col, k, part, sg):      # J[row, i, col, j] += sg * part(Zc[k, i, j])
+            dest.append(((row * p + i) * n + col) * q + j)
+            src.append(2 * ((k * p + i) * q + j) + part)
+            sign.append(np.full((p, q), sg))
+        put(0, 0, 0, 0, 1.0)
+        for k in range(1, H1):
+            c, s = 2 * k - 1, 2 * k
+            put(c, c, k, 0, 1.0)
+            put(c, s, k, 1, 1.0)
+            put(s, c, k, 1, -1.0)
+            put(s, s, k, 0, 1.0)
+        _BLOCK_INDEX[key] = tuple(np.concatenate([a.ravel() for a in arrays])
+                                  for arrays in (dest, src, sign))
+    return _BLOCK_INDEX[key]
+
+
 def add_real_block_diagonal(J, Zc):
-    """``J += real_block_diagonal(Zc)``, in place (``J`` C-contiguous, of that shape)."""
-    H1, p, q = Zc.shape
-    J4 = J.reshape(2 * H1 - 1, p, 2 * H1 - 1, q)
-    J4[0, :, 0, :] += Zc[0].real
-    c = np.arange(1, H1) * 2 - 1
-    s = c + 1
-    a, b = Zc[1:].real, Zc[1:].imag
-    J4[c, :, c, :] += a
-    J4[c, :, s, :] += b
-    J4[s, :, c, :] -= b
-    J4[s, :, s, :] += a
+    """``J += real_block_diagonal(Zc)``, in place (``J`` C-contiguous, of that shape): one
+    gather from ``Zc`` and one scatter into ``J`` (the entries are distinct)."""
+    dest, src, sign = _block_index(*Zc.shape)
+    Jf = J.reshape(-1)
+    Jf[dest] += np.ascontiguousarray(Zc).view(float).reshape(-1)[src] * sign
     return J
 
 

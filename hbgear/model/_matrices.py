@@ -3,7 +3,7 @@
 do not edit; regenerate after changing the derivation."""
 from numpy import array  # noqa: F401  (the lambdified code's namespace)
 
-DERIVATION_DIGEST = "8d785562f9b0210aa8b41810882059d75fcf0b9957fd4d607737ae6cce865f03"
+DERIVATION_DIGEST = "crc32-1cb92c97-11773"
 
 
 def seed_M(xi_x1, xi_y1, xi_z1, xi_x2, xi_y2, xi_z2, kap_x1, kap_y1, kap_z1, kap_x2, kap_y2, kap_z2, xi_h1, xi_h2, xi_h, kh1, kh2, a1, a2, a3, a4, a5, f_m, f_v, f_e, Omega):

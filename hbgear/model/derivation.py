@@ -44,11 +44,12 @@ changes the stale module is ignored, sympy derives and lambdifies again, and
 from __future__ import annotations
 
 import functools
-import hashlib
 import inspect
 import os
+import zlib
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+
+TYPE_CHECKING = False   # typing.TYPE_CHECKING, without importing typing (a cold start)
 
 import numpy as np
 
@@ -181,13 +182,13 @@ GENERATED = os.path.join(os.path.dirname(os.path.abspath(__file__)), "_matrices.
 
 
 def derivation_digest():
-    """SHA-256 of this module's source and its symbol lists: the key of the generated
-    :mod:`hbgear.model._matrices` (any edit of the derivation makes it stale)."""
-    h = hashlib.sha256()
+    """The key of the generated :mod:`hbgear.model._matrices`: the CRC-32 and the length of
+    this module's source and its symbol lists (any edit of the derivation makes it stale).
+    A staleness check, not a signature: a CRC is enough, and it spares every process that
+    builds a gear model the import of :mod:`hashlib` (OpenSSL's, some 5 ms of a cold start)."""
     with open(os.path.abspath(__file__), "rb") as fh:
-        h.update(fh.read())
-    h.update(repr((PARAMETER_SYMBOLS, COORDINATES)).encode())
-    return h.hexdigest()
+        data = fh.read() + repr((PARAMETER_SYMBOLS, COORDINATES)).encode()
+    return f"crc32-{zlib.crc32(data):08x}-{len(data)}"
 
 
 @functools.lru_cache(maxsize=None)
