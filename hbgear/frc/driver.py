@@ -32,7 +32,7 @@ from ..hb.hill import hill_bytes
 from ..solve import solve
 from .branches import DUPLICATE_TOL, _asymptote, _joined, _merge, _open_intervals, _subtract
 from .options import GRAZING_FACTOR, LARGE_RATIO, METHODS, FRCError, FRCOptions, _check_range
-from .points import _assemble, _lam_extremes
+from .points import _assemble, _lam_extremes, corrector_residual
 from .result import FRCResult
 
 def check_frc_memory(model, method="aft", harmonics=FRC_HARMONICS, samples=None,
@@ -182,9 +182,7 @@ def _time_domain_guess(problem, omega):
 
 
 def _continue(problem, X0, p0, p_end, options, b):
-    def residual(x, p):
-        return problem.residual(x, p)
-    residual.bordered_newton = getattr(problem, "bordered_newton", None)   # compiled corrector
+    residual = corrector_residual(problem)
 
     inside = [False]
     sampled = [None, None]        # the last point's sampled lam_min, for the point data

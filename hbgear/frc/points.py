@@ -19,6 +19,17 @@ from .result import FRCResult
 
 
 
+def corrector_residual(problem):
+    """``problem.residual`` as the continuation's corrector takes it: a function carrying the
+    problem's compiled Newton iteration (``bordered_newton``, where it has one; see
+    :meth:`hbgear.continuation.corrector._Arc._newton`), for the steps of a curve and for the
+    points :func:`_refine` inserts alike."""
+    def residual(x, p):
+        return problem.residual(x, p)
+    residual.bordered_newton = getattr(problem, "bordered_newton", None)
+    return residual
+
+
 def _full(problem, X, omega):
     return problem.expand(X, omega) if hasattr(problem, "expand") else np.asarray(X, float)
 
@@ -150,7 +161,7 @@ def _refine(problem, br, pts, opts, b, stability):
     Omega on the miter7 preset at alpha = 0.2).  Inserted points are corrected on the branch
     (:func:`hbgear.continuation.point_between`)."""
     tol = float(opts.locate_stability)
-    residual = problem.residual
+    residual = corrector_residual(problem)
 
     def key(pt):
         if b is None:
@@ -233,13 +244,15 @@ def _stability_function(model, problem, opts):
     return by_hill
 
 
-def _state_at_zero(model, X, omega, nu):
-    """``[q(0), q'(0)]`` of a harmonic-major solution vector."""
-    Q = np.asarray(X).reshape(-1, model.ndof)      # [q0, qc1, qs1, ...] at theta = 0:
+def _state_at_zero(model, X, omega, nu, out=None):
+    """``[q(0), q'(0)]`` of a harmonic-major solution vector (written into the first ``2n``
+    entries of ``out`` when given)."""
+    n = model.ndof
+    Q = np.asarray(X).reshape(-1, n)               # [q0, qc1, qs1, ...] at theta = 0:
     H = (Q.shape[0] - 1) // 2                      # q(0) = q0 + sum qc_k,
-    out = np.empty(2 * model.ndof)                 # q'(0) = w sum k qs_k
-    out[:model.ndof] = Q[0] + Q[1::2].sum(axis=0)
-    out[model.ndof:] = (omega / nu) * (np.arange(1.0, H + 1.0) @ Q[2::2])
+    out = np.empty(2 * n) if out is None else out  # q'(0) = w sum k qs_k
+    np.add(Q[0], Q[1::2].sum(axis=0), out=out[:n])
+    np.multiply(np.arange(1.0, H + 1.0) @ Q[2::2], omega / nu, out=out[n:2 * n])
     return out
 
 
@@ -249,14 +262,16 @@ def _monodromy_multipliers(model, X, omega, nu, base=None, split=None):
     one per basis vector of ``split`` (:func:`hbgear.hb.reduction.invariant_split`: the
     columns then start along the invariant subspace, and the other multipliers are
     those of the time-invariant quotient)."""
-    from ..timedomain import Flow, IntegratorOptions   # here: loaded for monodromies only
     n2 = 2 * model.ndof
     if base is None:
+        from ..timedomain import Flow, IntegratorOptions   # here: loaded for monodromies only
         base = Flow(model, 1.0, IntegratorOptions(rtol=MONODROMY_RTOL, atol=MONODROMY_RTOL * 1e-2),
                     ncol=n2 if split is None else split.basis.shape[1])
     flow = base.retarget(omega)            # the curve's one flow, moved in place
     start = np.eye(n2) if split is None else split.basis.T          # one column per row
-    y0 = np.concatenate([_state_at_zero(model, X, omega, nu), start.ravel()])
+    y0 = np.empty(n2 + start.size)
+    _state_at_zero(model, X, omega, nu, out=y0)
+    y0[n2:] = start.ravel()
     y1, _ = flow.advance(y0, 0.0, nu * flow.period)
     cols = y1[n2:].reshape(start.shape[0], n2).T                     # Phi @ start.T
     mu = np.linalg.eigvals(cols) if split is None else \

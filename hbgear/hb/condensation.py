@@ -257,39 +257,44 @@ def bordered_newton(problem, y_pred, t, scale, tol, xtol, max_iter):
     ``[x / scale, p]``, ``t`` the tangent, ``scale`` (n,); ``tol``, ``xtol`` and
     ``max_iter`` the corrector's :class:`~hbgear.solve.SolverOptions` fields.
     """
-    kernel = resolved_kernel(problem)
-    if kernel is None:
-        return NotImplemented
-    from ..solve import ARMIJO_C, BACKTRACK_FACTOR, MAX_BACKTRACK, SINGULAR_RCOND
-    newton = _newton_function()
-    fo, n = problem.fourier, problem.size
-    b = problem.__dict__.get("_newton_buffers")
+    b = problem.__dict__.get("_newton_call")
     if b is None:
-        E = len(problem.system.elements)
-        if problem._exact is not None:
-            eargs = problem._exact.packed()
-            one = -1 if problem._exact._one is None else int(problem._exact._one)
-            first = problem._exact._first
-        else:                       # unused, of the exact path's types (one signature)
-            eargs, one, first = _NO_EXACT, -1, np.zeros(0, dtype=np.int64)
-        b = problem.__dict__["_newton_buffers"] = dict(
-            static=(float(fo.nu), np.ascontiguousarray(problem._W.T), one, first, eargs),
-            work=(np.empty((fo.size, E)), np.empty((2 * fo.size, E)),
-                  np.empty((fo.size, problem.n)), np.empty(n), np.empty((n, n)), np.empty(n),
-                  np.empty(n + 1), np.empty((n + 1, n + 1)), np.empty(n + 1),
-                  np.empty((n + 1, n + 1)), np.empty((fo.size, problem.n)), np.empty(n + 1)))
-    fh, v, X, R, J, dR, F, Jb, Ft, Jt, Xt, y_out = b["work"]
-    scale = np.ascontiguousarray(scale, dtype=float)
-    nit = newton(problem._exact is not None, np.ascontiguousarray(y_pred, dtype=float),
-                 np.ascontiguousarray(t, dtype=float), scale, float(tol), float(xtol),
-                 int(max_iter), MAX_BACKTRACK, ARMIJO_C, BACKTRACK_FACTOR, SINGULAR_RCOND,
-                 *b["static"], kernel[2], fh, v, X, R, J, dR, F, Jb, Ft, Jt, Xt, y_out)
+        kernel = resolved_kernel(problem)
+        if kernel is None:
+            return NotImplemented
+        b = problem.__dict__["_newton_call"] = _newton_call(problem, kernel)
+    newton, exact, const, (X, Jb, y_out) = b
+    nit = newton(exact, np.ascontiguousarray(y_pred, dtype=float),
+                 np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(scale, dtype=float),
+                 float(tol), float(xtol), int(max_iter), *const)
     if nit < 0:
         return None
     y = y_out.copy()
     # expand() at the corrected point reads the full harmonics the kernel left in X
     problem._last_expanded = (scale * y[:-1], float(y[-1]), X.reshape(-1).copy())
     return y, Jb.copy(), int(nit)
+
+
+def _newton_call(problem, kernel):
+    """``(function, exact, arguments, (X, Jb, y_out))`` of :func:`bordered_newton`'s kernel
+    call for ``problem`` (made once): the arguments after the corrector's own, the work
+    buffers among them, and the buffers the result is read from."""
+    from ..solve import ARMIJO_C, BACKTRACK_FACTOR, MAX_BACKTRACK, SINGULAR_RCOND
+    fo, n = problem.fourier, problem.size
+    E = len(problem.system.elements)
+    if problem._exact is not None:
+        eargs = problem._exact.packed()
+        one = -1 if problem._exact._one is None else int(problem._exact._one)
+        first = problem._exact._first
+    else:                       # unused, of the exact path's types (one signature)
+        eargs, one, first = _NO_EXACT, -1, np.zeros(0, dtype=np.int64)
+    work = (np.empty((fo.size, E)), np.empty((2 * fo.size, E)), np.empty((fo.size, problem.n)),
+            np.empty(n), np.empty((n, n)), np.empty(n), np.empty(n + 1),
+            np.empty((n + 1, n + 1)), np.empty(n + 1), np.empty((n + 1, n + 1)),
+            np.empty((fo.size, problem.n)), np.empty(n + 1))
+    const = (MAX_BACKTRACK, ARMIJO_C, BACKTRACK_FACTOR, SINGULAR_RCOND, float(fo.nu),
+             np.ascontiguousarray(problem._W.T), one, first, eargs, kernel[2], *work)
+    return _newton_function(), problem._exact is not None, const, (work[2], work[7], work[11])
 
 
 _NEWTON = []

@@ -334,7 +334,7 @@ class Flow:
         y = np.array(y, dtype=float)
         if y.shape != (self.size,):
             raise ValueError(f"state must have shape ({self.size},), got {y.shape}")
-        if not np.all(np.isfinite(y)):
+        if not np.isfinite(y).all():
             raise ValueError("state must be finite")
         if self._fresh:
             self.reset(y)
