@@ -5,7 +5,7 @@ import pytest
 
 from hbgear import preset
 from hbgear._backend import numba_available
-from hbgear.continuation.corrector import _Arc, _checked
+from hbgear.continuation.corrector import _Arc, _checked, _null_vector, _oriented
 from hbgear.continuation.options import ContinuationOptions
 from hbgear.frc import frequency_response
 from hbgear.hb import HBProblem
@@ -64,6 +64,10 @@ def test_one_corrector_call_gives_the_same_point_and_iterations(aft_kind):
             assert fast[2] == slow[2]
             np.testing.assert_allclose(fast[0], slow[0], rtol=0, atol=1e-12)
             np.testing.assert_allclose(fast[1], slow[1], rtol=1e-12, atol=1e-12)
+            # the kernel's tangent solve is the Python corrector's null vector there
+            assert fast[3] is not None
+            np.testing.assert_allclose(_oriented(fast[3], t), _null_vector(slow[1][:-1], t),
+                                       rtol=0, atol=1e-10)
             # the full harmonics left for expand() are the point's
             x = scale * fast[0][:-1]
             np.testing.assert_allclose(problem.expand(x, fast[0][-1]),

@@ -69,6 +69,11 @@ def _null_vector(A, t_ref):
     z = newton_direction(B, e)
     if z is None:
         z = np.linalg.svd(A)[2][-1]
+    return _oriented(z, t_ref)
+
+
+def _oriented(z, t_ref):
+    """``z`` normalised, its sign that of ``t_ref``."""
     z = z / math.sqrt(float(z @ z))
     return -z if z @ t_ref < 0 else z
 
@@ -97,8 +102,9 @@ class _Arc:
         out = self._newton(y_pred, t)
         if out is None or (max_move is not None and np.linalg.norm(out[0] - y_pred) > max_move):
             return None
-        y, J, nit = out
-        return y, _null_vector(J[:-1], t), nit
+        y, J, nit = out[:3]
+        z = out[3] if len(out) > 3 else None     # the compiled corrector's tangent solve
+        return y, (_null_vector(J[:-1], t) if z is None else _oriented(z, t)), nit
 
     def _newton(self, y_pred, t):
         """Newton's method with backtracking on the bordered system ``[R; t . (y - y_pred)]``:
@@ -109,7 +115,9 @@ class _Arc:
         A residual with a ``bordered_newton(y_pred, t, scale, tol, xtol, max_iter)``
         attribute (the condensed HB problem with its compiled kernels:
         :meth:`hbgear.hb.HBProblem.bordered_newton`) runs this iteration compiled; it
-        returns ``NotImplemented`` where it cannot, and this loop serves."""
+        returns ``NotImplemented`` where it cannot, and this loop serves.  It may add a
+        fourth element: the solve of :func:`_null_vector` at ``y``, unnormalised (or None).
+        """
         opts = self.corrector
         fast = getattr(self.res, "bordered_newton", None)
         if fast is not None:        # the same iteration compiled, where the residual has one

@@ -68,16 +68,39 @@ def _rms(F):
     return math.sqrt((F @ F) / F.shape[0])
 
 
+def _tangent(Jb, rcond, z):
+    """``z = Jb^{-1} e_n``, the unnormalised tangent of the corrected point (the bordered
+    Jacobian's last row is the border ``t``: :func:`hbgear.continuation.corrector._null_vector`
+    solves the same system), with :func:`hbgear.solve.newton_direction`'s singularity test;
+    NaN in ``z[0]`` where it fails (the caller then takes the Python path, with its SVD)."""
+    n1 = Jb.shape[0]
+    e = np.zeros(n1)
+    e[n1 - 1] = 1.0
+    z[0] = np.nan
+    if not np.isfinite(Jb).all():
+        return
+    try:
+        d = np.linalg.solve(Jb, e)
+    except Exception:       # noqa: BLE001 -- LAPACK met a zero pivot
+        return
+    dd = d @ d
+    if not math.isfinite(dd) or (dd > 0.0 and np.vdot(Jb.ravel(), Jb.ravel()) * dd * rcond * rcond
+                                 > n1):
+        return
+    z[:] = d
+
+
 def bordered_newton(exact, y_pred, t, scale, tol, xtol, max_iter, max_backtrack, armijo,
                     factor, rcond, nu, Wt, one, first, eargs, cargs, fh, v, X, R, J, dR, F, Jb,
-                    Ft, Jt, Xt, y_out):
+                    Ft, Jt, Xt, y_out, z):
     """Newton's method with backtracking on the bordered system; the number of iterations,
     or -1 where the corrector's Python loop would return None.
 
-    On success ``y_out`` holds the corrected point, ``Jb`` the bordered Jacobian there and
-    ``X`` its full harmonics.  ``exact`` and the arguments after ``rcond`` are
-    :func:`evaluate`'s; ``F``, ``Jb``, ``Ft``, ``Jt`` (n+1,), (n+1, n+1) and ``X``, ``Xt``
-    the buffers of the current and the trial point.
+    On success ``y_out`` holds the corrected point, ``Jb`` the bordered Jacobian there,
+    ``X`` its full harmonics and ``z`` the unnormalised tangent there (:func:`_tangent`).
+    ``exact`` and the arguments after ``rcond`` are :func:`evaluate`'s; ``F``, ``Jb``,
+    ``Ft``, ``Jt`` (n+1,), (n+1, n+1) and ``X``, ``Xt`` the buffers of the current and the
+    trial point.
     """
     n1 = y_pred.shape[0]
     y = y_pred.copy()
@@ -88,6 +111,7 @@ def bordered_newton(exact, y_pred, t, scale, tol, xtol, max_iter, max_backtrack,
         return -1
     if norm <= tol:
         y_out[:] = y
+        _tangent(Jb, rcond, z)
         return 0
     for nit in range(1, max_iter + 1):
         if not np.isfinite(Jb).all():
@@ -111,6 +135,7 @@ def bordered_newton(exact, y_pred, t, scale, tol, xtol, max_iter, max_backtrack,
                 y_out[:] = yt
                 Jb[:, :] = Jt
                 X[:, :] = Xt
+                _tangent(Jb, rcond, z)
                 return nit
         alpha = 1.0
         accepted = False
@@ -134,5 +159,6 @@ def bordered_newton(exact, y_pred, t, scale, tol, xtol, max_iter, max_backtrack,
         norm = nt
         if norm <= tol:
             y_out[:] = y
+            _tangent(Jb, rcond, z)
             return nit
     return -1

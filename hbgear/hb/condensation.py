@@ -25,6 +25,8 @@ import nothing of :mod:`hbgear.hb.aft`.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .._backend import use_compiled
@@ -249,7 +251,9 @@ def resolved_kernel(problem):
 
 def bordered_newton(problem, y_pred, t, scale, tol, xtol, max_iter):
     """The corrector's Newton iteration on the bordered system of a continuation step, run
-    compiled (:func:`hbgear.hb._newton_kernel.bordered_newton`): ``(y, J, nit)``, None where
+    compiled (:func:`hbgear.hb._newton_kernel.bordered_newton`): ``(y, J, nit, z)``, ``z`` the
+    unnormalised tangent at ``y`` (:func:`hbgear.hb._newton_kernel._tangent`; None where its
+    solve is singular), None where
     it fails as the corrector's Python loop would, or ``NotImplemented`` where the compiled
     condensed residual does not serve ``problem`` (:func:`resolved_kernel`).
 
@@ -263,7 +267,7 @@ def bordered_newton(problem, y_pred, t, scale, tol, xtol, max_iter):
         if kernel is None:
             return NotImplemented
         b = problem.__dict__["_newton_call"] = _newton_call(problem, kernel)
-    newton, exact, const, (X, Jb, y_out) = b
+    newton, exact, const, (X, Jb, y_out, z) = b
     nit = newton(exact, np.ascontiguousarray(y_pred, dtype=float),
                  np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(scale, dtype=float),
                  float(tol), float(xtol), int(max_iter), *const)
@@ -272,11 +276,11 @@ def bordered_newton(problem, y_pred, t, scale, tol, xtol, max_iter):
     y = y_out.copy()
     # expand() at the corrected point reads the full harmonics the kernel left in X
     problem._last_expanded = (scale * y[:-1], float(y[-1]), X.reshape(-1).copy())
-    return y, Jb.copy(), int(nit)
+    return y, Jb.copy(), int(nit), (z.copy() if math.isfinite(z[0]) else None)
 
 
 def _newton_call(problem, kernel):
-    """``(function, exact, arguments, (X, Jb, y_out))`` of :func:`bordered_newton`'s kernel
+    """``(function, exact, arguments, (X, Jb, y_out, z))`` of :func:`bordered_newton`'s kernel
     call for ``problem`` (made once): the arguments after the corrector's own, the work
     buffers among them, and the buffers the result is read from."""
     from ..solve import ARMIJO_C, BACKTRACK_FACTOR, MAX_BACKTRACK, SINGULAR_RCOND
@@ -291,10 +295,11 @@ def _newton_call(problem, kernel):
     work = (np.empty((fo.size, E)), np.empty((2 * fo.size, E)), np.empty((fo.size, problem.n)),
             np.empty(n), np.empty((n, n)), np.empty(n), np.empty(n + 1),
             np.empty((n + 1, n + 1)), np.empty(n + 1), np.empty((n + 1, n + 1)),
-            np.empty((fo.size, problem.n)), np.empty(n + 1))
+            np.empty((fo.size, problem.n)), np.empty(n + 1), np.empty(n + 1))
     const = (MAX_BACKTRACK, ARMIJO_C, BACKTRACK_FACTOR, SINGULAR_RCOND, float(fo.nu),
              np.ascontiguousarray(problem._W.T), one, first, eargs, kernel[2], *work)
-    return _newton_function(), problem._exact is not None, const, (work[2], work[7], work[11])
+    return (_newton_function(), problem._exact is not None, const,
+            (work[2], work[7], work[11], work[12]))
 
 
 _NEWTON = []
@@ -314,7 +319,7 @@ def _newton_function():
         from .exact import _kernel
         _kernel_function()
         _kernel()
-        jit_functions(_newton_kernel, ("_border", "_rms", "evaluate", "bordered_newton"),
+        jit_functions(_newton_kernel, ("_border", "_rms", "_tangent", "evaluate", "bordered_newton"),
                       sources=[_aft_kernel.__file__, _exact_kernel.__file__, elements.__file__])
         _NEWTON.append(_newton_kernel.bordered_newton)
     return _NEWTON[0]
