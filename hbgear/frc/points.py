@@ -14,6 +14,7 @@ from ..continuation import SpecialPoint, point_between
 from ..hb import hill
 from ..hb.hill import STABILITY_TOL
 from ..hb.reduction import invariant_split
+from ..model.system import cached_on
 from .options import MONODROMY_RTOL
 from .result import FRCResult
 
@@ -268,15 +269,28 @@ def _monodromy_multipliers(model, X, omega, nu, base=None, split=None):
         base = Flow(model, 1.0, IntegratorOptions(rtol=MONODROMY_RTOL, atol=MONODROMY_RTOL * 1e-2),
                     ncol=n2 if split is None else split.basis.shape[1])
     flow = base.retarget(omega)            # the curve's one flow, moved in place
-    start = np.eye(n2) if split is None else split.basis.T          # one column per row
+    start = _start_columns(split, n2)      # one column per row
     y0 = np.empty(n2 + start.size)
     _state_at_zero(model, X, omega, nu, out=y0)
-    y0[n2:] = start.ravel()
+    y0[n2:] = start
     y1, _ = flow.advance(y0, 0.0, nu * flow.period)
-    cols = y1[n2:].reshape(start.shape[0], n2).T                     # Phi @ start.T
+    cols = y1[n2:].reshape(-1, n2).T                                 # Phi @ start.T
     mu = np.linalg.eigvals(cols) if split is None else \
         split.multipliers(split.basis.T @ cols, nu * flow.period)
     return mu[np.argsort(-np.abs(mu), kind="stable")]
+
+
+_IDENTITY = {}
+
+
+def _start_columns(split, n2):
+    """The monodromy's tangent columns at the start, flattened one column per row: the
+    ``split``'s basis vectors, or the identity's columns (made once)."""
+    if split is None:
+        if n2 not in _IDENTITY:
+            _IDENTITY[n2] = np.eye(n2).ravel()
+        return _IDENTITY[n2]
+    return cached_on(split, "_start_columns", lambda sp: np.ascontiguousarray(sp.basis.T).ravel())
 
 
 def _stability_changes(omega, branch, stable, mult, computed):

@@ -338,8 +338,14 @@ class Flow:
             raise ValueError("state must be finite")
         if self._fresh:
             self.reset(y)
-        t_out = np.zeros(0) if t_out is None else np.ascontiguousarray(t_out, dtype=float)
-        y_out = np.zeros((t_out.size, y.size))
+        if t_out is None:           # no output: the empty arrays of this size, made once
+            empty = self.__dict__.get("_no_output")
+            if empty is None or empty[1].shape[1] != y.size:
+                empty = self._no_output = (np.zeros(0), np.zeros((0, y.size)))
+            t_out, y_out = empty
+        else:
+            t_out = np.ascontiguousarray(t_out, dtype=float)
+            y_out = np.zeros((t_out.size, y.size))
         track = extremes is not None
         ext = extremes if track else np.array([np.inf, -np.inf])
         opts = self.options
@@ -351,10 +357,9 @@ class Flow:
         args = (self.P, self.I, y, float(t0), float(t1), self.ncol, opts.rtol, opts.atol, self.h,
                 opts.max_step_fraction * self.period, t_out, y_out, self.obs if track else -1,
                 ext, self.sw_w, self.sw_gap, max_steps, self.counters)
-        sens = self._sensitive(self.ncol)
-        if backend.has_friction(self.I):
-            status, h = self._integrate(*args, sens, True)
-        elif sens:
+        if self.I[_dop853.I_FRIC] > 0:                  # (backend.has_friction)
+            status, h = self._integrate(*args, self._sensitive(self.ncol), True)
+        elif self.sensitivity is not None and self._sensitive(self.ncol):
             status, h = self._integrate(*args, True)
         else:
             status, h = self._integrate(*args)
