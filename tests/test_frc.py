@@ -834,6 +834,14 @@ def test_chord_distance_in_chunks_equals_the_direct_formula(monkeypatch):
         direct[k] = np.min(np.linalg.norm(y - (a + t[:, None] * d), axis=1))
     monkeypatch.setattr(frc, "MERGE_CHUNK", 7 * a.size)       # chunks of 7 rows
     np.testing.assert_allclose(frc._chord_distance(U, D), direct, rtol=1e-12, atol=1e-14)
+    # within a bound: exact up to it, larger than it beyond (chords far in p not measured)
+    for within in (0.05, 0.5, 2.0):
+        monkeypatch.setattr(frc, "MERGE_CHUNK", 7 * len(a))
+        got = frc._chord_distance(U, D, within=within)
+        near = direct <= within
+        assert near.any() or within < 0.5
+        np.testing.assert_allclose(got[near], direct[near], rtol=1e-12, atol=1e-14)
+        assert np.all(got[~near] > within)
 
 
 def test_merge_recognises_the_same_bent_curve_and_keeps_a_nearby_one():

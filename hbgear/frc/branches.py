@@ -15,18 +15,37 @@ CLOSED = ("end of range", "left the range")   # stop reasons of a branch that jo
 MERGE_CHUNK = 2_000_000  # elements of the point-to-chord array formed at once (16 MB)
 
 
-def _chord_distance(U, D):
+def _chord_distance(U, D, within=None):
     """Distance of every row of ``D`` (k, d) to the polyline through the rows of ``U``,
     in chunks of ``D`` (two max_steps branches would otherwise need an array of
-    k x m x d doubles: 95 GB for 20 000-point branches)."""
+    k x m x d doubles: 95 GB for 20 000-point branches).
+
+    With ``within``, only the distances up to ``within`` are exact: a chord whose last
+    coordinate (the parameter ``p``) stays farther than ``within`` from a point's is
+    farther than ``within`` from it, and is not measured; a point with no chord left
+    reads ``inf``.  That is all :func:`_merge` asks (a point on the other branch or not),
+    for the few chords at a point's ``p`` instead of all of them."""
     if U.shape[0] == 1:
         return np.max(np.abs(D - U[0]), axis=1)
     a, d = U[:-1], U[1:] - U[:-1]                      # chords
     dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
     out = np.empty(D.shape[0])
     step = max(1, MERGE_CHUNK // max(1, a.size))
+    if within is not None:
+        lo = np.minimum(U[:-1, -1], U[1:, -1]) - within
+        hi = np.maximum(U[:-1, -1], U[1:, -1]) + within
+        step = max(1, MERGE_CHUNK // max(1, a.shape[0]))
     for k in range(0, D.shape[0], step):
         Dk = D[k:k + step]
+        if within is not None:                        # the (point, chord) pairs near in p
+            pk = Dk[:, -1:]
+            i, j = np.nonzero((pk >= lo) & (pk <= hi))
+            t = np.clip(np.einsum("ij,ij->i", Dk[i] - a[j], d[j]) / dd[j], 0.0, 1.0)
+            dist = np.linalg.norm(Dk[i] - (a[j] + t[:, None] * d[j]), axis=1)
+            o = np.full(Dk.shape[0], np.inf)
+            np.minimum.at(o, i, dist)
+            out[k:k + step] = o
+            continue
         t = np.clip(np.einsum("kij,ij->ki", Dk[:, None, :] - a[None], d) / dd, 0.0, 1.0)
         near = a[None] + t[..., None] * d[None]
         out[k:k + step] = np.min(np.linalg.norm(Dk[:, None, :] - near, axis=2), axis=1)
@@ -80,7 +99,7 @@ def _merge(up, down, scale):
     keep = np.ones(D.shape[0], dtype=bool)
     for br in (up if isinstance(up, list) else [up]):
         tol = DUPLICATE_TOL * scale * max(1.0, float(np.sqrt(D.shape[1])))
-        keep &= _chord_distance(_polyline(br, tol), D) > tol
+        keep &= _chord_distance(_polyline(br, tol), D, within=tol) > tol
     return keep if keep.any() else None
 
 
