@@ -717,6 +717,27 @@ def test_monodromy_stability_agrees_with_hill_on_the_gear():
         FRCOptions(stability="floquet")
 
 
+def test_the_monodromy_on_the_observed_system_equals_the_full_systems():
+    """The gear's monodromy stability runs on its observed system (4 states of 14) and adds
+    the unobservable part's exact multipliers; the full system's monodromy with all 14
+    tangent columns, a separate integration of the 7-DOF model, has the same eigenvalues."""
+    from hbgear.frc import points
+    g = preset("miter7", alpha=0.3)
+    r = frequency_response(g, (0.5, 2.0), method="aft", harmonics=9,
+                           options=FRCOptions(stability="monodromy", monodromy_rtol=1e-10))
+    assert points._observed(g) is not None            # the path under test
+    assert points._observed(preset("bevel_dimensional")) is None    # (friction: the full path)
+    full = Flow(g, 1.0, IntegratorOptions(rtol=1e-11, atol=1e-13), ncol=2 * g.ndof)
+    checked = 0
+    for i in range(0, r.omega.size, 5):
+        ref = points._monodromy_multipliers(g, r.X[i], float(r.omega[i]), 1, full, None)
+        d = np.abs(r.multipliers[i][:, None] - ref[None, :])
+        assert max(d.min(axis=0).max(), d.min(axis=1).max()) < 1e-6, r.omega[i]
+        assert abs(np.abs(r.multipliers[i][0]) - np.abs(ref[0])) < 1e-7
+        checked += 1
+    assert checked >= 10
+
+
 # ----------------------------------------------------------------- n/I rows
 def _stable_lam_min(r, w):
     """lam_min of every stable solution of ``r`` at ``w`` (the segments state_at counts)."""

@@ -42,8 +42,10 @@ class FRCOptions:
         Multipliers at every point: Hill's method on the linearisation about the HB
         solution (``True`` means ``"hill"``; :mod:`hbgear.hb.reduction` makes it about
         2.5 ms per point on the 7-DOF gear), or the monodromy matrix of one period
-        integrated from the HB state by the time integrator (about 2 ms per point there;
-        for models the integrator cannot run, Hill is used), or none.  Both handle
+        integrated from the HB state by the time integrator (on the gear's observed
+        system, :func:`hbgear.shooting.observed_system`: about 0.1 ms per point at
+        ``monodromy_rtol=1e-5``; for models the integrator cannot run, Hill is used),
+        or none.  Both handle
         tooth friction (Hill through the friction couplings of
         :func:`hbgear.hb.reduction.coupling_pairs`).
     both_ends : bool

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _lapack
 from .. import metrics as _metrics
 from ..continuation import SpecialPoint, point_between
 from ..hb import hill
@@ -225,11 +226,25 @@ def _stability_function(model, problem, opts):
     nu = getattr(getattr(problem, "fourier", None), "nu", 1)
     if opts.stability == "monodromy":
         from ..timedomain import Flow, IntegratorOptions   # here: loaded for monodromies only
+        integ = IntegratorOptions(rtol=opts.monodromy_rtol, atol=opts.monodromy_rtol * 1e-2)
+        observed = _observed(model)
+        try:
+            base = None if observed is None else Flow(observed[0].system, 1.0, integ,
+                                                      ncol=2 * observed[0].system.ndof)
+        except ValueError:          # an element the time integrator does not support
+            base = None
+        if base is not None:        # the observed system's monodromy, and the rest exact
+            obs, null_exponents = observed
+
+            def monodromy(X, Xf, omega):
+                mu = _observed_multipliers(model, obs, null_exponents, Xf, float(omega), nu,
+                                           base)
+                return mu, bool(np.max(np.abs(mu)) < 1 + STABILITY_TOL)
+            return monodromy
         split = invariant_split(model)
         try:
             # one packed model for the whole curve, re-targeted to each frequency (at_omega)
-            base = Flow(model, 1.0, IntegratorOptions(rtol=opts.monodromy_rtol,
-                                                      atol=opts.monodromy_rtol * 1e-2),
+            base = Flow(model, 1.0, integ,
                         ncol=2 * model.ndof if split is None else split.basis.shape[1])
         except ValueError:          # an element the time integrator does not support
             pass
@@ -291,6 +306,36 @@ def _start_columns(split, n2):
             _IDENTITY[n2] = np.eye(n2).ravel()
         return _IDENTITY[n2]
     return cached_on(split, "_start_columns", lambda sp: np.ascontiguousarray(sp.basis.T).ravel())
+
+
+def _observed(model):
+    """``(ObservedSystem, exponents of the unobservable part)`` of ``model``
+    (:func:`hbgear.shooting.observed_system`), or None where it has none."""
+    from ..shooting.observed import observed_system     # here: loaded for monodromies only
+    from ..hb.reduction import observable_split
+    obs = observed_system(model)
+    if obs is None:
+        return None
+    return obs, observable_split(model).null_exponents
+
+
+def _observed_multipliers(model, obs, null_exponents, X, omega, nu, base):
+    """The multipliers of :func:`_monodromy_multipliers` from the observed system ``obs``
+    (:mod:`hbgear.shooting.observed`): the Jacobian is block triangular in the observable
+    split, so the monodromy's eigenvalues are those of the observed system's monodromy (``o``
+    states and ``o`` tangent columns: 4 and 4 on the gear, where the full system carries 14
+    and 4) and :math:`e^{\\lambda \\nu T}` for the exponents ``null_exponents`` of the
+    unobservable part.  ``base``: a flow of ``obs.system`` with ``o`` tangent columns."""
+    n2, o = 2 * model.ndof, 2 * obs.system.ndof
+    flow = base.retarget(omega)
+    x0 = _state_at_zero(model, X, omega, nu, out=np.empty(n2))
+    y0 = np.empty(o * (1 + o))
+    np.matmul(obs.project, x0, out=y0[:o])
+    y0[o:] = _start_columns(None, o)
+    y1, _ = flow.advance(y0, 0.0, nu * flow.period)
+    mu = np.concatenate([_lapack.eigvals(y1[o:].reshape(o, o).T),
+                         np.exp(null_exponents * (nu * flow.period))])
+    return mu[np.argsort(-np.abs(mu), kind="stable")]
 
 
 def _stability_changes(omega, branch, stable, mult, computed):

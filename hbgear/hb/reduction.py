@@ -255,6 +255,15 @@ class ObservableSplit:
         """The full ``Phi(t)`` (2n, 2n) from ``cols = Phi(t) Qo`` (2n, o)."""
         return cols @ self.basis.T + self.null_part(t)
 
+    @property
+    def null_exponents(self):
+        """The eigenvalues of :math:`A_{nn}` (2n - o,), complex: the Floquet exponents of
+        the unobservable part, the same along every motion (computed once)."""
+        if "_null_exponents" not in self.__dict__:
+            lam = self._eig[0] if self._eig is not None else _lapack.eigvals(self._A)
+            object.__setattr__(self, "_null_exponents", np.asarray(lam, dtype=complex))
+        return self.__dict__["_null_exponents"]
+
 
 def observable_split(system):
     """The :class:`ObservableSplit` of ``system``, or None where it saves nothing (every

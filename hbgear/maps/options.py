@@ -54,7 +54,7 @@ def _default_cpnf():
 
 
 def _default_frc():
-    # the monodromy stability (0.4 ms per point on the invariant subspace) is cheaper than
+    # the monodromy stability (0.1 ms per point on the observed system) is cheaper than
     # Hill's at 4 harmonics and more accurate (Hill at 7 harmonics: about 2.5 ms); hbgear.frc
     continuation = dataclasses.replace(FRCOptions().continuation, tol=HB_CORRECTOR_TOL,
                                        fold_tol=HB_FOLD_TOL)
