@@ -1,4 +1,4 @@
-"""Throughput of the harmonic-balance ``n/I`` planes (target: 501 x 501 in at most 60 s,
+"""Throughput of the harmonic-balance ``n/I`` planes (target: 501 x 501 in at most 30 s,
 2 workers).
 
 1. ``state_map(preset("miter7"), ("omega", grid), (param, values),
@@ -97,7 +97,7 @@ def main(argv=None):
     print(f"\nstate_map wall time {wall:.2f} s: {rate:.2f} rows/s, "
           f"{sm.label.size / wall:.0f} cells/s")
     print(f"extrapolated {FULL} x {FULL} ({FULL} rows of {args.omega} cells): "
-          f"{FULL / rate:.1f} s (target 60 s)")
+          f"{FULL / rate:.1f} s (target 30 s)")
     print(f"labels: {shares(sm.label)}")
     unknown = int(np.sum(sm.n < 0))
     if unknown:
