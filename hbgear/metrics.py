@@ -81,8 +81,8 @@ def _finite_array(name, x, shape=None):
     a = np.asarray(x, dtype=float)
     if shape is not None and a.shape != shape:
         raise ValueError(f"{name} must have shape {shape} like tau, got {a.shape}")
-    bad = np.flatnonzero(~np.isfinite(a))
-    if bad.size:
+    if not np.isfinite(a).all():
+        bad = np.flatnonzero(~np.isfinite(a))
         raise ValueError(f"{name} must be finite; {name}[{bad[0]}] = {a.flat[bad[0]]}")
     return a
 
@@ -93,9 +93,8 @@ def _samples(tau, lam, dlam):
     if t.ndim != 1 or t.size < 3:
         raise ValueError(f"tau must be 1-D with N >= 3 samples, got shape {t.shape}")
     t = _finite_array("tau", t)
-    bad = np.flatnonzero(np.diff(t) <= 0)
-    if bad.size:
-        i = bad[0] + 1
+    if not (t[1:] > t[:-1]).all():
+        i = int(np.flatnonzero(t[1:] <= t[:-1])[0]) + 1
         raise ValueError(f"tau must be strictly increasing; tau[{i}] = {t[i]} <= "
                          f"tau[{i - 1}] = {t[i - 1]}")
     return t, _finite_array("lam", lam, t.shape), _finite_array("dlam", dlam, t.shape)
