@@ -1,4 +1,4 @@
-"""The observed system (hbgear.shooting.observed): the closed dynamics of the observed
+"""The observed system (hbgear.hb.observed): the closed dynamics of the observed
 coordinates, against the full model's flow, scipy's solve_ivp, the full monodromy and the
 full system's Lyapunov exponent."""
 import numpy as np
@@ -9,7 +9,7 @@ from hbgear.hb.reduction import observable_split
 from hbgear.model import preset
 from hbgear.shooting import periodic_orbit
 from hbgear.shooting.lyapunov import classify, estimate_exponent
-from hbgear.shooting.observed import observed_system
+from hbgear.hb.observed import observed_system
 from hbgear.timedomain import Flow, IntegratorOptions, static_state
 
 TIGHT = IntegratorOptions(rtol=1e-12, atol=1e-14, propagator=False)

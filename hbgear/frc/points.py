@@ -311,7 +311,7 @@ def _start_columns(split, n2):
 def _observed(model):
     """``(ObservedSystem, exponents of the unobservable part)`` of ``model``
     (:func:`hbgear.shooting.observed_system`), or None where it has none."""
-    from ..shooting.observed import observed_system     # here: loaded for monodromies only
+    from ..hb.observed import observed_system
     from ..hb.reduction import observable_split
     obs = observed_system(model)
     if obs is None:
@@ -321,7 +321,7 @@ def _observed(model):
 
 def _observed_multipliers(model, obs, null_exponents, X, omega, nu, base):
     """The multipliers of :func:`_monodromy_multipliers` from the observed system ``obs``
-    (:mod:`hbgear.shooting.observed`): the Jacobian is block triangular in the observable
+    (:mod:`hbgear.hb.observed`): the Jacobian is block triangular in the observable
     split, so the monodromy's eigenvalues are those of the observed system's monodromy (``o``
     states and ``o`` tangent columns: 4 and 4 on the gear, where the full system carries 14
     and 4) and :math:`e^{\\lambda \\nu T}` for the exponents ``null_exponents`` of the

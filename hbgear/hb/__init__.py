@@ -11,6 +11,9 @@ in the order ``[q0, qc1, qs1, ..., qcH, qsH]`` (:mod:`hbgear.hb.fourier`).
 - :class:`DFProblem` -- describing-function HB (mean + first harmonic), closed-form dead zone.
 - :func:`hill` -- Floquet multipliers by Hill's method, with the dead-zone blocks of its
   matrix built from located contact arcs (:mod:`hbgear.hb.contact`).
+- :mod:`hbgear.hb.reduction` -- the controllable and observable splits of the linearisations;
+  :mod:`hbgear.hb.observed` -- the closed dynamics of the observed coordinates as a system of
+  its own (re-exported by :mod:`hbgear.shooting`).
 """
 from __future__ import annotations
 

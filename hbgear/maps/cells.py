@@ -52,7 +52,7 @@ from ..shooting.tracer import trace
 from ..shooting.bifurcations import (CELL_SWITCH_RUNGS, PERIOD_SEPARATION, SWITCH_AMPLITUDES,
                                       critical_kind, detect_special_points, pd_eigenvector)
 from ..shooting.lyapunov import estimate_exponent
-from ..shooting.observed import observed_system
+from ..hb.observed import observed_system
 from ..shooting.orbit import CONVERGED, LOOSE_PERIOD_RTOL, NewtonOutcome, newton, orbit_result
 from ..shooting.periodmap import OMEGA, ParameterFamily, PeriodMap
 from ..timedomain import Flow, IntegrationError, IntegratorOptions, detect_period, static_state

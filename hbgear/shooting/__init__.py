@@ -16,7 +16,7 @@ from .bifurcations import psi_pd, psi_sn, switch_at_pd, unstable_count
 from .branch import OrbitBranch
 from .cpnf import CPNFOptions, continue_orbit
 from .lyapunov import LyapunovOptions, LyapunovResult, lyapunov_exponent
-from .observed import ObservedSystem, observed_system
+from ..hb.observed import ObservedSystem, observed_system   # (a reduction of the system, used here)
 from .orbit import OrbitResult, ShootingError, ShootingOptions, floquet, periodic_orbit
 from .periodmap import ParameterFamily, PeriodMap
 

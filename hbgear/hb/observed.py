@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..hb.reduction import observable_split
+from .reduction import observable_split
 from ..model.system import Element, Harmonic, MeshInfo, System, cached_on
 
 SUBSPACE_TOL = 1e-9     # |x - Q Q^T x| below this (relative) counts as in the subspace
