@@ -187,7 +187,7 @@ def test_numpy_and_scalar_forms_and_element_methods(name, u, r, compiled):
         assert compiled["region"](kind.code, u, b) == r
     if name == "deadzone":             # the metrics' mesh force and contact regime
         close(metrics.dead_zone(u, GAP), g)
-        assert metrics._DEAD_ZONE.region(u, GAP) == r
+        assert metrics.load._DEAD_ZONE.region(u, GAP) == r
 
 
 def _integrator_rhs(system, q, v, region, compiled, scipy=False):

@@ -6,8 +6,8 @@ import pytest
 from scipy.optimize import brentq
 
 from hbgear.metrics import (GRAZING_TOL, PeriodicMetrics, crossing_times, dead_zone,
-                            impact_state, label, periodic_metrics, time_below,
-                            time_inside)
+                            impact_state, label, periodic_metrics, periodic_metrics_rows,
+                            time_below, time_inside)
 
 B = 1.0
 TWO_PI = 2 * np.pi
@@ -247,7 +247,7 @@ def test_function_level_errors():
 def test_stencil_polynomial_maximum_equals_the_eigenvalue_roots():
     # the DLC peak refinement: stationary points by scalar Newton + deflation (with an
     # eigenvalue fallback) against numpy's companion-matrix roots, on random quartics
-    from hbgear.metrics import _polynomial_max
+    from hbgear.metrics.load import _polynomial_max
     rng = np.random.default_rng(7)
     for deg in (2, 4):
         for _ in range(3000):
@@ -258,3 +258,39 @@ def test_stencil_polynomial_maximum_equals_the_eigenvalue_roots():
             ref = max(np.polyval(coef, r)) if r.size else -np.inf
             got = _polynomial_max(coef.tolist(), -0.5, 0.5)
             assert (got == ref == -np.inf) or abs(got - ref) < 1e-10
+
+
+def test_periodic_metrics_rows_equal_each_rows_periodic_metrics():
+    """The batched form (an FRC's per-mesh records) gives every row's metrics exactly as
+    periodic_metrics does for that row: orbits in contact, losing it, on the back flank,
+    with a stiffness modulation, with and without given extremes."""
+    rng = np.random.default_rng(5)
+    N, b = 257, 0.5
+    theta = 2 * np.pi * np.arange(N) / (N - 1)
+    rows = []
+    for mean, amp in [(1.2, 0.3), (0.9, 0.6), (0.2, 1.1), (0.0, 0.2), (1.0, 0.5)]:
+        ph = rng.uniform(0, 2 * np.pi, 3)
+        lam = mean + amp * (np.cos(theta + ph[0]) + 0.3 * np.cos(3 * theta + ph[1]))
+        dlam = amp * (-np.sin(theta + ph[0]) - 0.9 * np.sin(3 * theta + ph[1]))
+        rows.append((lam, dlam))
+    lam = np.array([r[0] for r in rows])
+    dlam = np.array([r[1] for r in rows])
+    tau = np.tile(theta, (len(rows), 1)) * np.linspace(1.0, 2.0, len(rows))[:, None]
+    k = 1.0 + 0.2 * np.cos(2 * tau)
+    ext = np.column_stack([lam.min(axis=1), lam.max(axis=1)])
+    for kk, given in [(k, ext), (None, None), (2.0, ext)]:
+        got = periodic_metrics_rows(tau, lam, dlam, b=b, f_m=1.0, xi_h=0.05, k=kk,
+                                    extremes=given)
+        for r in range(len(rows)):
+            one = periodic_metrics(tau[r], lam[r], dlam[r], b=b, f_m=1.0, xi_h=0.05,
+                                   k=kk[r] if isinstance(kk, np.ndarray) else kk,
+                                   extremes=None if given is None else given[r])
+            assert got[r] == one
+    states = {m.impact_state for m in got}
+    assert {"0", "1", "2"} <= states                 # every regime was exercised
+    with pytest.raises(ValueError, match="tau"):
+        periodic_metrics_rows(tau[:, ::-1], lam, dlam, b=b, f_m=1.0, xi_h=0.05)
+    with pytest.raises(ValueError, match="extremes"):
+        periodic_metrics_rows(tau, lam, dlam, b=b, f_m=1.0, xi_h=0.05, extremes=ext[:2])
+    with pytest.raises(ValueError, match="lam"):
+        periodic_metrics_rows(tau, lam[:, :-1], dlam, b=b, f_m=1.0, xi_h=0.05)

@@ -411,7 +411,7 @@ MESH_SAMPLES = 512
 
 def _mesh_records(res):
     """The per-mesh records of :attr:`FRCResult.meshes` (empty without the model's meshes)."""
-    from ..metrics import periodic_metrics
+    from ..metrics import periodic_metrics_rows
     if not res.mesh_info or res.omega.size == 0:
         return []
     m, n, H, nu = res.omega.size, res.n, int(res.harmonics), int(res.subharmonic)
@@ -426,21 +426,21 @@ def _mesh_records(res):
     dB[:, 1::2], dB[:, 2::2] = -k * s, k * c
     lo = res.mesh_lam_min if res.mesh_lam_min is not None else res.lam_min[:, None]
     hi = res.mesh_lam_max if res.mesh_lam_max is not None else res.lam_max[:, None]
+    omega = np.asarray(res.omega, dtype=float)
+    w = omega / nu
+    tau = theta[None, :] / w[:, None]
     out = []
     for j, mesh in enumerate(res.mesh_info):
-        rec = {key: [] for key in ("lam_min", "lam_max", "impact_state", "nmdc", "bmdc", "dlc")}
+        lam, dlam = np.empty(tau.shape), np.empty(tau.shape)
         for i in range(m):
-            w = float(res.omega[i]) / nu
-            tau = theta / w
-            lam, dlam = B @ Q[i, :, mesh.dof], w * (dB @ Q[i, :, mesh.dof])
-            pm = periodic_metrics(tau, lam, dlam, b=mesh.b, f_m=mesh.f_m, xi_h=mesh.xi_h,
-                                  k=mesh.stiffness(tau, float(res.omega[i])), period=nu,
-                                  extremes=(lo[i, j], hi[i, j]))    # the series' own
-            rec["lam_min"].append(float(lo[i, j]))
-            rec["lam_max"].append(float(hi[i, j]))
-            rec["impact_state"].append(impact_state(float(lo[i, j]), mesh.b))
-            rec["nmdc"].append(pm.nmdc)
-            rec["bmdc"].append(pm.bmdc)
-            rec["dlc"].append(pm.dlc)
-        out.append(rec)
+            lam[i] = B @ Q[i, :, mesh.dof]
+            dlam[i] = w[i] * (dB @ Q[i, :, mesh.dof])
+        pms = periodic_metrics_rows(tau, lam, dlam, b=mesh.b, f_m=mesh.f_m, xi_h=mesh.xi_h,
+                                    k=mesh.stiffness(tau, omega[:, None]), period=nu,
+                                    extremes=np.column_stack([lo[:, j], hi[:, j]]))  # the series' own
+        out.append({"lam_min": [float(v) for v in lo[:, j]],
+                    "lam_max": [float(v) for v in hi[:, j]],
+                    "impact_state": [impact_state(float(v), mesh.b) for v in lo[:, j]],
+                    "nmdc": [pm.nmdc for pm in pms], "bmdc": [pm.bmdc for pm in pms],
+                    "dlc": [pm.dlc for pm in pms]})
     return out

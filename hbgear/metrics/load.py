@@ -1,0 +1,177 @@
+"""The mesh force and the dynamic load coefficient of :mod:`hbgear.metrics`: the dead zone
+of the element table and the maximum of the load, refined between samples by the
+interpolating polynomial of a stencil around each of the largest sample maxima."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model.elements import KINDS as _ELEMENT_KINDS
+from .signal import _scalar
+
+_DEAD_ZONE = _ELEMENT_KINDS["deadzone"]   # the mesh force's characteristic, from the element table
+
+# dlc peak refinement: quartic through 5 samples (error O(h**5)), falling back
+# to a parabola through 3 when a contact boundary (kink of f) lies in the stencil.
+PEAK_HALF_WIDTHS = (2, 1)
+# Number of largest discrete local maxima of |load| refined: another peak can
+# only overtake the sample maximum if it is nearly tied with it.
+PEAK_CANDIDATES = 3
+# ... and only those within this fraction of the sample maximum: between samples a
+# peak rises above its samples by ~(pi q / N)^2 / 2 for a feature of q cycles per
+# period sampled N times (3 % for q = 20 at N = 256), so 5 % leaves none out.
+PEAK_TIE = 0.05
+PEAK_NEWTON_ITER = 60     # Newton steps for the largest root of the stencil polynomial's derivative
+
+
+# ---------------------------------------------------------------- dead zone / load
+def dead_zone(lam, b):
+    """Backlash dead-zone function, vectorised.
+
+    .. math::
+
+        f(\\lambda) = \\begin{cases} \\lambda - b & \\lambda > b \\\\
+        0 & |\\lambda| \\le b \\\\ \\lambda + b & \\lambda < -b \\end{cases}
+
+    ``lam``: array_like of any shape; returns an array of the same shape.  This is
+    the ``"deadzone"`` kind's ``g`` of the element table (:mod:`hbgear.model.elements`).
+    """
+    b = _scalar("b", b)
+    return _DEAD_ZONE.g(lam, b)
+
+
+def _real_roots(cs):
+    """Real roots of the polynomial ``cs`` (highest power first, degree <= 3), in scalar
+    arithmetic: a cubic's largest real root by Newton's method from above its Cauchy
+    bound (monotone convergence), then the deflated quadratic in closed form."""
+    while cs and cs[0] == 0.0:
+        cs = cs[1:]
+    deg = len(cs) - 1
+    if deg <= 0:
+        return []
+    if deg == 1:
+        return [-cs[1] / cs[0]]
+    if deg == 2:
+        a, b, c = cs
+        disc = b * b - 4 * a * c
+        if disc < 0:
+            return []
+        q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
+        return [q / a, c / q] if q != 0.0 else [0.0]
+    a = cs[0]
+    c1, c2, c3 = cs[1] / a, cs[2] / a, cs[3] / a
+    x = 1.0 + max(abs(c1), abs(c2), abs(c3))        # above every real root
+    for _ in range(PEAK_NEWTON_ITER):
+        f = ((x + c1) * x + c2) * x + c3
+        df = (3 * x + 2 * c1) * x + c2
+        if df == 0.0:
+            break
+        step = f / df
+        x -= step
+        if abs(step) <= 1e-15 * (1.0 + abs(x)):
+            break
+    scale = 1.0 + abs(c1) + abs(c2) + abs(c3)
+    if abs(((x + c1) * x + c2) * x + c3) > 1e-12 * scale * (1.0 + abs(x)) ** 3:
+        # Newton wandered (a complex pair close to the real root): the eigenvalue solve
+        r = np.roots([1.0, c1, c2, c3])
+        return [float(v.real) for v in r if abs(v.imag) <= 1e-12 * (1.0 + abs(v))]
+    # deflate: x^3 + c1 x^2 + c2 x + c3 = (x - r)(x^2 + b x + c)
+    b = c1 + x
+    c = c2 + x * b
+    return [x] + _real_roots([1.0, b, c])
+
+
+def _polynomial_max(coef, lo, hi):
+    """Largest value of the polynomial ``coef`` (highest power first, degree <= 4) at its
+    stationary points in ``(lo, hi)``; ``-inf`` if there are none."""
+    deg = len(coef) - 1
+    d1 = [c * (deg - m) for m, c in enumerate(coef[:-1])]
+    best = -math.inf
+    for r in _real_roots(d1):
+        if lo < r < hi:
+            acc = 0.0
+            for c in coef:
+                acc = acc * r + c
+            best = max(best, acc)
+    return best
+
+
+def _vander(x):
+    """:func:`numpy.vander` of every row of ``x`` (K, M): ``(K, M, M)``, the powers formed
+    by the same running products."""
+    K, M = x.shape
+    v = np.empty((K, M, M))
+    tmp = v[:, :, ::-1]
+    tmp[:, :, 0] = 1.0
+    if M > 1:
+        tmp[:, :, 1:] = x[:, :, None]
+        np.multiply.accumulate(tmp[:, :, 1:], out=tmp[:, :, 1:], axis=2)
+    return v
+
+
+def _peaks(tau, y, regime, rows, idx):
+    """Refined maxima of the periodic samples ``y[rows[c]]`` (shapes (m, N)) near the
+    indices ``idx[c]``, for every candidate ``c`` at once.
+
+    A quartic (else a parabola) through the stencil around ``i`` is maximised on
+    ``[t_{i-1}, t_{i+1}]``, provided the stencil lies in one contact regime; otherwise the
+    sample ``y[i]`` stands.
+    """
+    n = tau.shape[1] - 1
+    span = tau[rows, -1] - tau[rows, 0]
+    out = y[rows, idx].copy()
+    todo = np.ones(rows.size, dtype=bool)
+    for w in PEAK_HALF_WIDTHS:
+        j = idx[:, None] + np.arange(-w, w + 1)
+        k = j % n
+        reg = regime[rows[:, None], k]
+        c = np.flatnonzero(todo & (reg == reg[:, w:w + 1]).all(axis=1))
+        if c.size == 0:
+            continue
+        rc = rows[c, None]
+        t = tau[rc, k[c]] + span[c, None] * (j[c] // n) - tau[rows[c], idx[c]][:, None]
+        ts = t / np.maximum(np.abs(t[:, 0]), np.abs(t[:, -1]))[:, None]
+        # the interpolants of the 2w + 1 points
+        coef = np.linalg.solve(_vander(ts), y[rc, k[c]][:, :, None])[:, :, 0]
+        for q, cc in enumerate(c.tolist()):
+            out[cc] = max(float(out[cc]), _polynomial_max(coef[q].tolist(), float(ts[q, w - 1]),
+                                                          float(ts[q, w + 1])))
+        todo[c] = False
+    return out
+
+
+def _dlc(tau, lam, dlam, k, b, xi_h, f_m):
+    """Dynamic load coefficient, maximum refined between samples."""
+    k = k if np.ndim(k) == 0 else np.asarray(k)[None]
+    return _dlc_rows(tau[None], lam[None], dlam[None], k, b, xi_h, f_m)[0]
+
+
+def _dlc_rows(tau, lam, dlam, k, b, xi_h, f_m):
+    """:func:`_dlc` of every row of the sample arrays (m, N): the array operations once for
+    all rows, and the peak refinement for all their candidates together (:func:`_peaks`)."""
+    f = dead_zone(lam, b)
+    load = k * f + 2.0 * xi_h * dlam
+    a = np.abs(load[:, :-1])  # last sample repeats the first
+    n = a.shape[1]
+    is_max = (a >= a[:, np.arange(-1, n - 1)]) & (a >= a[:, (np.arange(n) + 1) % n])
+    regime = _DEAD_ZONE.region(lam, b)    # contact regime -1, 0, +1 of every sample
+    rows, idx = [], []
+    for r in range(a.shape[0]):
+        ar = a[r]
+        cand = np.flatnonzero(is_max[r])
+        cand = cand[np.argsort(ar[cand])[::-1][:PEAK_CANDIDATES]]
+        cand = cand[ar[cand] >= (1.0 - PEAK_TIE) * ar[cand[0]]] if cand.size else cand
+        rows += [r] * cand.size
+        idx += cand.tolist()
+    rows, idx = np.array(rows, dtype=np.int64), np.array(idx, dtype=np.int64)
+    at = load[rows, idx]
+    peak = np.zeros(rows.size)                  # a candidate where the load is 0 reads 0
+    live = np.flatnonzero(at != 0.0)
+    if live.size:                               # the peaks of sign(load_i) load
+        signed = np.sign(at[live])[:, None] * load[rows[live]]
+        peak[live] = _peaks(tau[rows[live]], signed, regime[rows[live]],
+                            np.arange(live.size), idx[live])
+    out = np.full(a.shape[0], -np.inf)
+    np.maximum.at(out, rows, peak)
+    return out / f_m
