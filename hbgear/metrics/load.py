@@ -97,81 +97,55 @@ def _polynomial_max(coef, lo, hi):
     return best
 
 
-def _vander(x):
-    """:func:`numpy.vander` of every row of ``x`` (K, M): ``(K, M, M)``, the powers formed
-    by the same running products."""
-    K, M = x.shape
-    v = np.empty((K, M, M))
-    tmp = v[:, :, ::-1]
-    tmp[:, :, 0] = 1.0
-    if M > 1:
-        tmp[:, :, 1:] = x[:, :, None]
-        np.multiply.accumulate(tmp[:, :, 1:], out=tmp[:, :, 1:], axis=2)
-    return v
+def _peak(tau, y, regime, i):
+    """Refined maximum of samples ``y`` (shape (N,), periodic) near index ``i``.
 
-
-def _peaks(tau, y, regime, rows, idx):
-    """Refined maxima of the periodic samples ``y[rows[c]]`` (shapes (m, N)) near the
-    indices ``idx[c]``, for every candidate ``c`` at once.
-
-    A quartic (else a parabola) through the stencil around ``i`` is maximised on
-    ``[t_{i-1}, t_{i+1}]``, provided the stencil lies in one contact regime; otherwise the
-    sample ``y[i]`` stands.
+    A quartic (else a parabola) through the stencil around ``i`` is maximised
+    on ``[t_{i-1}, t_{i+1}]``, provided the stencil lies in one contact regime.
     """
-    n = tau.shape[1] - 1
-    span = tau[rows, -1] - tau[rows, 0]
-    out = y[rows, idx].copy()
-    todo = np.ones(rows.size, dtype=bool)
+    n, span = tau.size - 1, tau[-1] - tau[0]
     for w in PEAK_HALF_WIDTHS:
-        j = idx[:, None] + np.arange(-w, w + 1)
+        j = np.arange(i - w, i + w + 1)
         k = j % n
-        reg = regime[rows[:, None], k]
-        c = np.flatnonzero(todo & (reg == reg[:, w:w + 1]).all(axis=1))
-        if c.size == 0:
+        if np.any(regime[k] != regime[k[w]]):
             continue
-        rc = rows[c, None]
-        t = tau[rc, k[c]] + span[c, None] * (j[c] // n) - tau[rows[c], idx[c]][:, None]
-        ts = t / np.maximum(np.abs(t[:, 0]), np.abs(t[:, -1]))[:, None]
-        # the interpolants of the 2w + 1 points
-        coef = np.linalg.solve(_vander(ts), y[rc, k[c]][:, :, None])[:, :, 0]
-        for q, cc in enumerate(c.tolist()):
-            out[cc] = max(float(out[cc]), _polynomial_max(coef[q].tolist(), float(ts[q, w - 1]),
-                                                          float(ts[q, w + 1])))
-        todo[c] = False
-    return out
+        t = tau[k] + span * (j // n) - tau[i]
+        scale = max(abs(t[0]), abs(t[-1]))
+        ts = t / scale
+        coef = np.linalg.solve(np.vander(ts), y[k]).tolist()   # interpolant of the 2w + 1 points
+        return max(float(y[i]), _polynomial_max(coef, float(ts[w - 1]), float(ts[w + 1])))
+    return float(y[i])
 
 
 def _dlc(tau, lam, dlam, k, b, xi_h, f_m):
     """Dynamic load coefficient, maximum refined between samples."""
-    k = k if np.ndim(k) == 0 else np.asarray(k)[None]
-    return _dlc_rows(tau[None], lam[None], dlam[None], k, b, xi_h, f_m)[0]
+    return _refined_max(tau, *_load_samples(lam, dlam, k, b, xi_h)) / f_m
 
 
 def _dlc_rows(tau, lam, dlam, k, b, xi_h, f_m):
     """:func:`_dlc` of every row of the sample arrays (m, N): the array operations once for
-    all rows, and the peak refinement for all their candidates together (:func:`_peaks`)."""
-    f = dead_zone(lam, b)
-    load = k * f + 2.0 * xi_h * dlam
-    a = np.abs(load[:, :-1])  # last sample repeats the first
-    n = a.shape[1]
-    is_max = (a >= a[:, np.arange(-1, n - 1)]) & (a >= a[:, (np.arange(n) + 1) % n])
-    regime = _DEAD_ZONE.region(lam, b)    # contact regime -1, 0, +1 of every sample
-    rows, idx = [], []
-    for r in range(a.shape[0]):
-        ar = a[r]
-        cand = np.flatnonzero(is_max[r])
-        cand = cand[np.argsort(ar[cand])[::-1][:PEAK_CANDIDATES]]
-        cand = cand[ar[cand] >= (1.0 - PEAK_TIE) * ar[cand[0]]] if cand.size else cand
-        rows += [r] * cand.size
-        idx += cand.tolist()
-    rows, idx = np.array(rows, dtype=np.int64), np.array(idx, dtype=np.int64)
-    at = load[rows, idx]
-    peak = np.zeros(rows.size)                  # a candidate where the load is 0 reads 0
-    live = np.flatnonzero(at != 0.0)
-    if live.size:                               # the peaks of sign(load_i) load
-        signed = np.sign(at[live])[:, None] * load[rows[live]]
-        peak[live] = _peaks(tau[rows[live]], signed, regime[rows[live]],
-                            np.arange(live.size), idx[live])
-    out = np.full(a.shape[0], -np.inf)
-    np.maximum.at(out, rows, peak)
-    return out / f_m
+    all rows, the peak refinement row by row."""
+    load, a, is_max, regime = _load_samples(lam, dlam, k, b, xi_h)
+    return np.array([_refined_max(tau[r], load[r], a[r], is_max[r], regime[r])
+                     for r in range(a.shape[0])]) / f_m
+
+
+def _load_samples(lam, dlam, k, b, xi_h):
+    """The mesh load ``k f(lam) + 2 xi_h lam'`` at the samples (the last axis), its modulus
+    without the last sample (which repeats the first), the discrete local maxima of that
+    modulus on the periodic samples and the contact regime -1, 0, +1 of every sample."""
+    load = k * dead_zone(lam, b) + 2.0 * xi_h * dlam
+    a = np.abs(load[..., :-1])
+    n = a.shape[-1]
+    is_max = (a >= a[..., np.arange(-1, n - 1)]) & (a >= a[..., (np.arange(n) + 1) % n])
+    return load, a, is_max, _DEAD_ZONE.region(lam, b)
+
+
+def _refined_max(tau, load, a, is_max, regime):
+    """The largest ``|load|`` of one orbit, refined between samples around the largest
+    sample maxima (:data:`PEAK_CANDIDATES` of them, within :data:`PEAK_TIE`)."""
+    cand = np.flatnonzero(is_max)
+    cand = cand[np.argsort(a[cand])[::-1][:PEAK_CANDIDATES]]
+    cand = cand[a[cand] >= (1.0 - PEAK_TIE) * a[cand[0]]] if cand.size else cand
+    return max(_peak(tau, np.sign(load[i]) * load, regime, i) if load[i] else 0.0
+               for i in cand)
