@@ -14,7 +14,7 @@ from .. import metrics as _metrics
 from ..continuation import SpecialPoint, point_between
 from ..hb import hill
 from ..hb.hill import STABILITY_TOL
-from ..hb.reduction import invariant_split
+from ..hb.reduction import invariant_split, observable_split
 from ..model.system import cached_on
 from .options import MONODROMY_RTOL
 from .result import FRCResult
@@ -311,8 +311,7 @@ def _start_columns(split, n2):
 def _observed(model):
     """``(ObservedSystem, exponents of the unobservable part)`` of ``model``
     (:func:`hbgear.shooting.observed_system`), or None where it has none."""
-    from ..hb.observed import observed_system
-    from ..hb.reduction import observable_split
+    from ..hb.observed import observed_system   # here: loaded for monodromies only
     obs = observed_system(model)
     if obs is None:
         return None
