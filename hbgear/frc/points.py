@@ -227,28 +227,25 @@ def _stability_function(model, problem, opts):
     if opts.stability == "monodromy":
         from ..timedomain import Flow, IntegratorOptions   # here: loaded for monodromies only
         integ = IntegratorOptions(rtol=opts.monodromy_rtol, atol=opts.monodromy_rtol * 1e-2)
+
+        def flow(system, ncol):     # one packed model for the whole curve, re-targeted per point
+            try:
+                return Flow(system, 1.0, integ, ncol=ncol)
+            except ValueError:      # an element the time integrator does not support
+                return None
         observed = _observed(model)
-        try:
-            base = None if observed is None else Flow(observed[0].system, 1.0, integ,
-                                                      ncol=2 * observed[0].system.ndof)
-        except ValueError:          # an element the time integrator does not support
-            base = None
-        if base is not None:        # the observed system's monodromy, and the rest exact
+        obase = None if observed is None else flow(observed[0].system, 2 * observed[0].system.ndof)
+        if obase is not None:       # the observed system's monodromy, and the rest exact
             obs, null_exponents = observed
 
             def monodromy(X, Xf, omega):
                 mu = _observed_multipliers(model, obs, null_exponents, Xf, float(omega), nu,
-                                           base)
+                                           obase)
                 return mu, bool(np.max(np.abs(mu)) < 1 + STABILITY_TOL)
             return monodromy
         split = invariant_split(model)
-        try:
-            # one packed model for the whole curve, re-targeted to each frequency (at_omega)
-            base = Flow(model, 1.0, integ,
-                        ncol=2 * model.ndof if split is None else split.basis.shape[1])
-        except ValueError:          # an element the time integrator does not support
-            pass
-        else:
+        base = flow(model, 2 * model.ndof if split is None else split.basis.shape[1])
+        if base is not None:
             def monodromy(X, Xf, omega):
                 mu = _monodromy_multipliers(model, Xf, float(omega), nu, base, split)
                 return mu, bool(np.max(np.abs(mu)) < 1 + STABILITY_TOL)

@@ -262,16 +262,7 @@ def periodic_metrics_rows(tau, lam, dlam, *, b, f_m, xi_h, k=None, period=1,
     -------
     list of PeriodicMetrics
     """
-    tau = np.asarray(tau, dtype=float)
-    if tau.ndim != 2 or tau.shape[1] < 3:
-        raise ValueError(f"tau must have shape (m, N) with N >= 3, got {tau.shape}")
-    tau = _finite_array("tau", tau)
-    if not (tau[:, 1:] > tau[:, :-1]).all():
-        r, i = np.argwhere(tau[:, 1:] <= tau[:, :-1])[0]
-        raise ValueError(f"tau must be strictly increasing in every row; tau[{r}, {i + 1}] = "
-                         f"{tau[r, i + 1]} <= tau[{r}, {i}] = {tau[r, i]}")
-    lam = _finite_array("lam", lam, tau.shape)
-    dlam = _finite_array("dlam", dlam, tau.shape)
+    tau, lam, dlam = _samples(tau, lam, dlam, ndim=2)
     b, f_m = _scalar("b", b), _scalar("f_m", f_m)
     xi_h = _scalar("xi_h", xi_h, ">=")
     period, grazing_tol = _period(period), _grazing_tol(grazing_tol)

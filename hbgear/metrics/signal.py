@@ -34,16 +34,19 @@ def _finite_array(name, x, shape=None):
     return a
 
 
-def _samples(tau, lam, dlam):
-    """Validate and return the sample arrays, each of shape (N,), N >= 3."""
+def _samples(tau, lam, dlam, ndim=1):
+    """Validate and return the sample arrays, each of shape (N,), N >= 3 (or (m, N) with
+    ``ndim=2``: one orbit per row)."""
     t = np.asarray(tau, dtype=float)
-    if t.ndim != 1 or t.size < 3:
-        raise ValueError(f"tau must be 1-D with N >= 3 samples, got shape {t.shape}")
+    if t.ndim != ndim or t.shape[-1] < 3:
+        want = "1-D with N >= 3 samples" if ndim == 1 else "of shape (m, N) with N >= 3"
+        raise ValueError(f"tau must be {want}, got shape {t.shape}")
     t = _finite_array("tau", t)
-    if not (t[1:] > t[:-1]).all():
-        i = int(np.flatnonzero(t[1:] <= t[:-1])[0]) + 1
-        raise ValueError(f"tau must be strictly increasing; tau[{i}] = {t[i]} <= "
-                         f"tau[{i - 1}] = {t[i - 1]}")
+    if not (t[..., 1:] > t[..., :-1]).all():
+        *row, i = np.argwhere(t[..., 1:] <= t[..., :-1])[0].tolist()
+        at, before = tuple(row + [i + 1]), tuple(row + [i])
+        raise ValueError(f"tau must be strictly increasing; tau[{', '.join(map(str, at))}] = "
+                         f"{t[at]} <= tau[{', '.join(map(str, before))}] = {t[before]}")
     return t, _finite_array("lam", lam, t.shape), _finite_array("dlam", dlam, t.shape)
 
 
