@@ -263,7 +263,7 @@ def test_propagators_from_the_observable_split_equal_the_full_build(omega, alpha
     full.advance(y0, 0.0, 5 * T)
     yf, _ = fast.advance(y0, 0.0, 5 * T)
     ys, _ = slow.advance(y0, 0.0, 5 * T)
-    (Pf, cf, hf), (Pg, cg, hg) = full._gridbox[0], fast._gridbox[0]
+    (Pf, cf, hf), (Pg, cg, hg) = full._gridbox[0][:3], fast._gridbox[0][:3]
     assert hf.tolist() == hg.tolist() == [0, 1, 1]
     assert np.max(np.abs(Pf - Pg)) < 1e-12 and np.max(np.abs(cf - cg)) < 1e-12
     Mf, Ms = yf[n2:].reshape(n2, n2), ys[n2:].reshape(n2, n2)

@@ -22,7 +22,8 @@ DENSE_FUNCTIONS = ("dense_eval", "dense_dot", "_dense_comp", "hermite", "hermite
 EVENT_FUNCTIONS = ("_region_bounds", "initial_regions", "_first_exit", "_locate", "_extremum")
 KERNEL_FUNCTIONS = ("full_rhs", "rk_step", "error_norm", "dense_coefficients",
                     "_friction_omega_jump", "integrate")
-PROPAGATOR_FUNCTIONS = ("propagate", "build")
+PROPAGATOR_FUNCTIONS = ("lagrange", "_interpolate", "dense_exit", "_flow_at", "solve_in_place", "_assemble",
+                        "dense_step", "propagate", "build")
 
 
 def _kernel_modules():

@@ -38,6 +38,8 @@ MAX_STEPS_PER_PERIOD = 100_000  # a runaway guard, far above the ~30 steps a per
 GRID_STEPS = 16            # propagator steps per period: T/16 keeps the Hermite exit test reliable
 PROPAGATOR_RTOL = 1e-13    # tolerance the step propagators are computed to
 GRID_TOL = 1e-9            # relative tolerance for an instant to count as a grid point
+DENSE_SWITCHING = True     # the grid's switching steps by the interpolated flows where they
+                           # fit (hbgear.timedomain._propagator.dense_step), else the kernel
 
 STATUS_MESSAGES = {
     STATUS_OK: "integration finished",
@@ -175,14 +177,15 @@ class Flow:
         self.split = split
         return self
 
-    def _build_basis(self):
+    def _build_basis(self, nodes):
         """``(basis, null)`` of the propagator build: the split's ``Qo`` and its exact flow
-        over one grid step, or the identity and zero without a split."""
+        over the fractions ``nodes`` of a grid step (the last one 1), or the identity and
+        zeros without a split."""
         n2 = 2 * self.n
         if self.split is None:
-            return np.eye(n2), np.zeros((n2, n2))
+            return np.eye(n2), np.zeros((nodes.size, n2, n2))
         return (np.ascontiguousarray(self.split.basis),
-                np.ascontiguousarray(self.split.null_part(self.dt)))
+                np.ascontiguousarray([self.split.null_part(s * self.dt) for s in nodes]))
 
     @property
     def size(self):
@@ -381,36 +384,49 @@ class Flow:
         prop = backend.propagator()
         if self._gridbox[0] is None:
             n2 = 2 * self.n
+            d1 = prop.DENSE_NODES.size
+            basis, null = self._build_basis(prop.DENSE_NODES)
+            m = n2 * (basis.shape[1] + 1)
             self._gridbox[0] = (np.zeros((3, GRID_STEPS, n2, n2)), np.zeros((3, GRID_STEPS, n2)),
-                                np.zeros(3, dtype=np.int64))
-        Phi, c, have = self._gridbox[0]
+                                np.zeros(3, dtype=np.int64),
+                                (np.zeros((3, GRID_STEPS, d1, n2, n2)),
+                                 np.zeros((3, GRID_STEPS, d1, n2)),
+                                 np.zeros((3, GRID_STEPS, d1, n2)), np.zeros((3, GRID_STEPS, d1)),
+                                 np.zeros(3, dtype=np.int64), np.zeros(3),
+                                 np.zeros((3, GRID_STEPS, d1, m)), basis, null,
+                                 np.zeros((3, GRID_STEPS), dtype=np.int64),
+                                 np.zeros(3, dtype=np.int64)))
+        Phi, c, have, dense = self._gridbox[0]
+        D, Dc, WD, WDc, dense_ok, fit, Yn, basis, null, assembled, progress = dense
         k0, nsteps, out_index = grid
         obs = self.obs if ext is not None else -1
         ext = ext if ext is not None else np.array([np.inf, -np.inf])
         hbox = np.array([min(self.h, self.dt)])
         opts = self.options
         out_index = np.ascontiguousarray(out_index)
-        progress = np.zeros(1, dtype=np.int64)
         base, first = 0, 0   # steps done; outputs before ``first`` are written
         while True:
             status = prop.propagate(Phi, c, y, int(k0 + base), int(nsteps - base), self.P,
                                     self.I, self.sw_w, self.sw_gap, opts.rtol, opts.atol,
                                     self.dt, hbox, out_index[first:] - base, y_out[first:], obs,
-                                    ext, self.counters, self.ncol, have, progress)
+                                    ext, self.counters, self.ncol, have, progress, D, Dc, WD,
+                                    WDc, dense_ok, Yn, basis, null, assembled)
             if status != prop.STATUS_NEED_REGION:
                 break
-            # the next step starts in a region not built yet: build it, resume from there
+            # the next step starts in (or switches often into) a region not built yet: build
+            # it, resume from there
             base += int(progress[0])
             first = int(np.searchsorted(out_index, base, side="left"))
-            region = int(self.regions[0])
+            region = int(progress[1])
             saved = self.regions.copy()
             st = prop.build(self.P, self.I, GRID_STEPS, self.dt, PROPAGATOR_RTOL,
-                            PROPAGATOR_RTOL * 1e-2, self.counters, Phi, c, region,
-                            *self._build_basis())
+                            PROPAGATOR_RTOL * 1e-2, self.counters, Phi, c, region, basis,
+                            null, Yn, Dc, WD, WDc, self.sw_w, fit, assembled)
             self.regions[:] = saved
             if st != STATUS_OK:
                 raise integration_error(st, float((k0 + base) * self.dt))
             have[region + 1] = 1
+            dense_ok[region + 1] = DENSE_SWITCHING and fit[region + 1] <= prop.DENSE_FIT_TOL
         if status != STATUS_OK:
             raise integration_error(status, float(k0 * self.dt))
         self.h = float(hbox[0])
