@@ -97,10 +97,12 @@ def test_dense_switching_equals_the_switching_kernel(omega, alpha, split, monkey
     times = T * np.arange(31)
 
     def run(dense, **kw):
+        # (a model of its own for each run: a System shares its propagators among its flows)
         monkeypatch.setattr(integrate, "DENSE_SWITCHING", dense)
-        flow = Flow(system, omega, ncol=n2, grid_tangents=True, **kw)
+        model = preset("cpnf", alpha=alpha)
+        flow = Flow(model, omega, ncol=n2, grid_tangents=True, **kw)
         if split:
-            flow.use_split(observable_split(system))
+            flow.use_split(observable_split(model))
         return flow, flow.advance(y0, 0.0, 30 * T, times)
 
     fd, (yd, sd) = run(True)
@@ -145,7 +147,9 @@ def test_a_region_switched_into_often_is_built():
     system = preset("spur1dof", F_a=1.0)
     omega = 0.9
     T = 2 * np.pi / omega
-    x, _ = Flow(system, omega).advance(static_state(system), 0.0, 300 * T)
+    # (the transient on a model of its own: a System shares its propagators among its flows)
+    start = preset("spur1dof", F_a=1.0)
+    x, _ = Flow(start, omega).advance(static_state(start), 0.0, 300 * T)
     flow = Flow(system, omega)
     times = T * np.arange(0, 40.5, 0.5)
     _, a = flow.advance(x, 0.0, 40 * T, times)
@@ -156,3 +160,26 @@ def test_a_region_switched_into_often_is_built():
     _, b = slow.advance(x, 0.0, 40 * T, times)
     # (the kernel took the first switches, at its default rtol 1e-10)
     assert np.max(np.abs(a - b)) < 1e-8
+
+
+@compiled
+def test_the_flows_of_one_model_share_their_propagators():
+    # a second flow of the same System at the same frequency and split builds nothing; at
+    # another frequency, or on another System, it builds its own
+    from hbgear.hb.reduction import observable_split
+    system = preset("cpnf", alpha=0.3)
+    split = observable_split(system)
+    x0 = static_state(system)
+    first = Flow(system, 1.5, ncol=1, grid_tangents=True).use_split(split)
+    first.with_columns(0).advance(x0, 0.0, 5 * first.period)
+    second = Flow(system, 1.5, IntegratorOptions(rtol=1e-9)).use_split(split)
+    ya, _ = second.advance(x0, 0.0, 5 * second.period)
+    assert second._gridbox[0] is first._gridbox[0] and second.counters[0] == 0
+    model = preset("cpnf", alpha=0.3)
+    other = Flow(model, 1.5, IntegratorOptions(rtol=1e-9)).use_split(observable_split(model))
+    yb, _ = other.advance(x0, 0.0, 5 * other.period)
+    assert other._gridbox[0] is not first._gridbox[0] and other.counters[0] > 0
+    # (the same trajectory; the first switches may take the kernel, at rtol 1e-9, before the
+    # regions they enter are built)
+    assert np.max(np.abs(ya - yb)) < 1e-8
+    assert Flow(system, 1.51).use_split(split)._shared_grid(prop) is not first._gridbox[0]

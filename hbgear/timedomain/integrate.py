@@ -18,6 +18,7 @@ def _trajectory_bytes(k, n):
     return 8.0 * k * (2 * 2 * n + 1)
 
 from ..model.params import check_int, check_omega
+from ..model.system import cached_on
 from .. import _backend
 from .._memory import check_memory
 from ..errors import INTEGRATION_FAILED, SUCCESS, IntegrationError
@@ -38,6 +39,7 @@ MAX_STEPS_PER_PERIOD = 100_000  # a runaway guard, far above the ~30 steps a per
 GRID_STEPS = 16            # propagator steps per period: T/16 keeps the Hermite exit test reliable
 PROPAGATOR_RTOL = 1e-13    # tolerance the step propagators are computed to
 GRID_TOL = 1e-9            # relative tolerance for an instant to count as a grid point
+SHARED_GRIDS = 4           # frequencies whose grid propagators a System keeps for its flows
 DENSE_SWITCHING = True     # the grid's switching steps by the interpolated flows where they
                            # fit (hbgear.timedomain._propagator.dense_step), else the kernel
 
@@ -380,22 +382,35 @@ class Flow:
         ki = ki.astype(np.int64)
         return ki[0], ki[1] - ki[0], ki[2:] - ki[0]
 
+    def _shared_grid(self, prop):
+        """The grid propagators of this model, frequency and split: built once and shared by
+        every flow of the same ``System`` object (a seed's transient, its shooting solve and
+        the period maps at one frequency all read them).  Each system keeps the last
+        ``SHARED_GRIDS`` frequencies' propagators."""
+        cache = cached_on(self.system, "_grid_propagators", lambda s: {})
+        key = (self.omega, 0 if self.split is None else id(self.split))
+        box = cache.get(key)
+        if box is not None:
+            return box
+        n2 = 2 * self.n
+        d1 = prop.DENSE_NODES.size
+        basis, null = self._build_basis(prop.DENSE_NODES)
+        m = n2 * (basis.shape[1] + 1)
+        steps = (3, GRID_STEPS)
+        box = (np.zeros((*steps, n2, n2)), np.zeros((*steps, n2)), np.zeros(3, dtype=np.int64),
+               (np.zeros((*steps, d1, n2, n2)), np.zeros((*steps, d1, n2)),
+                np.zeros((*steps, d1, n2)), np.zeros((*steps, d1)), np.zeros(3, dtype=np.int64),
+                np.zeros(3), np.zeros((*steps, d1, m)), basis, null,
+                np.zeros(steps, dtype=np.int64), np.zeros(3, dtype=np.int64)))
+        cache[key] = box
+        while len(cache) > SHARED_GRIDS:
+            cache.pop(next(iter(cache)))
+        return box
+
     def _advance_grid(self, y, grid, t_out, y_out, ext):
         prop = backend.propagator()
         if self._gridbox[0] is None:
-            n2 = 2 * self.n
-            d1 = prop.DENSE_NODES.size
-            basis, null = self._build_basis(prop.DENSE_NODES)
-            m = n2 * (basis.shape[1] + 1)
-            self._gridbox[0] = (np.zeros((3, GRID_STEPS, n2, n2)), np.zeros((3, GRID_STEPS, n2)),
-                                np.zeros(3, dtype=np.int64),
-                                (np.zeros((3, GRID_STEPS, d1, n2, n2)),
-                                 np.zeros((3, GRID_STEPS, d1, n2)),
-                                 np.zeros((3, GRID_STEPS, d1, n2)), np.zeros((3, GRID_STEPS, d1)),
-                                 np.zeros(3, dtype=np.int64), np.zeros(3),
-                                 np.zeros((3, GRID_STEPS, d1, m)), basis, null,
-                                 np.zeros((3, GRID_STEPS), dtype=np.int64),
-                                 np.zeros(3, dtype=np.int64)))
+            self._gridbox[0] = self._shared_grid(prop)
         Phi, c, have, dense = self._gridbox[0]
         D, Dc, WD, WDc, dense_ok, fit, Yn, basis, null, assembled, progress = dense
         k0, nsteps, out_index = grid
