@@ -351,3 +351,21 @@ def test_stale_numba_cache_of_the_kernel_is_dropped(tmp_path):
     assert _backend.invalidate_stale_cache(str(own), [str(own), str(dep)])      # a changed callee
     assert not any(f.exists() for f in stale)
     assert (cache / ("_propagator" + _backend.STAMP_SUFFIX)).read_text() != stamp
+
+
+@pytest.mark.parametrize("name,kw", [("cpnf", dict(alpha=0.3)), ("bevel_dimensional", {}),
+                                     ("spur1dof", dict(F_a=0.5))])
+def test_a_model_packed_again_at_another_frequency_equals_its_fresh_packing(name, kw):
+    # hbgear.timedomain.integrate.packed patches the system's first packing (forcing
+    # amplitudes Omega^k, Omega itself) instead of packing it again
+    from hbgear.timedomain import backend
+    from hbgear.timedomain.integrate import packed
+    system = preset(name, **kw)
+    omega0 = 1.3 if name != "bevel_dimensional" else 0.9
+    for omega in (omega0, 1.1 * omega0, 0.8 * omega0):
+        P, I, w, g = packed(system, omega)
+        P2, I2, w2, g2 = backend.pack(system, omega)
+        assert np.array_equal(I, I2) and np.array_equal(w, w2) and np.array_equal(g, g2)
+        assert np.allclose(P, P2, rtol=1e-14, atol=1e-300)
+        P[:] = 0.0                                   # a flow's writes do not reach the next one
+    assert np.allclose(packed(system, omega0)[0], backend.pack(system, omega0)[0], rtol=1e-14)

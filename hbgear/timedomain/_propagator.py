@@ -74,7 +74,8 @@ CHEB = (2.0 / DENSE_DEGREE) * (-1.0) ** _K[:, None] * np.cos(np.pi * np.outer(_K
 CHEB[:, [0, DENSE_DEGREE]] *= 0.5
 CHEB[[0, DENSE_DEGREE], :] *= 0.5
 DENSE_FIT_TOL = 1e-10  # largest relative interpolation error of a region that switches on it
-DENSE_SEARCH = 24      # samples of u(s) over a step that find its first exit
+DENSE_SEARCH = 16      # samples of u(s) over a step that find its first exit (T / 256 apart,
+                       # finer than the switching kernel's cubic test on its own steps)
 MAX_DENSE_SWITCHES = 4  # switches of one grid step settled by the algebra (more: the kernel)
 ROOT_TOL = 1e-15       # bracket width (in units of the step) of a located crossing
 NEED_REGION = -10      # dense_step's code for a switch into a region not built (minus r + 1)

@@ -37,7 +37,8 @@ DEFAULT_ATOL = 1e-12
 MAX_STEP_FRACTION = 0.125  # at most T/8 per step, so that the cubic test sees every crossing
 MAX_STEPS_PER_PERIOD = 100_000  # a runaway guard, far above the ~30 steps a period takes
 GRID_STEPS = 16            # propagator steps per period: T/16 keeps the Hermite exit test reliable
-PROPAGATOR_RTOL = 1e-13    # tolerance the step propagators are computed to
+PROPAGATOR_RTOL = 1e-12    # tolerance the step propagators are computed to: their entries agree
+                           # with a 1e-13 build to ~1e-14, for a quarter fewer kernel steps
 GRID_TOL = 1e-9            # relative tolerance for an instant to count as a grid point
 SHARED_GRIDS = 4           # frequencies whose grid propagators a System keeps for its flows
 DENSE_SWITCHING = True     # the grid's switching steps by the interpolated flows where they
@@ -92,6 +93,44 @@ class IntegratorOptions:
             raise ValueError(f"backend must be one of {_backend.BACKENDS} or None, got {self.backend!r}")
 
 
+def forcing_slots(system, I):
+    """The forcing's slots in the packed ``P`` (layout ``I``), their ``Omega`` powers and
+    their values at ``Omega = 1`` (``M^-1 cos`` and ``M^-1 sin`` of every harmonic)."""
+    k = _dop853
+    n = system.ndof
+    Minv = np.linalg.inv(system.M)
+    ofc, ofs = int(I[k.I_OFC]), int(I[k.I_OFS])
+    index, power, value = [], [], []
+    for i, h in enumerate(system.harmonics):
+        for o, v in ((ofc, Minv @ h.cos), (ofs, Minv @ h.sin)):
+            index.append(np.arange(o + i * n, o + (i + 1) * n))
+            power.append(np.full(n, float(h.omega_power)))
+            value.append(v)
+    if not index:
+        return np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0)
+    return np.concatenate(index), np.concatenate(power), np.concatenate(value)
+
+
+def packed(system, omega):
+    """:func:`hbgear.timedomain.backend.pack` of ``system`` at ``omega``: the system's
+    first packing (kept on it) with the forcing and ``Omega`` moved to ``omega``
+    (:meth:`Flow.at_omega`'s patch), or the packing itself at that first frequency.
+    Returns fresh ``P`` and ``I`` (a flow writes its regions and scratch into them)."""
+    first = system.__dict__.get("_first_packing")
+    if first is None:
+        P, I, sw_w, sw_gap = backend.pack(system, omega)
+        index, power, value = forcing_slots(system, I)
+        object.__setattr__(system, "_first_packing",
+                           (omega, P.copy(), I.copy(), sw_w, sw_gap, index, power, value))
+        return P, I, sw_w, sw_gap
+    omega0, P0, I0, sw_w, sw_gap, index, power, value = first
+    P, I = P0.copy(), I0.copy()
+    if omega != omega0:
+        P[index] = omega ** power * value
+        P[int(I[_dop853.I_OMEGA])] = omega
+    return P, I, sw_w, sw_gap
+
+
 class Flow:
     """The flow of ``system`` at frequency ``omega``, advanced segment by segment.
 
@@ -130,7 +169,7 @@ class Flow:
         self.options = options or IntegratorOptions()
         self.period = 2 * math.pi / self.omega
         self.ncol = int(ncol)
-        self.P, self.I, self.sw_w, self.sw_gap = backend.pack(system, self.omega)
+        self.P, self.I, self.sw_w, self.sw_gap = packed(system, self.omega)
         self.sensitivity = sensitivity
         if sensitivity is not None:
             if self.ncol < 1:
@@ -258,18 +297,7 @@ class Flow:
         powers and values at ``Omega = 1``; cached."""
         if "_fbase" not in self.__dict__:
             k = _dop853
-            n = self.n
-            Minv = np.linalg.inv(self.system.M)
-            ofc, ofs = int(self.I[k.I_OFC]), int(self.I[k.I_OFS])
-            index, power, value = [], [], []
-            for i, h in enumerate(self.system.harmonics):
-                for o, v in ((ofc, Minv @ h.cos), (ofs, Minv @ h.sin)):
-                    index.append(np.arange(o + i * n, o + (i + 1) * n))
-                    power.append(np.full(n, float(h.omega_power)))
-                    value.append(v)
-            index = np.concatenate(index) if index else np.zeros(0, dtype=np.int64)
-            power = np.concatenate(power) if power else np.zeros(0)
-            value = np.concatenate(value) if value else np.zeros(0)
+            index, power, value = forcing_slots(self.system, self.I)
             dindex = index + int(self.I[k.I_ODP]) if self.sensitivity == "omega" else None
             # d(Omega^k v)/dOmega = k Omega^(k - 1) v (zero for k = 0)
             self._fbase = (index, power, value, dindex, np.maximum(power - 1, 0), power * value)
