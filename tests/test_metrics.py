@@ -132,7 +132,10 @@ def test_extremes_refined_on_coarse_grid_within_hermite_bound():
 @pytest.mark.parametrize("m, a, xi_h, f_m", [(1.5, 1.2, 0.05, 0.8), (0.0, 3.0, 0.1, 1.0),
                                              (-0.2, 1.5, 0.4, 1.3),
                                              (-0.5, 3.0, 0.05, 1.0)])
-def test_dlc_vs_fine_grid(m, a, xi_h, f_m):
+@pytest.mark.parametrize("warp", [0.0, 0.3])
+def test_dlc_vs_fine_grid(m, a, xi_h, f_m, warp):
+    # uniform samples (the stencils' interpolant from the inverse of one Vandermonde
+    # matrix) and samples warped by up to 0.3 of a step (each stencil solved on its own)
     alpha, ph = 0.3, 0.4
     lam_f = lambda t: m + a * np.cos(t + ph) + 0.2 * np.sin(2 * t)  # noqa: E731
     dlam_f = lambda t: -a * np.sin(t + ph) + 0.4 * np.cos(2 * t)  # noqa: E731
@@ -141,6 +144,7 @@ def test_dlc_vs_fine_grid(m, a, xi_h, f_m):
     fine = np.linspace(0.0, TWO_PI, 1_000_001)
     ref = load(fine).max()
     tau = np.linspace(0.0, TWO_PI, 400)
+    tau = tau + warp * (tau[1] - tau[0]) * np.sin(3 * tau)
     res = periodic_metrics(tau, lam_f(tau), dlam_f(tau), b=B, f_m=f_m, xi_h=xi_h,
                            k=1 + alpha * np.cos(tau), omega=1.0)
     assert res.dlc == pytest.approx(ref, rel=1e-7)

@@ -88,11 +88,12 @@ class Track:
         (:func:`hbgear.shooting.stepping.predict`)."""
         return predict(self.ps, self.xs, self.ts, p)
 
-    def push(self, p, orbit, pmap, cell, tangent=None):
+    def push(self, p, orbit, pmap, cell, tangent=None, H=None):
+        """Append the cell's orbit; ``H`` is its ``(I - M)^-1`` when known already."""
         self.cell = cell
         self.ps.append(p), self.xs.append(orbit.x0), self.ts.append(tangent)
         del self.ps[:-3], self.xs[:-3], self.ts[:-3]
-        self.H = inverse_jacobian(orbit.monodromy)
+        self.H = inverse_jacobian(orbit.monodromy) if H is None else H
         self.mu, self.lam_min, self.impact = orbit.multipliers, orbit.lam_min, orbit.impact_state
         self.meshes = _mesh_states(orbit)
         self.pmap = pmap
@@ -178,7 +179,8 @@ def _solve(task, xv, period, guess, shooting):
 
 
 def _step(task, track, xv, shooting):
-    """The track's orbit at ``xv``: ``(OrbitResult or None, pmap, tangent dX/dp or None)``."""
+    """The track's orbit at ``xv``: ``(OrbitResult or None, pmap, tangent dX/dp or None,
+    (I - M)^-1 of the orbit or None)``."""
     template = track.pmap if track.pmap is not None and track.pmap.param == task.xname else None
     pm = _period_map(task, xv, track.period, shooting, template, sensitivity=True)
     x_pred = track.predict(xv)
@@ -186,19 +188,19 @@ def _step(task, track, xv, shooting):
     st = correct_step(pm, x_pred, track.H, shooting.tol, fallback_iter=STEP_NEWTON_ITER,
                       line_search=False)
     if st is None:
-        return None, pm, None
+        return None, pm, None, None
     out, x, v, nit = st.correction, st.x, st.value, st.nit
     res = NewtonOutcome(x, v, True, CONVERGED, f"converged by continuation in {nit} "
                         "iterations", nit, float("nan"))
     try:
         orbit, pm2 = _finish(pm, res, shooting)
     except IntegrationError:
-        return None, pm, None
-    tangent = None
+        return None, pm, None, None
+    tangent = H = None
     if pm2 is pm and v.dphi_dp is not None:
         H = out.H if out is not None else inverse_jacobian(v.monodromy)
         tangent = H @ v.dphi_dp if H is not None else None
-    return orbit, pm2, tangent
+    return orbit, pm2, tangent, H
 
 
 def _critical(mu_old, mu_new):
@@ -358,14 +360,14 @@ def sweep_row(task, order):
             st.counts["steps"] += 1
             p0 = track.ps[-1]
             lo, hi = min(p0, xv), max(p0, xv)
-            cand, pm, tangent_x = _step(task, track, xv, shooting)
+            cand, pm, tangent_x, H_x = _step(task, track, xv, shooting)
             if cand is not None and cand.success:
                 st.special.extend(_grazing(gaps, track, xv, cand, lo, hi))
             if cand is not None and cand.stable:
                 orbit = cand
                 if orbit.period != track.period:    # it became periodic with a divisor
                     track = Track(orbit.period, [], [], None, None, NAN, -1, pm)
-                track.push(xv, orbit, pm, j, tangent_x)
+                track.push(xv, orbit, pm, j, tangent_x, H_x)
             else:
                 if cand is None:
                     st.special.append(("sn", 0.5 * (p0 + xv), track.period, lo, hi, track.cell,

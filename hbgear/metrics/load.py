@@ -97,23 +97,38 @@ def _polynomial_max(coef, lo, hi):
     return best
 
 
+# the stencil's scaled instants when the samples are uniform, -1 .. 1, and the inverse of
+# their Vandermonde matrix (the interpolant's coefficients are then one product)
+_UNIFORM_NODES = {w: np.linspace(-1.0, 1.0, 2 * w + 1).tolist() for w in PEAK_HALF_WIDTHS}
+_UNIFORM_INVERSE = {w: np.linalg.inv(np.vander(np.linspace(-1.0, 1.0, 2 * w + 1)))
+                    for w in PEAK_HALF_WIDTHS}
+UNIFORM_TOL = 1e-12      # a stencil whose scaled instants are this close to uniform is one
+
+
 def _peak(tau, y, regime, i):
     """Refined maximum of samples ``y`` (shape (N,), periodic) near index ``i``.
 
     A quartic (else a parabola) through the stencil around ``i`` is maximised
     on ``[t_{i-1}, t_{i+1}]``, provided the stencil lies in one contact regime.
+    (Scalar arithmetic on the few samples of a stencil: it runs for every orbit of a map.)
     """
-    n, span = tau.size - 1, tau[-1] - tau[0]
+    n, span = tau.size - 1, float(tau[-1] - tau[0])
+    t_i = float(tau[i])
     for w in PEAK_HALF_WIDTHS:
-        j = np.arange(i - w, i + w + 1)
-        k = j % n
-        if np.any(regime[k] != regime[k[w]]):
+        j = range(i - w, i + w + 1)
+        k = [m % n for m in j]
+        r0 = regime[k[w]]
+        if any(regime[m] != r0 for m in k):
             continue
-        t = tau[k] + span * (j // n) - tau[i]
+        t = [float(tau[km]) + span * (jm // n) - t_i for jm, km in zip(j, k)]
         scale = max(abs(t[0]), abs(t[-1]))
-        ts = t / scale
-        coef = np.linalg.solve(np.vander(ts), y[k]).tolist()   # interpolant of the 2w + 1 points
-        return max(float(y[i]), _polynomial_max(coef, float(ts[w - 1]), float(ts[w + 1])))
+        ts = [v / scale for v in t]
+        yk = y[k]
+        if max(abs(a - b) for a, b in zip(ts, _UNIFORM_NODES[w])) <= UNIFORM_TOL:
+            coef = (_UNIFORM_INVERSE[w] @ yk).tolist()
+        else:                                           # the interpolant of the 2w + 1 points
+            coef = np.linalg.solve(np.vander(np.array(ts)), yk).tolist()
+        return max(float(y[i]), _polynomial_max(coef, ts[w - 1], ts[w + 1]))
     return float(y[i])
 
 
