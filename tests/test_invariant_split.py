@@ -87,3 +87,22 @@ def test_period_map_monodromy_from_the_observed_directions():
     np.testing.assert_allclose(a.monodromy, b.monodromy, atol=1e-8 * np.abs(b.monodromy).max())
     np.testing.assert_allclose(a.dphi_dp, b.dphi_dp, atol=1e-8 * np.abs(b.dphi_dp).max())
     assert np.abs(b.monodromy - b.monodromy @ split.basis @ split.basis.T).max() > 1e-3  # not trivial
+
+
+def test_the_flow_on_the_unobservable_subspace_is_the_matrix_exponential():
+    # ObservableSplit.null_part(t) = Qn expm(A_nn t) Qn^T, against scipy's expm of the
+    # first-order matrix restricted to the subspace, and null_parts at several instants
+    from scipy.linalg import expm
+    from hbgear.hb.reduction import observable_split
+    system = preset("cpnf", alpha=0.3)
+    split = observable_split(system)
+    n = system.ndof
+    A = np.block([[np.zeros((n, n)), np.eye(n)],
+                  [-np.linalg.solve(system.M, system.K), -np.linalg.solve(system.M, system.C)]])
+    Qn = split.null_basis
+    ts = np.array([0.0, 0.07, 0.3, 2.5])
+    parts = split.null_parts(ts)
+    for t, part in zip(ts, parts):
+        ref = Qn @ expm(Qn.T @ A @ Qn * t) @ Qn.T
+        assert np.max(np.abs(part - ref)) < 1e-12
+        assert np.max(np.abs(split.null_part(t) - part)) < 1e-14

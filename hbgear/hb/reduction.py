@@ -251,6 +251,17 @@ class ObservableSplit:
         W, Z = self._WZ
         return ((W * np.exp(lam * t)) @ Z).real
 
+    def null_parts(self, ts):
+        """:meth:`null_part` at each instant of ``ts``, shape (len(ts), 2n, 2n), in one
+        product where the block is diagonalisable."""
+        ts = np.asarray(ts, dtype=float)
+        if self._eig is None:
+            return np.array([self.null_part(t) for t in ts])
+        self.null_part(0.0)                      # (makes the cached factors)
+        W, Z = self._WZ
+        E = np.exp(np.outer(ts, self._eig[0]))   # (q, m)
+        return ((W[None] * E[:, None, :]) @ Z).real
+
     def monodromy(self, cols, t):
         """The full ``Phi(t)`` (2n, 2n) from ``cols = Phi(t) Qo`` (2n, o)."""
         return cols @ self.basis.T + self.null_part(t)

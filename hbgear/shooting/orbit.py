@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import _lapack
 from .. import errors as _errors
 from .. import metrics as _metrics
 from ..errors import ShootingError
@@ -235,8 +236,11 @@ class OrbitResult:
 
 
 def floquet(monodromy):
-    """Floquet multipliers of a monodromy matrix, by decreasing modulus (ties by angle)."""
-    mu = np.linalg.eigvals(np.asarray(monodromy, dtype=float))
+    """Floquet multipliers of a monodromy matrix, by decreasing modulus (ties by angle);
+    a real array where they all are real (as :func:`numpy.linalg.eigvals` gives them)."""
+    mu = _lapack.eigvals(np.ascontiguousarray(monodromy, dtype=float))
+    if not mu.imag.any():
+        mu = mu.real
     order = np.lexsort((np.angle(mu), -np.abs(mu)))
     return mu[order]
 

@@ -226,7 +226,7 @@ class Flow:
         if self.split is None:
             return np.eye(n2), np.zeros((nodes.size, n2, n2))
         return (np.ascontiguousarray(self.split.basis),
-                np.ascontiguousarray([self.split.null_part(s * self.dt) for s in nodes]))
+                np.ascontiguousarray(self.split.null_parts(nodes * self.dt)))
 
     @property
     def size(self):
@@ -403,12 +403,18 @@ class Flow:
 
     def _on_grid(self, t0, t1, t_out):
         """Grid indices ``(k0, nsteps, out_index)`` when everything lies on the grid, else None."""
-        k = np.concatenate([[t0, t1], t_out]) / self.dt
+        k0, k1 = float(t0) / self.dt, float(t1) / self.dt
+        r0, r1 = round(k0), round(k1)
+        if (abs(k0 - r0) > GRID_TOL * max(1.0, abs(k0))
+                or abs(k1 - r1) > GRID_TOL * max(1.0, abs(k1))):
+            return None
+        if t_out.size == 0:
+            return r0, r1 - r0, np.zeros(0, dtype=np.int64)
+        k = t_out / self.dt
         ki = np.rint(k)
         if np.any(np.abs(k - ki) > GRID_TOL * np.maximum(1.0, np.abs(k))):
             return None
-        ki = ki.astype(np.int64)
-        return ki[0], ki[1] - ki[0], ki[2:] - ki[0]
+        return r0, r1 - r0, ki.astype(np.int64) - r0
 
     def _shared_grid(self, prop):
         """The grid propagators of this model, frequency and split: built once and shared by
