@@ -506,3 +506,15 @@ def test_resume_of_a_store_without_checksums_recomputes_a_row_that_does_not_load
     assert "row_000000.npz" in resumed.message and "does not load" in resumed.message
     assert_maps_equal(resumed, cpnf_map)
     assert sorted(json.loads(mpath.read_text())["checksums"]) == ["0"]   # the rewritten row
+
+
+def test_a_long_period_track_steps_on_the_grid_and_matches_a_brute_force_sweep():
+    # the 1/10 region at alpha = 0.355 (Omega 1.25-1.27): the track of period 10 steps
+    # without the parameter sensitivity (its tangent run on the grid propagators, the
+    # polynomial predictor), and every periodic cell equals an up sweep of transients
+    sm = state_map(preset("cpnf"), ("omega", np.linspace(1.25, 1.27, 5)), ("alpha", [0.355]),
+                   method="shooting")
+    assert sm.label[0].tolist() == ["1/10"] * 5
+    assert int(sm.counts["steps"][0]) == 4 and int(sm.counts["transients"][0]) == 1
+    checked, differ = brute_force_up_sweep_matches(sm, [0])
+    assert checked == 5 and not differ, differ

@@ -180,13 +180,19 @@ def _solve(task, xv, period, guess, shooting):
 
 def _step(task, track, xv, shooting):
     """The track's orbit at ``xv``: ``(OrbitResult or None, pmap, tangent dX/dp or None,
-    (I - M)^-1 of the orbit or None)``."""
-    template = track.pmap if track.pmap is not None and track.pmap.param == task.xname else None
-    pm = _period_map(task, xv, track.period, shooting, template, sensitivity=True)
+    (I - M)^-1 of the orbit or None)``.
+
+    A track of period ``GRID_PERIOD`` or longer steps without the parameter sensitivity:
+    its tangent run then rides on the grid propagators (a sensitivity column cannot), and
+    its predictor is the polynomial through the last cells instead of the Hermite one."""
+    sens = track.period < GRID_PERIOD
+    template = track.pmap if track.pmap is not None and track.pmap.param == (
+        task.xname if sens else None) else None
+    pm = _period_map(task, xv, track.period, shooting, template, sensitivity=sens)
     x_pred = track.predict(xv)
     # the corrector's residual is integrated accurately; the tangent run gives M, dPhi/dp
     st = correct_step(pm, x_pred, track.H, shooting.tol, fallback_iter=STEP_NEWTON_ITER,
-                      line_search=False)
+                      line_search=False, order=2 if sens else 1)
     if st is None:
         return None, pm, None, None
     out, x, v, nit = st.correction, st.x, st.value, st.nit

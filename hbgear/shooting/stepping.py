@@ -104,12 +104,12 @@ class Step:
 
 
 def correct_step(pm, x_pred, H, tol, *, fallback_iter, line_search, fallback_map=None,
-                 fallback_guess=None):
+                 fallback_guess=None, order=2):
     """Correct the predicted orbit ``x_pred`` on the period map ``pm``.
 
     The quasi-Newton corrector from the inverse Jacobian ``H`` of the previous orbit runs
-    first, with the monodromy and the parameter sensitivity at the corrected orbit (one
-    compiled call on the numba backend).  Where it stalls (or ``H`` is None), Newton on
+    first, with the monodromy and (``order = 2``) the parameter sensitivity at the
+    corrected orbit (one compiled call on the numba backend).  Where it stalls (or ``H`` is None), Newton on
     the period map (:func:`hbgear.shooting.orbit.newton`, ``fallback_iter`` iterations,
     with or without ``line_search``) corrects from ``fallback_guess`` (default
     ``x_pred``) on ``fallback_map`` (default ``pm``).
@@ -121,7 +121,7 @@ def correct_step(pm, x_pred, H, tol, *, fallback_iter, line_search, fallback_map
     """
     if H is not None:
         try:
-            out = pm.correct(x_pred, H, tol, 2)
+            out = pm.correct(x_pred, H, tol, order)
         except IntegrationError:
             out = None
         if out is not None:
