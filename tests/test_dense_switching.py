@@ -1,4 +1,5 @@
-"""The grid's switching steps by the interpolated flows (hbgear.timedomain._propagator.dense_step)."""
+"""The grid's switching steps by the interpolated flows
+(:func:`hbgear.timedomain._propagator.dense_step`)."""
 import math
 
 import numpy as np

@@ -12,14 +12,14 @@ is the affine map
 which is computed once per frequency and region (by the DOP853 kernel at a
 tight tolerance, the tangent columns giving ``Phi`` and the zero start giving
 ``c``).  A step is then one matrix-vector product.  Steps in which the cubic
-Hermite test sees ``lam`` leave its region, or sees an extremum of ``lam``
-when extremes are tracked, are integrated by the switching kernel instead, so
-the switching instants and the extremes stay exact.
+Hermite test sees ``lam`` leave its region are switching steps (below); those in
+which it sees an extremum of ``lam`` when extremes are tracked are integrated by the
+switching kernel, so the switching instants and the extremes stay exact.
 
 Tangent columns (the variational equations ``Y' = A_r(t) Y``, for a
 monodromy matrix or a Lyapunov exponent) ride along: inside a region their
 step is ``Y_{k+1} = Phi_r^{(j)} Y_k``, the same propagator without the
-affine part, and the switching steps integrate them with the kernel.  The
+affine part, and the switching steps carry them too.  The
 vector field is continuous across the switching surface, so no jump is
 needed.  (A parameter-sensitivity column is not affine-invariant in this way
 and stays on the kernel path.)
@@ -55,8 +55,9 @@ from . import _kernel_events as _ev
 # never hits the back flank never pays for region -1).
 STATUS_NEED_REGION = 100
 
-DENSE_DEGREE = 10      # degree of the flow's interpolant in a grid step: for |lambda| dt <= 0.6
-                       # (the 7-DOF gear at Omega >= 1.2) its error is ~1e-14
+DENSE_DEGREE = 10      # degree of the flow's interpolant in a grid step: on the 7-DOF gear its
+                       # error is 1-4e-13 at Omega >= 0.7 (the build's own accuracy), 5e-11 at
+                       # Omega = 0.3, where a step spans |lambda| dt ~ 1.3
 DENSE_NODES = 0.5 * (1.0 - np.cos(np.pi * np.arange(DENSE_DEGREE + 1) / DENSE_DEGREE))
 DENSE_WEIGHTS = (-1.0) ** np.arange(DENSE_DEGREE + 1) * np.where(
     (np.arange(DENSE_DEGREE + 1) % DENSE_DEGREE) == 0, 0.5, 1.0)   # barycentric weights
@@ -70,7 +71,8 @@ CHECK_THETAS = BUILD_SAMPLES[BUILD_CHECK_INDEX]
 # node values -> Chebyshev coefficients in x = 2 theta - 1 (the nodes are x_q = -cos(pi q / d)),
 # for the Clenshaw evaluation of the switching variable
 _K = np.arange(DENSE_DEGREE + 1)
-CHEB = (2.0 / DENSE_DEGREE) * (-1.0) ** _K[:, None] * np.cos(np.pi * np.outer(_K, _K) / DENSE_DEGREE)
+CHEB = ((2.0 / DENSE_DEGREE) * (-1.0) ** _K[:, None]
+        * np.cos(np.pi * np.outer(_K, _K) / DENSE_DEGREE))
 CHEB[:, [0, DENSE_DEGREE]] *= 0.5
 CHEB[[0, DENSE_DEGREE], :] *= 0.5
 DENSE_FIT_TOL = 1e-10  # largest relative interpolation error of a region that switches on it
@@ -236,10 +238,11 @@ def dense_step(D, Dc, WD, WDc, Phi, c, y, j, r, gap, tol, ncol, dense_ok, have, 
     ``r`` across its switches, by the interpolated flows (the module's docstring).
 
     ``scratch`` (5, >= m) and ``F`` (2n, 2n), ``B`` (2n, 1 + ncol), ``times`` (4,) are
-    work arrays (``times[:3]`` gets the time spent in each region).  Returns the region at the end of the step and the number of switches
-    as ``3 * switches + (region + 1)``, or -1 when the step is left to the kernel (``y``
-    untouched), or ``NEED_REGION - (r' + 1)`` when it switches into a region ``r'`` whose
-    propagators are not built (also left to the kernel, or to the build)."""
+    work arrays (``times[:3]`` gets the time spent in each region).  Returns the region at
+    the end of the step and the number of switches as ``3 * switches + (region + 1)``, or
+    -1 when the step is left to the kernel (``y`` untouched), or ``NEED_REGION - (r' + 1)``
+    when it switches into a region ``r'`` whose propagators are not built (also left to
+    the kernel, or to the build)."""
     n2 = F.shape[0]
     m = y.shape[0]
     d1 = DENSE_NODES.shape[0]
