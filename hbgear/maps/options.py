@@ -97,7 +97,7 @@ class MapOptions:
         is the same, the exponents' limits are the same, but a run's finite-time
         estimate and its block scatter are not (the full tangent's norm includes the lightly
         damped unobservable modes), so the labels of cells where the exponent is near the
-        classification's thresholds can differ.  About 1.4x faster on the 7-DOF gear's
+        classification's thresholds can differ.  About 1.3x faster on the 7-DOF gear's
         ``cpnf`` map (BENCHMARKS.md).
     """
 
