@@ -184,3 +184,18 @@ def test_the_flows_of_one_model_share_their_propagators():
     # regions they enter are built)
     assert np.max(np.abs(ya - yb)) < 1e-8
     assert Flow(system, 1.51).use_split(split)._shared_grid(prop) is not first._gridbox[0]
+
+
+@compiled
+def test_an_unbounded_motion_on_the_grid_is_reported():
+    # alpha = 0.55, Omega = 1.2 lies in a parametric-instability tongue: the motion grows
+    # without bound (1e300 after about 4 000 periods). The grid's switching steps must not
+    # hand on a non-finite state: the run raises IntegrationError instead
+    from hbgear.timedomain import IntegrationError
+    system = preset("cpnf", alpha=0.55)
+    flow = Flow(system, 1.2)
+    with pytest.raises(IntegrationError, match="non-finite"):
+        x = static_state(system)
+        for _ in range(100):
+            x, _ = flow.advance(x, 0.0, 100 * flow.period)
+            assert np.all(np.isfinite(x))

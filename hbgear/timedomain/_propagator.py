@@ -315,7 +315,12 @@ def dense_step(D, Dc, WD, WDc, Phi, c, y, j, r, gap, tol, ncol, dense_ok, have, 
             acc = cc[i] if col == 0 else 0.0
             for l in range(n2):
                 acc += M[i, l] * xv[base + l]
-            y[base + i] = acc
+            xs[base + i] = acc
+    for i in range(m):
+        if not np.isfinite(xs[i]):     # (an unbounded motion: the kernel reports it)
+            return -1
+    for i in range(m):
+        y[i] = xs[i]
     times[ri] += (1.0 - theta0) * dt
     return 3 * nsw + ri
 
