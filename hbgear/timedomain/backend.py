@@ -73,9 +73,12 @@ def kernel_sources():
 
 def propagator():
     """The compiled grid-propagator module (:mod:`hbgear.timedomain._propagator`)."""
-    kernel()
-    from . import _propagator
-    return _propagator
+    module = _STATE.get("propagator")
+    if module is None:
+        kernel()
+        from . import _propagator as module
+        _STATE["propagator"] = module
+    return module
 
 
 def kernel():

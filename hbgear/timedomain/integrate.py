@@ -380,12 +380,12 @@ class Flow:
             t_out = np.ascontiguousarray(t_out, dtype=float)
             y_out = np.zeros((t_out.size, y.size))
         track = extremes is not None
-        ext = extremes if track else np.array([np.inf, -np.inf])
-        opts = self.options
         if self._grid_ok:
             grid = self._on_grid(t0, t1, t_out)
             if grid is not None:
-                return self._advance_grid(y, grid, t_out, y_out, ext if track else None)
+                return self._advance_grid(y, grid, t_out, y_out, extremes)
+        ext = extremes if track else np.array([np.inf, -np.inf])
+        opts = self.options
         max_steps = int(MAX_STEPS_PER_PERIOD * max(1.0, (t1 - t0) / self.period))
         args = (self.P, self.I, y, float(t0), float(t1), self.ncol, opts.rtol, opts.atol, self.h,
                 opts.max_step_fraction * self.period, t_out, y_out, self.obs if track else -1,
@@ -449,15 +449,17 @@ class Flow:
         D, Dc, WD, WDc, dense_ok, fit, Yn, basis, null, assembled, progress = dense
         k0, nsteps, out_index = grid
         obs = self.obs if ext is not None else -1
-        ext = ext if ext is not None else np.array([np.inf, -np.inf])
+        if ext is None:     # not tracked (obs < 0): the kernel neither reads nor writes it
+            ext = _UNTRACKED
         hbox = np.array([min(self.h, self.dt)])
         opts = self.options
-        out_index = np.ascontiguousarray(out_index)
         base, first = 0, 0   # steps done; outputs before ``first`` are written
         while True:
             status = prop.propagate(Phi, c, y, int(k0 + base), int(nsteps - base), self.P,
                                     self.I, self.sw_w, self.sw_gap, opts.rtol, opts.atol,
-                                    self.dt, hbox, out_index[first:] - base, y_out[first:], obs,
+                                    self.dt, hbox,
+                                    out_index[first:] - base if base else out_index,
+                                    y_out[first:] if first else y_out, obs,
                                     ext, self.counters, self.ncol, have, progress, D, Dc, WD,
                                     WDc, dense_ok, Yn, basis, null, assembled)
             if status != prop.STATUS_NEED_REGION:
@@ -481,6 +483,8 @@ class Flow:
         self.h = float(hbox[0])
         return y, y_out
 
+
+_UNTRACKED = np.array([np.inf, -np.inf])   # the extremes of a grid run that tracks none
 
 STATIC_ITER = 10   # region updates of the static equilibrium with several dead zones
 
