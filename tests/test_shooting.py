@@ -401,14 +401,30 @@ def test_lyapunov_exponent_labels_quasi_periodic_and_chaotic_motion():
     assert gear.label == "QP"
 
 
-def test_lyapunov_exponent_does_not_depend_on_the_renormalisation_interval(monkeypatch):
-    # the tangent is rescaled every RENORM_TIME (about 28 periods at Omega = 1.5) or every
-    # RENORM = 10 periods: the logarithms of the growth, and so the exponent, are the same
+@pytest.mark.parametrize("case", ["gear", "ueda"])
+def test_lyapunov_exponent_does_not_depend_on_the_renormalisation_interval(case, monkeypatch):
+    # the tangent is rescaled after stretches as long as its growth allows (a first one of
+    # RENORM_TIME, about 28 periods at Omega = 1.5, then up to RENORM_LONG periods) or every
+    # RENORM = 10 periods. On the gear's grid propagators the state's arithmetic does not see
+    # the stretches: the logarithms of the growth, and so the exponent, are the same. Ueda's
+    # chaotic oscillator runs on the kernel, whose steps end where the stretches do, so its
+    # chaotic trajectories part: the two estimates agree within their uncertainty
     from hbgear.shooting import lyapunov as _ly
-    system = preset("cpnf", alpha=0.45)
-    long = lyapunov_exponent(system, 1.45, periods=400, blocks=20)
+    if case == "gear":
+        system, omega, kw = preset("cpnf", alpha=0.45), 1.45, {}
+    else:
+        one = np.ones(1)
+        system = System(np.eye(1), [[0.05]], [[0.0]], (Element("cubic", one, one),), [0.0],
+                        (Harmonic(1, [7.5], [0.0]),))
+        omega, kw = 1.0, dict(x0=[2.5, 0.0], transient=200)
+    long = lyapunov_exponent(system, omega, periods=400, blocks=20, **kw)
     monkeypatch.setattr(_ly, "RENORM_TIME", 0.0)
-    short = lyapunov_exponent(system, 1.45, periods=400, blocks=20)
+    monkeypatch.setattr(_ly, "RENORM_LONG", _ly.RENORM)
+    short = lyapunov_exponent(system, omega, periods=400, blocks=20, **kw)
+    if case == "ueda":
+        assert long.label == short.label == "C" and long.exponent > 0.05
+        assert abs(long.exponent - short.exponent) <= 2 * (long.stderr + short.stderr)
+        return
     assert long.label == short.label
     assert abs(long.exponent - short.exponent) <= 1e-9 * max(1.0, abs(short.exponent))
     assert np.allclose(long.blocks_exponent, short.blocks_exponent, rtol=1e-8, atol=1e-10)

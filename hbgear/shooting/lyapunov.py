@@ -1,12 +1,15 @@
 """The largest Lyapunov exponent: quasi-periodic (``QP``) or chaotic (``C``).
 
 One tangent vector :math:`v` of the variational equations :math:`v' = F_x v`
-is integrated with the state and renormalised every excitation period
+is integrated with the state, its growth read every excitation period
 (Benettin, Galgani, Giorgilli & Strelcyn 1980):
 
 .. math::
 
-    \\lambda_1 = \\frac{1}{K T} \\sum_{k=1}^{K} \\ln \\|v(kT)\\|, \\qquad \\|v((k-1)T)\\| = 1.
+    \\lambda_1 = \\frac{1}{K T} \\sum_{k=1}^{K} \\ln \\frac{\\|v(kT)\\|}{\\|v((k-1)T)\\|},
+
+and renormalised after stretches of periods whose growth stays far from overflow (the
+logarithms telescope, so the stretches' length changes only the rounding).
 
 The uncertainty is the standard error of the means of ``blocks`` consecutive
 blocks of periods.  With ``min_periods`` the run is adaptive: it stops after
@@ -45,6 +48,9 @@ RENORM = 10            # periods between renormalisations of the tangent at leas
 RENORM_TIME = 120.0    # ... or as many as fit in this time (tau; at most RENORM_MAX periods): the
 RENORM_MAX = 50        # growth between renormalisations stays below e^(120 |lambda|), far from
                        # overflow for |lambda| < 5, and fewer, longer integrations cost less
+RENORM_GROWTH = 120.0  # after the first stretch, the next ones last as long as the growth seen
+RENORM_LONG = 200      # so far keeps below e^120 (at most this many periods): a near-zero
+                       # exponent (QP, P) then takes one or two integrations instead of eight
 
 
 @dataclass
@@ -260,6 +266,8 @@ def estimate_exponent(flow, x, *, periods=PERIODS, blocks=BLOCKS, zero_tol=ZERO_
             logs[done:done + k] = np.log(norms / np.concatenate([[1.0], norms[:-1]]))
             y[n2:] /= norms[-1]
             done += k
+            rate = abs(float(np.log(norms[-1]))) / (k * T)      # this stretch's growth per tau
+            renorm = max(RENORM, min(RENORM_LONG, int(RENORM_GROWTH / max(rate * T, 1e-300))))
         per_block = logs[:done].reshape(blocks, -1).sum(axis=1) / (done // blocks * T)
         exponent = float(logs[:done].sum() / (done * T))
         if floor is not None:
