@@ -76,6 +76,23 @@ LOCATE_SAMPLES = 16   # dense samples that find where a trajectory starting on a
 LOCATE_GEOMETRIC = 26  # ... preceded by samples at theta = 2^-30 .. 2^-5 (see _locate)
 
 
+def illinois_update(a, fa, b, fb, c, fc, side):
+    """One step of the Illinois method on the bracket ``[a, b]`` (``g(a) > 0 >= g(b)``)
+    with the new point ``c``, ``fc = g(c)``: the bracket, its values and the side kept
+    last (an end kept twice has its value halved).  Returns ``(a, fa, b, fb, side)``."""
+    if fc > 0.0:
+        a, fa = c, fc
+        if side == -1:
+            fb *= 0.5
+        side = -1
+    else:
+        b, fb = c, fc
+        if side == 1:
+            fa *= 0.5
+        side = 1
+    return a, fa, b, fb, side
+
+
 def _locate(y, Fd, w, n, level, theta_out, sign_in, tol):
     """First root in (0, 1] of ``g = sign_in (w . q(theta) - level)`` where ``g``
     goes from inside (``> 0``) to outside, found by the Illinois method on the
@@ -115,16 +132,7 @@ def _locate(y, Fd, w, n, level, theta_out, sign_in, tol):
     for _ in range(ROOT_ITER):
         c = (a * fb - b * fa) / (fb - fa)
         fc_ = (_dense.dense_dot(c, y, Fd, w, 0) - level) * sign_in
-        if fc_ > 0.0:
-            a, fa = c, fc_
-            if side == -1:
-                fb *= 0.5
-            side = -1
-        else:
-            b, fb = c, fc_
-            if side == 1:
-                fa *= 0.5
-            side = 1
+        a, fa, b, fb, side = illinois_update(a, fa, b, fb, c, fc_, side)
         if b - a < 1e-15 or fc_ == 0.0:
             break
     return b

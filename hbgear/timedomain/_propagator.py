@@ -140,16 +140,7 @@ def dense_exit(um, theta0, lo, hi, tol, sign):
         for _ in range(_ev.ROOT_ITER):
             cc = (a * fb - b * fa) / (fb - fa)
             fc = (_interpolate(cc, um) - level) * sign_in
-            if fc > 0.0:
-                a, fa = cc, fc
-                if side == -1:
-                    fb *= 0.5
-                side = -1
-            else:
-                b, fb = cc, fc
-                if side == 1:
-                    fa *= 0.5
-                side = 1
+            a, fa, b, fb, side = _ev.illinois_update(a, fa, b, fb, cc, fc, side)
             if b - a < ROOT_TOL or fc == 0.0:
                 break
         sign[0] = sign_in
@@ -213,6 +204,18 @@ def solve_in_place(A, B):
                 acc -= A[col, i] * B[i, l]
             B[col, l] = acc / piv
     return True
+
+
+def _affine(M, cv, xv, out, n2, ncol):
+    """``out = M xv + cv`` for the state and ``M xv`` for each of the ``ncol`` tangent
+    columns that follow it (the layout of ``y``)."""
+    for col in range(ncol + 1):
+        base = n2 * col
+        for i in range(n2):
+            acc = cv[i] if col == 0 else 0.0
+            for l in range(n2):
+                acc += M[i, l] * xv[base + l]
+            out[base + i] = acc
 
 
 def _assemble(D, Yn, basis, null, ri, j, assembled):
@@ -283,13 +286,7 @@ def dense_step(D, Dc, WD, WDc, Phi, c, y, j, r, gap, tol, ncol, dense_ok, have, 
         _assemble(D, Yn, basis, null, new_r + 1, j, assembled)
         lagrange(theta, lag[:d1])
         _flow_at(Df, Dc, ri, j, lag[:d1], Ff, cv, n2)
-        for col in range(ncol + 1):
-            base = n2 * col
-            for i in range(n2):
-                acc = cv[i] if col == 0 else 0.0
-                for l in range(n2):
-                    acc += F[i, l] * xv[base + l]
-                xs[base + i] = acc
+        _affine(F, cv, xv, xs, n2, ncol)
         times[ri] += (theta - theta0) * dt
         # the new region's virtual start: Phi_r'(theta) xv' = xs - c_r'(theta)
         _flow_at(Df, Dc, new_r + 1, j, lag[:d1], Ff, cv, n2)
@@ -307,15 +304,7 @@ def dense_step(D, Dc, WD, WDc, Phi, c, y, j, r, gap, tol, ncol, dense_ok, have, 
         theta0 = theta
         nsw += 1
     ri = r + 1
-    M = Phi[ri, j]
-    cc = c[ri, j]
-    for col in range(ncol + 1):
-        base = n2 * col
-        for i in range(n2):
-            acc = cc[i] if col == 0 else 0.0
-            for l in range(n2):
-                acc += M[i, l] * xv[base + l]
-            xs[base + i] = acc
+    _affine(Phi[ri, j], c[ri, j], xv, xs, n2, ncol)
     for i in range(m):
         if not np.isfinite(xs[i]):     # (an unbounded motion: the kernel reports it)
             return -1

@@ -19,11 +19,12 @@ RHS_FUNCTIONS = ("friction_layout", "friction_rhs", "friction_piece", "friction_
                  "rhs")
 SENSITIVITY_FUNCTIONS = ("_phase_sensitivity", "friction_sensitivity", "sensitivity_rhs")
 DENSE_FUNCTIONS = ("dense_eval", "dense_dot", "_dense_comp", "hermite", "hermite_extremum_thetas")
-EVENT_FUNCTIONS = ("_region_bounds", "initial_regions", "_first_exit", "_locate", "_extremum")
+EVENT_FUNCTIONS = ("_region_bounds", "initial_regions", "_first_exit", "illinois_update",
+                   "_locate", "_extremum")
 KERNEL_FUNCTIONS = ("full_rhs", "rk_step", "error_norm", "dense_coefficients",
                     "_friction_omega_jump", "integrate")
-PROPAGATOR_FUNCTIONS = ("lagrange", "_interpolate", "dense_exit", "_flow_at", "solve_in_place", "_assemble",
-                        "dense_step", "propagate", "build")
+PROPAGATOR_FUNCTIONS = ("lagrange", "_interpolate", "dense_exit", "_flow_at", "solve_in_place",
+                        "_affine", "_assemble", "dense_step", "propagate", "build")
 
 
 def _kernel_modules():
