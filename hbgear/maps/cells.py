@@ -28,7 +28,11 @@ cell is seeded by a transient from the previous cell's state (the attractor a
 sweep lands on) with period detection up to ``pmax``; a periodic seed starts a
 new track, and a cell with no periodic attractor is labelled by its largest
 Lyapunov exponent (adaptive length, on the grid propagators): ``QP``, ``C``,
-or ``P`` when negative (periodic above ``pmax``).
+or ``P`` when negative (periodic above ``pmax``).  A ``QP`` reading with a negative
+exponent is checked first for a weakly attracting orbit (its exponent
+``ln |mu| / (P T)`` inside the zero band): a Poincare section of ``2 pmax`` more
+periods gives a period, a shooting solve an orbit, and a stable one labels the cell
+and starts a track.
 
 Special points found between two cells (kind, position, bracket) are placed
 by linear interpolation between the cells: of the critical multiplier's
@@ -53,7 +57,9 @@ from ..shooting.bifurcations import (CELL_SWITCH_RUNGS, PERIOD_SEPARATION, SWITC
                                       critical_kind, detect_special_points, pd_eigenvector)
 from ..shooting.lyapunov import estimate_exponent
 from ..hb.observed import observed_system
-from ..shooting.orbit import CONVERGED, LOOSE_PERIOD_RTOL, NewtonOutcome, newton, orbit_result
+from ..metrics import QUASI_PERIODIC_LABEL
+from ..shooting.orbit import (CONVERGED, LOOSE_PERIOD_RTOL, NewtonOutcome, floquet, newton,
+                              orbit_result)
 from ..shooting.periodmap import OMEGA, ParameterFamily, PeriodMap
 from ..timedomain import Flow, IntegrationError, IntegratorOptions, detect_period, static_state
 
@@ -63,6 +69,8 @@ GRID_PERIOD = 4             # orbits of this period and longer take the grid-pro
 SEED_NEWTON_ITER = 10       # Newton from a transient's section point: more means a loose guess
 STEP_NEWTON_ITER = 5        # Newton fallback of a step: from a close predictor it converges in 2-3;
                             # more means the orbit is gone, and seeding is cheaper than insisting
+QP_ORBIT_CHECK = True      # look for a weakly attracting orbit behind a QP reading with a
+                           # negative exponent (_orbit_behind)
 NAN = float("nan")
 
 
@@ -115,16 +123,18 @@ def _norm(v):
     return float(np.max(np.abs(v)))
 
 
-def _period_map(task, xv, period, shooting, template=None, sensitivity=False):
-    """The period map at cell ``xv``; long periods carry their monodromy on the grid
-    propagators (:class:`~hbgear.shooting.periodmap.PeriodMap`, ``grid_tangents``)."""
+def _period_map(task, xv, period, shooting, template=None, sensitivity=False, grid=None):
+    """The period map at cell ``xv``; long periods (or any, with ``grid``) carry their
+    monodromy on the grid propagators (:class:`~hbgear.shooting.periodmap.PeriodMap`,
+    ``grid_tangents``)."""
     if task.xname != OMEGA:
         template = None
     if template is not None:
         return PeriodMap(task.system(xv), task.omega(xv), period, shooting.integrator,
                          template.param, template)
     integ, jac = shooting.integrator, shooting.jacobian_integrator()
-    grid = period >= GRID_PERIOD
+    if grid is None:
+        grid = period >= GRID_PERIOD
     if grid:
         integ = dataclasses.replace(integ, propagator=True)
         jac = dataclasses.replace(jac, propagator=True)
@@ -175,7 +185,44 @@ def _solve(task, xv, period, guess, shooting):
     res = newton(pm, guess, shooting.tol, SEED_NEWTON_ITER, line_search=False)
     if not res.success:
         return None, pm
+    if not _may_be_stable(res, period, shooting):   # not the cell's attractor: no metrics
+        return None, pm
     return _finish(pm, res, shooting)
+
+
+def _screen(task, xv, period, x, red, shooting):
+    """A guess of a possibly stable orbit of ``period`` from ``x`` (full state), or None.
+
+    Most motions sent here are tori, whose Newton converges to the unstable orbit inside.
+    The screening Newton runs on the observed system where the model has one: its orbit is
+    the full one's observed coordinates and its multipliers are the full ones but for the
+    unobservable modes' (inside the unit circle), at a fraction of the cost.  On the grid
+    propagators when the seed's runs built them (``red`` given), else on the kernel.  Without
+    an observed system, on the full system's grid (the seed's Lyapunov run built it).  Only
+    a guess that may be stable is solved again, as every seed is (:func:`_solve`)."""
+    system, omega = task.system(xv), task.omega(xv)
+    integ, jac = shooting.integrator, shooting.jacobian_integrator()
+    grid = red is not None
+    base = red if grid else observed_system(system)
+    if base is None:
+        base, grid = None, True
+    if grid:
+        integ = dataclasses.replace(integ, propagator=True)
+        jac = dataclasses.replace(jac, propagator=True)
+    pm = PeriodMap(system if base is None else base.system, omega, period, integ, None, None,
+                   grid, jac)
+    res = newton(pm, x if base is None else base.reduce(x), shooting.tol, SEED_NEWTON_ITER,
+                 line_search=False)
+    if not (res.success and _may_be_stable(res, period, shooting)):
+        return None
+    return res.x if base is None else base.lift(res.x, x)
+
+
+def _may_be_stable(res, period, shooting):
+    """Whether the orbit of a converged Newton outcome at ``period`` may be stable at its
+    minimal period ``d``: ``M_P = M_d^(P/d)``, so ``|mu_P| > (1 + tol)^P`` rules it out."""
+    mu = floquet(res.value.monodromy)
+    return not (mu.size and np.max(np.abs(mu)) > (1.0 + shooting.stability_tol) ** period)
 
 
 def _step(task, track, xv, shooting):
@@ -297,6 +344,9 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
                                    floor=floor)
             x, tangent = ly.state, ly.tangent
             if ly.label != "P" and ly.clear:
+                found, x = _orbit_behind(task, xv, f0, x, ly, full, red, shooting)
+                if found is not None:
+                    return found, None, found[0].x0, None
                 return None, ly.label, full(x), ly.tangent
             ly = None
         for attempt in range(2):
@@ -314,10 +364,41 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
                                    floor=floor)
             x = ly.state
             if ly.label != "P":   # a negative exponent: converging, look for the period again
+                found, x = _orbit_behind(task, xv, f0, x, ly, full, red, shooting)
+                if found is not None:
+                    return found, None, found[0].x0, None
                 return None, ly.label, full(x), ly.tangent
     except IntegrationError:
         return None, None, None, None
     return None, ly.label, full(x), ly.tangent
+
+
+def _orbit_behind(task, xv, f0, x, ly, full, red, shooting):
+    """The stable periodic orbit a motion read as ``QP`` with a negative exponent settles on.
+
+    The exponent of a weakly attracting orbit (``ln |mu| / (P T)`` of its leading multiplier
+    ``mu``) lies inside the zero band when ``|mu|`` is close to 1, next to a Neimark-Sacker
+    point, or when its period ``P`` is long; the estimate alone then reads ``QP``.  Where the
+    estimate is negative, ``2 pmax`` more periods give a Poincare section, its period (to the
+    loose tolerance, else 1) a shooting solve from the section's end: a converged, stable
+    orbit is the cell's attractor.  ``f0`` is the state-only flow of the run (on the observed
+    system ``red`` with ``MapOptions(observed=True)``, else ``red`` is None), ``full`` lifts
+    its states.  Returns ``((orbit, pmap) or None, end state)``; not applied (``None``) for
+    a ``C`` reading or a non-negative exponent.
+    """
+    if not (ly.label == QUASI_PERIODIC_LABEL and ly.exponent < 0.0 and QP_ORBIT_CHECK):
+        return None, x
+    T = f0.period
+    R = 2 * shooting.pmax
+    x, section = f0.advance(x, 0.0, R * T, T * np.arange(R + 1))
+    P = detect_period(section[1:], shooting.pmax, LOOSE_PERIOD_RTOL) or 1
+    guess = _screen(task, xv, P, full(x), red, shooting)
+    if guess is None:
+        return None, x
+    orbit, pm = _solve(task, xv, P, guess, shooting)
+    if orbit is not None and orbit.stable:
+        return (orbit, pm), x
+    return None, x
 
 
 def _mesh_states(orbit):
