@@ -26,7 +26,7 @@ follows the branch swept up from Omega = 1.2, brute force starts from rest at ea
 cell).
 
     python bench/bench_map.py [--n 21] [--workers 2] [--brute 8] [--save PATH]
-        [--reference PATH] [--no-brute] [--observed]
+        [--reference PATH] [--no-brute] [--full]
 
 The harmonic-balance ``n/I`` planes have their own bench, ``bench/bench_hb_map.py``
 (``--plane alpha --rows 501 --no-per-row`` for a 501 x 501 plane).
@@ -130,8 +130,9 @@ def main(argv=None):
     ap.add_argument("--no-brute", action="store_true", help="skip the brute-force baseline")
     ap.add_argument("--save", help="write the map's labels to this .npz")
     ap.add_argument("--reference", help="compare the labels with this .npz (from --save)")
-    ap.add_argument("--observed", action="store_true",
-                    help="MapOptions(observed=True): seeds and Lyapunov runs on the observed system")
+    ap.add_argument("--full", action="store_true",
+                    help="MapOptions(observed=False): seeds and Lyapunov runs on the full model "
+                         "(default: on the observed system)")
     args = ap.parse_args(argv)
     if args.n < 2 or args.workers < 1 or args.brute < 2 or args.brute > args.n:
         ap.error("--n must be >= 2, --workers >= 1, 2 <= --brute <= --n")
@@ -141,12 +142,13 @@ def main(argv=None):
     cells = args.n * args.n
     print(f"miter7 (Omega, alpha) map, {args.n} x {args.n} = {cells} cells, "
           f"{args.workers} workers, Omega {OMEGA_RANGE}, alpha {ALPHA_RANGE}, "
+          f"seeds on the {'full model' if args.full else 'observed system'}, "
           f"{time.strftime('%Y-%m-%d %H:%M:%S')}, load average {os.getloadavg()[0]:.2f}")
 
     c0, p0 = children_cpu(), time.process_time()
     t = time.perf_counter()
     sm = state_map(model, ("omega", omega), ("alpha", alpha), method="shooting",
-                   workers=args.workers, options=MapOptions(observed=args.observed))
+                   workers=args.workers, options=MapOptions(observed=not args.full))
     t_map = time.perf_counter() - t
     cpu_map = (children_cpu() - c0) if args.workers > 1 else (time.process_time() - p0)
     row_wall = float(np.sum(sm.seconds))

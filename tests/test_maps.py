@@ -309,8 +309,9 @@ def test_observed_seeds_give_the_same_labels_away_from_the_thresholds():
     the full model does (cells next to the torus's edges, where the finite-time exponent
     sits near a threshold, are left out of the grid)."""
     row = ("omega", [1.20, 1.23, 1.25, 1.26, 1.27, 1.28, 1.34, 1.38]), ("alpha", [0.2])
-    full = state_map(preset("miter7"), *row)
-    obs = state_map(preset("miter7"), *row, options=MapOptions(observed=True))
+    full = state_map(preset("miter7"), *row, options=MapOptions(observed=False))
+    obs = state_map(preset("miter7"), *row)
+    assert MapOptions().observed
     assert list(full.label[0]) == ["0/1", "1/2"] + ["QP"] * 4 + ["0/1"] * 2
     np.testing.assert_array_equal(obs.label, full.label)
     orbits = full.period > 0
@@ -455,10 +456,13 @@ def test_a_manifest_with_the_old_names_reads_as_the_new_ones():
 def test_a_store_written_before_the_observed_option_resumes(tmp_path):
     from hbgear.maps import MapOptions
     from hbgear.maps.store import _current_names
-    new = repr(MapOptions())
-    old = new.replace(", observed=False", "")
-    assert old != new and _current_names({"options": old})["options"] == new
-    on = repr(MapOptions(observed=True))
+    # a store written before the field was computed on the full model: it reads as
+    # observed=False (which a resume must then pass), not as today's default
+    full = repr(MapOptions(observed=False))
+    old = full.replace(", observed=False", "")
+    assert old != full and _current_names({"options": old})["options"] == full
+    on = repr(MapOptions())
+    assert "observed=True" in on
     assert _current_names({"options": on})["options"] == on     # a stored value is kept
 
 

@@ -39,13 +39,17 @@ def _labels_without_check(monkeypatch, row, options=None):
 
 
 def _distances(alpha, omega, x, orbit, chunks, periods):
-    """max |X(k T) - X0| of the orbit, after each chunk of ``periods`` orbit periods."""
+    """The distance (max norm) of the motion from ``x`` to the nearest of the orbit's ``P``
+    Poincare points (the motion may settle on any phase of it), after each chunk of
+    ``periods`` orbit periods."""
     model = preset("miter7")
     flow = Flow(model.builder(model.params.replace(alpha=alpha)), omega, TIGHT)
+    T, P = flow.period, orbit.period
+    _, cycle = flow.advance(np.array(orbit.x0), 0.0, P * T, T * np.arange(P))
     out, y = [], np.array(x, dtype=float)
     for _ in range(chunks):
-        y, _ = flow.advance(y, 0.0, periods * orbit.period * flow.period)
-        out.append(float(np.max(np.abs(y - orbit.x0))))
+        y, _ = flow.advance(y, 0.0, periods * P * T)
+        out.append(float(np.min(np.max(np.abs(cycle - y), axis=1))))
     return np.array(out)
 
 

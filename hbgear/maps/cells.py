@@ -288,11 +288,12 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
     """A transient from ``start``, period detection, and a shooting solve or a Lyapunov label.
 
     With ``lyapunov_first`` (a cell after a non-periodic one) the exponent comes before the
-    period detection: a ``QP`` or ``C`` exponent rules out a stable periodic orbit, so such
-    a cell needs no Poincare section.
+    period detection: a ``C`` or non-negative ``QP`` exponent rules out a stable periodic
+    orbit, so such a cell needs no Poincare section (a negative ``QP`` one is checked by
+    :func:`_orbit_behind`).
 
-    With ``MapOptions(observed=True)`` the transients, sections and Lyapunov runs are
-    integrated on the observed system (:func:`hbgear.shooting.observed_system`)
+    With ``MapOptions(observed=True)`` (the default) the transients, sections and Lyapunov
+    runs are integrated on the observed system (:func:`hbgear.shooting.observed_system`)
     where the model has one: its motion
     is the full one's observed coordinates, exactly, at a fraction of the cost; the
     exponent is the full system's (the larger of the observed one and

@@ -91,14 +91,16 @@ class MapOptions:
         The fixed excitation frequency when neither axis is ``"omega"``.
     observed : bool
         Integrate the transients, Poincare sections and Lyapunov runs of the cells with no
-        followed orbit on the observed system
+        followed orbit on the observed system (the default)
         (:func:`hbgear.shooting.observed_system`: the gear's 4 observed states
-        instead of 14; the periodic orbits are still solved on the full model).  The motion
+        instead of 14; the periodic orbits are still solved on the full model).  A model
+        without unobservable modes integrates its own states either way.  The motion
         is the same, the exponents' limits are the same, but a run's finite-time
-        estimate and its block scatter are not (the full tangent's norm includes the lightly
-        damped unobservable modes), so the labels of cells where the exponent is near the
-        classification's thresholds can differ.  About 1.3x faster on the 7-DOF gear's
-        ``cpnf`` map (BENCHMARKS.md).
+        estimate and its block scatter are not (the full tangent's norm also holds the
+        transients of the lightly damped unobservable modes), so the labels of cells where
+        the exponent is near the classification's thresholds can differ: ``False``
+        integrates the full model.  About 1.25x faster on the 7-DOF gear's ``shooting``
+        map (BENCHMARKS.md).
     """
 
     cpnf: CPNFOptions = field(default_factory=_default_cpnf)
@@ -109,7 +111,7 @@ class MapOptions:
     harmonics: int = HB_HARMONICS
     frc: FRCOptions = field(default_factory=_default_frc)
     omega: float | None = None
-    observed: bool = False
+    observed: bool = True
 
     def __post_init__(self):
         if not isinstance(self.cpnf, CPNFOptions):
