@@ -22,6 +22,38 @@ def test_detect_period_on_built_sections():
     assert detect_period(np.tile(base, (10, 1)), 2) == 0       # longer than pmax
 
 
+def test_detect_period_is_the_smallest_shift_that_repeats_the_whole_section():
+    # the definition, shift by shift, against sections of every period with noise from far
+    # below to far above the tolerance (the fast path first screens on the first point);
+    # including a section that repeats its first point early but not the rest
+    rng = np.random.default_rng(3)
+
+    def by_definition(x, pmax, rtol):
+        x = np.asarray(x, dtype=float).reshape(len(x), -1)
+        scale = rtol * (1.0 + np.max(np.abs(x)))
+        return next((p for p in range(1, min(pmax, len(x) - 1) + 1)
+                     if np.max(np.abs(x[p:] - x[:-p])) <= scale), 0)
+    cases = [rng.normal(size=(64, 4)), np.zeros((64, 4)), np.ones((2, 1)), rng.normal(size=64)]
+    for P in range(1, 36):
+        base = rng.normal(size=(P, 4))
+        for R in (5, 33, 64, 65):
+            noise = 10.0 ** float(rng.integers(-12, -1))
+            cases.append(base[np.arange(R) % P] + noise * rng.normal(size=(R, 4)))
+    six = rng.normal(size=(6, 3))
+    six[2] = six[0]                 # a shift of 2 brings the first point back, not the rest
+    early = np.tile(six, (8, 1))
+    cases.append(early)
+    found = set()
+    for x in cases:
+        for pmax in (1, 8, 32, 100):
+            for rtol in (1e-6, 1e-3):
+                p = detect_period(x, pmax, rtol)
+                assert p == by_definition(x, pmax, rtol)
+                found.add(p)
+    assert detect_period(early, 32) == 6
+    assert {0, 1, 6, 20, 32} <= found
+
+
 def linear_steady_state(system, omega):
     """lam(t) of the gear in permanent contact, alpha = 0: the exact linear FRF."""
     n = system.ndof

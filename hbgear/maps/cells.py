@@ -355,7 +355,12 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
             P = detect_period(section[1:], shooting.pmax, shooting.period_rtol) or \
                 detect_period(section[1:], shooting.pmax, LOOSE_PERIOD_RTOL)
             if P:
-                orbit, pm = _solve(task, xv, P, full(x), shooting)
+                # on the observed system the Newton iterates cost a fraction; the full
+                # model's solve then starts at the answer
+                guess = full(x) if red is None else _screen(task, xv, P, full(x), red,
+                                                            shooting)
+                orbit, pm = (None, None) if guess is None else _solve(task, xv, P, guess,
+                                                                       shooting)
                 if orbit is not None and orbit.stable:
                     return (orbit, pm), None, orbit.x0, None
             if attempt:

@@ -90,9 +90,13 @@ def detect_period(section, pmax, rtol=PERIOD_RTOL):
     if x.ndim == 1:
         x = x[:, None]
     scale = rtol * (1.0 + np.max(np.abs(x)))
-    for p in range(1, min(pmax, x.shape[0] - 1) + 1):
+    top = min(pmax, x.shape[0] - 1)
+    # a period must first bring the first point back: one array operation rules out the
+    # others (most, on a section that is not periodic), then the full test in order
+    first = np.max(np.abs(x[1:top + 1] - x[0]), axis=1) <= scale
+    for p in np.flatnonzero(first) + 1:
         if np.max(np.abs(x[p:] - x[:-p])) <= scale:
-            return p
+            return int(p)
     return 0
 
 
