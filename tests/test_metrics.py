@@ -159,6 +159,47 @@ def test_dlc_scalar_and_default_stiffness():
     assert r2.dlc == pytest.approx(4.0, rel=1e-10)
 
 
+def test_the_compiled_dlc_is_the_numpy_form_to_rounding():
+    # random multi-harmonic orbits through the backlash (kinks of the load in the stencils),
+    # uniform and warped samples (the Vandermonde solve), scalar and varying stiffness, a
+    # free flight (zero load) and coarse sampling
+    from hbgear.metrics import load as L
+    kernel = L._kernel()
+    if kernel is None:
+        pytest.skip("the numba backend is not in use")
+    rng = np.random.default_rng(5)
+    worst, solved = 0.0, 0
+    for trial in range(600):
+        N = int(rng.choice([9, 17, 64, 257]))
+        u = np.linspace(0.0, 1.0, N)
+        warp = 0.05 * np.sin(TWO_PI * u) / TWO_PI if trial % 3 == 1 else 0.0
+        tau = rng.uniform(1.0, 10.0) * (u + warp)
+        t = TWO_PI * u
+        lam = rng.normal() + rng.uniform(0.2, 3.0) * sum(
+            rng.normal() * np.cos(h * t + rng.uniform(0.0, TWO_PI)) for h in range(1, 6))
+        lam[-1] = lam[0]
+        dlam = np.gradient(lam, tau)
+        dlam[-1] = dlam[0]
+        k = 1.0 + 0.2 * np.cos(t) if trial % 2 else 1.5
+        b, xi_h = rng.uniform(0.01, 1.5), rng.uniform(0.0, 0.1)
+        numpy_form = L._refined_max(tau, *L._load_samples(lam, dlam, k, b, xi_h))
+        kk = np.full(N, float(k)) if np.ndim(k) == 0 else k
+        compiled = kernel(tau, lam, dlam, kk, b, xi_h, L._UNIFORM_INVERSE[2],
+                          L._UNIFORM_INVERSE[1])
+        worst = max(worst, abs(compiled - numpy_form) / numpy_form)
+        solved += trial % 3 == 1
+    assert worst < 1e-14 and solved > 100
+    tau = np.linspace(0.0, 5.0, 257)
+    flat = np.full(257, 0.1)
+    assert kernel(tau, flat, 0 * flat, 1 + flat, 1.0, 0.05, L._UNIFORM_INVERSE[2],
+                  L._UNIFORM_INVERSE[1]) == 0.0
+    # and the metrics use it where the backend is compiled
+    from hbgear import _backend
+    _backend.compile_now()
+    orbit = cos_orbit(0.0, 3.0)
+    assert L._dlc(*orbit, 1.0, B, 0.0, 1.0) == pytest.approx(2.0, rel=1e-10)
+
+
 def test_dead_zone():
     np.testing.assert_array_equal(dead_zone([-3.0, -1.0, 0.2, 1.0, 2.5], 1.0),
                                   [-2.0, 0.0, 0.0, 0.0, 1.5])

@@ -7,22 +7,13 @@ import math
 
 import numpy as np
 
+from .._backend import get_backend, use_compiled
 from ..model.elements import KINDS as _ELEMENT_KINDS
+from ._load_kernel import (PEAK_CANDIDATES, PEAK_HALF_WIDTHS, PEAK_NEWTON_ITER,  # noqa: F401
+                           PEAK_TIE, UNIFORM_TOL)
 from .signal import _scalar
 
 _DEAD_ZONE = _ELEMENT_KINDS["deadzone"]   # the mesh force's characteristic, from the element table
-
-# dlc peak refinement: quartic through 5 samples (error O(h**5)), falling back
-# to a parabola through 3 when a contact boundary (kink of f) lies in the stencil.
-PEAK_HALF_WIDTHS = (2, 1)
-# Number of largest discrete local maxima of |load| refined: another peak can
-# only overtake the sample maximum if it is nearly tied with it.
-PEAK_CANDIDATES = 3
-# ... and only those within this fraction of the sample maximum: between samples a
-# peak rises above its samples by ~(pi q / N)^2 / 2 for a feature of q cycles per
-# period sampled N times (3 % for q = 20 at N = 256), so 5 % leaves none out.
-PEAK_TIE = 0.05
-PEAK_NEWTON_ITER = 60     # Newton steps for the largest root of the stencil polynomial's derivative
 
 
 # ---------------------------------------------------------------- dead zone / load
@@ -102,7 +93,6 @@ def _polynomial_max(coef, lo, hi):
 _UNIFORM_NODES = {w: np.linspace(-1.0, 1.0, 2 * w + 1).tolist() for w in PEAK_HALF_WIDTHS}
 _UNIFORM_INVERSE = {w: np.linalg.inv(np.vander(np.linspace(-1.0, 1.0, 2 * w + 1)))
                     for w in PEAK_HALF_WIDTHS}
-UNIFORM_TOL = 1e-12      # a stencil whose scaled instants are this close to uniform is one
 
 
 def _peak(tau, y, regime, i):
@@ -133,8 +123,34 @@ def _peak(tau, y, regime, i):
 
 
 def _dlc(tau, lam, dlam, k, b, xi_h, f_m):
-    """Dynamic load coefficient, maximum refined between samples."""
+    """Dynamic load coefficient, maximum refined between samples (compiled where numba is in
+    use: :mod:`hbgear.metrics._load_kernel`, the same arithmetic)."""
+    fn = _kernel() if use_compiled() else None
+    if fn is not None and np.ndim(tau) == 1:
+        tau = np.ascontiguousarray(tau, dtype=float)
+        kk = np.full(tau.shape, float(k)) if np.ndim(k) == 0 else np.ascontiguousarray(k, float)
+        return fn(tau, np.ascontiguousarray(lam, dtype=float),
+                  np.ascontiguousarray(dlam, dtype=float), kk, float(b), float(xi_h),
+                  _UNIFORM_INVERSE[2], _UNIFORM_INVERSE[1]) / f_m
     return _refined_max(tau, *_load_samples(lam, dlam, k, b, xi_h)) / f_m
+
+
+_KERNEL = []
+
+
+def _kernel():
+    """The numba-compiled :func:`hbgear.metrics._load_kernel.refined_max` (compiled, or
+    loaded from numba's cache, once), or None without numba (or with the ``scipy``
+    backend)."""
+    if get_backend() != "numba":
+        return None
+    if not _KERNEL:
+        from .._backend import jit_functions
+        from . import _load_kernel
+        jit_functions(_load_kernel, ("_quadratic_roots", "real_roots", "polynomial_max", "peak",
+                                     "refined_max"))
+        _KERNEL.append(_load_kernel.refined_max)
+    return _KERNEL[0]
 
 
 def _dlc_rows(tau, lam, dlam, k, b, xi_h, f_m):
