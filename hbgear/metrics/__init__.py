@@ -161,7 +161,7 @@ def train_metrics(per_mesh):
     """The metrics of a model from those of its meshes (model order): the first mesh's
     values, the train's impact state and label (:func:`train_state`), and every mesh's
     metrics in ``meshes``."""
-    per_mesh = tuple(replace(m, meshes=()) for m in per_mesh)
+    per_mesh = tuple(replace(m, meshes=()) if m.meshes else m for m in per_mesh)
     first = per_mesh[0]
     state = train_state([m.impact_state for m in per_mesh])
     return replace(first, impact_state=state, impact=int(state[0]),

@@ -21,6 +21,7 @@ from .. import metrics as _metrics
 from ..defaults import PERIOD_RTOL, PMAX, SAMPLES_PER_PERIOD, TRANSIENT, TRANSIENT_NEXT
 from ..errors import INCOMPLETE, INTEGRATION_FAILED, SUCCESS
 from ..model.params import check_int, check_omega
+from ..model.system import cached_on
 from .integrate import Flow, IntegrationError, IntegratorOptions, static_state
 
 TRANSIENT_FIRST = TRANSIENT   # periods before the first point (hbgear.defaults.TRANSIENT)
@@ -258,7 +259,7 @@ def orbit_samples_and_metrics(flow, x0, period, samples_per_period):
     system = flow.system
     mesh = system.mesh
     n = system.ndof
-    sw = flow.switch_index(np.eye(n)[mesh.dof], mesh.b) if mesh is not None else -1
+    sw, mesh_sw = _metric_switches(flow)
     if sw < 0:
         tau, x = periodic_samples(flow, x0, period, samples_per_period)
         return tau, x, orbit_metrics(system, flow.omega, tau, x, period)
@@ -278,19 +279,21 @@ def orbit_samples_and_metrics(flow, x0, period, samples_per_period):
                                         t_back=times[0], lam_min=float(ext[0]),
                                         lam_max=float(ext[1]), tau=tau, lam=lam, dlam=dlam,
                                         k=k, b=mesh.b, f_m=mesh.f_m, xi_h=mesh.xi_h)
+    times = [None if s < 0 else (all_times[s][1], all_times[s][0]) for s in mesh_sw]
     return tau, x, _metrics.model_metrics(system.meshes, tau, x, omega=flow.omega, period=period,
-                                          first=metrics, times=_mesh_times(flow, all_times))
+                                          first=metrics, times=times)
 
 
-def _mesh_times(flow, all_times):
-    """Per mesh of the flow's model, ``(t_inside, t_back)`` from the integrator's region
-    times, or None for a mesh without a switching surface of its own."""
-    n = flow.system.ndof
-    out = []
-    for mesh in flow.system.meshes:
-        s = flow.switch_index(mesh.direction(n), mesh.b)
-        out.append(None if s < 0 else (all_times[s][1], all_times[s][0]))
-    return out
+def _metric_switches(flow):
+    """The switching surface of the first mesh's dead zone (-1 for none or no mesh) and
+    that of every mesh, whose region times give ``(t_inside, t_back)`` (-1: none of its
+    own): found once per model (its flows share one switching table)."""
+    def find(system):
+        n = system.ndof
+        first = -1 if system.mesh is None else flow.switch_index(
+            np.eye(n)[system.mesh.dof], system.mesh.b)
+        return first, tuple(flow.switch_index(m.direction(n), m.b) for m in system.meshes)
+    return cached_on(flow.system, "_metric_switches", find)
 
 
 def orbit_metrics(system, omega, tau, x, period):
