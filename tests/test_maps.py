@@ -522,3 +522,29 @@ def test_a_long_period_track_steps_on_the_grid_and_matches_a_brute_force_sweep()
     assert int(sm.counts["steps"][0]) == 4 and int(sm.counts["transients"][0]) == 1
     checked, differ = brute_force_up_sweep_matches(sm, [0])
     assert checked == 5 and not differ, differ
+
+
+def test_a_period_doubling_at_a_cell_switches_to_the_doubled_orbit():
+    # alpha = 0.2: the 0/1 orbit swept up from Omega = 1.2 doubles between 1.225 and 1.23
+    # (its 1/2 successor turns quasi-periodic at 1.2355); the cell past it climbs the
+    # switching ladder along the -1 eigenvector (each rung screened on the observed system)
+    # and follows the 1/2 orbit, which a long transient from the last 0/1 cell's state
+    # approaches (600 periods are too few for the brute-force sweep's period detection here:
+    # the multipliers are close to the unit circle between the PD and the NS)
+    sm = state_map(preset("cpnf"), ("omega", np.linspace(1.20, 1.235, 8)), ("alpha", [0.2]),
+                   method="shooting")
+    assert sm.label[0].tolist() == ["0/1"] * 6 + ["1/2"] * 2
+    assert int(sm.counts["switches"][0]) == 1 and int(sm.counts["transients"][0]) == 1
+    pd, = [p for p in sm.special_points[0] if p["kind"] == "pd"]
+    assert pd["bracket"] == pytest.approx([1.225, 1.23]) and pd["period"] == 1
+    checked, differ = brute_force_up_sweep_matches(sm, [0])
+    assert checked == 6 and len(differ) == 2          # the 0/1 cells; the 1/2 ones below
+    w = float(sm.x[6])
+    flow = Flow(preset("cpnf", alpha=0.2), w, TIGHT)
+    T = flow.period
+    _, phases = flow.advance(sm.state[0, 6], 0.0, 2 * T, np.array([0.0, T]))
+    y, d = np.array(sm.state[0, 5]), []
+    for _ in range(6):
+        y, _ = flow.advance(y, 0.0, 1000 * T)
+        d.append(float(np.min(np.max(np.abs(phases - y), axis=1))))
+    assert d[-1] < 1e-3 * d[0] and d[-1] < 1e-6, d

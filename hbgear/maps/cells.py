@@ -276,8 +276,14 @@ def _doubled(task, xv, orbit, shooting):
     scale = 1.0 + _norm(orbit.x0)
     for amp in SWITCH_AMPLITUDES[CELL_SWITCH_RUNGS]:
         for sign in (1.0, -1.0):
-            found, pm2 = _solve(task, xv, 2 * orbit.period, orbit.x0 + sign * amp * scale * v,
-                                shooting)
+            # most rungs fall back onto the period-P orbit or fail: screened on the observed
+            # system first where the model has one (a fraction of the full solve's cost)
+            guess = orbit.x0 + sign * amp * scale * v
+            if observed_system(task.system(xv)) is not None:
+                guess = _screen(task, xv, 2 * orbit.period, guess, None, shooting)
+                if guess is None:
+                    continue
+            found, pm2 = _solve(task, xv, 2 * orbit.period, guess, shooting)
             # (one that fell back onto the period-P orbit comes out with period P, unstable)
             if found is not None and found.stable and found.period == 2 * orbit.period:
                 return found, pm2
