@@ -123,18 +123,16 @@ def _norm(v):
     return float(np.max(np.abs(v)))
 
 
-def _period_map(task, xv, period, shooting, template=None, sensitivity=False, grid=None):
-    """The period map at cell ``xv``; long periods (or any, with ``grid``) carry their
-    monodromy on the grid propagators (:class:`~hbgear.shooting.periodmap.PeriodMap`,
-    ``grid_tangents``)."""
+def _period_map(task, xv, period, shooting, template=None, sensitivity=False):
+    """The period map at cell ``xv``; long periods carry their monodromy on the grid
+    propagators (:class:`~hbgear.shooting.periodmap.PeriodMap`, ``grid_tangents``)."""
     if task.xname != OMEGA:
         template = None
     if template is not None:
         return PeriodMap(task.system(xv), task.omega(xv), period, shooting.integrator,
                          template.param, template)
     integ, jac = shooting.integrator, shooting.jacobian_integrator()
-    if grid is None:
-        grid = period >= GRID_PERIOD
+    grid = period >= GRID_PERIOD
     if grid:
         integ = dataclasses.replace(integ, propagator=True)
         jac = dataclasses.replace(jac, propagator=True)
@@ -392,8 +390,8 @@ def _orbit_behind(task, xv, f0, x, ly, full, red, shooting):
     ``mu``) lies inside the zero band when ``|mu|`` is close to 1, next to a Neimark-Sacker
     point, or when its period ``P`` is long; the estimate alone then reads ``QP``.  Where the
     estimate is negative, ``2 pmax`` more periods give a Poincare section, its period (to the
-    loose tolerance, else 1) a shooting solve from the section's end: a converged, stable
-    orbit is the cell's attractor.  ``f0`` is the state-only flow of the run (on the observed
+    loose tolerance, else 1) a screening Newton from the section's end (:func:`_screen`) and
+    a shooting solve: a converged, stable orbit is the cell's attractor.  ``f0`` is the state-only flow of the run (on the observed
     system ``red`` with ``MapOptions(observed=True)``, else ``red`` is None), ``full`` lifts
     its states.  Returns ``((orbit, pmap) or None, end state)``; not applied (``None``) for
     a ``C`` reading or a non-negative exponent.
