@@ -3,14 +3,12 @@ of the element table and the maximum of the load, refined between samples by the
 interpolating polynomial of a stencil around each of the largest sample maxima."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .._backend import get_backend, use_compiled
 from ..model.elements import KINDS as _ELEMENT_KINDS
-from ._load_kernel import (PEAK_CANDIDATES, PEAK_HALF_WIDTHS, PEAK_NEWTON_ITER,  # noqa: F401
-                           PEAK_TIE, UNIFORM_TOL)
+from . import _load_kernel
+from ._load_kernel import PEAK_CANDIDATES, PEAK_HALF_WIDTHS, PEAK_TIE, UNIFORM_TOL  # noqa: F401
 from .signal import _scalar
 
 _DEAD_ZONE = _ELEMENT_KINDS["deadzone"]   # the mesh force's characteristic, from the element table
@@ -32,60 +30,12 @@ def dead_zone(lam, b):
     return _DEAD_ZONE.g(lam, b)
 
 
-def _real_roots(cs):
-    """Real roots of the polynomial ``cs`` (highest power first, degree <= 3), in scalar
-    arithmetic: a cubic's largest real root by Newton's method from above its Cauchy
-    bound (monotone convergence), then the deflated quadratic in closed form."""
-    while cs and cs[0] == 0.0:
-        cs = cs[1:]
-    deg = len(cs) - 1
-    if deg <= 0:
-        return []
-    if deg == 1:
-        return [-cs[1] / cs[0]]
-    if deg == 2:
-        a, b, c = cs
-        disc = b * b - 4 * a * c
-        if disc < 0:
-            return []
-        q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
-        return [q / a, c / q] if q != 0.0 else [0.0]
-    a = cs[0]
-    c1, c2, c3 = cs[1] / a, cs[2] / a, cs[3] / a
-    x = 1.0 + max(abs(c1), abs(c2), abs(c3))        # above every real root
-    for _ in range(PEAK_NEWTON_ITER):
-        f = ((x + c1) * x + c2) * x + c3
-        df = (3 * x + 2 * c1) * x + c2
-        if df == 0.0:
-            break
-        step = f / df
-        x -= step
-        if abs(step) <= 1e-15 * (1.0 + abs(x)):
-            break
-    scale = 1.0 + abs(c1) + abs(c2) + abs(c3)
-    if abs(((x + c1) * x + c2) * x + c3) > 1e-12 * scale * (1.0 + abs(x)) ** 3:
-        # Newton wandered (a complex pair close to the real root): the eigenvalue solve
-        r = np.roots([1.0, c1, c2, c3])
-        return [float(v.real) for v in r if abs(v.imag) <= 1e-12 * (1.0 + abs(v))]
-    # deflate: x^3 + c1 x^2 + c2 x + c3 = (x - r)(x^2 + b x + c)
-    b = c1 + x
-    c = c2 + x * b
-    return [x] + _real_roots([1.0, b, c])
-
-
 def _polynomial_max(coef, lo, hi):
     """Largest value of the polynomial ``coef`` (highest power first, degree <= 4) at its
-    stationary points in ``(lo, hi)``; ``-inf`` if there are none."""
-    deg = len(coef) - 1
-    d1 = [c * (deg - m) for m, c in enumerate(coef[:-1])]
-    best = -math.inf
-    for r in _real_roots(d1):
-        if lo < r < hi:
-            acc = 0.0
-            for c in coef:
-                acc = acc * r + c
-            best = max(best, acc)
-    return best
+    stationary points in ``(lo, hi)``; ``-inf`` if there are none
+    (:func:`hbgear.metrics._load_kernel.polynomial_max`: a cubic's largest real root by
+    Newton's method from above its Cauchy bound, then the deflated quadratic)."""
+    return float(_load_kernel.polynomial_max(np.asarray(coef, dtype=float), lo, hi))
 
 
 # the stencil's scaled instants when the samples are uniform, -1 .. 1, and the inverse of
@@ -146,7 +96,6 @@ def _kernel():
         return None
     if not _KERNEL:
         from .._backend import jit_functions
-        from . import _load_kernel
         jit_functions(_load_kernel, ("_quadratic_roots", "real_roots", "polynomial_max", "peak",
                                      "refined_max"))
         _KERNEL.append(_load_kernel.refined_max)
