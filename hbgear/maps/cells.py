@@ -272,12 +272,13 @@ def _doubled(task, xv, orbit, shooting):
         return None, None
     v /= _norm(v)
     scale = 1.0 + _norm(orbit.x0)
+    # most rungs fall back onto the period-P orbit or fail: screened on the observed system
+    # first where the model has one (a fraction of the full solve's cost)
+    screen = observed_system(task.system(xv)) is not None
     for amp in SWITCH_AMPLITUDES[CELL_SWITCH_RUNGS]:
         for sign in (1.0, -1.0):
-            # most rungs fall back onto the period-P orbit or fail: screened on the observed
-            # system first where the model has one (a fraction of the full solve's cost)
             guess = orbit.x0 + sign * amp * scale * v
-            if observed_system(task.system(xv)) is not None:
+            if screen:
                 guess = _screen(task, xv, 2 * orbit.period, guess, None, shooting)
                 if guess is None:
                     continue

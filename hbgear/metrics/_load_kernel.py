@@ -111,7 +111,7 @@ def peak(tau, load, sign, regime, i, inverse2, inverse1):
     n = tau.shape[0] - 1
     span = tau[n] - tau[0]
     t_i = tau[i]
-    for w in (2, 1):
+    for w in PEAK_HALF_WIDTHS:
         width = 2 * w + 1
         r0 = regime[i % n]
         same = True
