@@ -369,3 +369,37 @@ def test_a_model_packed_again_at_another_frequency_equals_its_fresh_packing(name
         assert np.allclose(P, P2, rtol=1e-14, atol=1e-300)
         P[:] = 0.0                                   # a flow's writes do not reach the next one
     assert np.allclose(packed(system, omega0)[0], backend.pack(system, omega0)[0], rtol=1e-14)
+
+
+def test_first_exit_bound_agrees_with_the_sampled_cubic():
+    """The exit test's shortcut (the Hermite cubic within ``HERMITE_REACH (|d0| + |d1|)``
+    of its end values) never hides an exit: wherever it answers "inside", the cubic
+    sampled finely stays inside; elsewhere the extrema search answers."""
+    from hbgear.timedomain import _kernel_dense as dense
+    from hbgear.timedomain import _kernel_events as ev
+    rng = np.random.default_rng(7)
+    theta = np.linspace(0.0, 1.0, 2001)
+    work = np.empty(4)
+    shortcut = 0
+    for _ in range(4000):
+        lo, hi = (-1.0, 1.0) if rng.random() < 0.7 else ((1.0, np.inf) if rng.random() < 0.5
+                                                         else (-np.inf, -1.0))
+        p0 = rng.uniform(max(lo, -2.0), min(hi, 2.0))      # a step starts in its region
+        p1 = p0 + rng.normal(0.0, 0.3)
+        d0, d1 = rng.normal(0.0, 10.0 ** rng.uniform(-3, 1), 2)
+        tol = 1e-12
+        got = ev._first_exit(p0, p1, d0, d1, lo, hi, tol, work)
+        v = dense.hermite(theta, p0, p1, d0, d1)
+        reach = ev.HERMITE_REACH * (abs(d0) + abs(d1))
+        if min(p0, p1) - reach >= lo - tol and max(p0, p1) + reach <= hi + tol:
+            shortcut += 1
+            assert got == -1.0
+            assert np.all((v >= lo - tol) & (v <= hi + tol))
+        elif got == -1.0:
+            # no exit at the extrema and the end: the sampled cubic stays inside too
+            assert np.all((v >= lo - 1e-9) & (v <= hi + 1e-9))
+        else:
+            # an extremum or the end outside the region
+            w = dense.hermite(got, p0, p1, d0, d1)
+            assert 0.0 < got <= 1.0 and (w < lo - tol or w > hi + tol)
+    assert 1000 < shortcut < 4000          # both branches are exercised

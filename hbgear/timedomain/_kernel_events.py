@@ -18,6 +18,8 @@ from . import _kernel_dense as _dense
 
 ROOT_ITER = 60        # bisection/secant iterations that locate a crossing
 EDGE_TOL = 1e-12      # relative tolerance below which a boundary touch is no crossing
+HERMITE_REACH = 0.15  # the Hermite cubic stays within this times |d0| + |d1| of the range of
+                      # p0, p1 (its slope basis functions peak at 4/27 = 0.148 in magnitude)
 
 
 def _region_bounds(r, gap):
@@ -60,7 +62,13 @@ def initial_regions(y, sw_w, sw_gap, reg):
 
 def _first_exit(p0, p1, d0, d1, lo, hi, tol, work):
     """Earliest theta in (0, 1] where the Hermite cubic leaves [lo - tol, hi + tol]
-    (checked at the interior extrema and the end); -1 if it stays inside."""
+    (checked at the interior extrema and the end); -1 if it stays inside.
+
+    Most steps are far from the boundaries: the cubic's bound (``HERMITE_REACH``) settles
+    them without its extrema."""
+    reach = HERMITE_REACH * (abs(d0) + abs(d1)) + 1e-14 * (abs(p0) + abs(p1))
+    if min(p0, p1) - reach >= lo - tol and max(p0, p1) + reach <= hi + tol:
+        return -1.0
     cand = 2.0
     cnt = _dense.hermite_extremum_thetas(p0, p1, d0, d1, work)
     for k in range(cnt):
