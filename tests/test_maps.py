@@ -548,3 +548,38 @@ def test_a_period_doubling_at_a_cell_switches_to_the_doubled_orbit():
         y, _ = flow.advance(y, 0.0, 1000 * T)
         d.append(float(np.min(np.max(np.abs(phases - y), axis=1))))
     assert d[-1] < 1e-3 * d[0] and d[-1] < 1e-6, d
+
+
+def test_cells_solved_on_the_observed_system_hold_the_models_orbits():
+    """With ``observed=True`` (the default) the cells' orbits are solved on the observed
+    system and completed to the model's state (``hbgear.maps.cells._recorded``).  Each stored
+    state is held to the model's own shooting from it (the switching kernel on the full
+    model): a fixed point to the solve's tolerance (the shooting moves it by less than
+    1e-9), with the same stability, label and metrics; and the row matches the one solved
+    on the model (``observed=False``)."""
+    from hbgear.shooting import periodic_orbit
+    model = preset("miter7")
+    row = ("omega", np.linspace(1.2, 1.7, 11)), ("alpha", [0.35])
+    sm = state_map(model, *row)
+    full = state_map(model, *row, options=MapOptions(observed=False))
+    assert sm.label.tolist() == full.label.tolist()
+    system = model.builder(model.params.replace(alpha=0.35))
+    periods = set()
+    for j, omega in enumerate(sm.x):
+        P = int(sm.period[0, j])
+        if P == 0:
+            continue
+        periods.add(P)
+        x0 = sm.state[0, j]
+        orbit = periodic_orbit(system, float(omega), P, x0, throw=False)
+        assert orbit.success and orbit.nit <= 1, (omega, orbit.message)
+        assert orbit.stable and orbit.label == sm.label[0, j]
+        assert np.max(np.abs(orbit.x0 - x0)) <= 1e-9 * (1 + np.max(np.abs(x0)))
+        for key in ("nmdc", "bmdc", "dlc", "lam_min", "lam_max"):
+            assert getattr(orbit, key) == pytest.approx(getattr(sm, key)[0, j], rel=1e-7,
+                                                        abs=1e-9), (omega, key)
+        # against the row solved on the model: the same orbit (a long period's may be
+        # another of its phases)
+        if P <= 2:
+            assert np.max(np.abs(full.state[0, j] - x0)) <= 1e-8
+    assert {1, 2} <= periods and max(periods) >= 10

@@ -11,6 +11,7 @@ import pytest
 import hbgear.maps.cells as cells
 from hbgear import preset
 from hbgear.maps import MapOptions, state_map
+from hbgear.shooting import ShootingOptions, periodic_orbit
 from hbgear.timedomain import Flow, IntegratorOptions
 
 TIGHT = IntegratorOptions(rtol=1e-12, atol=1e-14, propagator=False)
@@ -38,14 +39,14 @@ def _labels_without_check(monkeypatch, row, options=None):
     return sm.label[0].tolist()
 
 
-def _distances(alpha, omega, x, orbit, chunks, periods):
-    """The distance (max norm) of the motion from ``x`` to the nearest of the orbit's ``P``
-    Poincare points (the motion may settle on any phase of it), after each chunk of
-    ``periods`` orbit periods."""
+def _distances(alpha, omega, x, x0, P, chunks, periods):
+    """The distance (max norm) of the motion from ``x`` to the nearest of the ``P`` Poincare
+    points of the orbit through ``x0`` (the motion may settle on any phase of it), after each
+    chunk of ``periods`` orbit periods."""
     model = preset("miter7")
     flow = Flow(model.builder(model.params.replace(alpha=alpha)), omega, TIGHT)
-    T, P = flow.period, orbit.period
-    _, cycle = flow.advance(np.array(orbit.x0), 0.0, P * T, T * np.arange(P))
+    T = flow.period
+    _, cycle = flow.advance(np.array(x0), 0.0, P * T, T * np.arange(P))
     out, y = [], np.array(x, dtype=float)
     for _ in range(chunks):
         y, _ = flow.advance(y, 0.0, periods * P * T)
@@ -74,7 +75,9 @@ def test_the_weakly_attracting_orbit_at_a_neimark_sacker_edge(checks, monkeypatc
     assert 0.995 < mu < 1.0
     # 4000 periods from the sweep's state: the distance's envelope (it spirals in, modulated
     # by the rotation of the complex pair) falls as |mu|^k predicts, 0.9988^3000 = 0.03
-    d = _distances(0.45, w, x, orbit, 20, 200)
+    # (the check's orbit is the observed system's with observed=True: the map's cell holds
+    # the model's state)
+    d = _distances(0.45, w, x, sm.state[0, 5], 1, 20, 200)
     first, last = d[:5].max(), d[-5:].max()
     assert last < 0.2 * first, d
     assert 0.2 < (last / first) / mu ** 3000 < 5.0, (d, mu)
@@ -95,7 +98,15 @@ def test_a_long_period_orbit_the_sweep_is_reaching(checks, monkeypatch):
     (w, x, orbit), = [c for c in checks if c[2] is not None]
     assert w == pytest.approx(1.295) and orbit.period == 32 and orbit.stable
     # 1600 periods from the sweep's state: onto the orbit at the rate of its multiplier
-    d = _distances(0.41, w, x, orbit, 5, 10)
+    # the map's state is the orbit's to the solve's accuracy; the motion is held to the
+    # orbit solved again at tight tolerances from it
+    model = preset("miter7")
+    exact = periodic_orbit(model.builder(model.params.replace(alpha=0.41)), w, 32, sm.state[0, 7],
+                           options=ShootingOptions(integrator=TIGHT, tol=1e-13,
+                                                   jacobian_rtol=1e-10), throw=False)
+    assert exact.success and exact.period == 32
+    assert np.max(np.abs(exact.x0 - sm.state[0, 7])) < 1e-9
+    d = _distances(0.41, w, x, exact.x0, 32, 5, 10)
     mu = float(np.max(np.abs(orbit.multipliers)))
     assert np.all(np.diff(d) < 0) and d[-1] < 1e-9, d
     assert 0.1 < (d[-1] / d[0]) / mu ** 40 < 10.0, (d, mu)

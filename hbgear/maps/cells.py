@@ -59,7 +59,7 @@ from ..shooting.lyapunov import estimate_exponent
 from ..hb.observed import observed_system
 from ..metrics import QUASI_PERIODIC_LABEL
 from ..shooting.orbit import (CONVERGED, LOOSE_PERIOD_RTOL, NewtonOutcome, floquet, newton,
-                              orbit_result)
+                              orbit_result, sorted_multipliers)
 from ..shooting.periodmap import OMEGA, ParameterFamily, PeriodMap
 from ..timedomain import Flow, IntegrationError, IntegratorOptions, detect_period, static_state
 
@@ -117,27 +117,80 @@ class RowState:
                                                     #  mesh of a grazing point or -1)
     counts: dict = field(default_factory=lambda: dict(steps=0, tracks=0, switches=0,
                                                       transients=0, lyapunov=0))
+    model_flow: object = None    # the model's state flow that completes observed orbits
 
 
 def _norm(v):
     return float(np.max(np.abs(v)))
 
 
+def _work(task, xv):
+    """``(system, red)``: the system the cell's orbits are solved on, and the model's
+    :class:`~hbgear.hb.observed.ObservedSystem` where that is the observed one
+    (``MapOptions(observed=True)``, the default, and a model that has one), else
+    ``(model, None)``.  An orbit of the observed system is the model's, observed
+    coordinates only: its multipliers are the model's but the unobservable modes' (the
+    same along every motion, inside the unit circle), its metrics the model's (the meshes'
+    ``lam`` are observed coordinates); :func:`_recorded` completes its state.  A row along
+    another parameter than ``Omega`` solves on the model: its continuation needs the
+    parameter sensitivity of the model's own parameters."""
+    system = task.system(xv)
+    red = observed_system(system) if task.options.observed and task.xname == OMEGA else None
+    return (system if red is None else red.system), red
+
+
 def _period_map(task, xv, period, shooting, template=None, sensitivity=False):
-    """The period map at cell ``xv``; long periods carry their monodromy on the grid
-    propagators (:class:`~hbgear.shooting.periodmap.PeriodMap`, ``grid_tangents``)."""
+    """The period map at cell ``xv`` (on :func:`_work`'s system); long periods carry their
+    monodromy on the grid propagators (:class:`~hbgear.shooting.periodmap.PeriodMap`,
+    ``grid_tangents``)."""
+    system = _work(task, xv)[0]
     if task.xname != OMEGA:
         template = None
     if template is not None:
-        return PeriodMap(task.system(xv), task.omega(xv), period, shooting.integrator,
+        return PeriodMap(system, task.omega(xv), period, shooting.integrator,
                          template.param, template)
     integ, jac = shooting.integrator, shooting.jacobian_integrator()
     grid = period >= GRID_PERIOD
     if grid:
         integ = dataclasses.replace(integ, propagator=True)
         jac = dataclasses.replace(jac, propagator=True)
-    return PeriodMap(task.system(xv), task.omega(xv), period, integ,
+    return PeriodMap(system, task.omega(xv), period, integ,
                      task.xname if sensitivity else None, None, grid, jac)
+
+
+def _recorded(task, xv, orbit, st, shooting):
+    """The model's orbit of a cell from ``orbit``, solved on :func:`_work`'s system.
+
+    On the model that is ``orbit``.  On the observed system its state is completed: the
+    model's map is affine in the unobservable part ``z`` of the state (coordinates
+    ``Qn``), ``z(P T) = E z(0) + g`` with ``E = e^{A_nn P T}``
+    (:class:`~hbgear.hb.reduction.ObservableSplit`), so one period of the model's state
+    from the observed state (with ``z = 0``) gives ``g``, and the periodic ``z`` solves
+    ``(I - E) z = g``.  Its multipliers get the unobservable modes'
+    ``e^{lambda P T}`` (``lambda`` the eigenvalues of ``A_nn``); the model's monodromy is
+    not formed (None)."""
+    system, red = _work(task, xv)
+    if red is None:
+        return orbit
+    model = task.system(xv)
+    split = observable_split(model)
+    omega = task.omega(xv)
+    flow = st.model_flow
+    if flow is None or flow.system is not model:
+        flow = st.model_flow = Flow(model, omega, shooting.integrator)
+    elif flow.omega != omega:
+        flow.retarget(omega)
+    span = orbit.period * flow.period
+    x = red.project.T @ orbit.x0
+    flow.reset(x)
+    x1, _ = flow.advance(x.copy(), 0.0, span)
+    Qn = split.null_basis
+    E = split.exp_null(span)
+    z = np.linalg.solve(np.eye(E.shape[0]) - E, Qn.T @ x1)
+    mu = sorted_multipliers(np.concatenate([orbit.multipliers,
+                                            np.exp(split.null_exponents * span)]))
+    return dataclasses.replace(orbit, x0=x + Qn @ z, multipliers=mu, monodromy=None,
+                               nfev=orbit.nfev + 1)
 
 
 def _minimal_period(orbit, T):
@@ -189,15 +242,17 @@ def _solve(task, xv, period, guess, shooting):
 
 
 def _screen(task, xv, period, x, red, shooting):
-    """A guess of a possibly stable orbit of ``period`` from ``x`` (full state), or None.
+    """A guess of a possibly stable orbit of ``period`` from ``x``, or None.
 
     Most motions sent here are tori, whose Newton converges to the unstable orbit inside.
     The screening Newton runs on the observed system where the model has one: its orbit is
     the full one's observed coordinates and its multipliers are the full ones but for the
-    unobservable modes' (inside the unit circle), at a fraction of the cost.  On the grid
-    propagators when the seed's runs built them (``red`` given), else on the kernel.  Without
-    an observed system, on the full system's grid (the seed's Lyapunov run built it).  Only
-    a guess that may be stable is solved again, as every seed is (:func:`_solve`)."""
+    unobservable modes' (inside the unit circle), at a fraction of the cost.  With ``red``
+    (a seed run on the observed system) ``x`` and the guess are observed coordinates and
+    the Newton runs on the grid propagators the seed's runs built.  Else ``x`` and the
+    guess are full states, the Newton on the observed system's kernel (without an observed
+    system, on the full system's grid, which the seed's Lyapunov run built).  Only a guess
+    that may be stable is solved, as every seed is (:func:`_solve`)."""
     system, omega = task.system(xv), task.omega(xv)
     integ, jac = shooting.integrator, shooting.jacobian_integrator()
     grid = red is not None
@@ -209,11 +264,32 @@ def _screen(task, xv, period, x, red, shooting):
         jac = dataclasses.replace(jac, propagator=True)
     pm = PeriodMap(system if base is None else base.system, omega, period, integ, None, None,
                    grid, jac)
-    res = newton(pm, x if base is None else base.reduce(x), shooting.tol, SEED_NEWTON_ITER,
+    lifted = base is not None and red is None
+    res = newton(pm, base.reduce(x) if lifted else x, shooting.tol, SEED_NEWTON_ITER,
                  line_search=False)
     if not (res.success and _may_be_stable(res, period, shooting)):
         return None
-    return res.x if base is None else base.lift(res.x, x)
+    return base.lift(res.x, x) if lifted else res.x
+
+
+def _solve_seed(task, xv, period, x, red, lift, shooting, screen):
+    """``(orbit, pmap)`` of the orbit of ``period`` a seed's state ``x`` leads to (orbit None
+    if none): :func:`_solve` on :func:`_work`'s system.  ``x`` is a state of the seed's
+    system (the observed one with ``red``; ``lift`` makes a full state of an observed one).
+    A seed on the observed system screens its guess there first (:func:`_screen`), but for
+    a period of ``GRID_PERIOD`` or more solved on that system, whose solve runs on the same
+    grid propagators; a seed on the model screens with ``screen``."""
+    if red is not None:
+        work = _work(task, xv)[1]
+        if work is None or period < GRID_PERIOD:
+            x = _screen(task, xv, period, x, red, shooting)
+        if x is not None and work is None:
+            x = lift(x)
+    elif screen:
+        x = _screen(task, xv, period, x, None, shooting)
+    if x is None:
+        return None, None
+    return _solve(task, xv, period, x, shooting)
 
 
 def _may_be_stable(res, period, shooting):
@@ -274,7 +350,8 @@ def _doubled(task, xv, orbit, shooting):
     scale = 1.0 + _norm(orbit.x0)
     # most rungs fall back onto the period-P orbit or fail: screened on the observed system
     # first where the model has one (a fraction of the full solve's cost)
-    screen = observed_system(task.system(xv)) is not None
+    # (solved on the observed system already where the cells are, _work)
+    screen = _work(task, xv)[1] is None and observed_system(task.system(xv)) is not None
     for amp in SWITCH_AMPLITUDES[CELL_SWITCH_RUNGS]:
         for sign in (1.0, -1.0):
             guess = orbit.x0 + sign * amp * scale * v
@@ -302,13 +379,13 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
     where the model has one: its motion
     is the full one's observed coordinates, exactly, at a fraction of the cost; the
     exponent is the full system's (the larger of the observed one and
-    :attr:`~hbgear.shooting.ObservedSystem.floor`).  A state handed on (a shooting
-    guess, the end state) is ``start`` with its observed coordinates replaced: the shooting
-    Newton's iterates of the observed coordinates do not depend on the rest, which its first
-    step solves for (the map is affine in it).
+    :attr:`~hbgear.shooting.ObservedSystem.floor`).  The orbit is solved on
+    :func:`_work`'s system; the end state handed on is ``start`` with its observed
+    coordinates replaced.
 
-    Returns ``((orbit, pmap) or None, label or None, end state, Lyapunov tangent)``; the
-    tangent is one of the integrated system (the observed one with ``observed``)."""
+    Returns ``((orbit, pmap) or None, label or None, end state (None with an orbit),
+    Lyapunov tangent)``; the orbit and the tangent are those of the integrated system (the observed one with
+    ``observed``)."""
     shooting = opts.cpnf.shooting
     system, omega = task.system(xv), task.omega(xv)
     integ = shooting.integrator
@@ -352,7 +429,7 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
             if ly.label != "P" and ly.clear:
                 found, x = _orbit_behind(task, xv, f0, x, ly, full, red, shooting)
                 if found is not None:
-                    return found, None, found[0].x0, None
+                    return found, None, None, None
                 return None, ly.label, full(x), ly.tangent
             ly = None
         for attempt in range(2):
@@ -360,14 +437,9 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
             P = detect_period(section[1:], shooting.pmax, shooting.period_rtol) or \
                 detect_period(section[1:], shooting.pmax, LOOSE_PERIOD_RTOL)
             if P:
-                # on the observed system the Newton iterates cost a fraction; the full
-                # model's solve then starts at the answer
-                guess = full(x) if red is None else _screen(task, xv, P, full(x), red,
-                                                            shooting)
-                orbit, pm = (None, None) if guess is None else _solve(task, xv, P, guess,
-                                                                       shooting)
+                orbit, pm = _solve_seed(task, xv, P, x, red, full, shooting, False)
                 if orbit is not None and orbit.stable:
-                    return (orbit, pm), None, orbit.x0, None
+                    return (orbit, pm), None, None, None
             if attempt:
                 break
             ly = estimate_exponent(flow, x, periods=opts.lyapunov_periods,
@@ -377,7 +449,7 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
             if ly.label != "P":   # a negative exponent: converging, look for the period again
                 found, x = _orbit_behind(task, xv, f0, x, ly, full, red, shooting)
                 if found is not None:
-                    return found, None, found[0].x0, None
+                    return found, None, None, None
                 return None, ly.label, full(x), ly.tangent
     except IntegrationError:
         return None, None, None, None
@@ -392,10 +464,12 @@ def _orbit_behind(task, xv, f0, x, ly, full, red, shooting):
     point, or when its period ``P`` is long; the estimate alone then reads ``QP``.  Where the
     estimate is negative, ``2 pmax`` more periods give a Poincare section, its period (to the
     loose tolerance, else 1) a screening Newton from the section's end (:func:`_screen`) and
-    a shooting solve: a converged, stable orbit is the cell's attractor.  ``f0`` is the state-only flow of the run (on the observed
-    system ``red`` with ``MapOptions(observed=True)``, else ``red`` is None), ``full`` lifts
-    its states.  Returns ``((orbit, pmap) or None, end state)``; not applied (``None``) for
-    a ``C`` reading or a non-negative exponent.
+    a shooting solve: a converged, stable orbit is the cell's attractor.  ``f0`` is the
+    state-only flow of the run (on the observed system ``red`` with
+    ``MapOptions(observed=True)``, else ``red`` is None), ``x`` its state, ``full`` lifts its
+    states (:func:`_solve_seed`).  Returns
+    ``((orbit, pmap) or None, end state)``; not applied (``None``) for a ``C`` reading or a
+    non-negative exponent.
     """
     if not (ly.label == QUASI_PERIODIC_LABEL and ly.exponent < 0.0 and QP_ORBIT_CHECK):
         return None, x
@@ -403,10 +477,7 @@ def _orbit_behind(task, xv, f0, x, ly, full, red, shooting):
     R = 2 * shooting.pmax
     x, section = f0.advance(x, 0.0, R * T, T * np.arange(R + 1))
     P = detect_period(section[1:], shooting.pmax, LOOSE_PERIOD_RTOL) or 1
-    guess = _screen(task, xv, P, full(x), red, shooting)
-    if guess is None:
-        return None, x
-    orbit, pm = _solve(task, xv, P, guess, shooting)
+    orbit, pm = _solve_seed(task, xv, P, x, red, full, shooting, True)
     if orbit is not None and orbit.stable:
         return (orbit, pm), x
     return None, x
@@ -501,7 +572,7 @@ def sweep_row(task, order):
                     prev = end
                     transient = opts.carry_transient   # already on (or near) an attractor
                 continue
-        st.orbits[j] = orbit
+        orbit = st.orbits[j] = _recorded(task, xv, orbit, st, shooting)
         prev = orbit.x0
         transient, tangent = shooting.transient, None
     if opts.locate:

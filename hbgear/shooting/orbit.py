@@ -238,8 +238,14 @@ class OrbitResult:
 def floquet(monodromy):
     """Floquet multipliers of a monodromy matrix, by decreasing modulus (ties by angle);
     a real array where they all are real (as :func:`numpy.linalg.eigvals` gives them)."""
-    mu = _lapack.eigvals(np.ascontiguousarray(monodromy, dtype=float))
-    if not mu.imag.any():
+    return sorted_multipliers(_lapack.eigvals(np.ascontiguousarray(monodromy, dtype=float)))
+
+
+def sorted_multipliers(mu):
+    """Multipliers ``mu`` in :func:`floquet`'s order (decreasing modulus, ties by angle),
+    real where they all are."""
+    mu = np.asarray(mu)
+    if np.iscomplexobj(mu) and not mu.imag.any():
         mu = mu.real
     order = np.lexsort((np.angle(mu), -np.abs(mu)))
     return mu[order]
