@@ -106,3 +106,25 @@ def test_the_flow_on_the_unobservable_subspace_is_the_matrix_exponential():
         ref = Qn @ expm(Qn.T @ A @ Qn * t) @ Qn.T
         assert np.max(np.abs(part - ref)) < 1e-12
         assert np.max(np.abs(split.null_part(t) - part)) < 1e-14
+
+
+def test_the_periodic_unobservable_part_is_the_fixed_point_of_its_affine_map():
+    # periodic_null(x1, t) is the z on the unobservable subspace with
+    # z = e^{A t} z + Pn x1 (Pn the orthogonal projector onto it): against scipy's expm
+    # of the first-order matrix, for the diagonalised block and the expm fallback
+    import dataclasses
+    from scipy.linalg import expm
+    from hbgear.hb.reduction import observable_split
+    system = preset("miter7", alpha=0.3)
+    split = observable_split(system)
+    n = system.ndof
+    A = np.block([[np.zeros((n, n)), np.eye(n)],
+                  [-np.linalg.solve(system.M, system.K), -np.linalg.solve(system.M, system.C)]])
+    Qn = split.null_basis
+    x1 = np.random.default_rng(3).standard_normal(2 * n)
+    for t in (0.4, 4.3, 40.0):
+        En = expm(A * t)
+        for sp in (split, dataclasses.replace(split, _eig=None)):
+            z = sp.periodic_null(x1, t)
+            assert np.max(np.abs(z - Qn @ (Qn.T @ z))) < 1e-12          # on the subspace
+            assert np.max(np.abs(z - (En @ z + Qn @ (Qn.T @ x1)))) < 1e-11 * (1 + np.abs(z).max())

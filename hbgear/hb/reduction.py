@@ -251,6 +251,21 @@ class ObservableSplit:
         W, Z = self._WZ
         return ((W * np.exp(lam * t)) @ Z).real
 
+    def periodic_null(self, x1, t):
+        """The unobservable part ``z`` (2n,) of the periodic state whose motion over ``t``
+        from its observed part alone (no unobservable part) ends at ``x1``: the map is
+        affine in ``z``, ``Qn^T x(t) = e^{A_nn t} Qn^T z + Qn^T x1``, so
+        :math:`z = Q_n (I - e^{A_{nn} t})^{-1} Q_n^T x_1` (every eigenvalue of ``A_nn`` with
+        a negative real part makes ``I - e^{A_nn t}`` invertible)."""
+        if self._eig is None:
+            Qn = self.null_basis
+            E = self.exp_null(t)
+            return Qn @ np.linalg.solve(np.eye(E.shape[0]) - E, Qn.T @ x1)
+        lam = self._eig[0]
+        self.null_part(0.0)                      # (makes the cached factors)
+        W, Z = self._WZ
+        return (W @ ((Z @ x1) / (1.0 - np.exp(lam * t)))).real
+
     def null_parts(self, ts):
         """:meth:`null_part` at each instant of ``ts``, shape (len(ts), 2n, 2n), in one
         product where the block is diagonalisable."""

@@ -17,7 +17,13 @@ costs one continuation step at the cell's parameter value:
 4. the metrics (I, NMDC, BMDC, DLC) from dense samples of the orbit.
 
 The cell's label and metrics are then those of a converged shooting solve,
-exactly as :func:`~hbgear.shooting.periodic_orbit` gives them.
+exactly as :func:`~hbgear.shooting.periodic_orbit` gives them.  With
+``MapOptions(observed=True)`` (the default) the rows along ``Omega`` solve and step
+their orbits on the model's observed system (:func:`hbgear.shooting.observed_system`,
+4 states of the gear's 14): the observed coordinates' motion is closed, and the rest
+of the state is a linear filter of it, so each cell's orbit is completed to the
+model's state by one period of the model from its observed state, and its multipliers
+by the unobservable modes' (:func:`_recorded`).
 
 When the orbit turns unstable, the kind of the event is read from the
 multiplier that left the unit circle (``pd`` through -1, ``sn`` through +1,
@@ -44,6 +50,7 @@ continuation over its bracket (:func:`hbgear.shooting.tracer.trace`).
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 from dataclasses import dataclass, field
 
@@ -184,13 +191,12 @@ def _recorded(task, xv, orbit, st, shooting):
     x = red.project.T @ orbit.x0
     flow.reset(x)
     x1, _ = flow.advance(x.copy(), 0.0, span)
-    Qn = split.null_basis
-    E = split.exp_null(span)
-    z = np.linalg.solve(np.eye(E.shape[0]) - E, Qn.T @ x1)
-    mu = sorted_multipliers(np.concatenate([orbit.multipliers,
-                                            np.exp(split.null_exponents * span)]))
-    return dataclasses.replace(orbit, x0=x + Qn @ z, multipliers=mu, monodromy=None,
-                               nfev=orbit.nfev + 1)
+    out = copy.copy(orbit)
+    out.x0 = x + split.periodic_null(x1, span)
+    out.multipliers = sorted_multipliers(np.concatenate([orbit.multipliers,
+                                                         np.exp(split.null_exponents * span)]))
+    out.monodromy, out.nfev = None, orbit.nfev + 1
+    return out
 
 
 def _minimal_period(orbit, T):

@@ -90,17 +90,20 @@ class MapOptions:
     omega : float or None
         The fixed excitation frequency when neither axis is ``"omega"``.
     observed : bool
-        Integrate the transients, Poincare sections and Lyapunov runs of the cells with no
-        followed orbit on the observed system (the default)
+        Integrate the cells on the observed system (the default)
         (:func:`hbgear.shooting.observed_system`: the gear's 4 observed states
-        instead of 14; the periodic orbits are still solved on the full model).  A model
-        without unobservable modes integrates its own states either way.  The motion
-        is the same, the exponents' limits are the same, but a run's finite-time
-        estimate and its block scatter are not (the full tangent's norm also holds the
-        transients of the lightly damped unobservable modes), so the labels of cells where
-        the exponent is near the classification's thresholds can differ: ``False``
-        integrates the full model.  About 1.25x faster on the 7-DOF gear's ``shooting``
-        map (BENCHMARKS.md).
+        instead of 14): the transients, Poincare sections and Lyapunov runs of the cells
+        with no followed orbit, and, along ``Omega``, the periodic orbits' solves and
+        continuation steps, each orbit then completed to the model's state by one period
+        of the model (its unobservable part is a linear filter of the observed motion,
+        :mod:`hbgear.maps.cells`).  A model without unobservable modes integrates its own
+        states either way.  The motion is the same, the orbits and their metrics agree to
+        the solves' tolerance, and the exponents' limits are the same, but a run's
+        finite-time estimate and its block scatter are not (the full tangent's norm also
+        holds the transients of the lightly damped unobservable modes), so the labels of
+        cells where the exponent is near the classification's thresholds can differ:
+        ``False`` integrates the full model.  About 1.6x faster on the 7-DOF gear's
+        ``shooting`` map (BENCHMARKS.md).
     """
 
     cpnf: CPNFOptions = field(default_factory=_default_cpnf)
