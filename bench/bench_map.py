@@ -51,6 +51,8 @@ TARGETS = {101: 10.0, 501: 240.0}     # wall-time targets on 2 workers, seconds
 
 
 def brute_label(p):
+    if not p.bounded:
+        return "unbounded"
     if not p.success:
         return "failed"
     if not p.period:

@@ -583,3 +583,35 @@ def test_cells_solved_on_the_observed_system_hold_the_models_orbits():
         if P <= 2:
             assert np.max(np.abs(full.state[0, j] - x0)) <= 1e-8
     assert {1, 2} <= periods and max(periods) >= 10
+
+
+def test_a_parametrically_unstable_corner_is_labelled_unbounded():
+    """At alpha = 0.55, Omega 1.18-1.2 the stiffness modulation drives the motion from rest
+    without bound (the mesh stays in contact once the amplitude dwarfs the backlash): the
+    map labels those cells ``unbounded`` (not ``C``, though the exponent is positive) and
+    goes on from rest, to the 1/2 orbit the motion from rest reaches above; the
+    brute-force sweep says so too.  Held to Floquet theory: the
+    growth rate of the motion is the exponent ``ln |mu| / T`` of the model without
+    backlash (b = 1e-6: the linear, always-meshing system), whose largest multiplier is
+    outside the unit circle there."""
+    from hbgear.errors import UNBOUNDED
+    from hbgear.shooting import periodic_orbit
+    from hbgear.timedomain import Flow, IntegratorOptions, static_state, sweep, unbounded
+    model = preset("miter7")
+    sm = state_map(model, ("omega", [1.18, 1.2, 1.21, 1.22]), ("alpha", [0.55]))
+    assert sm.label[0].tolist() == ["unbounded", "unbounded", "1/2", "1/2"]
+    system = model.builder(model.params.replace(alpha=0.55))
+    pt = sweep(system, [1.2]).points[0]
+    assert not pt.bounded and pt.status == UNBOUNDED and pt.label == "unbounded"
+    assert "grows without bound" in pt.message
+    # the growth between 300 and 500 periods from rest, against the linear system's exponent
+    flow = Flow(system, 1.2, IntegratorOptions(propagator=False))
+    T = flow.period
+    x, _ = flow.advance(static_state(system), 0.0, 300 * T)
+    y, _ = flow.advance(x, 0.0, 200 * T)
+    assert unbounded(system, y) and not unbounded(system, static_state(system))
+    rate = np.log(np.max(np.abs(y)) / np.max(np.abs(x))) / (200 * T)
+    linear = model.builder(model.params.replace(alpha=0.55, b=1e-6))   # (b > 0 is required)
+    orbit = periodic_orbit(linear, 1.2, 1, throw=False)
+    assert orbit.success and not orbit.stable
+    assert rate == pytest.approx(np.log(np.max(np.abs(orbit.multipliers))) / T, rel=0.02)

@@ -38,7 +38,9 @@ or ``P`` when negative (periodic above ``pmax``).  A ``QP`` reading with a negat
 exponent is checked first for a weakly attracting orbit (its exponent
 ``ln |mu| / (P T)`` inside the zero band): a Poincare section of ``2 pmax`` more
 periods gives a period, a shooting solve an orbit, and a stable one labels the cell
-and starts a track.
+and starts a track.  A motion that grows without bound (a parametric instability of
+the stiffness modulation, its state past :func:`hbgear.timedomain.unbounded`'s bound)
+is labelled ``unbounded``, and the next cell starts from rest.
 
 Special points found between two cells (kind, position, bracket) are placed
 by linear interpolation between the cells: of the critical multiplier's
@@ -64,11 +66,12 @@ from ..shooting.bifurcations import (CELL_SWITCH_RUNGS, PERIOD_SEPARATION, SWITC
                                       critical_kind, detect_special_points, pd_eigenvector)
 from ..shooting.lyapunov import estimate_exponent
 from ..hb.observed import observed_system
-from ..metrics import QUASI_PERIODIC_LABEL
+from ..metrics import QUASI_PERIODIC_LABEL, UNBOUNDED_LABEL
 from ..shooting.orbit import (CONVERGED, LOOSE_PERIOD_RTOL, NewtonOutcome, floquet, newton,
                               orbit_result, sorted_multipliers)
 from ..shooting.periodmap import OMEGA, ParameterFamily, PeriodMap
-from ..timedomain import Flow, IntegrationError, IntegratorOptions, detect_period, static_state
+from ..timedomain import (Flow, IntegrationError, IntegratorOptions, detect_period,
+                          static_state, unbounded)
 
 LOCATE_MAX_STEPS = 40       # steps of a locating continuation over one cell's bracket
 LOCATE_DS_FRACTION = 0.02   # its largest (scaled arclength) step
@@ -389,6 +392,9 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
     :func:`_work`'s system; the end state handed on is ``start`` with its observed
     coordinates replaced.
 
+    A motion that grows past any bounded one (:func:`hbgear.timedomain.unbounded`, a
+    parametric instability) is labelled ``unbounded``.
+
     Returns ``((orbit, pmap) or None, label or None, end state (None with an orbit),
     Lyapunov tangent)``; the orbit and the tangent are those of the integrated system (the observed one with
     ``observed``)."""
@@ -424,6 +430,8 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
             done += k
             if k == R and detect_period(section[1:], shooting.pmax, shooting.period_rtol):
                 break
+        if unbounded(flow.system, x):
+            return None, UNBOUNDED_LABEL, None, None
         ly = None
         if lyapunov_first:
             # a short run first: a clear QP or C needs nothing else; a negative or unclear
@@ -432,6 +440,8 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
             ly = estimate_exponent(flow, x, periods=short, min_periods=short, tangent=tangent,
                                    floor=floor)
             x, tangent = ly.state, ly.tangent
+            if unbounded(flow.system, x):
+                return None, UNBOUNDED_LABEL, None, None
             if ly.label != "P" and ly.clear:
                 found, x = _orbit_behind(task, xv, f0, x, ly, full, red, shooting)
                 if found is not None:
@@ -452,6 +462,8 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
                                    min_periods=opts.lyapunov_min_periods, tangent=tangent,
                                    floor=floor)
             x = ly.state
+            if unbounded(flow.system, x):
+                return None, UNBOUNDED_LABEL, None, None
             if ly.label != "P":   # a negative exponent: converging, look for the period again
                 found, x = _orbit_behind(task, xv, f0, x, ly, full, red, shooting)
                 if found is not None:
@@ -577,6 +589,8 @@ def sweep_row(task, order):
                 if end is not None and np.all(np.isfinite(end)):
                     prev = end
                     transient = opts.carry_transient   # already on (or near) an attractor
+                elif label == UNBOUNDED_LABEL:          # the next cell from rest
+                    prev, transient = static_state(task.system(xv)), shooting.transient
                 continue
         orbit = st.orbits[j] = _recorded(task, xv, orbit, st, shooting)
         prev = orbit.x0

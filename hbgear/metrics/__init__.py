@@ -46,9 +46,11 @@ from .signal import (ROOT_MAXITER, ROOT_XTOL, _extremes, _finite_array, _grazing
 GRAZING_TOL = 1e-3
 # Impact states, ordered by lam_min decreasing; "*" marks grazing.
 IMPACT_STATES = ("0", "0*", "1", "1*", "2")
-# Labels of non-periodic cells (quasi-periodic, chaotic); nothing computed here.
+# Labels of non-periodic cells (quasi-periodic, chaotic, a motion that grows without
+# bound); nothing computed here.
 QUASI_PERIODIC_LABEL = "QP"
 CHAOTIC_LABEL = "C"
+UNBOUNDED_LABEL = "unbounded"
 # Relative tolerance for tau[-1] - tau[0] == period * 2 pi / omega.
 SPAN_RTOL = 1e-9
 
@@ -353,7 +355,7 @@ def model_metrics(meshes, tau, x, *, omega, period, first=None, times=None,
 
 __all__ = ["CHAOTIC_LABEL", "GRAZING_TOL", "IMPACT_STATES", "MESH_KEYS", "PEAK_CANDIDATES",
            "PEAK_HALF_WIDTHS", "PEAK_TIE", "PeriodicMetrics", "QUASI_PERIODIC_LABEL",
-           "ROOT_MAXITER", "ROOT_XTOL", "SPAN_RTOL", "crossing_times", "dead_zone", "extremes",
+           "ROOT_MAXITER", "ROOT_XTOL", "SPAN_RTOL", "UNBOUNDED_LABEL", "crossing_times", "dead_zone", "extremes",
            "impact_state", "label", "mesh_record", "mesh_records", "metrics_from_run",
            "model_metrics", "periodic_metrics", "periodic_metrics_rows", "time_below",
            "time_inside", "train_metrics", "train_state"]

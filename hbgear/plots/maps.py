@@ -11,7 +11,8 @@ from ._common import IMPACT_COLORS, SPECIAL_MARKERS, _axes, _pyplot
 
 # Labels with a fixed colour: quasi-periodic light grey, chaos black, periodic above pmax
 # (or unsolved) purple, failed cells white.
-MAP_FIXED_COLORS = {"QP": "#bdbdbd", "C": "#000000", "P": "#9467bd", "failed": "#ffffff"}
+MAP_FIXED_COLORS = {"QP": "#bdbdbd", "C": "#000000", "P": "#9467bd", "unbounded": "#8c0000",
+                    "failed": "#ffffff"}
 MAP_FIELDS = {"nmdc": "NMDC", "bmdc": "BMDC", "dlc": "DLC", "lam_min": r"$\lambda_{min}$",
               "lam_max": r"$\lambda_{max}$"}
 MAP_CMAP = "viridis"
@@ -61,8 +62,8 @@ def label_colors(statemap):
     """``{label: colour}`` for the labels present in ``statemap``.
 
     ``shooting`` labels ``I/P`` take the hue of their impact state
-    (:data:`IMPACT_COLORS`), one shade per period; ``QP``, ``C``, ``P`` and
-    ``failed`` have fixed colours (:data:`MAP_FIXED_COLORS`); ``harmonic_balance`` labels
+    (:data:`IMPACT_COLORS`), one shade per period; ``QP``, ``C``, ``P``, ``unbounded``
+    and ``failed`` have fixed colours (:data:`MAP_FIXED_COLORS`); ``harmonic_balance`` labels
     ``n/I`` take the colours of the ``tab20`` palette in order.
     """
     _check_statemap(statemap)
@@ -93,8 +94,8 @@ def label_colors(statemap):
 
 
 def _label_sort_key(lab):
-    """Periodic labels by (P, I) first, then P, QP, C, failed."""
-    fixed = {"P": 1, "QP": 2, "C": 3, "failed": 4}
+    """Periodic labels by (P, I) first, then P, QP, C, unbounded, failed."""
+    fixed = {"P": 1, "QP": 2, "C": 3, "unbounded": 4, "failed": 5}
     if lab in fixed:
         return (fixed[lab], 0, 0, lab)
     head, _, tail = lab.partition("/")

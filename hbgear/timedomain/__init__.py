@@ -7,7 +7,8 @@ __all__ = ["Flow", "IntegrationError", "IntegratorOptions", "Trajectory", "get_b
            "integration_error", "numba_available", "set_backend", "simulate", "static_state"]
 from .sweep import (PhasePortrait, SweepOptions, SweepPoint, SweepResult, detect_period,
                     orbit_metrics, orbit_samples_and_metrics, periodic_samples, phase_portrait,
-                    sweep)
+                    sweep, unbounded)
 
 __all__ += ["PhasePortrait", "SweepOptions", "SweepPoint", "SweepResult", "detect_period",
-            "orbit_metrics", "orbit_samples_and_metrics", "periodic_samples", "phase_portrait", "sweep"]
+            "orbit_metrics", "orbit_samples_and_metrics", "periodic_samples", "phase_portrait", "sweep",
+            "unbounded"]

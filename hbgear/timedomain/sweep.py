@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import metrics as _metrics
 from ..defaults import PERIOD_RTOL, PMAX, SAMPLES_PER_PERIOD, TRANSIENT, TRANSIENT_NEXT
-from ..errors import INCOMPLETE, INTEGRATION_FAILED, SUCCESS
+from ..errors import INCOMPLETE, INTEGRATION_FAILED, SUCCESS, UNBOUNDED
 from ..model.params import check_int, check_omega
 from ..model.system import cached_on
 from .integrate import Flow, IntegrationError, IntegratorOptions, static_state
@@ -101,6 +101,27 @@ def detect_period(section, pmax, rtol=PERIOD_RTOL):
     return 0
 
 
+UNBOUNDED_FACTOR = 1e3  # a state this many times the model's scale has left any bounded motion:
+                        # the gear's impacting orbits stay within a few times its static
+                        # deflection and backlash
+
+
+def unbounded(system, x):
+    """Whether the state ``x`` of ``system`` has grown past any bounded motion of it (or is
+    not finite): :math:`\\|x\\|_\\infty` above ``UNBOUNDED_FACTOR`` times ``1 +`` the largest
+    entry of the static equilibrium and the largest gap of the elements.  A motion the
+    linearisation in contact drives away (a parametric instability of the stiffness
+    modulation) gets there within a transient; its Lyapunov exponent, positive, is no
+    sign of chaos."""
+    def scale(s):
+        gaps = [abs(e.gap) for e in s.elements if e.gap is not None]
+        return UNBOUNDED_FACTOR * (1.0 + float(np.max(np.abs(static_state(s))))
+                                   + max(gaps, default=0.0))
+    x = np.asarray(x, dtype=float)
+    return not np.all(np.isfinite(x)) or float(np.max(np.abs(x))) > cached_on(
+        system, "_unbounded_scale", scale)
+
+
 @dataclass
 class SweepPoint:
     """One frequency of a brute-force sweep."""
@@ -117,15 +138,22 @@ class SweepPoint:
     success: bool = True
     message: str = ""
     meshes: list | None = None     # one record per mesh (hbgear.metrics.MESH_KEYS)
+    bounded: bool = True           # False: the motion grows without bound (:func:`unbounded`)
 
     @property
     def status(self):
-        """``SUCCESS``, or ``INTEGRATION_FAILED`` when the point's integration failed."""
-        return SUCCESS if self.success else INTEGRATION_FAILED
+        """``SUCCESS``; ``UNBOUNDED`` when the motion grows without bound, or
+        ``INTEGRATION_FAILED`` when the point's integration failed."""
+        if self.success:
+            return SUCCESS
+        return INTEGRATION_FAILED if self.bounded else UNBOUNDED
 
     @property
     def label(self):
-        """``I/P`` for a periodic point, ``I/-`` when not periodic up to pmax."""
+        """``I/P`` for a periodic point, ``I/-`` when not periodic up to pmax, ``unbounded``
+        for a motion that grows without bound."""
+        if not self.bounded:
+            return _metrics.UNBOUNDED_LABEL
         if self.metrics is not None:
             return self.metrics.label
         if self.impact_state < 0:
@@ -304,17 +332,28 @@ def orbit_metrics(system, omega, tau, x, period):
     return _metrics.model_metrics(system.meshes, tau, x, omega=omega, period=period)
 
 
+def _unbounded_point(omega, x, periods):
+    nan = float("nan")
+    return SweepPoint(omega, 0, np.zeros(0), nan, nan, -1, x, None, False,
+                      f"unbounded: |x| = {float(np.max(np.abs(x))):.3g} after {periods} "
+                      "periods (the motion grows without bound)", bounded=False)
+
+
 def _point(system, omega, x, transient, opts):
     flow = Flow(system, omega, opts.integrator)
     T = flow.period
     if transient:
         x, _ = flow.advance(x, 0.0, transient * T)
+        if unbounded(system, x):
+            return _unbounded_point(omega, x, transient)
     R = opts.n_record
     ext = np.array([np.inf, -np.inf])
     # a train also samples the record densely: the extremes of its other meshes
     S = opts.samples_per_period if len(system.meshes) > 1 else 1
     times = T * np.arange(R * S + 1) / S
     x, dense = flow.advance(x, 0.0, R * T, times, ext)
+    if unbounded(system, x):
+        return _unbounded_point(omega, x, transient + R)
     section = dense[::S]
     P = detect_period(section[1:], opts.pmax, opts.period_rtol)
     lam = section[1:, system.mesh.dof if system.mesh is not None else 0]
@@ -393,7 +432,7 @@ def sweep(system, omega, *, direction="up", x0=None, options=None):
             x = static_state(system)
             continue
         points.append(pt)
-        x = pt.state
+        x = pt.state if pt.success else static_state(system)   # (after an unbounded motion)
     return SweepResult(points, direction, system.name)
 
 

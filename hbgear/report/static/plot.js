@@ -50,7 +50,7 @@ window.hbgearPlot = (function () {
   var PALETTE = ["#9ecae1", "#a1d99b", "#fdd0a2", "#bcbddc", "#fcbba1", "#c7e9c0", "#fdae6b",
     "#6baed6", "#74c476", "#9e9ac8", "#e7ba52", "#ce6dbd", "#de9ed6", "#8ca252", "#cedb9c",
     "#e7969c", "#7b4173", "#637939", "#393b79", "#843c39", "#bd9e39", "#5254a3", "#d6616b"];
-  var FIXED = { QP: "#a8a8a8", C: "#303030", P: "#c49c94", failed: "#f2f2f2", unknown: "#f2f2f2",
+  var FIXED = { QP: "#a8a8a8", C: "#303030", P: "#c49c94", unbounded: "#8c0000", failed: "#f2f2f2", unknown: "#f2f2f2",
     "": "#f2f2f2", "0/-": "#e8e8e8" };
   var KIND = { pd: "#d62728", sn: "#1f3fb4", ns: "#b400b4", grazing: "#ff8c00", fold: "#1f3fb4",
     bp: "#2ca02c", corner: "#555555" };
