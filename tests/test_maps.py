@@ -615,3 +615,24 @@ def test_a_parametrically_unstable_corner_is_labelled_unbounded():
     orbit = periodic_orbit(linear, 1.2, 1, throw=False)
     assert orbit.success and not orbit.stable
     assert rate == pytest.approx(np.log(np.max(np.abs(orbit.multipliers))) / T, rel=0.02)
+
+
+def test_a_cell_whose_model_period_fails_keeps_its_label(monkeypatch):
+    """Where the model's period that completes an observed orbit fails to integrate, the
+    cell keeps its label and metrics, its state is NaN (not known), and the row goes on."""
+    import hbgear.maps.cells as cells
+    from hbgear.timedomain import IntegrationError
+    model = preset("miter7")
+    row = ("omega", np.linspace(1.4, 1.5, 5)), ("alpha", [0.2])
+    ref = state_map(model, *row)
+
+    class Failing(cells.Flow):
+        def advance(self, *args, **kwargs):
+            if self.system.ndof == model.ndof and self.ncol == 0 and self.omega > 1.42:
+                raise IntegrationError(1, 0.0, "forced failure")
+            return super().advance(*args, **kwargs)
+    monkeypatch.setattr(cells, "Flow", Failing)
+    sm = state_map(model, *row)
+    assert sm.label.tolist() == ref.label.tolist()
+    np.testing.assert_allclose(sm.dlc, ref.dlc, rtol=1e-9)
+    assert np.all(np.isfinite(sm.state[0, :1])) and np.all(np.isnan(sm.state[0, 1:]))

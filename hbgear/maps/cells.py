@@ -178,7 +178,8 @@ def _recorded(task, xv, orbit, st, shooting):
     from the observed state (with ``z = 0``) gives ``g``, and the periodic ``z`` solves
     ``(I - E) z = g``.  Its multipliers get the unobservable modes'
     ``e^{lambda P T}`` (``lambda`` the eigenvalues of ``A_nn``); the model's monodromy is
-    not formed (None)."""
+    not formed (None).  Where the model's period fails to integrate, the state is not
+    known: NaN (the label, the metrics and the multipliers stand)."""
     system, red = _work(task, xv)
     if red is None:
         return orbit
@@ -193,9 +194,13 @@ def _recorded(task, xv, orbit, st, shooting):
     span = orbit.period * flow.period
     x = red.project.T @ orbit.x0
     flow.reset(x)
-    x1, _ = flow.advance(x.copy(), 0.0, span)
+    try:
+        x1, _ = flow.advance(x.copy(), 0.0, span)
+        x = x + split.periodic_null(x1, span)
+    except IntegrationError:
+        x = np.full_like(x, np.nan)
     out = copy.copy(orbit)
-    out.x0 = x + split.periodic_null(x1, span)
+    out.x0 = x
     out.multipliers = sorted_multipliers(np.concatenate([orbit.multipliers,
                                                          np.exp(split.null_exponents * span)]))
     out.monodromy, out.nfev = None, orbit.nfev + 1
@@ -592,8 +597,10 @@ def sweep_row(task, order):
                 elif label == UNBOUNDED_LABEL:          # the next cell from rest
                     prev, transient = static_state(task.system(xv)), shooting.transient
                 continue
-        orbit = st.orbits[j] = _recorded(task, xv, orbit, st, shooting)
-        prev = orbit.x0
+        record = st.orbits[j] = _recorded(task, xv, orbit, st, shooting)
+        # (a state not completed: the next seeds, on the observed system, read its observed part)
+        prev = record.x0 if np.all(np.isfinite(record.x0)) else \
+            observed_system(task.system(xv)).project.T @ orbit.x0
         transient, tangent = shooting.transient, None
     if opts.locate:
         st.special = _locate(task, st, opts)
