@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -149,6 +150,17 @@ def _work(task, xv):
     return (system if red is None else red.system), red
 
 
+@functools.lru_cache(maxsize=16)
+def _integrators(shooting, grid):
+    """``(state, tangent)`` integrator options of a cell's period map: ``shooting``'s,
+    on the grid propagators with ``grid`` (made once per options)."""
+    integ, jac = shooting.integrator, shooting.jacobian_integrator()
+    if grid:
+        integ = dataclasses.replace(integ, propagator=True)
+        jac = dataclasses.replace(jac, propagator=True)
+    return integ, jac
+
+
 def _period_map(task, xv, period, shooting, template=None, sensitivity=False):
     """The period map at cell ``xv`` (on :func:`_work`'s system); long periods carry their
     monodromy on the grid propagators (:class:`~hbgear.shooting.periodmap.PeriodMap`,
@@ -159,11 +171,8 @@ def _period_map(task, xv, period, shooting, template=None, sensitivity=False):
     if template is not None:
         return PeriodMap(system, task.omega(xv), period, shooting.integrator,
                          template.param, template)
-    integ, jac = shooting.integrator, shooting.jacobian_integrator()
     grid = period >= GRID_PERIOD
-    if grid:
-        integ = dataclasses.replace(integ, propagator=True)
-        jac = dataclasses.replace(jac, propagator=True)
+    integ, jac = _integrators(shooting, grid)
     return PeriodMap(system, task.omega(xv), period, integ,
                      task.xname if sensitivity else None, None, grid, jac)
 
@@ -268,14 +277,11 @@ def _screen(task, xv, period, x, red, shooting):
     system, on the full system's grid, which the seed's Lyapunov run built).  Only a guess
     that may be stable is solved, as every seed is (:func:`_solve`)."""
     system, omega = task.system(xv), task.omega(xv)
-    integ, jac = shooting.integrator, shooting.jacobian_integrator()
     grid = red is not None
     base = red if grid else observed_system(system)
     if base is None:
         base, grid = None, True
-    if grid:
-        integ = dataclasses.replace(integ, propagator=True)
-        jac = dataclasses.replace(jac, propagator=True)
+    integ, jac = _integrators(shooting, grid)
     pm = PeriodMap(system if base is None else base.system, omega, period, integ, None, None,
                    grid, jac)
     lifted = base is not None and red is None
