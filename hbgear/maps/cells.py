@@ -189,7 +189,7 @@ def _recorded(task, xv, orbit, st, shooting):
     ``e^{lambda P T}`` (``lambda`` the eigenvalues of ``A_nn``); the model's monodromy is
     not formed (None).  Where the model's period fails to integrate, the state is not
     known: NaN (the label, the metrics and the multipliers stand)."""
-    system, red = _work(task, xv)
+    red = _work(task, xv)[1]
     if red is None:
         return orbit
     model = task.system(xv)
@@ -369,8 +369,8 @@ def _doubled(task, xv, orbit, shooting):
     v /= _norm(v)
     scale = 1.0 + _norm(orbit.x0)
     # most rungs fall back onto the period-P orbit or fail: screened on the observed system
-    # first where the model has one (a fraction of the full solve's cost)
-    # (solved on the observed system already where the cells are, _work)
+    # first where the model has one (a fraction of the full solve's cost), unless the cells
+    # are solved there already (_work)
     screen = _work(task, xv)[1] is None and observed_system(task.system(xv)) is not None
     for amp in SWITCH_AMPLITUDES[CELL_SWITCH_RUNGS]:
         for sign in (1.0, -1.0):
@@ -407,8 +407,8 @@ def _seed(task, xv, start, transient, opts, tangent=None, lyapunov_first=False):
     parametric instability) is labelled ``unbounded``.
 
     Returns ``((orbit, pmap) or None, label or None, end state (None with an orbit),
-    Lyapunov tangent)``; the orbit and the tangent are those of the integrated system (the observed one with
-    ``observed``)."""
+    Lyapunov tangent)``; the orbit is one of :func:`_work`'s system, the tangent one of
+    the integrated system (the observed one with ``observed``)."""
     shooting = opts.cpnf.shooting
     system, omega = task.system(xv), task.omega(xv)
     integ = shooting.integrator
@@ -496,9 +496,8 @@ def _orbit_behind(task, xv, f0, x, ly, full, red, shooting):
     a shooting solve: a converged, stable orbit is the cell's attractor.  ``f0`` is the
     state-only flow of the run (on the observed system ``red`` with
     ``MapOptions(observed=True)``, else ``red`` is None), ``x`` its state, ``full`` lifts its
-    states (:func:`_solve_seed`).  Returns
-    ``((orbit, pmap) or None, end state)``; not applied (``None``) for a ``C`` reading or a
-    non-negative exponent.
+    states (:func:`_solve_seed`).  Returns ``((orbit, pmap) or None, end state)``; not
+    applied (``None``) for a ``C`` reading or a non-negative exponent.
     """
     if not (ly.label == QUASI_PERIODIC_LABEL and ly.exponent < 0.0 and QP_ORBIT_CHECK):
         return None, x
