@@ -48,6 +48,7 @@ from hbgear.timedomain import SweepOptions, sweep  # noqa: E402
 OMEGA_RANGE = (1.2, 1.7)
 ALPHA_RANGE = (0.05, 0.55)
 TARGETS = {101: 10.0, 501: 240.0}     # wall-time targets on 2 workers, seconds
+TARGET_SPEEDUP = 25.0                 # ... and against brute force (wall, ideal x workers)
 
 
 def brute_label(p):
@@ -192,6 +193,9 @@ def main(argv=None):
               f"(regular {idx.size} x {idx.size} sub-grid, {len(t_cells)} cells, "
               f"min/max {min(t_cells):.3f}/{max(t_cells):.3f} s)")
         print(f"sub-grid cells labelled alike by brute force: {agree}/{len(t_cells)}")
+        print(f"target speed-up >= {TARGET_SPEEDUP:.0f}x brute force: "
+              f"{'met' if brute_map / t_map >= TARGET_SPEEDUP else 'NOT met'} "
+              f"({brute_map / t_map:.1f}x)")
     labels = {lab: int((sm.label == lab).sum()) for lab in sm.labels()}
     print("labels: " + ", ".join(f"{k} {v}" for k, v in sorted(labels.items(),
                                                                 key=lambda kv: -kv[1])))
