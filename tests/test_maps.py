@@ -636,3 +636,14 @@ def test_a_cell_whose_model_period_fails_keeps_its_label(monkeypatch):
     assert sm.label.tolist() == ref.label.tolist()
     np.testing.assert_allclose(sm.dlc, ref.dlc, rtol=1e-9)
     assert np.all(np.isfinite(sm.state[0, :1])) and np.all(np.isnan(sm.state[0, 1:]))
+
+
+def test_a_sweep_goes_on_from_rest_after_an_unbounded_point():
+    """After the unbounded point at alpha = 0.55, Omega = 1.2 the brute-force sweep starts
+    the next frequency from rest with the full transient, as a sweep from rest there does."""
+    from hbgear.timedomain import sweep
+    system = preset("miter7", alpha=0.55)
+    pts = sweep(system, [1.2, 1.21]).points
+    alone = sweep(system, [1.21]).points[0]
+    assert pts[0].label == "unbounded" and pts[1].label == alone.label == "1/2"
+    np.testing.assert_allclose(pts[1].state, alone.state, rtol=0, atol=1e-12)

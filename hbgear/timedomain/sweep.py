@@ -393,6 +393,11 @@ def _record_meshes(system, tau, x, lam_min, lam_max):
 def sweep(system, omega, *, direction="up", x0=None, options=None):
     """Brute-force bifurcation sweep over ``omega``.
 
+    Each frequency starts from the last one's end state (a transient of
+    ``options.transient_next`` periods); the first, and any after a point whose integration
+    failed or whose motion grows without bound (:func:`unbounded`), from ``x0`` or the
+    static equilibrium with the full ``options.transient``.
+
     Parameters
     ----------
     system : System
@@ -421,18 +426,17 @@ def sweep(system, omega, *, direction="up", x0=None, options=None):
     if x.shape != (2 * n,):
         raise ValueError(f"x0 must have shape ({2 * n},), got {x.shape}")
     points = []
-    for i, w in enumerate(grid):
-        transient = opts.transient if i == 0 else opts.transient_next
+    rest = True          # x is the static equilibrium: the point takes the full transient
+    for w in grid:
+        transient = opts.transient if rest else opts.transient_next
         try:
             pt = _point(system, float(w), x, transient, opts)
         except IntegrationError as err:
             nan = float("nan")
             pt = SweepPoint(float(w), 0, np.zeros(0), nan, nan, -1, x, None, False, str(err))
-            points.append(pt)
-            x = static_state(system)
-            continue
         points.append(pt)
-        x = pt.state if pt.success else static_state(system)   # (after an unbounded motion)
+        rest = not pt.success           # after a failed or unbounded point: again from rest
+        x = pt.state if pt.success else static_state(system)
     return SweepResult(points, direction, system.name)
 
 
