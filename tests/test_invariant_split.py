@@ -89,16 +89,22 @@ def test_period_map_monodromy_from_the_observed_directions():
     assert np.abs(b.monodromy - b.monodromy @ split.basis @ split.basis.T).max() > 1e-3  # not trivial
 
 
+def _split_and_first_order_matrix(name):
+    """The observable split of preset ``name`` (alpha 0.3) and its first-order matrix
+    ``A = [[0, I], [-M^-1 K, -M^-1 C]]``, written out here."""
+    from hbgear.hb.reduction import observable_split
+    system = preset(name, alpha=0.3)
+    n = system.ndof
+    A = np.block([[np.zeros((n, n)), np.eye(n)],
+                  [-np.linalg.solve(system.M, system.K), -np.linalg.solve(system.M, system.C)]])
+    return observable_split(system), A
+
+
 def test_the_flow_on_the_unobservable_subspace_is_the_matrix_exponential():
     # ObservableSplit.null_part(t) = Qn expm(A_nn t) Qn^T, against scipy's expm of the
     # first-order matrix restricted to the subspace, and null_parts at several instants
     from scipy.linalg import expm
-    from hbgear.hb.reduction import observable_split
-    system = preset("cpnf", alpha=0.3)
-    split = observable_split(system)
-    n = system.ndof
-    A = np.block([[np.zeros((n, n)), np.eye(n)],
-                  [-np.linalg.solve(system.M, system.K), -np.linalg.solve(system.M, system.C)]])
+    split, A = _split_and_first_order_matrix("cpnf")
     Qn = split.null_basis
     ts = np.array([0.0, 0.07, 0.3, 2.5])
     parts = split.null_parts(ts)
@@ -114,14 +120,9 @@ def test_the_periodic_unobservable_part_is_the_fixed_point_of_its_affine_map():
     # of the first-order matrix, for the diagonalised block and the expm fallback
     import dataclasses
     from scipy.linalg import expm
-    from hbgear.hb.reduction import observable_split
-    system = preset("miter7", alpha=0.3)
-    split = observable_split(system)
-    n = system.ndof
-    A = np.block([[np.zeros((n, n)), np.eye(n)],
-                  [-np.linalg.solve(system.M, system.K), -np.linalg.solve(system.M, system.C)]])
+    split, A = _split_and_first_order_matrix("miter7")
     Qn = split.null_basis
-    x1 = np.random.default_rng(3).standard_normal(2 * n)
+    x1 = np.random.default_rng(3).standard_normal(A.shape[0])
     for t in (0.4, 4.3, 40.0):
         En = expm(A * t)
         for sp in (split, dataclasses.replace(split, _eig=None)):
