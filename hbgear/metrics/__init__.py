@@ -355,7 +355,7 @@ def model_metrics(meshes, tau, x, *, omega, period, first=None, times=None,
 
 __all__ = ["CHAOTIC_LABEL", "GRAZING_TOL", "IMPACT_STATES", "MESH_KEYS", "PEAK_CANDIDATES",
            "PEAK_HALF_WIDTHS", "PEAK_TIE", "PeriodicMetrics", "QUASI_PERIODIC_LABEL",
-           "ROOT_MAXITER", "ROOT_XTOL", "SPAN_RTOL", "UNBOUNDED_LABEL", "crossing_times", "dead_zone", "extremes",
-           "impact_state", "label", "mesh_record", "mesh_records", "metrics_from_run",
-           "model_metrics", "periodic_metrics", "periodic_metrics_rows", "time_below",
-           "time_inside", "train_metrics", "train_state"]
+           "ROOT_MAXITER", "ROOT_XTOL", "SPAN_RTOL", "UNBOUNDED_LABEL", "crossing_times",
+           "dead_zone", "extremes", "impact_state", "label", "mesh_record", "mesh_records",
+           "metrics_from_run", "model_metrics", "periodic_metrics", "periodic_metrics_rows",
+           "time_below", "time_inside", "train_metrics", "train_state"]
