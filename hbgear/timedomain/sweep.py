@@ -332,11 +332,17 @@ def orbit_metrics(system, omega, tau, x, period):
     return _metrics.model_metrics(system.meshes, tau, x, omega=omega, period=period)
 
 
-def _unbounded_point(omega, x, periods):
+def _failed_point(omega, x, message, bounded=True):
+    """A point with no result: its integration failed, or (``bounded=False``) its motion
+    grows without bound."""
     nan = float("nan")
-    return SweepPoint(omega, 0, np.zeros(0), nan, nan, -1, x, None, False,
-                      f"unbounded: |x| = {float(np.max(np.abs(x))):.3g} after {periods} "
-                      "periods (the motion grows without bound)", bounded=False)
+    return SweepPoint(omega, 0, np.zeros(0), nan, nan, -1, x, None, False, message,
+                      bounded=bounded)
+
+
+def _unbounded_point(omega, x, periods):
+    return _failed_point(omega, x, f"unbounded: |x| = {float(np.max(np.abs(x))):.3g} after "
+                         f"{periods} periods (the motion grows without bound)", bounded=False)
 
 
 def _point(system, omega, x, transient, opts):
@@ -432,8 +438,7 @@ def sweep(system, omega, *, direction="up", x0=None, options=None):
         try:
             pt = _point(system, float(w), x, transient, opts)
         except IntegrationError as err:
-            nan = float("nan")
-            pt = SweepPoint(float(w), 0, np.zeros(0), nan, nan, -1, x, None, False, str(err))
+            pt = _failed_point(float(w), x, str(err))
         points.append(pt)
         rest = not pt.success           # after a failed or unbounded point: again from rest
         x = pt.state if pt.success else static_state(system)
